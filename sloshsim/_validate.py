@@ -1,0 +1,86 @@
+"""Input checks shared by every public constructor and function.
+
+Each check raises ``ValueError`` whose message names the parameter, the value
+given and the valid range, so that a user (or the command line, which prints
+the message as its one-line error) can see at once what to change.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+__all__ = [
+    "finite",
+    "positive",
+    "nonnegative",
+    "integer_at_least",
+    "in_range",
+    "choice",
+]
+
+
+def _as_float(name: str, value, range_text: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a real number {range_text} (got {value!r})")
+    return float(value)
+
+
+def finite(name: str, value) -> float:
+    """Return ``value`` as a float; it must be a finite real number."""
+    v = _as_float(name, value, "(finite)")
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite real number (got {value!r})")
+    return v
+
+
+def positive(name: str, value) -> float:
+    """Return ``value`` as a float; it must be finite and > 0."""
+    v = _as_float(name, value, "> 0")
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a finite number > 0 (got {value!r})")
+    return v
+
+
+def nonnegative(name: str, value) -> float:
+    """Return ``value`` as a float; it must be finite and >= 0."""
+    v = _as_float(name, value, ">= 0")
+    if not (math.isfinite(v) and v >= 0.0):
+        raise ValueError(f"{name} must be a finite number >= 0 (got {value!r})")
+    return v
+
+
+def in_range(name: str, value, low: float, high: float, *, closed: bool = True) -> float:
+    """Return ``value`` as a float; it must lie in [low, high] (or (low, high))."""
+    br = ("[", "]") if closed else ("(", ")")
+    text = f"in {br[0]}{low:g}, {high:g}{br[1]}"
+    v = _as_float(name, value, text)
+    ok = (low <= v <= high) if closed else (low < v < high)
+    if not (math.isfinite(v) and ok):
+        raise ValueError(f"{name} must be a finite number {text} (got {value!r})")
+    return v
+
+
+def integer_at_least(name: str, value, low: int) -> int:
+    """Return ``value`` as an int; it must be an integer >= ``low``."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
+    if isinstance(value, (numbers.Integral, np.integer)):
+        v = int(value)
+    elif isinstance(value, (numbers.Real, np.floating)) and math.isfinite(float(value)) and float(value).is_integer():
+        v = int(value)
+    else:
+        raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
+    if v < low:
+        raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
+    return v
+
+
+def choice(name: str, value, allowed) -> str:
+    """Return ``value``; it must be one of ``allowed``."""
+    allowed = tuple(allowed)
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))} (got {value!r})")
+    return value

@@ -1,0 +1,192 @@
+"""The equations of motion of one Bauer slosh mass (MODEL.md §4, eqs. 2.12–2.13).
+
+State ``s = (η, ζ, η̇, ζ̇)`` in physical time (rates in 1/s), q = (η, ζ) = (y, z)/a
+in the tank frame.  With M(q) = I + C² q qᵀ and F(t) = −ÿ_T(t)/a,
+
+    M(q) (q̈ + 2ωγ q̇) + C² |q̇|² q + ω² [1 + α |q|^(2p−2)] q = F(t) e_η
+
+so q̈ = −2ωγ q̇ + M⁻¹ g with g = F e_η − C²|q̇|² q − ω² σ(q) q, σ = 1 + α|q|^(2p−2),
+and M⁻¹ = I − C² q qᵀ / (1 + C²|q|²) (Sherman–Morrison).
+
+This module is the single place where the equations live: the reference ODE,
+the periodic-orbit shooting, the Floquet analysis and the tests all call it.
+The Jacobian is analytic (derivation in ``docs/derivations.md``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .excitation import Excitation, Harmonic
+
+__all__ = [
+    "mass_matrix",
+    "mass_matrix_inverse",
+    "acceleration",
+    "make_rhs",
+    "jacobian",
+    "energy",
+    "flow",
+    "flow_with_monodromy",
+]
+
+
+def mass_matrix(C: float, q) -> np.ndarray:
+    """M(q) = I + C² q qᵀ, shape (..., 2, 2)."""
+    q = np.asarray(q, dtype=float)
+    return np.eye(2) + C * C * q[..., :, None] * q[..., None, :]
+
+
+def mass_matrix_inverse(C: float, q) -> np.ndarray:
+    """M(q)⁻¹ = I − C² q qᵀ / (1 + C²|q|²), shape (..., 2, 2)."""
+    q = np.asarray(q, dtype=float)
+    c2 = C * C
+    denom = 1.0 + c2 * np.sum(q * q, axis=-1)
+    return np.eye(2) - c2 * q[..., :, None] * q[..., None, :] / denom[..., None, None]
+
+
+def _spring_factor(alpha: float, p: int, r2):
+    """σ = 1 + α |q|^(2p−2) (elementwise in r2 = |q|²)."""
+    if p == 1:
+        return 1.0 + alpha + 0.0 * r2
+    return 1.0 + alpha * r2 ** (p - 1)
+
+
+def acceleration(model, state, forcing):
+    """q̈ for ``state`` (..., 4) and nondimensional forcing F = −ÿ_T/a (1/s², broadcast).
+
+    Vectorized over leading axes; returns shape (..., 2).
+    """
+    s = np.asarray(state, dtype=float)
+    eta, zeta, de, dz = s[..., 0], s[..., 1], s[..., 2], s[..., 3]
+    c2 = model.C**2
+    w2 = model.omega**2
+    r2 = eta * eta + zeta * zeta
+    v2 = de * de + dz * dz
+    sig = _spring_factor(model.alpha, model.order, r2)
+    g1 = np.asarray(forcing, dtype=float) - c2 * v2 * eta - w2 * sig * eta
+    g2 = -c2 * v2 * zeta - w2 * sig * zeta
+    proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * r2)
+    d = 2.0 * model.omega * model.gamma
+    return np.stack([g1 - proj * eta - d * de, g2 - proj * zeta - d * dz], axis=-1)
+
+
+def make_rhs(model, excitation: Excitation):
+    """``f(t, s)`` for :func:`scipy.integrate.solve_ivp` (scalar arithmetic: fast)."""
+    c2 = model.C**2
+    w2 = model.omega**2
+    d = 2.0 * model.omega * model.gamma
+    alpha = model.alpha
+    pm1 = model.order - 1
+    inv_a = 1.0 / model.radius
+    if isinstance(excitation, Harmonic):
+        # Inline the harmonic forcing: F = Ω² f cos Ωt.
+        amp = excitation.frequency**2 * excitation.amplitude * inv_a
+        Om = excitation.frequency
+
+        def forcing(t):
+            return amp * math.cos(Om * t)
+    else:
+        acc = excitation.acceleration
+
+        def forcing(t):
+            return -acc(t) * inv_a
+
+    def rhs(t, s):
+        eta, zeta, de, dz = s
+        r2 = eta * eta + zeta * zeta
+        sig = 1.0 + alpha * r2**pm1
+        k = c2 * (de * de + dz * dz) + w2 * sig
+        g1 = forcing(t) - k * eta
+        g2 = -k * zeta
+        proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * r2)
+        return [de, dz, g1 - proj * eta - d * de, g2 - proj * zeta - d * dz]
+
+    return rhs
+
+
+def jacobian(model, state, forcing: float) -> np.ndarray:
+    """∂ṡ/∂s (4×4) at one ``state`` with forcing F = −ÿ_T/a.
+
+    With w = M⁻¹ g:  ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ and
+    ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·w) I + q wᵀ)], where
+    ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ), ∇σ = α (2p−2) |q|^(2p−4) q.
+    """
+    s = np.asarray(state, dtype=float)
+    q = s[:2]
+    dq = s[2:]
+    C = model.C
+    c2 = C * C
+    w2 = model.omega**2
+    p = model.order
+    r2 = float(q @ q)
+    v2 = float(dq @ dq)
+    sig = float(_spring_factor(model.alpha, p, r2))
+    g = np.array([forcing, 0.0]) - (c2 * v2 + w2 * sig) * q
+    Minv = mass_matrix_inverse(C, q)
+    w = Minv @ g
+    if p == 1:
+        grad_sig = np.zeros(2)
+    else:
+        grad_sig = model.alpha * (2 * p - 2) * r2 ** (p - 2) * q
+    dg_dq = -(c2 * v2 + w2 * sig) * np.eye(2) - w2 * np.outer(q, grad_sig)
+    dM_w = c2 * (float(q @ w) * np.eye(2) + np.outer(q, w))
+    J = np.zeros((4, 4))
+    J[0, 2] = J[1, 3] = 1.0
+    J[2:, :2] = Minv @ (dg_dq - dM_w)
+    J[2:, 2:] = -2.0 * model.omega * model.gamma * np.eye(2) - 2.0 * c2 * Minv @ np.outer(q, dq)
+    return J
+
+
+def energy(model, state) -> np.ndarray:
+    """E = ½ q̇ᵀ M q̇ + ½ ω² |q|² + (α ω² / 2p) |q|^(2p), per unit m_s a² (1/s²).
+
+    Multiply by m_s a² for joules.  Vectorized over leading axes of ``state``.
+    """
+    s = np.asarray(state, dtype=float)
+    eta, zeta, de, dz = s[..., 0], s[..., 1], s[..., 2], s[..., 3]
+    r2 = eta * eta + zeta * zeta
+    p = model.order
+    w2 = model.omega**2
+    kin = 0.5 * (de * de + dz * dz + model.C**2 * (eta * de + zeta * dz) ** 2)
+    pot = 0.5 * w2 * r2 + model.alpha * w2 / (2 * p) * r2**p
+    return kin + pot
+
+
+# -- flows for shooting and Floquet analysis ---------------------------------
+
+def flow(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e-11, atol=1e-13):
+    """State at ``t1`` starting from ``state0`` at ``t0`` (DOP853)."""
+    sol = solve_ivp(make_rhs(model, excitation), (t0, t1), np.asarray(state0, float),
+                    method="DOP853", rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"integration failed: {sol.message}")
+    return sol.y[:, -1]
+
+
+def flow_with_monodromy(model, excitation: Excitation, state0, t0: float, t1: float,
+                        *, rtol=1e-11, atol=1e-13):
+    """State at ``t1`` and the state-transition matrix Φ(t1, t0) = ∂s(t1)/∂s(t0).
+
+    Integrates the variational equations Φ̇ = J(s, t) Φ with the analytic
+    Jacobian beside the state (20 equations).  Over one forcing period of a
+    periodic orbit Φ is the monodromy matrix.
+    """
+    rhs = make_rhs(model, excitation)
+    acc = excitation.acceleration
+    inv_a = 1.0 / model.radius
+
+    def var(t, y):
+        s = y[:4]
+        J = jacobian(model, s, -acc(t) * inv_a)
+        Phi = y[4:].reshape(4, 4)
+        return np.concatenate([rhs(t, s), (J @ Phi).ravel()])
+
+    y0 = np.concatenate([np.asarray(state0, float), np.eye(4).ravel()])
+    sol = solve_ivp(var, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"integration failed: {sol.message}")
+    return sol.y[:4, -1], sol.y[4:, -1].reshape(4, 4)

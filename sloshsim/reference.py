@@ -1,0 +1,158 @@
+"""The reference engine: eqs. (2.12–2.13) integrated by scipy (MODEL.md §4).
+
+Independent of MuJoCo: it is what every MuJoCo result is checked against.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import _validate as v
+from .dynamics import acceleration, energy, make_rhs
+from .errors import SloshDivergence
+from .excitation import as_excitation
+from .model import BauerModel
+from .trajectory import Trajectory
+
+__all__ = ["simulate", "initial_state", "PRESETS", "PERTURBATION", "default_t_eval", "assemble"]
+
+#: Size of the out-of-plane seed of the default start: ζ(0) = 1e-6 (i.e. 1e-6 a).
+#: A perfectly planar start stays planar forever (ζ ≡ 0 solves eq. 2.13), so a
+#: stability question needs a seed; 1e-6 is far below any amplitude of interest
+#: and far above the integrator's error.
+PERTURBATION = 1e-6
+#: Amplitude of the swirl seeds, 1e-3 a.
+SWIRL_SEED = 1e-3
+
+PRESETS = ("perturbed", "rest", "swirl+", "swirl-")
+
+
+def initial_state(model, initial=None) -> np.ndarray:
+    """(η, ζ, η̇, ζ̇) from ``initial``: a preset name, a 4-sequence, or None.
+
+    Presets: ``"perturbed"`` (default) rest plus ζ = PERTURBATION;
+    ``"rest"`` exactly at rest (stays planar); ``"swirl+"`` / ``"swirl-"`` a
+    small circular seed η = SWIRL_SEED, ζ̇ = ±SWIRL_SEED·ω_s (counter-clockwise
+    / clockwise seen from above, i.e. positive / negative η ζ̇ − ζ η̇).
+    """
+    if initial is None:
+        initial = "perturbed"
+    if isinstance(initial, str):
+        v.choice("initial", initial, PRESETS)
+        w = model.omega
+        return {
+            "perturbed": np.array([0.0, PERTURBATION, 0.0, 0.0]),
+            "rest": np.zeros(4),
+            "swirl+": np.array([SWIRL_SEED, 0.0, 0.0, SWIRL_SEED * w]),
+            "swirl-": np.array([SWIRL_SEED, 0.0, 0.0, -SWIRL_SEED * w]),
+        }[initial]
+    s = np.asarray(initial, dtype=float)
+    if s.shape != (4,) or not np.all(np.isfinite(s)):
+        raise ValueError(f"initial must be a preset {PRESETS} or 4 finite numbers (η, ζ, η̇, ζ̇) (got {initial!r})")
+    if s[0] ** 2 + s[1] ** 2 >= 1.0:
+        raise ValueError(f"initial displacement must lie inside the tank, |(η, ζ)| < 1 (got {np.hypot(s[0], s[1]):g})")
+    return s
+
+
+def default_t_eval(model, excitation, duration: float, t0: float = 0.0, per_period: int = 50) -> np.ndarray:
+    """Samples at ``per_period`` points per shortest period (natural or forcing)."""
+    fastest = max(model.omega, getattr(excitation, "max_frequency", 0.0) or 0.0)
+    dt = 2.0 * math.pi / fastest / per_period
+    n = int(math.ceil(duration / dt)) + 1
+    return np.linspace(t0, t0 + duration, n)
+
+
+def check_t_eval(t_eval, t0: float, t1: float) -> np.ndarray:
+    t_eval = np.asarray(t_eval, dtype=float)
+    if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)):
+        raise ValueError(f"t_eval must be a non-empty 1-D array of finite times (got shape {t_eval.shape})")
+    if np.any(np.diff(t_eval) <= 0):
+        raise ValueError("t_eval must be strictly increasing")
+    if t_eval[0] < t0 or t_eval[-1] > t1:
+        raise ValueError(f"t_eval must lie in [{t0:g}, {t1:g}] s, the run's span (got [{t_eval[0]:g}, {t_eval[-1]:g}])")
+    return t_eval
+
+
+def assemble(model, excitation, t, states, *, engine="reference", vertical=None, force=None, meta=None) -> Trajectory:
+    """A :class:`Trajectory` from states (n, 4); vertical and force from the equations unless given."""
+    t = np.asarray(t, dtype=float)
+    states = np.asarray(states, dtype=float).reshape(len(t), 4)
+    a = model.radius
+    m = model.mass
+    ydd = np.asarray(excitation.acceleration(t), dtype=float) * np.ones_like(t)
+    qdd = acceleration(model, states, -ydd / a)
+    q, dq = states[:, :2], states[:, 2:]
+    if vertical is None:
+        vertical = 0.5 * model.C * a * np.sum(q * q, axis=1)
+    if force is None:
+        zdd = model.C * a * (np.sum(q * qdd, axis=1) + np.sum(dq * dq, axis=1))
+        force = np.column_stack([-m * (ydd + a * qdd[:, 0]), -m * a * qdd[:, 1], -m * (zdd + model.gravity)])
+    return Trajectory(
+        t=t, eta=states[:, 0], zeta=states[:, 1], eta_dot=states[:, 2], zeta_dot=states[:, 3],
+        vertical=vertical, force=force, energy=m * a * a * energy(model, states),
+        tank=np.asarray(excitation.displacement(t), dtype=float) * np.ones_like(t),
+        model=model, excitation=excitation, engine=engine, meta=meta or {},
+    )
+
+
+def simulate(model: BauerModel, excitation=None, duration: float = None, *, initial=None, t_eval=None,
+             rtol: float = 1e-10, atol: float = 1e-12, method: str = "DOP853") -> Trajectory:
+    """Integrate eqs. (2.12–2.13) from t = 0 to ``duration`` (s).
+
+    Parameters
+    ----------
+    model : BauerModel
+    excitation : Excitation or None
+        Prescribed tank motion (None: the tank stands still).
+    duration : float
+        Length of the run, s (> 0).
+    initial : str or sequence of 4 floats, optional
+        (η, ζ, η̇, ζ̇) at t = 0 in physical time, or a preset (see
+        :func:`initial_state`); default: rest plus ζ = 1e-6.
+    t_eval : array, optional
+        Output times within [0, duration]; default 50 per shortest period.
+    rtol, atol : float
+        Tolerances of :func:`scipy.integrate.solve_ivp` (DOP853 by default).
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    SloshDivergence
+        If the state becomes non-finite or the mass passes the wall (|q| = 1);
+        the trajectory up to that time is attached.
+    """
+    if not isinstance(model, BauerModel):
+        raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
+    excitation = as_excitation(excitation)
+    if duration is None:
+        raise ValueError("duration must be given, a finite number > 0 (s)")
+    duration = v.positive("duration", duration)
+    v.positive("rtol", rtol)
+    v.positive("atol", atol)
+    s0 = initial_state(model, initial)
+    t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
+
+    def wall(t, s):
+        return 1.0 - (s[0] * s[0] + s[1] * s[1])
+
+    wall.terminal = True
+    wall.direction = -1
+    sol = solve_ivp(make_rhs(model, excitation), (0.0, duration), s0, method=method, t_eval=t_eval,
+                    rtol=rtol, atol=atol, events=wall)
+    states = sol.y.T
+    finite = np.all(np.isfinite(states), axis=1)
+    if sol.status == 1 or not sol.success or not np.all(finite):
+        good = np.cumprod(finite).astype(bool)
+        partial = assemble(model, excitation, sol.t[good], states[good])
+        if sol.status == 1:
+            t_hit = float(sol.t_events[0][0])
+            raise SloshDivergence("the slosh mass reached the tank wall (|r| = a)", t_hit, partial)
+        t_bad = float(sol.t[~good][0]) if np.any(~good) else float(partial.t[-1] if len(partial) else 0.0)
+        raise SloshDivergence(f"non-finite state ({sol.message})", t_bad, partial)
+    return assemble(model, excitation, sol.t, states)

@@ -1,0 +1,212 @@
+"""The one result type every engine returns."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._io import atomic_path
+from .excitation import excitation_from_dict
+
+__all__ = ["Trajectory"]
+
+_ARRAYS = ("t", "eta", "zeta", "eta_dot", "zeta_dot", "vertical", "force", "energy", "tank")
+_CSV_COLUMNS = (
+    ("t", "t_s"),
+    ("eta", "eta"),
+    ("zeta", "zeta"),
+    ("eta_dot", "eta_dot_per_s"),
+    ("zeta_dot", "zeta_dot_per_s"),
+    ("y", "y_m"),
+    ("z", "z_m"),
+    ("vertical", "vertical_m"),
+    ("force", ("force_y_N", "force_z_N", "force_up_N")),
+    ("energy", "energy_J"),
+    ("tank", "tank_y_m"),
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A simulated run of one slosh mass, sampled at times ``t``.
+
+    Attributes (arrays of length n = len(t) unless stated)
+    ----------
+    t : (n,) s.
+    eta, zeta : (n,) slosh-mass displacement / a along the excitation (paper's y)
+        and perpendicular to it (paper's z), tank frame.
+    eta_dot, zeta_dot : (n,) their rates, 1/s.
+    vertical : (n,) rise of the mass above its rest point, m, from the engine's
+        own state (MuJoCo: its vertical joint; reference: the constraint).
+    force : (n, 3) force of the slosh mass on the tank, N, tank frame, columns
+        (y, z, up): −m_s(ÿ_T + a η̈), −m_s a ζ̈, −m_s (z̈_rise + g).  The last
+        column includes the mass's weight, so it is −m_s g at rest.
+    energy : (n,) relative energy ½ m_s |v_rel|² + potentials of MODEL.md §4, J.
+    tank : (n,) tank displacement y_T, m.
+    model, excitation : what the run came from.
+    engine : ``"reference"`` or ``"mujoco"`` (or a comparison model's engine).
+    """
+
+    t: np.ndarray
+    eta: np.ndarray
+    zeta: np.ndarray
+    eta_dot: np.ndarray
+    zeta_dot: np.ndarray
+    vertical: np.ndarray
+    force: np.ndarray
+    energy: np.ndarray
+    tank: np.ndarray
+    model: object = None
+    excitation: object = None
+    engine: str = "reference"
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        n = np.shape(self.t)[0] if np.ndim(self.t) == 1 else -1
+        if n < 0:
+            raise ValueError(f"t must be a 1-D array (got shape {np.shape(self.t)})")
+        for name in _ARRAYS:
+            arr = np.asarray(getattr(self, name), dtype=float)
+            want = (n, 3) if name == "force" else (n,)
+            if arr.shape != want:
+                raise ValueError(f"{name} must have shape {want} (got {arr.shape})")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    # -- derived views -----------------------------------------------------------
+    @property
+    def radius(self) -> float:
+        return float(self.model.radius)
+
+    @property
+    def y(self) -> np.ndarray:
+        """Lateral displacement along the excitation, m (a η)."""
+        return self.radius * self.eta
+
+    @property
+    def z(self) -> np.ndarray:
+        """Lateral displacement perpendicular to the excitation, m (a ζ)."""
+        return self.radius * self.zeta
+
+    @property
+    def r(self) -> np.ndarray:
+        """|q| = r/a."""
+        return np.hypot(self.eta, self.zeta)
+
+    @property
+    def azimuth(self) -> np.ndarray:
+        """θ_s = atan2(ζ, η), rad, measured from the excitation axis."""
+        return np.arctan2(self.zeta, self.eta)
+
+    @property
+    def angular_momentum(self) -> np.ndarray:
+        """η ζ̇ − ζ η̇ (1/s): positive for a counter-clockwise swirl seen from above."""
+        return self.eta * self.zeta_dot - self.zeta * self.eta_dot
+
+    @property
+    def state(self) -> np.ndarray:
+        """(n, 4) array of (η, ζ, η̇, ζ̇)."""
+        return np.stack([self.eta, self.zeta, self.eta_dot, self.zeta_dot], axis=-1)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def since(self, t_start: float) -> "Trajectory":
+        """The part of the run with t >= ``t_start``."""
+        return self._take(self.t >= t_start)
+
+    def _take(self, mask) -> "Trajectory":
+        kw = {name: getattr(self, name)[mask] for name in _ARRAYS}
+        return Trajectory(**kw, model=self.model, excitation=self.excitation, engine=self.engine,
+                          meta=dict(self.meta))
+
+    # -- persistence ------------------------------------------------------------------
+    def _metadata(self) -> dict:
+        to_dict = getattr(self.model, "to_dict", None)
+        ex_dict = getattr(self.excitation, "to_dict", None)
+        return {
+            "format": "sloshsim-trajectory/1",
+            "engine": self.engine,
+            "model": to_dict() if to_dict else None,
+            "excitation": ex_dict() if ex_dict else None,
+            "meta": self.meta,
+        }
+
+    def save(self, path) -> Path:
+        """Write to ``path`` (``.npz`` or ``.csv``), atomically; returns the path."""
+        path = Path(path)
+        fmt = path.suffix.lower()
+        if fmt not in (".npz", ".csv"):
+            raise ValueError(f"path must end in .npz or .csv (got {str(path)!r})")
+        meta = json.dumps(self._metadata())
+        with atomic_path(path) as tmp:
+            if fmt == ".npz":
+                with open(tmp, "wb") as fh:
+                    np.savez(fh, metadata=np.array(meta), **{k: getattr(self, k) for k in _ARRAYS})
+            else:
+                cols, header = [], []
+                for attr, label in _CSV_COLUMNS:
+                    arr = getattr(self, attr)
+                    if arr.ndim == 2:
+                        cols.extend(arr.T)
+                        header.extend(label)
+                    else:
+                        cols.append(arr)
+                        header.append(label)
+                np.savetxt(tmp, np.column_stack(cols), delimiter=",", fmt="%.17g",
+                           header=f"sloshsim {meta}\n" + ",".join(header), comments="# ")
+        return path
+
+    @classmethod
+    def load(cls, path) -> "Trajectory":
+        """Read a trajectory written by :meth:`save`."""
+        path = Path(path)
+        fmt = path.suffix.lower()
+        if fmt == ".npz":
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["metadata"]))
+                arrays = {k: z[k] for k in _ARRAYS}
+        elif fmt == ".csv":
+            with open(path) as fh:
+                first = fh.readline()
+                if not first.startswith("# sloshsim "):
+                    raise ValueError(f"{str(path)!r} is not a sloshsim trajectory CSV")
+                meta = json.loads(first[len("# sloshsim "):])
+                labels = fh.readline()[2:].strip().split(",")
+            data = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
+            col = {lab: data[:, i] for i, lab in enumerate(labels)}
+            arrays = {}
+            for attr, label in _CSV_COLUMNS:
+                if attr in ("y", "z"):
+                    continue
+                arrays[attr] = (np.column_stack([col[lab] for lab in label])
+                                if isinstance(label, tuple) else col[label])
+        else:
+            raise ValueError(f"path must end in .npz or .csv (got {str(path)!r})")
+        return cls(**arrays, model=model_from_dict(meta.get("model")),
+                   excitation=excitation_from_dict(meta.get("excitation")),
+                   engine=meta.get("engine", "reference"), meta=meta.get("meta") or {})
+
+
+def model_from_dict(d: dict | None):
+    """Rebuild a saved model by its ``type`` (models register in ``MODEL_TYPES``)."""
+    if not d:
+        return None
+    kind = d.get("type")
+    factory = MODEL_TYPES.get(kind)
+    if factory is None:
+        return None
+    return factory(**{k: v for k, v in d.items() if k != "type"})
+
+
+def _bauer(**kw):
+    from .model import BauerModel
+
+    return BauerModel(**kw)
+
+
+#: Model classes that a saved trajectory can name; comparison models add themselves.
+MODEL_TYPES = {"BauerModel": _bauer}

@@ -1,0 +1,181 @@
+"""The reference ODE engine: linear limit, energy, symmetry, divergence, I/O."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sloshsim import (BauerModel, CylindricalTank, Harmonic, Prescribed, SloshDivergence, Trajectory,
+                      reference)
+
+TANK = CylindricalTank(radius=0.15, fill_height=0.3)
+
+
+@pytest.fixture
+def model():
+    return BauerModel.from_tank(TANK, C=1.8, gamma=0.01)
+
+
+def _linear_steady(m, ex, t):
+    """η(t) of η̈ + 2ωγη̇ + ω²η = Ω² f cos Ωt in steady state, and η̇."""
+    w, Om, f = m.omega, ex.frequency, ex.amplitude / m.radius
+    H = Om**2 * f / (w**2 - Om**2 + 2j * m.gamma * w * Om)
+    z = H * np.exp(1j * Om * t)
+    return z.real, (1j * Om * z).real
+
+
+@pytest.mark.parametrize("nu", [0.5, 1.5])
+@pytest.mark.parametrize("gamma", [0.0, 0.02])
+def test_linear_limit(nu, gamma):
+    m = BauerModel.from_tank(TANK, C=1.8, gamma=gamma)
+    ex = Harmonic.from_ratio(m, nu, 1e-5)
+    eta0, deta0 = _linear_steady(m, ex, 0.0)
+    tr = reference.simulate(m, ex, 10 * ex.period, initial=[eta0, 0.0, deta0, 0.0])
+    eta_lin, _ = _linear_steady(m, ex, tr.t)
+    err = np.max(np.abs(tr.eta - eta_lin)) / np.max(np.abs(eta_lin))
+    assert err <= 1e-4
+    assert np.max(np.abs(tr.zeta)) == 0.0  # a planar start stays planar
+
+
+def test_energy_conserved_without_damping_or_forcing(model):
+    m = model.replace(gamma=0.0)
+    # Nonplanar start at 0.3 a.  rtol 1e-11: DOP853's drift is ~10 rtol per 100 periods.
+    tr = reference.simulate(m, None, 100 * m.natural_period, initial=[0.3, 0.0, 0.0, 0.25 * m.omega],
+                            rtol=1e-11, atol=1e-14)
+    assert np.min(tr.r) < 0.29  # really nonplanar: not a circular orbit
+    drift = np.max(np.abs(tr.energy - tr.energy[0])) / tr.energy[0]
+    assert drift <= 1e-9
+
+
+def test_energy_never_increases_with_damping(model):
+    tr = reference.simulate(model, None, 60 * model.natural_period, initial=[0.3, 0.0, 0.0, 0.25 * model.omega])
+    # Allow the integrator's error (rtol 1e-10 of E) between consecutive samples.
+    assert np.all(np.diff(tr.energy) <= 1e-9 * tr.energy[0])
+    assert tr.energy[-1] < 0.01 * tr.energy[0]
+
+
+def test_mirror_symmetry(model):
+    ex = Harmonic.from_ratio(model, 0.98, 0.005)
+    s0 = np.array([0.01, 0.02, -0.05, 0.1])
+    a = reference.simulate(model, ex, 20 * ex.period, initial=s0)
+    b = reference.simulate(model, ex, 20 * ex.period, initial=s0 * [1, -1, 1, -1])
+    scale = np.max(np.abs(a.eta))
+    np.testing.assert_allclose(b.eta, a.eta, atol=1e-8 * scale)
+    np.testing.assert_allclose(b.zeta, -a.zeta, atol=1e-8 * scale)
+
+
+def test_reversed_swirl_reverses(model):
+    m = model.replace(gamma=0.0)
+    plus = reference.simulate(m, None, 5 * m.natural_period, initial="swirl+")
+    minus = reference.simulate(m, None, 5 * m.natural_period, initial="swirl-")
+    assert np.all(plus.angular_momentum > 0) and np.all(minus.angular_momentum < 0)
+    np.testing.assert_allclose(minus.angular_momentum, -plus.angular_momentum, rtol=1e-8)
+
+
+def test_default_start_is_perturbed_and_presets(model):
+    assert reference.initial_state(model).tolist() == [0.0, reference.PERTURBATION, 0.0, 0.0]
+    assert reference.PERTURBATION == 1e-6
+    assert not np.any(reference.initial_state(model, "rest"))
+
+
+def test_force_on_tank_is_momentum_balance(model):
+    ex = Harmonic.from_ratio(model, 0.9, 0.005)
+    t = np.linspace(0, 5 * ex.period, 4001)
+    tr = reference.simulate(model, ex, t[-1], t_eval=t, initial=[0.01, 0.02, 0.0, 0.1], rtol=1e-12, atol=1e-14)
+    # Second differences of the mass's inertial position against the reported force.
+    dt = t[1] - t[0]
+    y_in = tr.tank + tr.y
+    acc = np.column_stack([np.diff(y_in, 2), np.diff(tr.z, 2), np.diff(tr.vertical, 2)]) / dt**2
+    expected = -model.mass * (acc + [0.0, 0.0, model.gravity])
+    scale = np.max(np.abs(tr.force[:, :2]))
+    np.testing.assert_allclose(tr.force[1:-1], expected, atol=1e-4 * scale)
+    # At rest the mass only weighs on the tank.
+    rest = reference.simulate(model, None, 1.0, initial="rest")
+    np.testing.assert_allclose(rest.force, np.tile([0, 0, -model.mass * model.gravity], (len(rest), 1)))
+
+
+def test_vertical_is_the_paraboloid(model):
+    tr = reference.simulate(model, None, 2.0, initial=[0.2, -0.1, 0.0, 1.0])
+    np.testing.assert_allclose(tr.vertical, model.C / (2 * model.radius) * (tr.y**2 + tr.z**2), rtol=1e-14)
+
+
+def test_prescribed_equals_harmonic(model):
+    ex = Harmonic.from_ratio(model, 1.02, 0.005)
+    pr = Prescribed(ex.acceleration, max_frequency=ex.frequency, disp=ex.displacement)
+    a = reference.simulate(model, ex, 10 * ex.period)
+    b = reference.simulate(model, pr, 10 * ex.period)
+    np.testing.assert_allclose(b.state, a.state, atol=1e-8 * np.max(np.abs(a.eta)))
+    np.testing.assert_allclose(b.tank, a.tank)
+
+
+def test_divergence_at_the_wall():
+    # Undamped linear resonance (no paraboloid, no spring) grows without bound.
+    m = BauerModel(radius=0.15, omega=10.0, C=0.0, alpha=0.0)
+    ex = Harmonic.from_ratio(m, 1.0, 0.05)
+    with pytest.raises(SloshDivergence, match="wall") as info:
+        reference.simulate(m, ex, 200.0)
+    err = info.value
+    assert 0 < err.time < 200.0
+    tr = err.trajectory
+    assert isinstance(tr, Trajectory) and len(tr) > 10 and tr.t[-1] <= err.time
+    assert np.max(tr.r) < 1.0 and np.max(tr.r) > 0.9
+
+
+def test_divergence_on_non_finite_state(model):
+    bad = Prescribed(lambda t: math.nan if t > 0.5 else 0.0)
+    with pytest.raises(SloshDivergence, match="non-finite") as info:
+        reference.simulate(model, bad, 2.0, initial=[0.1, 0.0, 0.0, 0.0])
+    assert info.value.trajectory is not None
+    assert np.all(np.isfinite(info.value.trajectory.eta))
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"duration": 0.0}, "duration"),
+        ({"duration": -1.0}, "duration"),
+        ({"duration": math.inf}, "duration"),
+        ({"duration": math.nan}, "duration"),
+        ({"duration": 1.0, "t_eval": [0.0, 2.0]}, "t_eval"),
+        ({"duration": 1.0, "t_eval": [-0.5, 0.5]}, "t_eval"),
+        ({"duration": 1.0, "initial": [0.0, 0.0]}, "initial"),
+        ({"duration": 1.0, "initial": "spin"}, "initial"),
+        ({"duration": 1.0, "initial": [1.2, 0.0, 0.0, 0.0]}, "initial"),
+        ({"duration": 1.0, "rtol": 0.0}, "rtol"),
+    ],
+)
+def test_bad_simulate_input(model, kwargs, name):
+    with pytest.raises(ValueError, match=rf"^{name} "):
+        reference.simulate(model, None, **kwargs)
+
+
+def test_model_type_checked():
+    with pytest.raises(ValueError, match="^model must be"):
+        reference.simulate("tank", None, 1.0)
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_save_and_load_round_trip(model, tmp_path, suffix):
+    ex = Harmonic.from_ratio(model, 0.95, 0.005)
+    tr = reference.simulate(model, ex, 3 * ex.period)
+    path = tr.save(tmp_path / f"run{suffix}")
+    back = Trajectory.load(path)
+    assert back.model == model and back.excitation == ex and back.engine == "reference"
+    for name in ("t", "eta", "zeta", "eta_dot", "zeta_dot", "vertical", "force", "energy", "tank"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(tr, name))
+    np.testing.assert_array_equal(back.y, tr.y)
+
+
+def test_failed_save_leaves_nothing(model, tmp_path, monkeypatch):
+    tr = reference.simulate(model, None, 0.5, initial="swirl+")
+    target = tmp_path / "run.npz"
+
+    def boom(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez", boom)
+    with pytest.raises(OSError):
+        tr.save(target)
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(ValueError, match="path must end"):
+        tr.save(tmp_path / "run.txt")

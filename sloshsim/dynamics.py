@@ -31,6 +31,7 @@ __all__ = [
     "energy",
     "flow",
     "flow_with_monodromy",
+    "make_variational_rhs",
 ]
 
 
@@ -81,19 +82,7 @@ def make_rhs(model, excitation: Excitation):
     d = 2.0 * model.omega * model.gamma
     alpha = model.alpha
     pm1 = model.order - 1
-    inv_a = 1.0 / model.radius
-    if isinstance(excitation, Harmonic):
-        # Inline the harmonic forcing: F = Ω² f cos Ωt.
-        amp = excitation.frequency**2 * excitation.amplitude * inv_a
-        Om = excitation.frequency
-
-        def forcing(t):
-            return amp * math.cos(Om * t)
-    else:
-        acc = excitation.acceleration
-
-        def forcing(t):
-            return -acc(t) * inv_a
+    forcing = _forcing_function(model, excitation)
 
     def rhs(t, s):
         eta, zeta, de, dz = s
@@ -167,26 +156,92 @@ def flow(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e
     return sol.y[:, -1]
 
 
+def _forcing_function(model, excitation: Excitation):
+    """F(t) = −ÿ_T(t)/a as a scalar function (harmonic forcing inlined)."""
+    inv_a = 1.0 / model.radius
+    if isinstance(excitation, Harmonic):
+        amp = excitation.frequency**2 * excitation.amplitude * inv_a
+        Om = excitation.frequency
+        return lambda t: amp * math.cos(Om * t)
+    acc = excitation.acceleration
+    return lambda t: -acc(t) * inv_a
+
+
+def make_variational_rhs(model, excitation: Excitation):
+    """``f(t, y)`` for y = (s, Φ row-major) (20,): ṡ and Φ̇ = J(s, t) Φ.
+
+    The Jacobian of :func:`jacobian` written in scalar arithmetic, using
+    M⁻¹ q = q / (1 + C²|q|²) so that ∂q̈/∂q̇ = −2ωγ I − 2C² q q̇ᵀ / (1 + C²|q|²):
+    a few times faster than building 4×4 arrays at every evaluation, which is
+    what shooting and Floquet analysis spend their time on.
+    """
+    c2 = model.C**2
+    w2 = model.omega**2
+    d = 2.0 * model.omega * model.gamma
+    alpha = model.alpha
+    p = model.order
+    pm1 = p - 1
+    gs_coef = alpha * (2 * p - 2)
+    forcing = _forcing_function(model, excitation)
+
+    def rhs(t, y):
+        eta, zeta, de, dz = y[0], y[1], y[2], y[3]
+        r2 = eta * eta + zeta * zeta
+        sig = 1.0 + alpha * r2**pm1
+        k = c2 * (de * de + dz * dz) + w2 * sig
+        g1 = forcing(t) - k * eta
+        g2 = -k * zeta
+        den = 1.0 + c2 * r2
+        proj = c2 * (eta * g1 + zeta * g2) / den
+        u1 = g1 - proj * eta
+        u2 = g2 - proj * zeta
+        # M⁻¹ entries
+        m00 = 1.0 - c2 * eta * eta / den
+        m01 = -c2 * eta * zeta / den
+        m11 = 1.0 - c2 * zeta * zeta / den
+        # ∂g/∂q − C²((q·w) I + q wᵀ)
+        gs = gs_coef * r2 ** (p - 2) if p >= 2 else 0.0
+        qw = eta * u1 + zeta * u2
+        diag = -k - c2 * qw
+        e00 = diag - w2 * gs * eta * eta - c2 * eta * u1
+        e01 = -w2 * gs * eta * zeta - c2 * eta * u2
+        e10 = -w2 * gs * zeta * eta - c2 * zeta * u1
+        e11 = diag - w2 * gs * zeta * zeta - c2 * zeta * u2
+        a00 = m00 * e00 + m01 * e10
+        a01 = m00 * e01 + m01 * e11
+        a10 = m01 * e00 + m11 * e10
+        a11 = m01 * e01 + m11 * e11
+        f = 2.0 * c2 / den
+        b00 = -d - f * eta * de
+        b01 = -f * eta * dz
+        b10 = -f * zeta * de
+        b11 = -d - f * zeta * dz
+        P0, P1, P2, P3 = y[4:8], y[8:12], y[12:16], y[16:20]
+        out = np.empty(20)
+        out[0] = de
+        out[1] = dz
+        out[2] = u1 - d * de
+        out[3] = u2 - d * dz
+        out[4:8] = P2
+        out[8:12] = P3
+        out[12:16] = a00 * P0 + a01 * P1 + b00 * P2 + b01 * P3
+        out[16:20] = a10 * P0 + a11 * P1 + b10 * P2 + b11 * P3
+        return out
+
+    return rhs
+
+
 def flow_with_monodromy(model, excitation: Excitation, state0, t0: float, t1: float,
                         *, rtol=1e-11, atol=1e-13):
     """State at ``t1`` and the state-transition matrix Φ(t1, t0) = ∂s(t1)/∂s(t0).
 
     Integrates the variational equations Φ̇ = J(s, t) Φ with the analytic
-    Jacobian beside the state (20 equations).  Over one forcing period of a
-    periodic orbit Φ is the monodromy matrix.
+    Jacobian beside the state (20 equations, :func:`make_variational_rhs`).
+    Over one forcing period of a periodic orbit Φ is the monodromy matrix.
     """
-    rhs = make_rhs(model, excitation)
-    acc = excitation.acceleration
-    inv_a = 1.0 / model.radius
-
-    def var(t, y):
-        s = y[:4]
-        J = jacobian(model, s, -acc(t) * inv_a)
-        Phi = y[4:].reshape(4, 4)
-        return np.concatenate([rhs(t, s), (J @ Phi).ravel()])
-
     y0 = np.concatenate([np.asarray(state0, float), np.eye(4).ravel()])
-    sol = solve_ivp(var, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
+    sol = solve_ivp(make_variational_rhs(model, excitation), (t0, t1), y0, method="DOP853",
+                    rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"integration failed: {sol.message}")
     return sol.y[:4, -1], sol.y[4:, -1].reshape(4, 4)

@@ -111,3 +111,21 @@ def test_energy_is_the_first_integral():
         M = dynamics.mass_matrix(m.C, s[:2])
         expected = -2 * m.omega * m.gamma * s[2:] @ M @ s[2:] + F * s[2]
         assert dE == pytest.approx(expected, rel=1e-6, abs=1e-6)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_variational_rhs_is_jacobian_times_phi(order):
+    from sloshsim import Harmonic
+
+    rng = np.random.default_rng(7 + order)
+    m = model(order=order, gamma=0.02)
+    ex = Harmonic.from_ratio(m, 0.9, 0.01)
+    f = dynamics.make_variational_rhs(m, ex)
+    for _ in range(10):
+        s = np.concatenate([rng.uniform(-0.6, 0.6, 2), rng.uniform(-15, 15, 2)])
+        Phi = rng.normal(size=(4, 4))
+        t = rng.uniform(0, 1)
+        out = f(t, np.concatenate([s, Phi.ravel()]))
+        F = -ex.acceleration(t) / m.radius
+        np.testing.assert_allclose(out[:4], np.concatenate([s[2:], dynamics.acceleration(m, s, F)]), rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(out[4:].reshape(4, 4), dynamics.jacobian(m, s, F) @ Phi, rtol=1e-12, atol=1e-10)

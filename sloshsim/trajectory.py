@@ -123,6 +123,53 @@ class Trajectory:
         return Trajectory(**kw, model=self.model, excitation=self.excitation, engine=self.engine,
                           meta=dict(self.meta))
 
+    def compare(self, other: "Trajectory") -> dict:
+        """Largest differences to ``other`` sampled at the same times.
+
+        Returns a dict with ``eta`` and ``zeta`` (max |Δ|, nondimensional),
+        ``relative`` (the larger of the two over max |η| of ``self``), ``force``
+        (max |Δ| over all components, N) and ``force_relative`` (over the largest
+        lateral force of ``self``, or the weight if that is larger), ``vertical`` (m).
+        """
+        if len(self.t) != len(other.t) or np.max(np.abs(self.t - other.t), initial=0.0) > 1e-9 * max(1.0, abs(self.t[-1])):
+            raise ValueError("trajectories must be sampled at the same times to be compared")
+        d_eta = float(np.max(np.abs(self.eta - other.eta)))
+        d_zeta = float(np.max(np.abs(self.zeta - other.zeta)))
+        scale = float(np.max(np.abs(self.eta))) or 1.0
+        d_force = float(np.max(np.abs(self.force - other.force)))
+        f_scale = float(np.max(np.abs(self.force[:, :2]))) or 1.0
+        return {
+            "eta": d_eta,
+            "zeta": d_zeta,
+            "relative": max(d_eta, d_zeta) / scale,
+            "force": d_force,
+            "force_relative": d_force / f_scale,
+            "vertical": float(np.max(np.abs(self.vertical - other.vertical))),
+        }
+
+    def plot(self, *, ax=None, title: str | None = None):
+        """Time histories of η, ζ and the lateral force; returns the matplotlib Figure."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.5), constrained_layout=True)
+        else:
+            axes = np.atleast_1d(ax)
+            fig = axes[0].figure
+        axes[0].plot(self.t, self.eta, lw=1, label="η = y/a (along excitation)")
+        axes[0].plot(self.t, self.zeta, lw=1, label="ζ = z/a (perpendicular)")
+        axes[0].set_ylabel("displacement / a")
+        axes[0].legend(loc="upper right", fontsize=8)
+        axes[1].plot(self.t, self.vertical * 1e3, lw=1, color="C2")
+        axes[1].set_ylabel("rise of mass, mm")
+        axes[2].plot(self.t, self.force[:, 0], lw=1, label="F_y")
+        axes[2].plot(self.t, self.force[:, 1], lw=1, label="F_z")
+        axes[2].set_ylabel("force on tank, N")
+        axes[2].set_xlabel("time, s")
+        axes[2].legend(loc="upper right", fontsize=8)
+        axes[0].set_title(title or f"{self.engine} engine")
+        return fig
+
     # -- persistence ------------------------------------------------------------------
     def _metadata(self) -> dict:
         to_dict = getattr(self.model, "to_dict", None)

@@ -179,3 +179,21 @@ def test_failed_save_leaves_nothing(model, tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(ValueError, match="path must end"):
         tr.save(tmp_path / "run.txt")
+
+
+def test_compare_and_plot(model, tmp_path):
+    ex = Harmonic.from_ratio(model, 0.9, 0.005)
+    a = reference.simulate(model, ex, 4 * ex.period)
+    b = reference.simulate(model, ex, 4 * ex.period, rtol=1e-12, atol=1e-14)
+    d = a.compare(b)
+    assert 0 < d["relative"] < 1e-7 and d["force_relative"] < 1e-6
+    shifted = reference.simulate(model, ex, 4 * ex.period, initial=[1e-3, 0, 0, 0])
+    assert a.compare(shifted)["relative"] > 1e-2
+    with pytest.raises(ValueError, match="same times"):
+        a.compare(reference.simulate(model, ex, 2 * ex.period))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = a.plot()
+    fig.savefig(tmp_path / "p.png")
+    assert (tmp_path / "p.png").stat().st_size > 1000

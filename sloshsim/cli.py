@@ -1,0 +1,453 @@
+"""The ``sloshsim`` command line: parse flags, call the library, print.
+
+Every subcommand takes the same spelling of the common options (``--radius``,
+``--fill-height``, ``--alpha``, ``--C``, ``--gamma``, ``--order``,
+``--amplitude``, ``--frequency`` / ``--nu``, ``--duration``, ``--engine``,
+``--out``, ``--config``, ``--json``).  Values come from the defaults of
+:class:`sloshsim.config.Settings`, then the TOML file of ``--config``, then the
+flags.  Bad input ends with exit status 2 and one line on standard error.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# MuJoCo picks its OpenGL backend when it is first imported; headless Linux
+# needs EGL.  Set it before anything below can import mujoco (the package
+# __init__ may already have done so; setdefault keeps a user's own choice).
+if sys.platform.startswith("linux"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from . import config as cfg  # noqa: E402
+from .errors import SloshDivergence  # noqa: E402
+
+__all__ = ["main", "build_parser"]
+
+_D = cfg.Settings()
+_DEMO = cfg.Settings(forcing=0.01, nu=1.01, initial="swirl+")
+
+
+# -- argument types: the message names the flag (argparse prefixes it) ------------
+
+def _number(kind: str, unit: str = ""):
+    u = f" {unit}" if unit else ""
+
+    def conv(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number{u} (got {text!r})") from None
+        ok = math.isfinite(x) and (x > 0 if kind == "positive" else x >= 0 if kind == "nonnegative" else True)
+        if not ok:
+            rel = {"positive": "> 0", "nonnegative": ">= 0", "finite": "finite"}[kind]
+            raise argparse.ArgumentTypeError(f"must be a finite number {rel}{u} (got {text!r})")
+        return x
+
+    conv.__name__ = f"{kind} number"
+    return conv
+
+
+def _integer_at_least(low: int):
+    def conv(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low} (got {text!r})") from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low} (got {text!r})")
+        return n
+
+    conv.__name__ = "integer"
+    return conv
+
+
+_pos = _number("positive")
+_nonneg = _number("nonnegative")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block): what is wrong and what is allowed."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _fmt(x) -> str:
+    return "none" if x is None else f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def _common(*, physics=True, excitation=True, run=True, defaults=_D, out_help=None, out_default=None):
+    """The shared options as a parent parser."""
+    p = argparse.ArgumentParser(add_help=False)
+    if physics:
+        _physics(p, defaults)
+    else:
+        excitation = run = False
+    _excitation_run(p, defaults, excitation, run)
+    _io(p, out_help, out_default)
+    return p
+
+
+def _physics(p, defaults):
+    g = p.add_argument_group("tank")
+    g.add_argument("--radius", type=_pos, metavar="M", help=f"tank radius a, m (default {_fmt(defaults.radius)})")
+    g.add_argument("--fill-height", type=_pos, metavar="M",
+                   help=f"liquid depth h, m (default {_fmt(defaults.fill_height)})")
+    g.add_argument("--density", type=_pos, metavar="KG_M3",
+                   help=f"liquid density, kg/m^3 (default {_fmt(defaults.density)})")
+    g.add_argument("--gravity", type=_pos, metavar="M_S2",
+                   help=f"longitudinal acceleration g, m/s^2 (default {_fmt(defaults.gravity)})")
+    g = p.add_argument_group("slosh model")
+    g.add_argument("--alpha", type=_nonneg, help=f"spring constant alpha_s, nondimensional (default {defaults.alpha:.4g})")
+    g.add_argument("--C", type=_nonneg, dest="C",
+                   help="paraboloid parameter C_s, nondimensional (default eps1 tanh(eps1 h/a))")
+    g.add_argument("--gamma", type=_nonneg, help=f"damping ratio gamma_s (default {_fmt(defaults.gamma)})")
+    g.add_argument("--order", type=_integer_at_least(1),
+                   help=f"spring order p, force ~ r^(2p-1) (default {defaults.order}: cubic)")
+
+
+def _excitation_run(p, defaults, excitation, run):
+    if excitation:
+        g = p.add_argument_group("excitation y_T = y0 cos(Omega t)")
+        g.add_argument("--amplitude", type=_nonneg, metavar="M",
+                       help=f"y0, m (default {_fmt(defaults.forcing)} x radius)")
+        freq = g.add_mutually_exclusive_group()
+        freq.add_argument("--frequency", type=_pos, metavar="HZ", help="Omega/2pi, Hz")
+        freq.add_argument("--nu", type=_pos,
+                          help=f"Omega/omega_s, nondimensional (default {_fmt(defaults.nu if defaults.nu else 1.0)})")
+    if run:
+        g = p.add_argument_group("run")
+        g.add_argument("--duration", type=_pos, metavar="S", help=f"run length, s (default {_fmt(defaults.duration)})")
+        g.add_argument("--engine", choices=cfg.ENGINES, help=f"simulator (default {defaults.engine})")
+        g.add_argument("--initial", choices=cfg.PRESETS,
+                       help=f"start state preset (default {defaults.initial})")
+
+
+def _io(p, out_help, out_default):
+    g = p.add_argument_group("input and output")
+    g.add_argument("--config", metavar="TOML", help="read tank, model, excitation and run settings from a TOML file "
+                   "(tables [tank] [model] [excitation] [run]; flags override it)")
+    if out_help:
+        g.add_argument("--out", metavar="PATH", default=out_default, help=f"{out_help} (default {out_default})")
+    g.add_argument("--json", action="store_true", help="print the result as JSON on standard output")
+    g.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="show progress bars (default: only when standard error is a terminal)")
+
+
+def _settings(args, base=_D) -> cfg.Settings:
+    s = base
+    if getattr(args, "config", None):
+        s = cfg.load(args.config, s)
+    keys = ("radius", "fill_height", "density", "gravity", "alpha", "C", "gamma", "order", "amplitude",
+            "frequency", "nu", "duration", "engine", "initial")
+    return s.replace(**{k: getattr(args, k, None) for k in keys})
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(val) for k, val in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(val) for val in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        x = float(x)
+        return x if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def _emit(args, result: dict, text: str):
+    if args.json:
+        print(json.dumps(_jsonable(result), indent=2, allow_nan=False))
+    else:
+        print(text)
+
+
+# -- params -----------------------------------------------------------------------
+
+def _params_text(r: dict) -> str:
+    t, m, e = r["tank"], r["model"], r["excitation"]
+    lines = [
+        f"tank: radius a = {t['radius_m']:g} m, fill height h = {t['fill_height_m']:g} m (h/a = {t['depth_ratio']:.4g}), "
+        f"liquid mass {t['liquid_mass_kg']:.4g} kg",
+        "modes (linear theory, MODEL.md section 6):",
+        "  n   eps_n     omega_n rad/s   f_n Hz    m_n/m     m_n kg     H_n m      L_n m",
+    ]
+    for md in r["modes"]:
+        lines.append(f"  {md['n']}  {md['epsilon']:8.5f}  {md['omega_rad_s']:12.5g}  {md['frequency_hz']:9.5g}  "
+                     f"{md['mass_ratio']:8.5f}  {md['slosh_mass_kg']:9.4g}  {md['height_m']:9.4g}  "
+                     f"{md['pendulum_length_m']:9.4g}")
+    lines += [
+        f"nonsloshing mass m0 = {r['nonsloshing_mass_kg']:.4g} kg at H0 = {r['nonsloshing_height_m']:.4g} m "
+        f"(first mode only)",
+        f"slosh model: m_s = {m['mass_kg']:.4g} kg, omega_s = {m['omega_rad_s']:.5g} rad/s "
+        f"({m['frequency_hz']:.5g} Hz), C_s = {m['C']:.4g} (default {m['C_default']:.4g}), "
+        f"alpha_s = {m['alpha']:.4g}, gamma_s = {m['gamma']:.4g}, p = {m['order']}",
+        f"  spring k_s = {m['spring_constant']:.4g} N/m^{2 * m['order'] - 1}, damping c_s = "
+        f"{m['damping_coefficient']:.4g} N s/m, correction spring {m['correction_stiffness_N_m']:.4g} N/m",
+        f"wave height: r_s = {r['wave_factor']:.5g} x (wall wave amplitude); wall wave = "
+        f"{1 / r['wave_factor']:.5g} x r_s",
+        f"excitation: y0 = {e['amplitude_m']:.4g} m (y0/a = {e['forcing']:.4g}), nu = {e['nu']:.5g}, "
+        f"{e['frequency_hz']:.5g} Hz ({e['omega_rad_s']:.5g} rad/s)",
+    ]
+    return "\n".join(lines)
+
+
+def params_dict(s: cfg.Settings, n_modes: int = 3) -> dict:
+    """Every derived parameter of ``s`` (used by ``params`` and ``demo``)."""
+    tank, model = s.tank, s.model
+    n = np.arange(1, n_modes + 1)
+    modes = [
+        {"n": int(k), "epsilon": tank.epsilon(int(k)), "omega_rad_s": tank.omega(int(k)),
+         "frequency_hz": tank.frequency_hz(int(k)), "period_s": tank.period(int(k)),
+         "mass_ratio": tank.mass_ratio(int(k)), "slosh_mass_kg": tank.slosh_mass(int(k)),
+         "height_m": tank.slosh_height(int(k)), "pendulum_length_m": tank.pendulum_length(int(k))}
+        for k in n
+    ]
+    ex = s.excitation
+    return {
+        "tank": {"radius_m": tank.radius, "fill_height_m": tank.fill_height, "depth_ratio": tank.depth_ratio,
+                 "density_kg_m3": tank.density, "gravity_m_s2": tank.gravity, "liquid_mass_kg": tank.liquid_mass},
+        "modes": modes,
+        "nonsloshing_mass_kg": tank.nonsloshing_mass(1),
+        "nonsloshing_height_m": tank.nonsloshing_height(1),
+        "model": {"mass_kg": model.mass, "omega_rad_s": model.omega, "frequency_hz": model.omega / (2 * math.pi),
+                  "C": model.C, "C_default": tank.paraboloid_parameter, "alpha": model.alpha,
+                  "gamma": model.gamma, "order": model.order, "kappa": model.kappa,
+                  "spring_constant": model.spring_constant, "damping_coefficient": model.damping_coefficient,
+                  "gravity_stiffness_N_m": model.gravity_stiffness,
+                  # Round-off of ω² − gC/a for the default C is not a spring.
+                  "correction_stiffness_N_m": (0.0 if abs(model.correction_stiffness)
+                                               < 1e-9 * model.mass * model.omega**2
+                                               else model.correction_stiffness),
+                  "curvature_per_m": model.curvature},
+        "wave_factor": tank.wave_factor,
+        "excitation": {"amplitude_m": ex.amplitude, "forcing": s.f, "nu": s.ratio,
+                       "omega_rad_s": ex.frequency, "frequency_hz": ex.frequency / (2 * math.pi)},
+    }
+
+
+def _cmd_params(args) -> int:
+    s = _settings(args)
+    r = params_dict(s, args.modes)
+    _emit(args, r, _params_text(r))
+    return 0
+
+
+# -- simulate -----------------------------------------------------------------------
+
+def _cmd_simulate(args) -> int:
+    from . import figures
+
+    s = _settings(args)
+    out = Path(args.out)
+    if out.suffix.lower() not in (".npz", ".csv"):
+        raise ValueError(f"--out must end in .npz or .csv (got {str(out)!r})")
+    traj = cfg.simulate(s)
+    traj.save(out)
+    plot = None
+    if not args.no_plot:
+        plot = figures.plot_trajectory(traj, out.with_suffix(".png"), tank=s.tank)
+    summ = figures.summarize(traj, tank=s.tank)
+    result = {"trajectory": out, "plot": plot, "engine": traj.engine, "settings": s.to_dict(), "summary": summ}
+    text = (f"{traj.engine}: {len(traj)} samples over {traj.t[-1]:g} s -> {out}" + (f", plot {plot}" if plot else "")
+            + "\n" + figures.summary_text(summ))
+    _emit(args, result, text)
+    return 0
+
+
+# -- render ---------------------------------------------------------------------------
+
+def _cmd_render(args) -> int:
+    from . import render
+    from .trajectory import Trajectory
+
+    s = _settings(args)
+    if args.trajectory:
+        traj = Trajectory.load(args.trajectory)
+        if traj.model is None:
+            raise ValueError(f"{args.trajectory!r} does not record its model; cannot render it")
+        tank = s.tank
+    else:
+        traj = cfg.simulate(s)
+        tank = s.tank
+    info = render.write_movie(traj, args.out, tank=tank, fps=args.fps, width=args.width, height=args.height,
+                              speed=args.speed, start=args.start, end=args.end, overlay=not args.no_overlay,
+                              progress=args.progress)
+    _emit(args, {"movie": info.path, "frames": info.frames, "fps": info.fps, "speed": info.speed,
+                 "start_s": info.start, "end_s": info.end, "width": info.width, "height": info.height},
+          f"wrote {info.path}: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height}, "
+          f"t = {info.start:g}..{info.end:g} s, {info.speed:g}x real time")
+    return 0
+
+
+# -- response / regimes / figures / demo (library: sloshsim.figures) -------------------
+
+def _nu_grid(args):
+    return np.linspace(args.nu_min, args.nu_max, args.points)
+
+
+def _cmd_response(args) -> int:
+    from . import figures
+
+    s = _settings(args)
+    res = figures.response_figure(s.model, s.f, _nu_grid(args), Path(args.out), tank=s.tank,
+                                  simulate_points=args.simulate, duration=s.duration, progress=args.progress)
+    _emit(args, res, f"wrote {res['plot']} and {res['data']}")
+    return 0
+
+
+def _cmd_regimes(args) -> int:
+    from . import figures
+
+    s = _settings(args)
+    forcings = [s.f] if not args.forcing else args.forcing
+    res = figures.regime_figure(s.model, forcings, _nu_grid(args), Path(args.out), progress=args.progress)
+    _emit(args, res, f"wrote {res['plot']} and {res['data']}")
+    return 0
+
+
+def _cmd_figures(args) -> int:
+    from . import figures
+
+    res = figures.make_all(Path(args.out), which=args.only, quick=args.quick, progress=args.progress)
+    lines = [f"{k}: {val['path']}" for k, val in res.items()]
+    _emit(args, res, "\n".join(lines))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from . import figures
+
+    s = _settings(args, base=_DEMO)
+    res = figures.demo(s, Path(args.out), animate=not args.no_animation, progress=args.progress,
+                       log=None if args.json else print)
+    if args.json:
+        print(json.dumps(_jsonable(res), indent=2, allow_nan=False))
+    return 0
+
+
+# -- the parser ---------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    p = _Parser(prog="sloshsim", description="Bauer's (1966) nonlinear mechanical slosh model: MuJoCo "
+                "simulation, reference ODE, harmonic-balance theory, stability, rendering.")
+    p.add_argument("--version", action="version", version=f"sloshsim {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    d = sub.add_parser("demo", help="the default tank near resonance: both engines, plots, regime map, animation",
+                       parents=[_common(defaults=_DEMO, out_help="output folder", out_default="sloshsim-demo")],
+                       description="Simulate a default tank (a = 0.15 m, h = 0.3 m, y0/a = 0.01, nu = 1.01) in "
+                       "MuJoCo and in the reference ODE, print their agreement, and write a time history, a "
+                       "response plot, a regime map and a short animation into the output folder.")
+    d.add_argument("--no-animation", action="store_true", help="skip the animation")
+    d.set_defaults(func=_cmd_demo)
+
+    pp = sub.add_parser("params", help="tank geometry in, every derived parameter out",
+                        parents=[_common(run=False)],
+                        description="Linear-theory modes, slosh masses and heights, C_s, frequencies in rad/s "
+                        "and Hz, the wave-height conversion factor and the slosh model's parameters.")
+    pp.add_argument("--modes", type=_integer_at_least(1), default=3, help="number of modes listed (default 3)")
+    pp.set_defaults(func=_cmd_params)
+
+    sm = sub.add_parser("simulate", help="one run; writes the trajectory (CSV or NPZ) and a time-history plot",
+                        parents=[_common(out_help="trajectory file, .npz or .csv", out_default="sloshsim-run.npz")])
+    sm.add_argument("--no-plot", action="store_true", help="do not write the time-history plot (<out>.png)")
+    sm.set_defaults(func=_cmd_simulate)
+
+    rs = sub.add_parser("response", help="frequency-response curves (planar, nonplanar, backbones, linear, "
+                        "pendulum): plot and data",
+                        parents=[_common(run=False, out_help="output folder", out_default="sloshsim-response")])
+    _sweep_options(rs)
+    rs.add_argument("--simulate", type=_integer_at_least(0), default=0, metavar="N",
+                    help="also overlay N time-domain reference runs (default 0)")
+    rs.add_argument("--duration", type=_pos, metavar="S",
+                    help=f"length of each overlaid run, s (default {_fmt(_D.duration)})")
+    rs.set_defaults(func=_cmd_response)
+
+    rg = sub.add_parser("regimes", help="regime map (planar / erratic / rotary) over amplitudes and frequencies",
+                        parents=[_common(run=False, out_help="output folder", out_default="sloshsim-regimes")])
+    _sweep_options(rg)
+    rg.add_argument("--forcing", type=_pos, nargs="+", metavar="Y0_A",
+                    help="excitation amplitudes y0/a, nondimensional (default: --amplitude / radius)")
+    rg.set_defaults(func=_cmd_regimes)
+
+    rn = sub.add_parser("render", help="an animation of a run (MP4 or GIF)",
+                        parents=[_common(out_help="movie file, .mp4 or .gif", out_default="sloshsim.mp4")],
+                        description="Render a run offscreen (MuJoCo Renderer, EGL): translucent tank, free "
+                        "surface in the first-mode shape, slosh mass and spring, tank displacement.")
+    rn.add_argument("--trajectory", metavar="FILE", help="render a saved trajectory (.npz/.csv) instead of running "
+                    "one; give the tank flags it was made with")
+    rn.add_argument("--fps", type=_pos, default=20.0, help="frames per second of the movie (default 20)")
+    rn.add_argument("--width", type=_integer_at_least(16), default=480, help="pixels (default 480)")
+    rn.add_argument("--height", type=_integer_at_least(16), default=360, help="pixels (default 360)")
+    rn.add_argument("--speed", type=_pos, default=1.0,
+                    help="simulated seconds per movie second: 1 real time, 0.5 slow motion (default 1)")
+    rn.add_argument("--start", type=_nonneg, metavar="S", help="first simulated time shown, s (default: run start)")
+    rn.add_argument("--end", type=_nonneg, metavar="S", help="last simulated time shown, s (default: run end)")
+    rn.add_argument("--no-overlay", action="store_true", help="no text (time, nu, regime) on the frames")
+    rn.set_defaults(func=_cmd_render)
+
+    fg = sub.add_parser("figures", help="the paper's Figs. 3-7 as PNG into a folder",
+                        parents=[_common(physics=False, out_help="output folder",
+                                         out_default="sloshsim-figures")],
+                        description="Figs. 3-7 of Bauer (1966) with overlaid time-domain simulation points. "
+                        "The paper's parameters are used (C_s = 2, alpha_s = 1/2 ... 2/3); each caption states the "
+                        "values the paper leaves open.")
+    fg.add_argument("--only", nargs="+", choices=("3", "4", "5", "6", "7"), help="make only these figures")
+    fg.add_argument("--quick", action="store_true", help="fewer points (for a fast look)")
+    fg.set_defaults(func=_cmd_figures)
+    return p
+
+
+def _sweep_options(p):
+    g = p.add_argument_group("frequency sweep")
+    g.add_argument("--nu-min", type=_pos, default=0.8, help="lowest Omega/omega_s (default 0.8)")
+    g.add_argument("--nu-max", type=_pos, default=1.2, help="highest Omega/omega_s (default 1.2)")
+    g.add_argument("--points", type=_integer_at_least(2), default=81, help="number of frequencies (default 81)")
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status (0 ok, 1 run failed, 2 bad input/unavailable)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    prog = f"sloshsim {args.command}"
+    if getattr(args, "nu_min", None) is not None and args.nu_min >= args.nu_max:
+        print(f"{prog}: error: --nu-min must be below --nu-max (got {args.nu_min:g} >= {args.nu_max:g})",
+              file=sys.stderr)
+        return 2
+    try:
+        return args.func(args)
+    except cfg.Unavailable as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except (ValueError, OSError) as exc:
+        msg = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
+            f"{exc.strerror}: {exc.filename!r}"
+        print(f"{prog}: error: {msg}", file=sys.stderr)
+        return 2
+    except SloshDivergence as exc:
+        print(f"{prog}: error: {exc} (try a smaller --amplitude or a larger --gamma)", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

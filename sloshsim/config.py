@@ -1,0 +1,294 @@
+"""Run settings: tank, slosh model, excitation and run options, from defaults, TOML and flags.
+
+A :class:`Settings` holds every number a command needs, in the units a user
+types (m, Hz, s).  It is built in three layers, later ones winning: the
+defaults below, a TOML file (:func:`load`), and command-line flags
+(:meth:`Settings.replace`).  The TOML file has four tables whose keys are the
+field names below::
+
+    [tank]
+    radius = 0.15          # m
+    fill_height = 0.3      # m
+    density = 1000.0       # kg/m^3
+    gravity = 9.81         # m/s^2
+
+    [model]
+    alpha = 0.6667         # nondimensional spring constant
+    C = 2.0                # paraboloid parameter (omit: eps1 tanh(eps1 h/a))
+    gamma = 0.01           # damping ratio
+    order = 2              # spring order p (force ~ r^(2p-1))
+
+    [excitation]
+    amplitude = 0.00075    # m (omit: forcing * radius)
+    nu = 1.0               # or: frequency = 1.75  (Hz), not both
+
+    [run]
+    duration = 60.0        # s
+    engine = "mujoco"      # or "reference"
+    initial = "perturbed"  # or "rest", "swirl+", "swirl-"
+
+A key that is not listed here is an error (a misspelt key silently ignored
+would run a different case than the user meant).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+from . import _validate as v
+from .excitation import Harmonic
+from .model import BauerModel
+from .reference import PRESETS
+from .tank import CylindricalTank
+
+__all__ = ["Settings", "load", "simulate", "require", "Unavailable", "ENGINES", "TABLES", "DEFAULT_FORCING", "ConfigError"]
+
+ENGINES = ("mujoco", "reference")
+
+#: y0/a used when no amplitude is given: small enough for Bauer's weakly
+#: nonlinear regime, large enough for the swirl to appear near resonance.
+DEFAULT_FORCING = 0.005
+
+#: Which table of the TOML file each field belongs to.
+TABLES = {
+    "tank": ("radius", "fill_height", "density", "gravity"),
+    "model": ("alpha", "C", "gamma", "order"),
+    "excitation": ("amplitude", "frequency", "nu", "forcing"),
+    "run": ("duration", "engine", "initial"),
+}
+
+
+class ConfigError(ValueError):
+    """A configuration file that cannot be used (missing, not TOML, unknown key)."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything a command needs, in user units.
+
+    Parameters
+    ----------
+    radius, fill_height : float
+        Tank radius a and liquid depth h, m (> 0).
+    density : float
+        Liquid density, kg/m³ (> 0).
+    gravity : float
+        Longitudinal acceleration g, m/s² (> 0).
+    alpha : float
+        α_s, nondimensional spring constant (>= 0).
+    C : float or None
+        Paraboloid parameter C_s (>= 0); None: ε1 tanh(ε1 h/a).
+    gamma : float
+        Damping ratio γ_s (>= 0).
+    order : int
+        Spring order p (>= 1).
+    amplitude : float or None
+        Excitation amplitude y0, m (>= 0); None: ``forcing`` × radius.
+    forcing : float
+        y0/a used when ``amplitude`` is None (>= 0).
+    frequency : float or None
+        Excitation frequency, Hz (> 0).  Exactly one of ``frequency`` and
+        ``nu`` may be given; with neither, ν = 1.
+    nu : float or None
+        Excitation frequency ratio Ω/ω_s (> 0).
+    duration : float
+        Run length, s (> 0).
+    engine : str
+        ``"mujoco"`` or ``"reference"``.
+    initial : str
+        Start state preset of :func:`sloshsim.reference.initial_state`.
+    """
+
+    radius: float = 0.15
+    fill_height: float = 0.3
+    density: float = 1000.0
+    gravity: float = 9.81
+    alpha: float = 2.0 / 3.0
+    C: float | None = None
+    gamma: float = 0.01
+    order: int = 2
+    amplitude: float | None = None
+    forcing: float = DEFAULT_FORCING
+    frequency: float | None = None
+    nu: float | None = None
+    duration: float = 60.0
+    engine: str = "mujoco"
+    initial: str = "perturbed"
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        for name in ("radius", "fill_height", "density", "gravity", "duration"):
+            set_(self, name, v.positive(name, getattr(self, name)))
+        for name in ("alpha", "gamma", "forcing"):
+            set_(self, name, v.nonnegative(name, getattr(self, name)))
+        set_(self, "order", v.integer_at_least("order", self.order, 1))
+        if self.C is not None:
+            set_(self, "C", v.nonnegative("C", self.C))
+        if self.amplitude is not None:
+            set_(self, "amplitude", v.nonnegative("amplitude", self.amplitude))
+        if self.frequency is not None:
+            set_(self, "frequency", v.positive("frequency", self.frequency))
+        if self.nu is not None:
+            set_(self, "nu", v.positive("nu", self.nu))
+        if self.frequency is not None and self.nu is not None:
+            raise ValueError(
+                f"give either frequency (Hz) or nu (Omega/omega_s), not both "
+                f"(got frequency={self.frequency:g}, nu={self.nu:g})")
+        v.choice("engine", self.engine, ENGINES)
+        v.choice("initial", self.initial, PRESETS)
+
+    def replace(self, **changes) -> "Settings":
+        """A copy with the changes that are not None (validated again).
+
+        Giving ``frequency`` clears a ``nu`` from an earlier layer and vice
+        versa, so a flag overrides a config file whichever spelling each uses.
+        """
+        changes = {k: val for k, val in changes.items() if val is not None}
+        if "frequency" in changes and "nu" not in changes:
+            changes["nu"] = None
+        if "nu" in changes and "frequency" not in changes:
+            changes["frequency"] = None
+        # replace() cannot set a field back to None through the filter above.
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        kw.update(changes)
+        return Settings(**kw)
+
+    # -- the library objects ------------------------------------------------------
+    @property
+    def tank(self) -> CylindricalTank:
+        return CylindricalTank(self.radius, self.fill_height, density=self.density, gravity=self.gravity)
+
+    @property
+    def model(self) -> BauerModel:
+        return BauerModel.from_tank(self.tank, alpha=self.alpha, gamma=self.gamma, order=self.order, C=self.C)
+
+    @property
+    def y0(self) -> float:
+        """Excitation amplitude, m."""
+        return self.forcing * self.radius if self.amplitude is None else self.amplitude
+
+    @property
+    def f(self) -> float:
+        """y0/a."""
+        return self.y0 / self.radius
+
+    @property
+    def ratio(self) -> float:
+        """ν = Ω/ω_s."""
+        if self.frequency is not None:
+            return 2.0 * math.pi * self.frequency / self.tank.omega(1)
+        return 1.0 if self.nu is None else self.nu
+
+    @property
+    def excitation(self) -> Harmonic:
+        """y_T = y0 cos Ωt."""
+        return Harmonic(self.y0, self.ratio * self.tank.omega(1))
+
+    def to_dict(self) -> dict:
+        """The fields as given, plus the resolved excitation (y0 in m, y0/a, ν, Hz)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["resolved"] = {"amplitude_m": self.y0, "forcing": self.f, "nu": self.ratio,
+                         "frequency_hz": self.excitation.frequency / (2.0 * math.pi)}
+        return d
+
+
+def load(path, base: Settings | None = None) -> Settings:
+    """``base`` (default :class:`Settings`) overridden by the TOML file at ``path``.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing or unreadable, is not TOML, has a table or key
+        not listed in :data:`TABLES`, or a value of the wrong kind.
+    """
+    base = Settings() if base is None else base
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"config file {str(path)!r} is a directory, not a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"config file {str(path)!r} cannot be read ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    changes = {}
+    for table, body in data.items():
+        if table not in TABLES:
+            raise ConfigError(f"config file {str(path)!r}: unknown table [{table}]; "
+                              f"allowed tables: {', '.join('[' + t + ']' for t in TABLES)}")
+        if not isinstance(body, dict):
+            raise ConfigError(f"config file {str(path)!r}: {table!r} must be a table [{table}] "
+                              f"with keys {', '.join(TABLES[table])}")
+        for key, value in body.items():
+            if key not in TABLES[table]:
+                raise ConfigError(f"config file {str(path)!r}: unknown key {key!r} in [{table}]; "
+                                  f"allowed keys: {', '.join(TABLES[table])}")
+            changes[key] = value
+    if "frequency" in changes and "nu" in changes:
+        raise ConfigError(f"config file {str(path)!r}: give either frequency (Hz) or nu in "
+                          f"[excitation], not both")
+    try:
+        return base.replace(**changes)
+    except ValueError as exc:
+        raise ConfigError(f"config file {str(path)!r}: {exc}") from None
+
+
+# -- what this installation offers ----------------------------------------------
+
+class Unavailable(RuntimeError):
+    """A part of sloshsim that a command needs is not in this installation."""
+
+
+def require(module: str, purpose: str):
+    """Import ``sloshsim.<module>`` or raise :class:`Unavailable` naming ``purpose``.
+
+    Only the absence of that very module is turned into :class:`Unavailable`;
+    an import error inside it is a bug and propagates unchanged.
+    """
+    import importlib
+
+    name = f"sloshsim.{module}"
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name == name:
+            raise Unavailable(f"{purpose} needs {name}, which this installation of sloshsim "
+                              f"does not include") from None
+        raise
+
+
+def simulate(settings: Settings, *, engine: str | None = None, duration: float | None = None,
+             t_eval=None, initial=None):
+    """One run of ``settings`` with ``engine`` (default ``settings.engine``).
+
+    Parameters
+    ----------
+    settings : Settings
+    engine : {"mujoco", "reference"}, optional
+    duration : float, optional
+        s; default ``settings.duration``.
+    t_eval : (n,) array, optional
+        Output times, s; default: the engine's own sampling.
+    initial : str or sequence of 4 floats, optional
+        Start state; default ``settings.initial``.
+
+    Returns
+    -------
+    Trajectory
+    """
+    engine = v.choice("engine", settings.engine if engine is None else engine, ENGINES)
+    duration = settings.duration if duration is None else v.positive("duration", duration)
+    initial = settings.initial if initial is None else initial
+    model, excitation = settings.model, settings.excitation
+    if engine == "reference":
+        from . import reference
+
+        return reference.simulate(model, excitation, duration, initial=initial, t_eval=t_eval)
+    analog = require("analog", "the mujoco engine")
+    return analog.simulate(model, excitation, duration, initial=initial, t_eval=t_eval)

@@ -1,0 +1,1077 @@
+"""Frequency response by harmonic balance (Ritz), MODEL.md §5; derivations in docs/harmonic_balance.md.
+
+With τ = Ωt and the equation of MODEL.md §4 divided by ω_s², the residual of a
+trial motion q(τ) is
+
+    ρ = ν² M(q) q'' + 2γν M(q) q' + ν² C² |q'|² q + σ(q) q − ν² f cos τ e_η,
+
+σ = 1 + α|q|^(2p−2).  The Ritz conditions make ρ orthogonal to cos τ and
+sin τ.  For η = A cos τ + B sin τ, ζ = D cos τ + E sin τ that is four
+algebraic equations in (A, B, D, E) (:func:`ritz_residual`, with an analytic
+Jacobian).  The special cases have closed forms:
+
+* planar, damped, amplitude R and lag ψ (η = R cos(τ − ψ)), any order p:
+  ``R [1 + ακ_p R^(2p−2)] − ν² R (1 + ½C²R²) = ν² f cos ψ`` and
+  ``2γν R (1 + ¼C²R²) = ν² f sin ψ``; as a function of R, ν² solves a
+  quadratic, so the whole curve, folds included, is exact;
+* nonplanar undamped (B = D = 0), any p, eqs. (2.19–2.20) with the spring
+  moments S_c, S_s of :func:`spring_moments`; for p = 2 a cubic in A.
+
+Every function here takes a :class:`sloshsim.BauerModel` or a
+:class:`sloshsim.pendulum.PendulumModel`; the pendulum enters through its
+expansion to the same (third) order as Bauer's equations, which is Bauer's
+model with C = a/L, α = ½(a/L)², p = 2 (:func:`hb_equivalent`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+from scipy.optimize import brentq
+
+from . import _validate as v
+from .linear import spring_mass_response, wave_factor
+from .model import BauerModel, kappa
+from .periodic import PeriodicOrbit, shoot, state_from_amplitudes
+
+__all__ = [
+    "hb_equivalent",
+    "spring_moments",
+    "ritz_residual",
+    "PlanarResponse",
+    "planar",
+    "PlanarCurve",
+    "planar_curve",
+    "Fold",
+    "planar_folds",
+    "NonplanarResponse",
+    "nonplanar",
+    "NonplanarCurve",
+    "nonplanar_curve",
+    "backbone",
+    "linear",
+    "periodic_orbit",
+]
+
+#: A root of a response polynomial counts as real when |Im| ≤ REAL_TOL (1 + |root|).
+#: Near a fold the two merging roots are a complex pair with imaginary parts of
+#: order sqrt(machine ε); this tolerance keeps them, polished afterwards.
+REAL_TOL = 1e-7
+
+
+# -- model handling --------------------------------------------------------------
+
+def hb_equivalent(model) -> BauerModel:
+    """The Bauer model whose harmonic balance is that of ``model``.
+
+    A BauerModel is returned unchanged.  A PendulumModel (length L) expanded
+    to third order in the displacement is the paraboloid with C = a/L and a
+    cubic spring α = ½ (a/L)², p = 2: the rise of the bob is
+    r²/2L + r⁴/8L³ + …, so its potential g(r²/2L + r⁴/8L³) gives ω_s² and
+    the quartic (α ω_s²/4) r⁴; the kinetic energy's extra term
+    (a/L)⁴ |q|² (q·q̇)² is of fifth order in the equations (docs/harmonic_balance.md §5).
+    """
+    if isinstance(model, BauerModel):
+        return model
+    if getattr(model, "kind", None) == "pendulum":
+        lam = model.radius / model.length
+        return BauerModel(radius=model.radius, omega=model.omega, C=lam, alpha=0.5 * lam * lam,
+                          gamma=model.gamma, order=2, mass=model.mass, gravity=model.gravity)
+    raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
+
+
+def _nu(nu) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(nu, dtype=float))
+    if arr.ndim != 1 or arr.size == 0 or np.any(~np.isfinite(arr)) or np.any(arr <= 0):
+        raise ValueError(f"nu must be a finite number > 0 or a 1-D array of them (got {nu!r})")
+    return arr
+
+
+def _forcing(forcing) -> float:
+    return v.nonnegative("forcing", forcing)
+
+
+def _order(model) -> int:
+    return v.integer_at_least("order", model.order, 1)
+
+
+def _wave(model, tank):
+    """1/K for amplitude → x̄_w/a, or NaN when no conversion is possible."""
+    try:
+        return 1.0 / wave_factor(model, tank)
+    except ValueError:
+        if tank is not None:
+            raise
+        return math.nan
+
+
+def _avg_cs(m: int, n: int) -> float:
+    """⟨cos^(2m) τ sin^(2n) τ⟩ over a period = (2m−1)!! (2n−1)!! / (2^(m+n) (m+n)!)."""
+    def dfact(k):
+        return math.prod(range(k, 0, -2)) if k > 0 else 1
+    return dfact(2 * m - 1) * dfact(2 * n - 1) / (2 ** (m + n) * math.factorial(m + n))
+
+
+def spring_moments(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients of the spring moments of the nonplanar Ritz conditions.
+
+    For η = A cos τ, ζ = E sin τ and r² = A² cos² τ + E² sin² τ,
+
+        S_c = 2⟨r^(2p−2) cos² τ⟩ = Σ_k c_k A^(2k) E^(2(p−1−k)),
+        S_s = 2⟨r^(2p−2) sin² τ⟩ = Σ_k s_k A^(2k) E^(2(p−1−k)),   k = 0 … p−1,
+
+    with c_k = 2 C(p−1, k) ⟨cos^(2k+2) sin^(2(p−1−k))⟩ and
+    s_k = 2 C(p−1, k) ⟨cos^(2k) sin^(2(p−k))⟩.  Returns (c, s), each shape (p,).
+    p = 2: S_c = ¾A² + ¼E², S_s = ¼A² + ¾E².  The planar case E = 0 gives κ_p.
+    """
+    p = v.integer_at_least("order", order, 1)
+    c = np.array([2 * math.comb(p - 1, k) * _avg_cs(k + 1, p - 1 - k) for k in range(p)])
+    s = np.array([2 * math.comb(p - 1, k) * _avg_cs(k, p - k) for k in range(p)])
+    return c, s
+
+
+def _moment_poly_w(coef, a2):
+    """S(a2, w) as a polynomial in w (low → high), for a given a2 = A²."""
+    p = len(coef)
+    out = np.zeros(p)
+    for k in range(p):
+        out[p - 1 - k] += coef[k] * a2**k
+    return out
+
+
+# -- the general Ritz conditions ----------------------------------------------------
+
+def ritz_residual(model, nu, forcing, X, *, jacobian: bool = False):
+    """Ritz (Galerkin) conditions for η = A cos τ + B sin τ, ζ = D cos τ + E sin τ.
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel (its third-order equivalent is used)
+    nu : float or array broadcasting with X[..., 0]
+    forcing : float
+    X : array (..., 4)
+        (A, B, D, E).
+    jacobian : bool
+        Also return ∂R/∂X (..., 4, 4) and ∂R/∂ν (..., 4), analytic.
+
+    Returns
+    -------
+    R : array (..., 4)
+        2⟨ρ_η cos τ⟩, 2⟨ρ_η sin τ⟩, 2⟨ρ_ζ cos τ⟩, 2⟨ρ_ζ sin τ⟩ of the residual
+        ρ (module docstring); zero at a harmonic-balance solution.  The
+        averages are computed by an N-point rule exact for the trigonometric
+        polynomials involved (N = 4p + 8 > 2p + 2, their degree).
+    """
+    bm = hb_equivalent(model)
+    p = _order(bm)
+    C2, al, ga = bm.C**2, bm.alpha, bm.gamma
+    X = np.asarray(X, dtype=float)
+    nu = np.asarray(nu, dtype=float)[..., None]          # (..., 1) over nodes
+    N = 4 * p + 8
+    tau = 2.0 * np.pi * np.arange(N) / N
+    c, s = np.cos(tau), np.sin(tau)
+    ac = X[..., [0, 2]]
+    as_ = X[..., [1, 3]]
+    q = ac[..., None, :] * c[:, None] + as_[..., None, :] * s[:, None]       # (..., N, 2)
+    dq = -ac[..., None, :] * s[:, None] + as_[..., None, :] * c[:, None]
+    ddq = -q
+    r2 = np.sum(q * q, axis=-1)
+    v2 = np.sum(dq * dq, axis=-1)
+    sig = 1.0 + al * (r2 ** (p - 1) if p > 1 else np.ones_like(r2))
+    q_ddq = np.sum(q * ddq, axis=-1)
+    q_dq = np.sum(q * dq, axis=-1)
+    nu2 = nu * nu
+    # M v = v + C² q (q·v)
+    Mddq = ddq + C2 * q * q_ddq[..., None]
+    Mdq = dq + C2 * q * q_dq[..., None]
+    rho = (nu2[..., None] * Mddq + 2 * ga * nu[..., None] * Mdq + nu2[..., None] * C2 * v2[..., None] * q
+           + sig[..., None] * q)
+    rho[..., 0] -= nu2 * forcing * c
+    basis = np.stack([c, s], axis=0)                     # (2, N)
+    proj = 2.0 / N * np.einsum("...ni,kn->...ik", rho, basis)   # (..., 2 comps, 2 harmonics)
+    R = proj.reshape(proj.shape[:-2] + (4,))
+    if not jacobian:
+        return R
+    eye = np.eye(2)
+    qq_dd = q[..., :, None] * ddq[..., None, :]
+    qq_d = q[..., :, None] * dq[..., None, :]
+    if p > 1:
+        grad_sig = al * (2 * p - 2) * (r2 ** (p - 2))[..., None] * q
+    else:
+        grad_sig = np.zeros_like(q)
+    n2 = nu2[..., None, None]
+    n1 = nu[..., None, None]
+    M = eye + C2 * q[..., :, None] * q[..., None, :]
+    J_ddq = n2 * M
+    J_dq = 2 * ga * n1 * M + 2 * n2 * C2 * q[..., :, None] * dq[..., None, :]
+    J_q = (n2 * C2 * (q_ddq[..., None, None] * eye + qq_dd)
+           + 2 * ga * n1 * C2 * (q_dq[..., None, None] * eye + qq_d)
+           + (n2 * C2 * v2[..., None, None] + sig[..., None, None]) * eye
+           + q[..., :, None] * grad_sig[..., None, :])
+    # ∂q/∂X_k at the nodes: columns (A, B, D, E) → shape (N, 2, 4)
+    dq_dX = np.zeros((N, 2, 4))
+    dq_dX[:, 0, 0] = c
+    dq_dX[:, 0, 1] = s
+    dq_dX[:, 1, 2] = c
+    dq_dX[:, 1, 3] = s
+    ddq_dX = np.zeros((N, 2, 4))
+    ddq_dX[:, 0, 0] = -s
+    ddq_dX[:, 0, 1] = c
+    ddq_dX[:, 1, 2] = -s
+    ddq_dX[:, 1, 3] = c
+    drho = (np.einsum("...nij,njk->...nik", J_q - J_ddq, dq_dX)     # q'' = −q
+            + np.einsum("...nij,njk->...nik", J_dq, ddq_dX))
+    Jx = 2.0 / N * np.einsum("...nik,hn->...ihk", drho, basis).reshape(drho.shape[:-3] + (4, 4))
+    drho_dnu = 2 * nu[..., None] * (Mddq + C2 * v2[..., None] * q) + 2 * ga * Mdq
+    drho_dnu[..., 0] -= 2 * nu * forcing * c
+    Jn = (2.0 / N * np.einsum("...ni,kn->...ik", drho_dnu, basis)).reshape(R.shape)
+    return R, Jx, Jn
+
+
+# -- planar response --------------------------------------------------------------
+
+def _roots(coef_low_to_high) -> np.ndarray:
+    """Real roots of a polynomial, polished by Newton; trailing tiny coefficients trimmed."""
+    c = np.asarray(coef_low_to_high, dtype=float)
+    scale = np.max(np.abs(c))
+    if scale == 0:
+        return np.array([])
+    hi = len(c) - 1
+    while hi > 0 and abs(c[hi]) <= 1e-14 * scale:
+        hi -= 1
+    c = c[: hi + 1]
+    if hi == 0:
+        return np.array([])
+    z = P.polyroots(c)
+    real = z.real[np.abs(z.imag) <= REAL_TOL * (1.0 + np.abs(z))]
+    dc = P.polyder(c)
+    for _ in range(3):
+        d = P.polyval(real, dc)
+        ok = d != 0
+        real = np.where(ok, real - P.polyval(real, c) / np.where(ok, d, 1.0), real)
+    return np.unique(real)
+
+
+def _labels(signed):
+    """Branch labels by sign and size: the smallest of each sign is the main branch."""
+    out = []
+    pos = sorted(a for a in signed if a > 0)
+    neg = sorted((a for a in signed if a < 0), key=abs)
+    for a in signed:
+        if a == 0:
+            out.append("rest")
+        elif a > 0:
+            out.append("in-phase" if a == pos[0] else "middle")
+        else:
+            out.append("out-of-phase" if a == neg[0] else "middle")
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarResponse:
+    """Every planar harmonic-balance solution at each frequency.
+
+    Arrays have shape (n, k): n frequencies, k = the largest number of
+    solutions at any of them; missing entries are NaN (and label "").
+    Solutions at each ν are sorted by signed amplitude.
+
+    Attributes
+    ----------
+    model : the model asked about.
+    nu : (n,) ν = Ω/ω_s.
+    forcing : f = y0/a.
+    amplitude : (n, k) signed amplitude of η: +R when η lags y_T by less
+        than 90° (in phase), −R otherwise.
+    phase : (n, k) lag ψ in [0, π]: η = R cos(Ωt − ψ); 0 or π undamped.
+    A, B : (n, k) Fourier coefficients, η = A cos Ωt + B sin Ωt.
+    wave_height : (n, k) signed wall wave amplitude x̄_w/a = amplitude / K
+        (eq. 2.7; NaN if the model's ω_s is no tank frequency and no tank was given).
+    branch : (n, k) labels "in-phase", "out-of-phase", "middle" (a second
+        solution of the same sign: the branch between two folds), "rest".
+    """
+
+    model: object
+    nu: np.ndarray
+    forcing: float
+    amplitude: np.ndarray
+    phase: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    wave_height: np.ndarray
+    branch: np.ndarray
+
+    @property
+    def count(self) -> np.ndarray:
+        """(n,) number of solutions at each ν."""
+        return np.sum(np.isfinite(self.amplitude), axis=1)
+
+    def select(self, label: str) -> np.ndarray:
+        """(n,) signed amplitude of the branch ``label`` (first match; NaN where absent)."""
+        out = np.full(len(self.nu), np.nan)
+        for i in range(len(self.nu)):
+            hits = np.flatnonzero(self.branch[i] == label)
+            if hits.size:
+                out[i] = self.amplitude[i, hits[0]]
+        return out
+
+
+def _planar_solutions(bm: BauerModel, nu: float, f: float):
+    """List of (R, ψ) of the planar Ritz conditions at one ν."""
+    p = bm.order
+    C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(bm.order)
+    x = nu * nu
+    deg = max(3, 2 * p - 1)
+    if ga == 0.0:
+        # A [ (1 − x) + ακ A^(2p−2) − ½ x C² A² ] − x f = 0, signed A.
+        c = np.zeros(deg + 1)
+        c[0] = -x * f
+        c[1] += 1.0 - x
+        c[3] += -0.5 * x * C2
+        c[2 * p - 1] += al * kap
+        out = []
+        for A in _roots(c):
+            out.append((abs(A), 0.0 if A >= 0 else math.pi))
+        return out
+    # u = R²:  u P1(u)² + 4γ² x u (1 + ¼C²u)² − x² f² = 0,  P1 = (1 − x) + ακ u^(p−1) − ½xC² u.
+    p1 = np.zeros(max(2, p))
+    p1[0] = 1.0 - x
+    p1[1] += -0.5 * x * C2
+    p1[p - 1] += al * kap
+    poly = P.polymul([0.0, 1.0], P.polymul(p1, p1))
+    poly = P.polyadd(poly, P.polymul([0.0, 4 * ga * ga * x], P.polymul([1.0, 0.25 * C2], [1.0, 0.25 * C2])))
+    poly = P.polyadd(poly, [-x * x * f * f])
+    out = []
+    for u in _roots(poly):
+        if u <= 0:
+            continue
+        R = math.sqrt(u)
+        Pc = R * P.polyval(u, p1)
+        Qs = 2 * ga * nu * R * (1 + 0.25 * C2 * u)
+        out.append((R, math.atan2(Qs, Pc)))
+    return out
+
+
+def planar(model, nu, forcing, *, tank=None) -> PlanarResponse:
+    """Every planar (ζ ≡ 0) harmonic-balance solution at each ν.
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel
+    nu : float or array (n,)
+        ν = Ω/ω_s (> 0).
+    forcing : float
+        f = y0/a (>= 0).
+    tank : CylindricalTank, optional
+        For wave heights (otherwise inferred from ω_s; see :func:`sloshsim.linear.wave_factor`).
+
+    Returns
+    -------
+    PlanarResponse
+
+    Notes
+    -----
+    Undamped: the real roots of the polynomial (eq. 2.17)
+    A[(1 − ν²) + ακ_p A^(2p−2) − ½ν²C²A²] = ν² f.  Damped: the positive roots
+    u = R² of u P1(u)² + 4γ²ν² u (1 + ¼C²u)² = ν⁴f² (eqs. 2.15–2.16), then
+    tan ψ = 2γν(1 + ¼C²u) / P1(u).  ~20 µs per frequency.
+    """
+    nus = _nu(nu)
+    f = _forcing(forcing)
+    bm = hb_equivalent(model)
+    _order(bm)
+    sols = [sorted(_planar_solutions(bm, float(x), f), key=lambda rp: rp[0] if rp[1] <= math.pi / 2 else -rp[0])
+            for x in nus]
+    k = max(1, max(len(s) for s in sols))
+    n = len(nus)
+    R = np.full((n, k), np.nan)
+    psi = np.full((n, k), np.nan)
+    lab = np.full((n, k), "", dtype=object)
+    for i, s in enumerate(sols):
+        signed = [r if ps <= math.pi / 2 else -r for r, ps in s]
+        for j, ((r, ps), name) in enumerate(zip(s, _labels(signed))):
+            R[i, j] = r
+            psi[i, j] = ps
+            lab[i, j] = name
+    amp = np.where(psi <= math.pi / 2, R, -R)
+    return PlanarResponse(model=model, nu=nus, forcing=f, amplitude=amp, phase=psi, A=R * np.cos(psi),
+                          B=R * np.sin(psi), wave_height=amp * _wave(model, tank), branch=lab)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarCurve:
+    """The planar response curve as a function of amplitude (exact, multi-valued in ν).
+
+    Attributes
+    ----------
+    amplitude : (n,) R = |η| amplitude (>= 0) given.
+    nu : (n, 2) the two frequencies with that amplitude, lower first (NaN if none):
+        undamped, column 0 is the in-phase branch (A = +R) and column 1 the
+        out-of-phase one (A = −R); damped, they meet at the peak.
+    phase : (n, 2) lag ψ in [0, π] there.
+    wave_height : (n,) R / K.
+    """
+
+    model: object
+    forcing: float
+    amplitude: np.ndarray
+    nu: np.ndarray
+    phase: np.ndarray
+    wave_height: np.ndarray
+
+
+def _planar_quadratic(bm, f, u):
+    """Coefficients (a2, a1, a0) of F(u, x) = a2 x² + a1 x + a0 with x = ν², at u = R²."""
+    p = bm.order
+    C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(bm.order)
+    s1 = 1.0 + al * kap * u ** (p - 1)
+    s2 = 1.0 + 0.5 * C2 * u
+    s3 = 1.0 + 0.25 * C2 * u
+    a2 = u * s2 * s2 - f * f
+    a1 = u * (-2.0 * s1 * s2 + 4.0 * ga * ga * s3 * s3)
+    a0 = u * s1 * s1
+    return a2, a1, a0
+
+
+def _quadratic_roots(a2, a1, a0):
+    """Both roots (lower, upper) of a2 x² + a1 x + a0, positive only, NaN otherwise (stable form)."""
+    a2, a1, a0 = np.broadcast_arrays(*(np.asarray(z, dtype=float) for z in (a2, a1, a0)))
+    disc = a1 * a1 - 4 * a2 * a0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        qq = -0.5 * (a1 + np.copysign(sq, a1))
+        r1 = qq / a2
+        r2 = a0 / qq
+        lin = np.abs(a2) <= 1e-15 * (np.abs(a1) + np.abs(a0))
+        r1 = np.where(lin, -a0 / a1, r1)
+        r2 = np.where(lin, np.nan, r2)
+    lo = np.fmin(r1, r2)
+    hi = np.fmax(r1, r2)
+    lo = np.where(lo > 0, lo, np.nan)
+    hi = np.where(hi > 0, hi, np.nan)
+    same = (np.isnan(lo) & ~np.isnan(hi))
+    lo = np.where(same, hi, lo)
+    hi = np.where(same, np.nan, hi)
+    return lo, hi
+
+
+def planar_curve(model, forcing, amplitude, *, wave_height: bool = False, tank=None) -> PlanarCurve:
+    """The planar response ν(R) in closed form: for each amplitude R, every ν with it.
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel
+    forcing : float
+        f = y0/a (>= 0).
+    amplitude : array (n,)
+        R = |η| amplitude (>= 0), or x̄_w/a when ``wave_height`` is True.
+    wave_height : bool
+        Interpret ``amplitude`` as wall wave height x̄_w/a (converted by eq. 2.7).
+    tank : CylindricalTank, optional
+
+    Returns
+    -------
+    PlanarCurve
+
+    Notes
+    -----
+    Eliminating ψ from the Ritz conditions gives, with u = R², s1 = 1 + ακ u^(p−1),
+    s2 = 1 + ½C²u, s3 = 1 + ¼C²u and x = ν²:
+    (u s2² − f²) x² + u(4γ² s3² − 2 s1 s2) x + u s1² = 0.
+    """
+    f = _forcing(forcing)
+    bm = hb_equivalent(model)
+    _order(bm)
+    amp = np.atleast_1d(np.asarray(amplitude, dtype=float))
+    if np.any(~np.isfinite(amp)) or np.any(amp < 0):
+        raise ValueError(f"amplitude must be finite and >= 0 (got {amplitude!r})")
+    inv_k = _wave(model, tank)
+    R = amp / inv_k if wave_height else amp
+    u = R * R
+    lo, hi = _quadratic_roots(*_planar_quadratic(bm, f, u))
+    nu = np.sqrt(np.stack([lo, hi], axis=-1))
+    p = bm.order
+    x = nu * nu
+    P1 = (1 - x) + bm.alpha * kappa(p) * (u ** (p - 1))[:, None] - 0.5 * x * bm.C**2 * u[:, None]
+    Q = 2 * bm.gamma * nu * (1 + 0.25 * bm.C**2 * u[:, None])
+    phase = np.where(np.isfinite(nu), np.arctan2(Q, P1), np.nan)
+    return PlanarCurve(model=model, forcing=f, amplitude=R, nu=nu, phase=phase, wave_height=R * inv_k)
+
+
+@dataclass(frozen=True)
+class Fold:
+    """A fold (jump point) of the planar response: ν is extremal along the curve.
+
+    Attributes: nu, amplitude (R >= 0), phase (ψ), branch (0 = lower-ν column of
+    :class:`PlanarCurve`, 1 = upper), kind ("min" or "max" of ν along the curve).
+    """
+
+    nu: float
+    amplitude: float
+    phase: float
+    branch: int
+    kind: str
+
+
+def planar_folds(model, forcing, *, max_amplitude: float = 0.99, n_grid: int = 4000) -> list[Fold]:
+    """Every fold of the planar response with R ≤ ``max_amplitude``, to machine precision.
+
+    A fold is where dν/dR = 0 along the exact curve (:func:`planar_curve`):
+    F(u, x) = 0 and ∂F/∂u = 0.  Sign changes of ∂F/∂u along each column on a
+    grid of ``n_grid`` amplitudes bracket them; Brent's method finds them.
+    Folds closer together than the grid spacing can be missed.
+    """
+    f = _forcing(forcing)
+    bm = hb_equivalent(model)
+    _order(bm)
+    Rmax = v.in_range("max_amplitude", max_amplitude, 0.0, 10.0, closed=False)
+    n_grid = v.integer_at_least("n_grid", n_grid, 10)
+    p = bm.order
+    C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(p)
+
+    def col(u, j):
+        lo, hi = _quadratic_roots(*_planar_quadratic(bm, f, u))
+        return (lo, hi)[j]
+
+    def dF_du(u, x):
+        s1 = 1.0 + al * kap * u ** (p - 1)
+        s2 = 1.0 + 0.5 * C2 * u
+        s3 = 1.0 + 0.25 * C2 * u
+        ds1 = al * kap * (p - 1) * u ** (p - 2) if p > 1 else 0.0 * u
+        ds2 = 0.5 * C2
+        ds3 = 0.25 * C2
+        return (x * x * (s2 * s2 + 2 * u * s2 * ds2)
+                + x * ((-2 * s1 * s2 + 4 * ga * ga * s3 * s3)
+                       + u * (-2 * (ds1 * s2 + s1 * ds2) + 8 * ga * ga * s3 * ds3))
+                + s1 * s1 + 2 * u * s1 * ds1)
+
+    R = np.linspace(Rmax / n_grid, Rmax, n_grid)
+    u = R * R
+    folds = []
+    for j in (0, 1):
+        x = col(u, j)
+        g = dF_du(u, x)
+        for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) * np.sign(g[1:]) < 0)):
+            def h(uu):
+                return float(dF_du(uu, col(np.array([uu]), j)[0]))
+            try:
+                us = brentq(h, u[i], u[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)
+            except ValueError:
+                continue
+            xs = float(col(np.array([us]), j)[0])
+            if not np.isfinite(xs):
+                continue
+            Rs = math.sqrt(us)
+            nu_s = math.sqrt(xs)
+            P1 = (1 - xs) + al * kap * us ** (p - 1) - 0.5 * xs * C2 * us
+            Q = 2 * ga * nu_s * (1 + 0.25 * C2 * us)
+            # ν has a max along the curve where x at neighbouring amplitudes is lower.
+            kind = "max" if x[i] < xs and x[i + 1] < xs else "min"
+            folds.append(Fold(nu=nu_s, amplitude=Rs, phase=math.atan2(Q, P1), branch=j, kind=kind))
+    return sorted(folds, key=lambda fo: fo.amplitude)
+
+
+# -- nonplanar response --------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class NonplanarResponse:
+    """Every nonplanar harmonic-balance solution at each frequency.
+
+    η = A cos Ωt + B sin Ωt, ζ = D cos Ωt + E sin Ωt; undamped B = D = 0.
+    Of each mirror pair (ζ → −ζ is a symmetry) the one with E > 0 is reported
+    (the swirl direction is not preferred).  Arrays (n, k), NaN-padded,
+    sorted by A at each ν.
+
+    Attributes
+    ----------
+    model, nu (n,), forcing
+    A, B, D, E : (n, k)
+    wave_height_eta, wave_height_zeta : (n, k) wall wave amplitudes x̄_w/a
+        along and across the excitation: sqrt(A² + B²)/K and sqrt(D² + E²)/K,
+        signed by A and E.
+    """
+
+    model: object
+    nu: np.ndarray
+    forcing: float
+    A: np.ndarray
+    B: np.ndarray
+    D: np.ndarray
+    E: np.ndarray
+    wave_height_eta: np.ndarray
+    wave_height_zeta: np.ndarray
+
+    @property
+    def count(self) -> np.ndarray:
+        return np.sum(np.isfinite(self.A), axis=1)
+
+    def solution(self, i: int, j: int) -> dict:
+        """The (A, B, D, E) of solution j at frequency index i."""
+        return {k: float(getattr(self, k)[i, j]) for k in "ABDE"}
+
+
+def _nonplanar_p2(bm, x, f):
+    """Undamped p = 2 closed form at x = ν²: list of (A, E²)."""
+    C2, al = bm.C**2, bm.alpha
+    # Cubic in A from eliminating E² (MODEL.md §5):
+    # (α² − 2C²αx) A³ + (2C²x² − 2C²x − αx + α) A + (C²x² − 3/2 αx) f = 0
+    c = [(C2 * x * x - 1.5 * al * x) * f, 2 * C2 * x * x - 2 * C2 * x - al * x + al, 0.0, al * al - 2 * C2 * al * x]
+    out = []
+    for A in _roots(c):
+        if A == 0.0:
+            continue
+        # E² from the second Ritz condition divided by E (exact for it):
+        den = 0.75 * al - 0.5 * x * C2
+        if den == 0.0:
+            continue
+        w = (x - 1.0 - 0.5 * x * C2 * A * A - 0.25 * al * A * A) / den
+        out.append((A, w))
+    return out
+
+
+def _g1g2(bm, x, f, A, w):
+    """Undamped nonplanar Ritz conditions G1 (η, cos) and G2/E (ζ, sin) at A, w = E²."""
+    p = bm.order
+    cc, ss = spring_moments(p)
+    a2 = A * A
+    Sc = sum(cc[k] * a2**k * w ** (p - 1 - k) for k in range(p))
+    Ss = sum(ss[k] * a2**k * w ** (p - 1 - k) for k in range(p))
+    C2, al = bm.C**2, bm.alpha
+    g1 = -x * A - 0.5 * C2 * x * A * (a2 - w) + A * (1.0 + al * Sc) - x * f
+    g2 = -x + 0.5 * C2 * x * (a2 - w) + 1.0 + al * Ss
+    return g1, g2
+
+
+def _g_jac(bm, x, f, A, w):
+    """∂(G1, G2/E)/∂(A, w)."""
+    p = bm.order
+    cc, ss = spring_moments(p)
+    a2 = A * A
+    C2, al = bm.C**2, bm.alpha
+    Sc = sum(cc[k] * a2**k * w ** (p - 1 - k) for k in range(p))
+    dSc_da2 = sum(cc[k] * k * a2 ** (k - 1) * w ** (p - 1 - k) for k in range(1, p))
+    dSc_dw = sum(cc[k] * (p - 1 - k) * a2**k * w ** (p - 2 - k) for k in range(p - 1))
+    dSs_da2 = sum(ss[k] * k * a2 ** (k - 1) * w ** (p - 1 - k) for k in range(1, p))
+    dSs_dw = sum(ss[k] * (p - 1 - k) * a2**k * w ** (p - 2 - k) for k in range(p - 1))
+    g1A = -x - 0.5 * C2 * x * (3 * a2 - w) + 1.0 + al * Sc + A * al * dSc_da2 * 2 * A
+    g1w = 0.5 * C2 * x * A + A * al * dSc_dw
+    g2A = C2 * x * A + al * dSs_da2 * 2 * A
+    g2w = -0.5 * C2 * x + al * dSs_dw
+    return np.array([[g1A, g1w], [g2A, g2w]])
+
+
+def _newton_aw(bm, x, f, A, w, iters=30):
+    for _ in range(iters):
+        g = np.array(_g1g2(bm, x, f, A, w))
+        J = _g_jac(bm, x, f, A, w)
+        try:
+            d = np.linalg.solve(J, -g)
+        except np.linalg.LinAlgError:
+            return None
+        A, w = A + d[0], w + d[1]
+        if abs(d[0]) <= 1e-15 * (1 + abs(A)) and abs(d[1]) <= 1e-15 * (1 + abs(w)):
+            break
+    g = np.array(_g1g2(bm, x, f, A, w))
+    if not np.all(np.abs(g) <= 1e-11 * (1 + abs(x) + abs(f))):
+        return None
+    return A, w
+
+
+@dataclass(frozen=True, eq=False)
+class NonplanarCurve:
+    """The undamped nonplanar curve as a function of A (exact).
+
+    For each A (n,), up to k solutions (ν, E) of the two Ritz conditions:
+    nu, E have shape (n, k), NaN-padded; E > 0.
+    """
+
+    model: object
+    forcing: float
+    A: np.ndarray
+    nu: np.ndarray
+    E: np.ndarray
+
+
+def _curve_points(bm, f, A):
+    """For one A: list of (x, w) on the undamped nonplanar curve (any p)."""
+    p = bm.order
+    cc, ss = spring_moments(p)
+    C2, al = bm.C**2, bm.alpha
+    a2 = A * A
+    Sc = _moment_poly_w(cc, a2)
+    Ss = _moment_poly_w(ss, a2)
+    # From G1: x (A + ½C²A(a2 − w) + f) = A (1 + α Sc);  from G2/E: x (1 − ½C²(a2 − w)) = 1 + α Ss.
+    n1 = P.polyadd([A], al * A * Sc)
+    d1 = [A + 0.5 * C2 * A * a2 + f, -0.5 * C2 * A]
+    n2 = P.polyadd([1.0], al * Ss)
+    d2 = [1.0 - 0.5 * C2 * a2, 0.5 * C2]
+    poly = P.polysub(P.polymul(n1, d2), P.polymul(n2, d1))
+    out = []
+    for w in _roots(poly):
+        if w <= 0:
+            continue
+        den = P.polyval(w, d2)
+        if den == 0:
+            continue
+        x = P.polyval(w, n2) / den
+        if x > 0:
+            out.append((x, w))
+    return out
+
+
+def nonplanar_curve(model, forcing, A) -> NonplanarCurve:
+    """The undamped nonplanar response ν(A), E(A) for any spring order p (exact).
+
+    Eliminating ν² between the two Ritz conditions leaves a polynomial of
+    degree p in w = E² for each A; each positive root gives ν² > 0 back.
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel (damping ignored)
+    forcing : float (>= 0)
+    A : array (n,), nonzero amplitudes of η (the cos Ωt part, signed).
+    """
+    f = _forcing(forcing)
+    bm = hb_equivalent(model)
+    _order(bm)
+    A = np.atleast_1d(np.asarray(A, dtype=float))
+    if np.any(~np.isfinite(A)):
+        raise ValueError(f"A must be finite (got {A!r})")
+    pts = [_curve_points(bm, f, float(a)) if a != 0 else [] for a in A]
+    k = max(1, max(len(s) for s in pts))
+    nu = np.full((len(A), k), np.nan)
+    E = np.full((len(A), k), np.nan)
+    for i, s in enumerate(sorted(s_, key=lambda t: t[0]) for s_ in pts):
+        for j, (x, w) in enumerate(s):
+            nu[i, j] = math.sqrt(x)
+            E[i, j] = math.sqrt(w)
+    return NonplanarCurve(model=model, forcing=f, A=A, nu=nu, E=E)
+
+
+def _nonplanar_general(bm, nus, f, n_grid=3000):
+    """Undamped nonplanar solutions at each ν for any p, from the exact curve ν(A).
+
+    The curve is sampled at ``n_grid`` amplitudes in (−1, 1); each crossing
+    of a requested ν between neighbouring samples (same root index) is
+    refined by Newton on the two Ritz conditions in (A, E²).
+    """
+    A = np.concatenate([-np.geomspace(1.0, 1e-6, n_grid // 2), np.geomspace(1e-6, 1.0, n_grid // 2)])
+    pts = [sorted(_curve_points(bm, f, float(a)), key=lambda t: t[1]) for a in A]
+    k = max([len(s) for s in pts] + [0])
+    X = np.full((len(A), k), np.nan)
+    W = np.full((len(A), k), np.nan)
+    for i, s in enumerate(pts):
+        for j, (x, w) in enumerate(s):
+            X[i, j], W[i, j] = x, w
+    out = []
+    for nu in nus:
+        x = nu * nu
+        sols = []
+        for j in range(k):
+            d = X[:, j] - x
+            hit = np.flatnonzero(np.isfinite(d[:-1]) & np.isfinite(d[1:]) & (np.sign(d[:-1]) * np.sign(d[1:]) <= 0)
+                                 & (np.sign(A[:-1]) == np.sign(A[1:])))
+            for i in hit:
+                t = d[i] / (d[i] - d[i + 1]) if d[i] != d[i + 1] else 0.5
+                a0 = A[i] + t * (A[i + 1] - A[i])
+                w0 = W[i, j] + t * (W[i + 1, j] - W[i, j])
+                res = _newton_aw(bm, x, f, a0, w0)
+                if res is None or res[1] <= 0:
+                    continue
+                if not any(abs(res[0] - s[0]) < 1e-9 * (1 + abs(s[0])) and abs(res[1] - s[1]) < 1e-9 for s in sols):
+                    sols.append(res)
+        out.append(sols)
+    return out
+
+
+def _nonplanar_damped(bm, nus, f, *, max_steps=4000):
+    """Damped nonplanar solutions (A, B, D, E) by pseudo-arclength continuation.
+
+    The branch is started from undamped solutions (Newton at fixed ν with
+    damping on), traced in (X, ν) both ways until it joins the planar
+    solution (D, E → 0) or leaves |q| < 1, and cut at each requested ν; each
+    cut is refined by Newton at fixed ν.  Different starting points on the
+    same branch are merged.
+    """
+    undamped = bm.replace(gamma=0.0)
+    lo, hi = float(np.min(nus)), float(np.max(nus))
+    starts = []
+    probe = np.linspace(max(0.05, lo - 0.5 * (hi - lo) - 0.2), hi + 0.5 * (hi - lo) + 0.2, 81)
+    und = _nonplanar_p2_or_general(undamped, probe, f)
+    for nu, sols in zip(probe, und):
+        for A, w in sols:
+            X0 = np.array([A, 0.0, 0.0, math.sqrt(w)])
+            Xs = _newton_fixed(bm, nu, f, X0)
+            if Xs is not None and abs(Xs[3]) + abs(Xs[2]) > 1e-6:
+                starts.append((nu, Xs))
+    branches = []
+    for nu0, X0 in starts:
+        if any(_on_branch(b, nu0, X0) for b in branches):
+            continue
+        branches.append(_trace(bm, f, nu0, X0, max_steps=max_steps))
+    out = []
+    for nu in nus:
+        sols = []
+        for b in branches:
+            nb = b[:, 4]
+            d = nb - nu
+            for i in np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) <= 0):
+                t = d[i] / (d[i] - d[i + 1]) if d[i] != d[i + 1] else 0.5
+                X0 = b[i, :4] + t * (b[i + 1, :4] - b[i, :4])
+                Xs = _newton_fixed(bm, nu, f, X0)
+                if Xs is None or abs(Xs[2]) + abs(Xs[3]) < 1e-6:
+                    continue
+                if Xs[3] < 0:
+                    Xs = Xs * np.array([1, 1, -1, -1])
+                if not any(np.max(np.abs(Xs - s)) < 1e-8 for s in sols):
+                    sols.append(Xs)
+        out.append(sols)
+    return out
+
+
+def _on_branch(branch, nu0, X0):
+    pts = np.concatenate([branch[:, :4], branch[:, 4:5]], axis=1)
+    y = np.concatenate([X0, [nu0]])
+    ym = y * np.array([1, 1, -1, -1, 1])
+    d = min(np.min(np.linalg.norm(pts - y, axis=1)), np.min(np.linalg.norm(pts - ym, axis=1)))
+    return d < 2e-2
+
+
+def _newton_fixed(bm, nu, f, X0, iters=40, tol=1e-13):
+    X = np.array(X0, dtype=float)
+    for _ in range(iters):
+        R, J, _ = ritz_residual(bm, nu, f, X, jacobian=True)
+        try:
+            d = np.linalg.solve(J, -R)
+        except np.linalg.LinAlgError:
+            return None
+        X = X + d
+        if not np.all(np.isfinite(X)) or np.max(np.abs(X)) > 10:
+            return None
+        if np.max(np.abs(d)) <= tol * (1 + np.max(np.abs(X))):
+            R = ritz_residual(bm, nu, f, X)
+            return X if np.max(np.abs(R)) < 1e-10 else None
+    return None
+
+
+def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=5e-2):
+    """Pseudo-arclength continuation of the Ritz conditions in Y = (A, B, D, E, ν)."""
+    Y0 = np.concatenate([X0, [nu0]])
+
+    def tangent(Y, prev=None):
+        _, Jx, Jn = ritz_residual(bm, Y[4], f, Y[:4], jacobian=True)
+        Jf = np.concatenate([Jx, Jn[:, None]], axis=1)
+        # Null vector of the 4×5 Jacobian.
+        _, _, vt = np.linalg.svd(Jf)
+        t = vt[-1]
+        if prev is not None and t @ prev < 0:
+            t = -t
+        return t
+
+    pieces = []
+    for direction in (1.0, -1.0):
+        Y = Y0.copy()
+        t = tangent(Y) * direction
+        h = h0
+        pts = [Y.copy()]
+        for _ in range(max_steps // 2):
+            ok = False
+            while h >= hmin:
+                Yp = Y + h * t
+                Z = Yp.copy()
+                for it in range(12):
+                    R, Jx, Jn = ritz_residual(bm, Z[4], f, Z[:4], jacobian=True)
+                    G = np.concatenate([R, [t @ (Z - Yp)]])
+                    JJ = np.vstack([np.concatenate([Jx, Jn[:, None]], axis=1), t])
+                    try:
+                        d = np.linalg.solve(JJ, -G)
+                    except np.linalg.LinAlgError:
+                        break
+                    Z = Z + d
+                    if np.max(np.abs(d)) < 1e-13:
+                        ok = np.max(np.abs(ritz_residual(bm, Z[4], f, Z[:4]))) < 1e-10
+                        break
+                if ok:
+                    break
+                h *= 0.5
+            if not ok:
+                break
+            t = tangent(Z, t)
+            Y = Z
+            pts.append(Y.copy())
+            if it <= 3:
+                h = min(hmax, 1.5 * h)
+            if abs(Y[2]) + abs(Y[3]) < 1e-7 or Y[4] <= 0.02 or Y[4] > 10.0:
+                break
+            if (Y[0] ** 2 + Y[1] ** 2 + Y[2] ** 2 + Y[3] ** 2) > 2.0:
+                break
+        pieces.append(np.array(pts))
+    return np.concatenate([pieces[1][::-1], pieces[0][1:]], axis=0)
+
+
+def _nonplanar_p2_or_general(bm, nus, f):
+    if bm.order == 2:
+        return [[(A, w) for A, w in _nonplanar_p2(bm, nu * nu, f) if w > 0] for nu in nus]
+    return _nonplanar_general(bm, nus, f)
+
+
+def nonplanar(model, nu, forcing, *, method: str = "auto", tank=None) -> NonplanarResponse:
+    """Every nonplanar harmonic-balance solution at each ν.
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel (order p >= 1)
+    nu : float or array (n,)
+        ν = Ω/ω_s (> 0).
+    forcing : float
+        f = y0/a (>= 0).
+    method : {"auto", "closed", "numeric"}
+        Undamped only: ``"closed"`` the p = 2 closed form (a cubic in A, MODEL.md §5),
+        ``"numeric"`` the general-p Ritz conditions solved numerically
+        (:func:`nonplanar_curve` plus Newton), ``"auto"`` closed for p = 2.
+        With damping the four conditions in (A, B, D, E) are always solved by
+        Newton with the analytic Jacobian of :func:`ritz_residual`, continued
+        along the branch from the undamped solution.
+    tank : CylindricalTank, optional
+        For wave heights.
+
+    Returns
+    -------
+    NonplanarResponse
+    """
+    nus = _nu(nu)
+    f = _forcing(forcing)
+    bm = hb_equivalent(model)
+    p = _order(bm)
+    v.choice("method", method, ("auto", "closed", "numeric"))
+    if method == "closed" and p != 2:
+        raise ValueError(f"method='closed' needs order p = 2 (got order = {p}); use 'numeric'")
+    if bm.gamma > 0:
+        sols = [[tuple(X) for X in s] for s in _nonplanar_damped(bm, nus, f)]
+    else:
+        if method == "numeric" or p != 2:
+            raw = _nonplanar_general(bm, nus, f)
+        else:
+            raw = _nonplanar_p2_or_general(bm, nus, f)
+        sols = [[(A, 0.0, 0.0, math.sqrt(w)) for A, w in s if w > 0] for s in raw]
+    k = max(1, max(len(s) for s in sols))
+    arr = np.full((len(nus), k, 4), np.nan)
+    for i, s in enumerate(sols):
+        for j, X in enumerate(sorted(s)):
+            arr[i, j] = X
+    A, B, D, E = (arr[..., i] for i in range(4))
+    inv_k = _wave(model, tank)
+    return NonplanarResponse(model=model, nu=nus, forcing=f, A=A, B=B, D=D, E=E,
+                             wave_height_eta=np.copysign(np.hypot(A, B), A) * inv_k,
+                             wave_height_zeta=np.copysign(np.hypot(D, E), E) * inv_k)
+
+
+# -- backbones and the linear limit ---------------------------------------------------------
+
+def backbone(model, amplitude, kind: str = "planar", *, wave_height: bool = False, exact: bool = False,
+             tank=None) -> np.ndarray:
+    """Free-vibration frequency ν = Ω/ω_s versus amplitude (y0 = 0, undamped).
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel
+    amplitude : float or array
+        Amplitude of η (planar) or radius |q| of the circular motion (rotary),
+        >= 0; wall wave height x̄_w/a when ``wave_height`` is True.
+    kind : {"planar", "rotary"}
+        planar: ν² = (1 + ακ_p A^(2p−2)) / (1 + ½C²A²);
+        rotary: ν² = 1 + αA^(2p−2) (independent of C; exact for Bauer's
+        model, since a circular orbit has constant |q| and q·q̇ = 0).
+    exact : bool
+        PendulumModel, rotary only: the exact conical pendulum
+        ν² = 1/sqrt(1 − (a/L)² A²) instead of its third-order expansion.
+
+    Returns
+    -------
+    float or array of ν, the shape of ``amplitude``.
+    """
+    v.choice("kind", kind, ("planar", "rotary"))
+    bm = hb_equivalent(model)
+    p = _order(bm)
+    amp = np.asarray(amplitude, dtype=float)
+    if np.any(~np.isfinite(amp)) or np.any(amp < 0):
+        raise ValueError(f"amplitude must be finite and >= 0 (got {amplitude!r})")
+    A = amp / _wave(model, tank) if wave_height else amp
+    if exact:
+        if getattr(model, "kind", None) != "pendulum" or kind != "rotary":
+            raise ValueError("exact=True is for the rotary backbone of a PendulumModel")
+        lam2 = (model.radius / model.length) ** 2
+        with np.errstate(invalid="ignore"):
+            out = np.sqrt(1.0 / np.sqrt(1.0 - lam2 * A * A))
+    elif kind == "planar":
+        out = np.sqrt((1.0 + bm.alpha * kappa(p) * A ** (2 * p - 2)) / (1.0 + 0.5 * bm.C**2 * A * A))
+    else:
+        out = np.sqrt(1.0 + bm.alpha * A ** (2 * p - 2))
+    return float(out) if out.ndim == 0 else out
+
+
+def linear(model, nu, forcing, *, tank=None):
+    """The linear spring-mass response (:func:`sloshsim.linear.spring_mass_response`)."""
+    return spring_mass_response(model, nu, forcing, tank=tank)
+
+
+# -- exact periodic orbits ---------------------------------------------------------------------
+
+_GUESSES = ("in-phase", "out-of-phase", "middle", "rotary")
+
+
+def periodic_orbit(model, nu, forcing, *, guess=None, tol: float = 1e-11, max_iter: int = 30) -> PeriodicOrbit:
+    """The exact T-periodic orbit near a harmonic-balance solution (by shooting).
+
+    Parameters
+    ----------
+    model : BauerModel or PendulumModel (the exact orbit uses the model's own equations)
+    nu : float
+        ν = Ω/ω_s (> 0).
+    forcing : float
+        f = y0/a (>= 0).
+    guess : None, "in-phase", "out-of-phase", "middle", "rotary", or array (4,)
+        Which harmonic-balance solution to start from (None: "in-phase" when
+        it exists, else "out-of-phase"), or an explicit state (η, ζ, η̇, ζ̇)
+        at t = 0.  "rotary" takes the nonplanar solution with the smallest
+        |A| (for more control pass its state from :func:`nonplanar` through
+        :func:`sloshsim.periodic.state_from_amplitudes`).
+    tol, max_iter : see :func:`sloshsim.periodic.shoot`.
+
+    Returns
+    -------
+    PeriodicOrbit, with ``harmonic_balance`` and ``hb_error`` set when the
+    guess came from harmonic balance.
+    """
+    nu = v.positive("nu", nu)
+    f = _forcing(forcing)
+    if guess is not None and not isinstance(guess, str):
+        s0 = np.asarray(guess, dtype=float)
+        if s0.shape != (4,):
+            raise ValueError(f"guess must be one of {_GUESSES}, None or a 4-state (got {guess!r})")
+        return shoot(model, nu, f, s0, tol=tol, max_iter=max_iter)
+    if guess is None:
+        pr = planar(model, nu, f)
+        labels = list(pr.branch[0])
+        guess = "in-phase" if "in-phase" in labels else "out-of-phase"
+    v.choice("guess", guess, _GUESSES)
+    if guess == "rotary":
+        npr = nonplanar(model, nu, f)
+        if npr.count[0] == 0:
+            raise ValueError(f"no nonplanar harmonic-balance solution at nu = {nu:g}, forcing = {f:g}")
+        j = int(np.nanargmin(np.abs(npr.A[0])))
+        hb = npr.solution(0, j)
+        planar_flag = False
+    else:
+        pr = planar(model, nu, f)
+        hits = np.flatnonzero(pr.branch[0] == guess)
+        if hits.size == 0:
+            raise ValueError(f"no {guess!r} planar harmonic-balance solution at nu = {nu:g}, forcing = {f:g} "
+                             f"(branches there: {[b for b in pr.branch[0] if b]})")
+        j = hits[0]
+        hb = {"A": float(pr.A[0, j]), "B": float(pr.B[0, j]), "D": 0.0, "E": 0.0}
+        planar_flag = True
+    s0 = state_from_amplitudes(model, nu, hb)
+    return shoot(model, nu, f, s0, planar=planar_flag, tol=tol, max_iter=max_iter, harmonic_balance=hb)

@@ -1,0 +1,64 @@
+"""The one place that finds sloshsim's MJCF files.
+
+An installed copy carries the repository's top-level ``mjcf/`` folder as the
+package ``sloshsim.mjcf`` (pyproject maps one onto the other); a source tree
+has it beside the package.  Everything that loads a model file goes through
+:func:`mjcf_path` / :func:`load_spec`, so both layouts work.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+from pathlib import Path
+
+__all__ = ["mjcf_path", "mjcf_text", "load_spec", "TANK_XML"]
+
+#: The tank with one slosh mass (see the comments in the file).
+TANK_XML = "tank.xml"
+
+
+def _installed_dir() -> Path | None:
+    try:
+        root = importlib.resources.files("sloshsim.mjcf")
+    except (ModuleNotFoundError, TypeError):
+        return None
+    # Only a real directory is useful to MuJoCo, which opens files by path.
+    path = Path(str(root))
+    return path if path.is_dir() else None
+
+
+def _source_dir() -> Path:
+    return Path(__file__).resolve().parent.parent / "mjcf"
+
+
+def mjcf_path(name: str = TANK_XML) -> Path:
+    """Absolute path of the MJCF file ``name`` (e.g. ``"tank.xml"``).
+
+    Raises
+    ------
+    ValueError
+        If no such file is shipped with sloshsim.
+    """
+    if not isinstance(name, str) or not name or Path(name).name != name:
+        raise ValueError(f"name must be a plain MJCF file name such as 'tank.xml' (got {name!r})")
+    tried = []
+    for folder in (_installed_dir(), _source_dir()):
+        if folder is None:
+            continue
+        candidate = folder / name
+        tried.append(str(candidate))
+        if candidate.is_file():
+            return candidate
+    raise ValueError(f"name must be an MJCF file shipped with sloshsim (got {name!r}; looked in {tried})")
+
+
+def mjcf_text(name: str = TANK_XML) -> str:
+    """The XML text of the MJCF file ``name``."""
+    return mjcf_path(name).read_text(encoding="utf-8")
+
+
+def load_spec(name: str = TANK_XML):
+    """A fresh :class:`mujoco.MjSpec` parsed from the MJCF file ``name`` (not compiled)."""
+    import mujoco
+
+    return mujoco.MjSpec.from_string(mjcf_text(name))

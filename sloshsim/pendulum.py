@@ -1,0 +1,488 @@
+"""The spherical-pendulum comparison model (MODEL.md §7; Berlot, Freed, Miles 1962).
+
+A point mass m_s on a massless rod of length L = g/ω_s² hinged on the tank
+axis, in the translating tank frame.  It is written in the horizontal
+coordinates of the bob, q = (η, ζ) = (y, z)/a as for Bauer's model, which are
+regular at the bottom (spherical angles are not).  With λ = a/L,
+s = sqrt(1 − λ²|q|²) and the rise of the bob h = a (1 − s)/λ, per unit m_s a²:
+
+    T = ½ [|q̇|² + β (q·q̇)²],  β = λ²/s²,        V = ω² (1 − s)/λ²,
+    D = ωγ · 2T  (viscous damping on the bob's velocity relative to the tank),
+
+and Lagrange's equations are
+
+    M(q) (q̈ + 2ωγ q̇) + β [|q̇|² + β (q·q̇)²] q + ω² q / s = F(t) e_η,
+
+M = I + β q qᵀ, M⁻¹ = I − λ² q qᵀ, F = −ÿ_T/a (derivation checked by sympy in
+tests/test_pendulum.py).  To third order this is Bauer's model with C = λ,
+α = λ²/2, p = 2 (see :func:`sloshsim.response.hb_equivalent`).  The domain is
+|q| < min(1, 1/λ): the bob must stay inside the tank and below the hinge.
+
+Two engines return :class:`sloshsim.Trajectory` with the same meaning of every
+field as for Bauer's model: :func:`simulate_reference` (scipy) and
+:func:`simulate_mujoco` (a MuJoCo ball joint, no callback).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import _validate as v
+from .errors import SloshDivergence
+from .excitation import Excitation, Harmonic, Still, as_excitation
+from .reference import check_t_eval, default_t_eval, initial_state
+from .trajectory import MODEL_TYPES, Trajectory
+
+__all__ = [
+    "PendulumModel",
+    "make_rhs",
+    "jacobian",
+    "flow_with_monodromy",
+    "energy",
+    "acceleration",
+    "simulate_reference",
+    "simulate_mujoco",
+    "mjcf",
+]
+
+
+@dataclass(frozen=True)
+class PendulumModel:
+    """A spherical pendulum analog of the first slosh mode.
+
+    Parameters
+    ----------
+    radius : float
+        Tank radius a, m (> 0): the unit of η and ζ.
+    length : float
+        Rod length L, m (> 0); ω_s = sqrt(g/L).
+    mass : float
+        Bob mass m_s, kg (> 0).
+    gravity : float
+        g, m/s² (> 0).
+    gamma : float
+        Damping ratio γ (>= 0): the bob feels −2 m_s ω_s γ v_rel.
+    """
+
+    radius: float
+    length: float
+    mass: float = 1.0
+    gravity: float = 9.81
+    gamma: float = 0.0
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        for name in ("radius", "length", "mass", "gravity"):
+            set_(self, name, v.positive(name, getattr(self, name)))
+        set_(self, "gamma", v.nonnegative("gamma", self.gamma))
+
+    @classmethod
+    def from_bauer(cls, model) -> "PendulumModel":
+        """The pendulum the paper compares with: L = g/ω_s², same a, m_s, g, γ."""
+        if getattr(model, "kind", None) != "bauer":
+            raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
+        return cls(radius=model.radius, length=model.gravity / model.omega**2, mass=model.mass,
+                   gravity=model.gravity, gamma=model.gamma)
+
+    def replace(self, **changes) -> "PendulumModel":
+        return replace(self, **changes)
+
+    @property
+    def kind(self) -> str:
+        return "pendulum"
+
+    @property
+    def omega(self) -> float:
+        """ω_s = sqrt(g/L), rad/s."""
+        return math.sqrt(self.gravity / self.length)
+
+    @property
+    def natural_period(self) -> float:
+        return 2.0 * math.pi / self.omega
+
+    @property
+    def ratio(self) -> float:
+        """λ = a/L."""
+        return self.radius / self.length
+
+    @property
+    def max_displacement(self) -> float:
+        """Largest |q| in the domain: min(1, L/a)."""
+        return min(1.0, 1.0 / self.ratio)
+
+    def to_dict(self) -> dict:
+        return {"type": "PendulumModel", "radius": self.radius, "length": self.length, "mass": self.mass,
+                "gravity": self.gravity, "gamma": self.gamma}
+
+
+MODEL_TYPES["PendulumModel"] = PendulumModel
+
+
+def _check_model(model):
+    if not isinstance(model, PendulumModel):
+        raise ValueError(f"model must be a PendulumModel (got {type(model).__name__})")
+
+
+# -- equations ----------------------------------------------------------------
+
+def _accel(lam2, w2, d, F, e, z, de, dz):
+    """q̈ from scalar (real or complex) arithmetic, so that complex steps differentiate it."""
+    r2 = e * e + z * z
+    s2 = 1.0 - lam2 * r2
+    beta = lam2 / s2
+    qqd = e * de + z * dz
+    k = beta * (de * de + dz * dz + beta * qqd * qqd) + w2 / s2**0.5
+    g1 = F - k * e
+    g2 = -k * z
+    proj = lam2 * (e * g1 + z * g2)
+    return g1 - proj * e - d * de, g2 - proj * z - d * dz
+
+
+def _consts(model):
+    return model.ratio**2, model.omega**2, 2.0 * model.omega * model.gamma
+
+
+def _forcing_fn(model, excitation):
+    inv_a = 1.0 / model.radius
+    if isinstance(excitation, Harmonic):
+        amp = excitation.frequency**2 * excitation.amplitude * inv_a
+        Om = excitation.frequency
+        return lambda t: amp * math.cos(Om * t)
+    acc = excitation.acceleration
+    return lambda t: -acc(t) * inv_a
+
+
+def make_rhs(model, excitation: Excitation):
+    """``f(t, s)`` for solve_ivp, s = (η, ζ, η̇, ζ̇)."""
+    lam2, w2, d = _consts(model)
+    forcing = _forcing_fn(model, excitation)
+
+    def rhs(t, s):
+        e, z, de, dz = s
+        a1, a2 = _accel(lam2, w2, d, forcing(t), e, z, de, dz)
+        return [de, dz, a1, a2]
+
+    return rhs
+
+
+def acceleration(model, state, forcing):
+    """q̈ (..., 2) for states (..., 4) and F = −ÿ_T/a (broadcast)."""
+    lam2, w2, d = _consts(model)
+    s = np.asarray(state, dtype=float)
+    a1, a2 = _accel(lam2, w2, d, np.asarray(forcing, dtype=float), s[..., 0], s[..., 1], s[..., 2], s[..., 3])
+    return np.stack(np.broadcast_arrays(a1, a2), axis=-1)
+
+
+def jacobian(model, state, forcing: float) -> np.ndarray:
+    """∂ṡ/∂s (4×4) by complex-step differentiation: exact to rounding (no subtraction)."""
+    lam2, w2, d = _consts(model)
+    s = np.asarray(state, dtype=float)
+    h = 1e-30
+    J = np.zeros((4, 4))
+    J[0, 2] = J[1, 3] = 1.0
+    for k in range(4):
+        z = s.astype(complex)
+        z[k] += 1j * h
+        a1, a2 = _accel(lam2, w2, d, forcing, z[0], z[1], z[2], z[3])
+        J[2, k] = a1.imag / h
+        J[3, k] = a2.imag / h
+    return J
+
+
+def flow_with_monodromy(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e-11, atol=1e-13):
+    """State at ``t1`` and Φ(t1, t0), integrating the variational equations (DOP853)."""
+    rhs = make_rhs(model, excitation)
+    forcing = _forcing_fn(model, excitation)
+
+    def var(t, y):
+        s = y[:4]
+        Phi = y[4:].reshape(4, 4)
+        return np.concatenate([rhs(t, s), (jacobian(model, s, forcing(t)) @ Phi).ravel()])
+
+    y0 = np.concatenate([np.asarray(state0, float), np.eye(4).ravel()])
+    sol = solve_ivp(var, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"integration failed: {sol.message}")
+    return sol.y[:4, -1], sol.y[4:, -1].reshape(4, 4)
+
+
+def energy(model, state):
+    """E = T + V per unit m_s a² (1/s²), vectorized; multiply by m_s a² for joules."""
+    lam2, w2, _ = _consts(model)
+    s = np.asarray(state, dtype=float)
+    e, z, de, dz = s[..., 0], s[..., 1], s[..., 2], s[..., 3]
+    s2 = 1.0 - lam2 * (e * e + z * z)
+    qqd = e * de + z * dz
+    return 0.5 * (de * de + dz * dz + lam2 / s2 * qqd * qqd) + w2 * (1.0 - np.sqrt(s2)) / lam2
+
+
+def _assemble(model, excitation, t, states, *, engine, vertical=None, meta=None) -> Trajectory:
+    """A Trajectory; force on the tank from the equations at the engine's states."""
+    t = np.asarray(t, dtype=float)
+    states = np.asarray(states, dtype=float).reshape(len(t), 4)
+    a, m, lam = model.radius, model.mass, model.ratio
+    ydd = np.asarray(excitation.acceleration(t), dtype=float) * np.ones_like(t)
+    qdd = acceleration(model, states, -ydd / a)
+    q, dq = states[:, :2], states[:, 2:]
+    r2 = np.sum(q * q, axis=1)
+    s = np.sqrt(1.0 - lam * lam * r2)
+    if vertical is None:
+        vertical = a * (1.0 - s) / lam
+    qqd = np.sum(q * dq, axis=1)
+    # ḧ = aλ [(|q̇|² + q·q̈)/s + λ² (q·q̇)²/s³]
+    hdd = a * lam * ((np.sum(dq * dq, axis=1) + np.sum(q * qdd, axis=1)) / s + lam * lam * qqd**2 / s**3)
+    force = np.column_stack([-m * (ydd + a * qdd[:, 0]), -m * a * qdd[:, 1], -m * (hdd + model.gravity)])
+    return Trajectory(
+        t=t, eta=states[:, 0], zeta=states[:, 1], eta_dot=states[:, 2], zeta_dot=states[:, 3],
+        vertical=vertical, force=force, energy=m * a * a * energy(model, states),
+        tank=np.asarray(excitation.displacement(t), dtype=float) * np.ones_like(t),
+        model=model, excitation=excitation, engine=engine, meta=meta or {},
+    )
+
+
+def _check_initial(model, initial):
+    s0 = initial_state(model, initial)
+    if math.hypot(s0[0], s0[1]) >= model.max_displacement:
+        raise ValueError(f"initial displacement |q| = {math.hypot(s0[0], s0[1]):g} must be < "
+                         f"{model.max_displacement:g} (inside the tank and below the hinge)")
+    return s0
+
+
+def simulate_reference(model: PendulumModel, excitation=None, duration: float = None, *, initial=None,
+                       t_eval=None, rtol: float = 1e-10, atol: float = 1e-12) -> Trajectory:
+    """Integrate the pendulum's equations (module docstring) with DOP853.
+
+    Parameters
+    ----------
+    model : PendulumModel
+    excitation : Excitation or None
+        Tank motion y_T(t) (None: still).
+    duration : float
+        s (> 0).
+    initial : preset name or (η, ζ, η̇, ζ̇)
+        As for :func:`sloshsim.reference.simulate`.
+    t_eval : array, optional
+        Output times in [0, duration]; default 50 per shortest period.
+    rtol, atol : float
+        solve_ivp tolerances.
+
+    Returns
+    -------
+    Trajectory (engine ``"pendulum-reference"``)
+
+    Raises
+    ------
+    SloshDivergence
+        If |q| reaches min(1, L/a) or the state becomes non-finite.
+    """
+    _check_model(model)
+    excitation = as_excitation(excitation)
+    if duration is None:
+        raise ValueError("duration must be given, a finite number > 0 (s)")
+    duration = v.positive("duration", duration)
+    v.positive("rtol", rtol)
+    v.positive("atol", atol)
+    s0 = _check_initial(model, initial)
+    t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
+    lim2 = model.max_displacement**2
+
+    def wall(t, s):
+        return lim2 - (s[0] * s[0] + s[1] * s[1])
+
+    wall.terminal = True
+    wall.direction = -1
+    sol = solve_ivp(make_rhs(model, excitation), (0.0, duration), s0, method="DOP853", t_eval=t_eval,
+                    rtol=rtol, atol=atol, events=wall)
+    states = sol.y.T
+    finite = np.all(np.isfinite(states), axis=1)
+    if sol.status == 1 or not sol.success or not np.all(finite):
+        good = np.cumprod(finite).astype(bool)
+        partial = _assemble(model, excitation, sol.t[good], states[good], engine="pendulum-reference")
+        if sol.status == 1:
+            raise SloshDivergence("the bob reached the tank wall or the hinge's horizontal plane",
+                                  float(sol.t_events[0][0]), partial)
+        raise SloshDivergence(f"non-finite state ({sol.message})", float(partial.t[-1]) if len(partial) else 0.0,
+                              partial)
+    return _assemble(model, excitation, sol.t, states, engine="pendulum-reference")
+
+
+# -- MuJoCo engine --------------------------------------------------------------------
+
+#: Effective mass of the tank slide joint relative to the bob (joint armature).
+#: The bob's reaction changes the tank's acceleration by ~1/TANK_MASS_RATIO of
+#: the prescribed one, far below the RK4 error.
+TANK_MASS_RATIO = 1e10
+#: Rotational inertia of the MuJoCo bob about its centre, relative to m_s L².
+#: A body needs some inertia, and explicit RK4 on the ball joint's damping
+#: about the rod axis needs it not tiny (step·damping/inertia must stay small).
+#: The bob is then a rigid body of mass m_c = m_s/(1 − ε) with its centre at
+#: L_c = (1 − ε) L: m_c L_c = m_s L (gravity and tank forcing) and
+#: m_c L_c² + ε m_s L² = m_s L² (inertia), so the rod's motion is exactly the
+#: point-mass pendulum's.  Its isotropic inertia and the absence of torque
+#: about the rod keep the spin about the rod at zero.
+BOB_INERTIA_RATIO = 0.1
+
+
+def mjcf(model: PendulumModel, *, stiffness: float = 0.0, timestep: float = 1e-3) -> str:
+    """MJCF text of the pendulum on a tank slide (MuJoCo axes: Z up, excitation along Y).
+
+    The paper's (x, y, z) map to MuJoCo's (−Z, Y, X): η is the bob's Y / a and
+    ζ its X / a.  The tank is a slide joint ``tank`` along Y with armature
+    TANK_MASS_RATIO · m_s and the given stiffness (N/m); the bob hangs from
+    the ball joint ``swing`` at the tank's origin, a rigid body equivalent to the
+    point mass L below (see BOB_INERTIA_RATIO).
+    Ball-joint damping 2 m_s ω_s γ L² equals the force −2 m_s ω_s γ v_rel on
+    the bob (v_rel = ω × p with no spin about the rod).
+    """
+    _check_model(model)
+    m, L, g = model.mass, model.length, model.gravity
+    damping = 2.0 * m * model.omega * model.gamma * L * L
+    eps = BOB_INERTIA_RATIO
+    inertia = eps * m * L * L
+    m_c, L_c = m / (1.0 - eps), (1.0 - eps) * L
+    arm = TANK_MASS_RATIO * m
+    return f"""<mujoco model="spherical_pendulum">
+  <compiler angle="radian" inertiafromgeom="false"/>
+  <option timestep="{timestep!r}" integrator="RK4" gravity="0 0 {-g!r}">
+    <flag contact="disable" constraint="disable"/>
+  </option>
+  <worldbody>
+    <body name="tank" pos="0 0 0">
+      <joint name="tank" type="slide" axis="0 1 0" armature="{arm!r}" stiffness="{stiffness!r}" damping="0"/>
+      <inertial pos="0 0 0" mass="{m * 1e-6!r}" diaginertia="{1e-6 * inertia!r} {1e-6 * inertia!r} {1e-6 * inertia!r}"/>
+      <body name="bob" pos="0 0 0">
+        <joint name="swing" type="ball" damping="{damping!r}"/>
+        <inertial pos="0 0 {-L_c!r}" mass="{m_c!r}" diaginertia="{inertia!r} {inertia!r} {inertia!r}"/>
+        <geom name="rod" type="capsule" fromto="0 0 0 0 0 {-L!r}" size="{0.01 * L!r}" contype="0" conaffinity="0"/>
+        <geom name="bob" type="sphere" pos="0 0 {-L!r}" size="{0.05 * L!r}" contype="0" conaffinity="0"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _quat_from_to(d0, d1):
+    """Unit quaternion (w, x, y, z) of the smallest rotation taking unit d0 to unit d1."""
+    c = float(np.dot(d0, d1))
+    axis = np.cross(d0, d1)
+    sn = float(np.linalg.norm(axis))
+    if sn < 1e-300:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    ang = math.atan2(sn, c)
+    return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * axis / sn])
+
+
+def _quat_to_mat(qt):
+    w, x, y, z = qt
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def simulate_mujoco(model: PendulumModel, excitation=None, duration: float = None, *, initial=None, t_eval=None,
+                    steps_per_period: int = 400) -> Trajectory:
+    """The pendulum in MuJoCo: a ball joint on a tank slide, RK4, no callback.
+
+    How the tank motion reaches the bob at every RK4 stage: the tank is a
+    slide joint whose motion is not driven but *is* the prescribed one.  For
+    y_T = y0 cos Ωt it is a harmonic oscillator of stiffness k = M Ω² (M the
+    total mass on the slide, dominated by an armature TANK_MASS_RATIO · m_s)
+    started at y_T = y0, ẏ_T = 0, so MuJoCo integrates y_T(t) with the same RK4
+    stages as the bob, and the bob's reaction perturbs it by a relative
+    1/TANK_MASS_RATIO.  The error is then that of RK4 on the whole system,
+    O(h⁴) (about 1e-7 relative after 20 periods at 400 steps per period),
+    instead of the O(h) of a force held constant over each step.
+    A mocap tank would transmit no acceleration, and a force set between
+    steps is constant over the RK4 stages, so neither is used.
+
+    Parameters
+    ----------
+    model : PendulumModel
+    excitation : Harmonic, Still or None
+        Other excitations are refused (ValueError): their acceleration cannot
+        be generated by a passive element without a callback.
+    duration : float
+        s (> 0).
+    initial : preset name or (η, ζ, η̇, ζ̇)
+    t_eval : array, optional
+        Output times in [0, duration] (default 50 per shortest period); the
+        step is adjusted so that every output time is a step end.
+    steps_per_period : int
+        RK4 steps per shortest period (natural or forcing), >= 20.
+
+    Returns
+    -------
+    Trajectory (engine ``"pendulum-mujoco"``); ``vertical`` from MuJoCo's bob
+    height, ``meta["tank_error"]`` the largest |y_T(MuJoCo) − y_T(exact)| / a.
+    """
+    import mujoco
+
+    _check_model(model)
+    excitation = as_excitation(excitation)
+    if not isinstance(excitation, (Harmonic, Still)):
+        raise ValueError(f"excitation must be Harmonic, Still or None for the MuJoCo pendulum "
+                         f"(got {type(excitation).__name__})")
+    if duration is None:
+        raise ValueError("duration must be given, a finite number > 0 (s)")
+    duration = v.positive("duration", duration)
+    steps_per_period = v.integer_at_least("steps_per_period", steps_per_period, 20)
+    s0 = _check_initial(model, initial)
+    t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
+    harmonic = isinstance(excitation, Harmonic) and excitation.amplitude > 0
+    Om = excitation.frequency if harmonic else 0.0
+    m_total = TANK_MASS_RATIO * model.mass + model.mass * 1e-6 + model.mass / (1.0 - BOB_INERTIA_RATIO)
+    mj = mujoco.MjModel.from_xml_string(mjcf(model, stiffness=m_total * Om * Om))
+    d = mujoco.MjData(mj)
+    jt = mj.joint("tank")
+    js = mj.joint("swing")
+    bob = mj.body("bob").id
+    a, L = model.radius, model.length
+    # Initial state: bob at p = (aζ, aη, −sqrt(L² − a²|q|²)) relative to the hinge.
+    X, Y = a * s0[1], a * s0[0]
+    Zp = -math.sqrt(L * L - X * X - Y * Y)
+    p = np.array([X, Y, Zp])
+    vel = np.array([a * s0[3], a * s0[2], -(X * a * s0[3] + Y * a * s0[2]) / Zp])
+    quat = _quat_from_to(np.array([0.0, 0.0, -1.0]), p / L)
+    omega_world = np.cross(p, vel) / (L * L)
+    d.qpos[jt.qposadr[0]] = excitation.amplitude if harmonic else 0.0
+    d.qvel[jt.dofadr[0]] = 0.0
+    d.qpos[js.qposadr[0]:js.qposadr[0] + 4] = quat
+    # Ball-joint velocity is the angular velocity in the bob's own frame.
+    d.qvel[js.dofadr[0]:js.dofadr[0] + 3] = _quat_to_mat(quat).T @ omega_world
+    mujoco.mj_forward(mj, d)
+    fastest = max(model.omega, Om)
+    h_max = 2.0 * math.pi / fastest / steps_per_period
+    states = np.empty((len(t_eval), 4))
+    vertical = np.empty(len(t_eval))
+    tank_err = 0.0
+    dof = js.dofadr[0]
+    for i, te in enumerate(t_eval):
+        gap = te - d.time
+        if gap > 0:
+            n = max(1, int(math.ceil(gap / h_max - 1e-9)))
+            mj.opt.timestep = gap / n
+            for _ in range(n):
+                mujoco.mj_step(mj, d)
+            mujoco.mj_forward(mj, d)
+        # The rod's direction (not the MuJoCo centre of mass, at L_c) gives the bob.
+        rel = d.xmat[bob].reshape(3, 3) @ np.array([0.0, 0.0, -L])
+        w_world = d.xmat[bob].reshape(3, 3) @ d.qvel[dof:dof + 3]
+        vrel = np.cross(w_world, rel)
+        states[i] = (rel[1] / a, rel[0] / a, vrel[1] / a, vrel[0] / a)
+        vertical[i] = rel[2] + L
+        if not np.all(np.isfinite(states[i])) or math.hypot(states[i, 0], states[i, 1]) >= model.max_displacement:
+            partial = _assemble(model, excitation, t_eval[:i], states[:i], engine="pendulum-mujoco",
+                                vertical=vertical[:i])
+            raise SloshDivergence("the bob reached the tank wall or the hinge's plane, or the state is non-finite",
+                                  float(te), partial)
+        tank_err = max(tank_err, abs(d.qpos[jt.qposadr[0]] - float(excitation.displacement(te))) / a)
+    # d.time accumulates rounding; the output times are the requested ones.
+    return _assemble(model, excitation, t_eval, states, engine="pendulum-mujoco", vertical=vertical,
+                     meta={"tank_error": tank_err, "steps_per_period": steps_per_period})

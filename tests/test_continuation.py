@@ -1,0 +1,156 @@
+"""Continuation of exact periodic branches: the fast period map against the
+foundation's variational equations, branch counts against harmonic balance,
+event location, mirror symmetry of the swirl directions, failures."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sloshsim import BauerModel, CylindricalTank, Harmonic, dynamics, response
+from sloshsim.continuation import (Branch, BranchEnd, BranchKind, ContinuationError, EventKind, PeriodMap,
+                                   jacobian_batch, planar_branch, rotary_branches, to_physical, to_unit)
+from sloshsim.periodic import shoot
+from sloshsim.stability import floquet
+
+MODEL = BauerModel.from_tank(CylindricalTank(0.15, 0.3), C=1.8, gamma=0.005)
+F = 0.003
+
+
+@pytest.fixture(scope="module")
+def branches():
+    pl = planar_branch(MODEL, F, (0.9, 1.1))
+    return pl, rotary_branches(MODEL, pl)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_jacobian_batch_equals_dynamics_jacobian(order):
+    m = MODEL.replace(order=order)
+    rng = np.random.default_rng(order)
+    S = rng.uniform(-0.5, 0.5, size=(20, 4)) * [1, 1, 10, 10]
+    Fc = rng.normal(size=20)
+    J = jacobian_batch(m, S, Fc)
+    for i in range(20):
+        np.testing.assert_allclose(J[i], dynamics.jacobian(m, S[i], Fc[i]), rtol=1e-13, atol=1e-12)
+
+
+def test_period_map_matches_flow_with_monodromy():
+    nu, f = 0.97, 0.01
+    u0 = np.array([0.2, 0.1, -0.05, 0.15])
+    mv = PeriodMap(MODEL, f)(u0, nu)
+    ex = Harmonic.from_ratio(MODEL, nu, f)
+    rtol, atol = 1e-12, 1e-14
+    s1, Phi = dynamics.flow_with_monodromy(MODEL, ex, to_physical(MODEL, u0), 0.0, ex.period, rtol=rtol, atol=atol)
+    end = to_physical(MODEL, mv.end)
+    # the fixed-step map is within a few solver tolerances of the adaptive run
+    assert np.all(np.abs(end - s1) / (1e-12 + 1e-10 * np.abs(s1)) < 5)
+    D = np.diag([1, 1, MODEL.omega, MODEL.omega])
+    np.testing.assert_allclose(D @ mv.monodromy @ np.linalg.inv(D), Phi, atol=1e-9 * np.abs(Phi).max())
+    # ∂P/∂ν against a central difference of the map (the test only; never in the inner loop)
+    h = 1e-5
+    pm = PeriodMap(MODEL, f)
+    fd = (pm(u0, nu + h, derivatives=False).end - pm(u0, nu - h, derivatives=False).end) / (2 * h)
+    np.testing.assert_allclose(mv.dnu, fd, rtol=1e-7, atol=1e-8)
+
+
+def test_unit_state_conversion_round_trips():
+    s = np.array([0.1, -0.2, 3.0, -4.0])
+    np.testing.assert_allclose(to_physical(MODEL, to_unit(MODEL, s)), s)
+
+
+@pytest.mark.parametrize("nu", [0.92, 0.95, 0.97, 0.975, 0.99, 1.0, 1.05, 1.09])
+def test_branch_count_matches_harmonic_balance(branches, nu):
+    pl, rot = branches
+    hb = response.planar(MODEL, nu, F)
+    assert pl.count_at(nu) == int(hb.count[0])
+    hbn = response.nonplanar(MODEL, nu, F)
+    # harmonic balance reports one of each mirror pair; the continuation has both
+    plus = [b for b in rot if b.kind == BranchKind.ROTARY_POSITIVE]
+    minus = [b for b in rot if b.kind == BranchKind.ROTARY_NEGATIVE]
+    assert sum(b.count_at(nu) for b in plus) == sum(b.count_at(nu) for b in minus) == int(hbn.count[0])
+
+
+def test_branches_end_where_they_should(branches):
+    pl, rot = branches
+    assert pl.end == BranchEnd.RANGE and pl.nu[0] == 0.9 and pl.nu[-1] > 1.1
+    kinds = [e.kind for e in pl.events]
+    assert kinds.count(EventKind.FOLD) == 2 and kinds.count(EventKind.PITCHFORK) == 2
+    pitch = sorted(e.nu for e in pl.events if e.kind == EventKind.PITCHFORK)
+    assert len(rot) == 2
+    for b in rot:
+        # born at one pitchfork, back on the planar branch at the other
+        assert b.end == BranchEnd.PLANAR
+        assert {b.nu[0], b.nu[-1]} == set(pitch)
+
+
+def test_swirl_directions_are_mirror_images(branches):
+    _, rot = branches
+    plus = next(b for b in rot if b.kind == BranchKind.ROTARY_POSITIVE)
+    minus = next(b for b in rot if b.kind == BranchKind.ROTARY_NEGATIVE)
+    assert len(plus) == len(minus)
+    np.testing.assert_allclose(plus.nu, minus.nu, atol=1e-9)
+    np.testing.assert_allclose(plus.states * [1, -1, 1, -1], minus.states, atol=1e-8)
+    L = plus.states[1:-1, 0] * plus.states[1:-1, 3] - plus.states[1:-1, 1] * plus.states[1:-1, 2]
+    assert np.all(plus.max_zeta[1:-1] > 0)
+    assert np.mean(L) > 0
+
+
+def test_pitchfork_located_to_1e8_in_nu(branches):
+    pl, _ = branches
+    for ev in (e for e in pl.events if e.kind == EventKind.PITCHFORK):
+        signs = []
+        for dn in (-1e-8, 1e-8):
+            orb = shoot(MODEL, ev.nu + dn, F, ev.state0, planar=True)
+            fl = floquet(MODEL, ev.nu + dn, F, orb)
+            op = fl.monodromy[np.ix_([1, 3], [1, 3])]
+            signs.append(np.sign(np.linalg.det(op - np.eye(2))))
+        # the out-of-plane multiplier crosses +1 between ν* − 1e-8 and ν* + 1e-8
+        assert signs[0] != signs[1]
+
+
+def test_folds_have_a_unit_multiplier_and_extremal_nu(branches):
+    pl, rot = branches
+    folds = [(b, e) for b in [pl, *rot] for e in b.events if e.kind == EventKind.FOLD]
+    assert len(folds) >= 3
+    for b, e in folds:
+        assert np.min(np.abs(e.multipliers - 1.0)) < 1e-6
+        # ν of the fold is an extremum of ν along the branch nearby
+        i = e.index
+        lo, hi = b.nu[max(i - 1, 0)], b.nu[min(i, len(b) - 1)]
+        assert (e.nu >= max(lo, hi) - 1e-12) or (e.nu <= min(lo, hi) + 1e-12)
+
+
+def test_stability_on_branches_agrees_with_floquet(branches):
+    pl, rot = branches
+    for b in (pl, rot[0]):
+        for k in range(3, len(b) - 3, max(1, len(b) // 6)):
+            fl = floquet(MODEL, b.nu[k], F, b.states[k])
+            assert fl.stable == bool(b.stable[k])
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="forcing"):
+        planar_branch(MODEL, 0.0)
+    with pytest.raises(ValueError, match="forcing"):
+        planar_branch(MODEL, -0.01)
+    with pytest.raises(ValueError, match="nu_range"):
+        planar_branch(MODEL, F, (1.1, 0.9))
+    with pytest.raises(ValueError, match="nu_range"):
+        planar_branch(MODEL, F, (0.0, 1.0))
+    with pytest.raises(ValueError, match="start"):
+        planar_branch(MODEL, F, start="middle")
+    with pytest.raises(ValueError, match="unknown continuation options"):
+        planar_branch(MODEL, F, stepsize=0.1)
+    with pytest.raises(ValueError, match="planar"):
+        rotary_branches(MODEL, "not a branch")
+
+
+def test_non_convergence_states_the_last_point():
+    # too few points to cross the resonance: an error, never a truncated branch
+    with pytest.raises(ContinuationError, match=r"last point reached ν = 0\.9") as info:
+        planar_branch(MODEL, F, (0.9, 1.1), max_points=5)
+    assert info.value.last_nu is not None and 0.9 < info.value.last_nu < 1.0
+    assert info.value.last_state.shape == (4,)
+    # a corrector that cannot converge (one Newton step, absurd tolerance)
+    with pytest.raises(ContinuationError, match="last point reached|no periodic orbit"):
+        planar_branch(MODEL, F, (0.9, 1.1), tol=1e-30, max_iter=1)

@@ -786,49 +786,95 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
     return out
 
 
-def _nonplanar_damped(bm, nus, f, *, max_steps=4000):
-    """Damped nonplanar solutions (A, B, D, E) by pseudo-arclength continuation.
+def _homotopy_gamma(bm, nu, f, X0):
+    """Follow a solution from γ = 0 to bm.gamma at fixed ν (adaptive steps); None if it folds."""
+    g_target = bm.gamma
+    g, X, dg = 0.0, np.array(X0, dtype=float), g_target / 4.0
+    while g < g_target:
+        g_next = min(g_target, g + dg)
+        Xn = _newton_fixed(bm.replace(gamma=g_next), nu, f, X)
+        if Xn is None:
+            dg *= 0.5
+            if dg < g_target * 1e-3:
+                return None
+            continue
+        g, X = g_next, Xn
+        dg = min(2.0 * dg, g_target)
+    return X
 
-    The branch is started from undamped solutions (Newton at fixed ν with
-    damping on), traced in (X, ν) both ways until it joins the planar
-    solution (D, E → 0) or leaves |q| < 1, and cut at each requested ν; each
-    cut is refined by Newton at fixed ν.  Different starting points on the
-    same branch are merged.
+
+def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=4, max_starts=8):
+    """Damped nonplanar solutions (A, B, D, E) by continuation from the undamped ones.
+
+    Starting points: undamped nonplanar solutions on a probe grid of ν,
+    carried to the model's γ at fixed ν by a homotopy in γ (Newton at each
+    step).  Each start is traced by pseudo-arclength continuation in (X, ν)
+    both ways until the branch joins the planar solution (D, E → 0), folds
+    back past its start or leaves |q| < 1, and cut at each requested ν; each
+    cut is refined by Newton at fixed ν.  Starts already on a traced branch
+    are skipped.
     """
     undamped = bm.replace(gamma=0.0)
     lo, hi = float(np.min(nus)), float(np.max(nus))
-    starts = []
-    probe = np.linspace(max(0.05, lo - 0.5 * (hi - lo) - 0.2), hi + 0.5 * (hi - lo) + 0.2, 81)
+    probe = np.linspace(max(0.05, lo - 0.1), hi + 0.1, 25)
     und = _nonplanar_p2_or_general(undamped, probe, f)
-    for nu, sols in zip(probe, und):
-        for A, w in sols:
-            X0 = np.array([A, 0.0, 0.0, math.sqrt(w)])
-            Xs = _newton_fixed(bm, nu, f, X0)
-            if Xs is not None and abs(Xs[3]) + abs(Xs[2]) > 1e-6:
-                starts.append((nu, Xs))
+    cands = [(nu, A, w) for nu, sols in zip(probe, und) for A, w in sols]
+    cands.sort(key=lambda c: c[1] ** 2 + c[2])       # small amplitudes first
     branches = []
-    for nu0, X0 in starts:
+    for nu0, A, w in cands[:max_starts]:
+        if len(branches) >= max_branches:
+            break
+        X0 = _homotopy_gamma(bm, nu0, f, [A, 0.0, 0.0, math.sqrt(w)])
+        if X0 is None or abs(X0[2]) + abs(X0[3]) < 1e-6:
+            continue
         if any(_on_branch(b, nu0, X0) for b in branches):
             continue
         branches.append(_trace(bm, f, nu0, X0, max_steps=max_steps))
-    out = []
-    for nu in nus:
-        sols = []
-        for b in branches:
-            nb = b[:, 4]
-            d = nb - nu
+    # Cut every branch at every requested ν, then refine all cuts at once
+    # (ritz_residual is vectorized, so one batched Newton serves them all).
+    idx, guesses = [], []
+    for b in branches:
+        for i_nu, nu in enumerate(nus):
+            d = b[:, 4] - nu
             for i in np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) <= 0):
                 t = d[i] / (d[i] - d[i + 1]) if d[i] != d[i + 1] else 0.5
-                X0 = b[i, :4] + t * (b[i + 1, :4] - b[i, :4])
-                Xs = _newton_fixed(bm, nu, f, X0)
-                if Xs is None or abs(Xs[2]) + abs(Xs[3]) < 1e-6:
-                    continue
-                if Xs[3] < 0:
-                    Xs = Xs * np.array([1, 1, -1, -1])
-                if not any(np.max(np.abs(Xs - s)) < 1e-8 for s in sols):
-                    sols.append(Xs)
-        out.append(sols)
+                idx.append(i_nu)
+                guesses.append(b[i, :4] + t * (b[i + 1, :4] - b[i, :4]))
+    out = [[] for _ in nus]
+    if not idx:
+        return out
+    idx = np.array(idx)
+    Xs, ok = _newton_batch(bm, nus[idx], f, np.array(guesses))
+    for i_nu, X, good in zip(idx, Xs, ok):
+        if not good or abs(X[2]) + abs(X[3]) < 1e-6:
+            continue
+        if X[3] < 0:
+            X = X * np.array([1, 1, -1, -1])
+        if not any(np.max(np.abs(X - s)) < 1e-8 for s in out[i_nu]):
+            out[i_nu].append(X)
     return out
+
+
+def _newton_batch(bm, nus, f, X0, iters=30, tol=1e-13):
+    """Newton on the Ritz conditions at many (ν, X) at once; returns (X (m, 4), converged (m,))."""
+    X = np.array(X0, dtype=float)
+    done = np.zeros(len(X), dtype=bool)
+    for _ in range(iters):
+        act = ~done
+        if not np.any(act):
+            break
+        R, J, _ = ritz_residual(bm, nus[act], f, X[act], jacobian=True)
+        bad = np.abs(np.linalg.det(J)) < 1e-300
+        J[bad] = np.eye(4)
+        d = np.linalg.solve(J, -R[..., None])[..., 0]
+        d[bad] = np.nan
+        X[act] += d
+        small = np.max(np.abs(d), axis=1) <= tol * (1 + np.max(np.abs(X[act]), axis=1))
+        sub = np.flatnonzero(act)
+        done[sub[small | ~np.all(np.isfinite(d), axis=1)]] = True
+    R = ritz_residual(bm, nus, f, np.where(np.isfinite(X), X, 0.0))
+    ok = np.all(np.isfinite(X), axis=1) & (np.max(np.abs(R), axis=1) < 1e-10)
+    return X, ok
 
 
 def _on_branch(branch, nu0, X0):
@@ -856,7 +902,7 @@ def _newton_fixed(bm, nu, f, X0, iters=40, tol=1e-13):
     return None
 
 
-def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=5e-2):
+def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=4e-2):
     """Pseudo-arclength continuation of the Ritz conditions in Y = (A, B, D, E, ν)."""
     Y0 = np.concatenate([X0, [nu0]])
 
@@ -871,7 +917,11 @@ def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=5e-2):
         return t
 
     pieces = []
+    closed = False
     for direction in (1.0, -1.0):
+        if closed:
+            pieces.append(Y0[None, :])
+            break
         Y = Y0.copy()
         t = tangent(Y) * direction
         h = h0
@@ -898,12 +948,22 @@ def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=5e-2):
                 h *= 0.5
             if not ok:
                 break
+            # The branch ends on the planar solution (a pitchfork, D = E = 0);
+            # a step across it lands on the mirror branch (−D, −E): the
+            # out-of-plane vector reversing marks it.
+            if Z[2] * Y[2] + Z[3] * Y[3] < 0:
+                break
             t = tangent(Z, t)
             Y = Z
             pts.append(Y.copy())
+            if len(pts) > 10 and np.linalg.norm(Y - Y0) < 1.5 * h:
+                closed = True
+                break
             if it <= 3:
                 h = min(hmax, 1.5 * h)
-            if abs(Y[2]) + abs(Y[3]) < 1e-7 or Y[4] <= 0.02 or Y[4] > 10.0:
+            # Stop where the branch joins the planar solution (its out-of-plane
+            # part vanishes; beyond it lies the mirror image or the planar branch).
+            if np.hypot(Y[2], Y[3]) < 1e-4 * (1.0 + np.hypot(Y[0], Y[1])) or Y[4] <= 0.02 or Y[4] > 10.0:
                 break
             if (Y[0] ** 2 + Y[1] ** 2 + Y[2] ** 2 + Y[3] ** 2) > 2.0:
                 break

@@ -58,16 +58,23 @@ def test_unit_state_conversion_round_trips():
     np.testing.assert_allclose(to_physical(MODEL, to_unit(MODEL, s)), s)
 
 
-@pytest.mark.parametrize("nu", [0.92, 0.95, 0.97, 0.975, 0.99, 1.0, 1.05, 1.09])
-def test_branch_count_matches_harmonic_balance(branches, nu):
+#: chosen away from folds and pitchforks (harmonic balance moves them slightly)
+COUNT_NU = np.array([0.92, 0.95, 0.97, 0.975, 0.99, 1.0, 1.05, 1.09])
+
+
+def test_branch_count_matches_harmonic_balance(branches):
     pl, rot = branches
-    hb = response.planar(MODEL, nu, F)
-    assert pl.count_at(nu) == int(hb.count[0])
-    hbn = response.nonplanar(MODEL, nu, F)
-    # harmonic balance reports one of each mirror pair; the continuation has both
+    hb = response.planar(MODEL, COUNT_NU, F)
+    hbn = response.nonplanar(MODEL, COUNT_NU, F)
     plus = [b for b in rot if b.kind == BranchKind.ROTARY_POSITIVE]
     minus = [b for b in rot if b.kind == BranchKind.ROTARY_NEGATIVE]
-    assert sum(b.count_at(nu) for b in plus) == sum(b.count_at(nu) for b in minus) == int(hbn.count[0])
+    for i, nu in enumerate(COUNT_NU):
+        assert pl.count_at(nu) == int(hb.count[i]), nu
+        # harmonic balance reports one of each mirror pair; the continuation has both
+        n_plus = sum(b.count_at(nu) for b in plus)
+        assert n_plus == sum(b.count_at(nu) for b in minus) == int(hbn.count[i]), nu
+    # and the counts are not trivial: 3 planar orbits between the folds, rotary ones above
+    assert pl.count_at(0.97) == 3 and sum(b.count_at(1.0) for b in plus) >= 1
 
 
 def test_branches_end_where_they_should(branches):

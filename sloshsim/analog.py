@@ -64,9 +64,11 @@ __all__ = [
 STEPS_PER_PERIOD = 400
 #: A timestep longer than this fraction of the natural period is refused.
 MAX_PERIOD_FRACTION = 1.0 / 20.0
-#: Baumgarte rate times the timestep, β·Δt: the constraint error decays as
-#: (1 + βt) e^(−βt).  0.1 is well inside RK4's stability region (β·Δt < 2.78).
-BAUMGARTE = 0.1
+#: Baumgarte rate over the fastest frequency of the run, β/ω_max: the paraboloid's
+#: drift decays as (1 + βt) e^(−βt).  Gentle on purpose: RK4's intermediate stages
+#: leave the manifold slightly, and a stiff β amplifies that (docs/analog.md).
+#: At the default step β·Δt ≈ 0.01, where the residual is smallest.
+BAUMGARTE = 0.6
 #: Integrators accepted by :func:`build` (the callback's forces are explicit in all).
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 
@@ -207,27 +209,35 @@ class _Handler:
     prescribed tank.  With f = every non-constraint force (passive, applied,
     actuator, external, minus bias) the multipliers solve
     (G M⁻¹ Gᵀ) λ = b − G M⁻¹ f, b being the constraint's velocity-product
-    term plus its Baumgarte terms; one ``mj_solveM`` on k+1 rows gives M⁻¹Gᵀ
-    and M⁻¹f, never a dense nv×nv matrix.  k ≤ 2 is solved in closed form.
+    term.  The Baumgarte correction −2βφ̇ − β²φ of each paraboloid is then
+    applied as a force s along that tank's rise joint alone (the drive rows
+    kept exact): RK4's intermediate stages leave the manifold by a little, and
+    a correction along the constraint normal would feed β² times that error
+    into the lateral motion (docs/analog.md).  One ``mj_solveM`` on the k rows
+    of G, one unit row e_z per tank and f gives everything; no dense nv×nv
+    matrix is formed.
     """
 
     def __init__(self, nv: int, nu: int, tanks: list, drives: list, beta: float, external: bool):
         self.k = k = len(tanks) + len(drives)
-        R = np.zeros((k + 1, nv))  # rows: G (k) then f
-        Y = np.zeros((k + 1, nv))
-        GY = np.zeros((k, k + 1))
+        nt = len(tanks)
+        R = np.zeros((k + nt + 1, nv))  # rows: G (k), e_z of each tank (nt), then f
+        Y = np.zeros_like(R)
+        GY = np.zeros((k, k + nt + 1))
+        stab = [0.0] * k  # Baumgarte targets of the paraboloid rows, 0 for drive rows
         bias = np.zeros(nv)
         for t in tanks:
             # The three slide joints of a tank are consecutive (declared so in tank.xml).
             if not (t[1] == t[0] + 1 and t[2] == t[0] + 2 and t[4] == t[3] + 1 and t[5] == t[3] + 2):
                 raise ValueError("the slosh joints slosh_x, slosh_y, slosh_z must be consecutive")
             R[t[6], t[5]] = 1.0
+            R[k + t[6], t[5]] = 1.0
         for dr in drives:
             R[dr[2], dr[1]] = 1.0
         self.lam = lam = [0.0] * k
         b = [0.0] * k
         G = R[:k]
-        f = R[k]
+        f = R[k + nt]
         YT = Y.T
         b2 = beta * beta
         work = [None] * len(tanks)
@@ -262,10 +272,12 @@ class _Handler:
                 G[row, ix] = gx
                 G[row, iy] = gy
                 work[n] = (w0, w1, w2, gx, gy)
-                # φ = z − κr²;  φ̈ = G q̈ − 2κ|v_h|²;  ask φ̈ = −2βφ̇ − β²φ (Baumgarte).
+                # φ = z − κr²;  φ̈ = G q̈ − 2κ|v_h|²: exact rows ask φ̈ = 0, and the
+                # Baumgarte part −2βφ̇ − β²φ is added along the rise (see above).
                 phi = z - kap * r2
                 phid = vz + gx * vx + gy * vy
-                b[row] = 2.0 * kap * (vx * vx + vy * vy) - 2.0 * beta * phid - b2 * phi
+                b[row] = 2.0 * kap * (vx * vx + vy * vy)
+                stab[row] = -2.0 * beta * phid - b2 * phi
             if drives:
                 t = d.time
                 for pT, iT, row, motion in drives:
@@ -293,23 +305,25 @@ class _Handler:
                         apply_ft(m, d, xfrc[body, :3], xfrc[body, 3:], xipos[body], body, f)
             solveM(m, d, Y, R)
             dot(G, YT, out=GY)
-            g = GY.tolist()
             if k == 1:
-                lam[0] = (b[0] - g[0][1]) / g[0][0]
-            elif k == 2:
-                (a00, a01, c0), (a10, a11, c1) = g
-                r0 = b[0] - c0
-                r1 = b[1] - c1
-                det = a00 * a11 - a01 * a10
-                lam[0] = (r0 * a11 - a01 * r1) / det
-                lam[1] = (a00 * r1 - a10 * r0) / det
+                (a00, bz, c0), = GY.tolist()
+                lam[0] = (b[0] - c0) / a00
+                sz = [stab[0] / bz]
             else:
-                lam[:] = solve(GY[:, :k], asarray(b) - GY[:, k]).tolist()
+                A = GY[:, :k]
+                lam[:] = solve(A, asarray(b) - GY[:, k + nt]).tolist()
+                # Unknowns: s along each rise joint, then extra drive multipliers that
+                # keep the drive rows exact; columns G M⁻¹ e_z and G M⁻¹ G_driveᵀ.
+                D = np.concatenate((GY[:, k:k + nt], A[:, nt:]), axis=1)
+                sol = solve(D, asarray(stab)).tolist()
+                sz = sol[:nt]
+                for j in range(nt, k):
+                    lam[j] += sol[j]
             for n, tk in enumerate(tanks):
                 w0, w1, w2, gx, gy = work[n]
                 lr = lam[tk[6]]
                 ix = tk[3]
-                qfrc[ix:ix + 3] = (w0 + lr * gx, w1 + lr * gy, w2 + lr)
+                qfrc[ix:ix + 3] = (w0 + lr * gx, w1 + lr * gy, w2 + lr + sz[n])
             for pT, iT, row, motion in drives:
                 qfrc[iT] += lam[row]
 
@@ -354,7 +368,8 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
         fz = -c * vz
         gx = -2.0 * kap * x
         gy = -2.0 * kap * y
-        b1 = 2.0 * kap * (vx * vx + vy * vy) - 2.0 * beta * (vz + gx * vx + gy * vy) - b2 * (z - kap * r2)
+        b1 = 2.0 * kap * (vx * vx + vy * vy)
+        b_stab = -2.0 * beta * (vz + gx * vx + gy * vy) - b2 * (z - kap * r2)
         b2_ = aT
         if vT == vT:
             b2_ -= 2.0 * beta * (vT_ - vT)
@@ -381,9 +396,14 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
         det = a11 * a22 - h0 * h0
         l1 = (r1 * a22 - h0 * r2_) / det
         l2 = (a11 * r2_ - h0 * r1) / det
+        # Baumgarte correction along the rise only (force s on z, with the drive row kept
+        # exact by dl2): G1 M⁻¹ e_z = h3, G2 M⁻¹ e_z = M⁻¹_Tz = S3[0].
+        det_s = h3 * a22 - h0 * S3[0]
+        s_z = b_stab * a22 / det_s
+        l2 -= S3[0] * b_stab / det_s
         lam[0] = l1
         lam[1] = l2
-        qfrc[:] = (q0 + l2, q1 + fx + l1 * gx, q2 + fy + l1 * gy, q3 + fz + l1)
+        qfrc[:] = (q0 + l2, q1 + fx + l1 * gx, q2 + fy + l1 * gy, q3 + fz + l1 + s_z)
 
     return handler, lam
 
@@ -678,7 +698,7 @@ class MultiSimulation:
             if dr is not None:
                 drives.append((ix.pT, ix.iT, dr, _motion_function(self.excitations[n])))
         self.index = tuple(index)
-        beta = BAUMGARTE / self.timestep
+        beta = BAUMGARTE * max(_fastest(mt.model, ex) for mt, ex in zip(self.mounts, self.excitations))
         free = any(mt.free for mt in self.mounts)
         generic = _Handler(mjm.nv, mjm.nu, tanks, drives, beta, external=free or mjm.nbody > 1 + 2 * n_tanks)
         t0 = tanks[0]

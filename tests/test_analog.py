@@ -1,0 +1,398 @@
+"""The MuJoCo analog against the reference ODE (issue #3).
+
+Every accuracy test runs both engines on identical parameters (C = 1.8,
+α = 2/3, h/a = 2, γ = 0.01, y0/a = 0.005) and the same output times: MuJoCo
+steps exactly onto the reference's samples, so the comparison is a plain
+subtraction.  The reference runs at rtol = 1e-12, far below the tolerances.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sloshsim import BauerModel, CylindricalTank, Harmonic, SloshDivergence, Still, _passive, analog, assets, reference
+
+TANK = CylindricalTank(radius=0.15, fill_height=0.3)
+MODEL = BauerModel.from_tank(TANK, alpha=2.0 / 3.0, gamma=0.01, C=1.8)
+FORCING = 0.005
+RTOL = 1e-12
+ATOL = 1e-14
+#: A state on the stable rotary orbit at ν = 1.005, at a forcing phase of zero: the
+#: reference's state after 400 forcing periods from η = 0, ζ = 0.01 (the planar
+#: response is unstable there and the swirl it grows into settles).
+ROTARY_NU = 1.005
+ROTARY_STATE = [-0.05154128604387115, 0.11397080844582633, 1.3979862790692137, -0.02928264735377217]
+
+
+def _reference(model, excitation, duration, initial, t_eval=None):
+    return reference.simulate(model, excitation, duration, initial=initial, t_eval=t_eval, rtol=RTOL, atol=ATOL)
+
+
+def _compare(mj, ref, *, rel=1e-6):
+    """Largest |η|, |ζ| differences over max|η_ref|, and force difference over max lateral force."""
+    np.testing.assert_array_equal(mj.t, ref.t)
+    scale = np.max(np.abs(ref.eta))
+    err_eta = np.max(np.abs(mj.eta - ref.eta)) / scale
+    err_zeta = np.max(np.abs(mj.zeta - ref.zeta)) / scale
+    assert err_eta <= rel, f"eta differs by {err_eta:.3g} of max|eta|"
+    assert err_zeta <= rel, f"zeta differs by {err_zeta:.3g} of max|eta|"
+    f_scale = np.max(np.abs(ref.force[:, :2]))
+    err_f = np.max(np.abs(mj.force - ref.force)) / f_scale
+    assert err_f <= rel, f"force differs by {err_f:.3g} of the largest lateral force"
+    return err_eta, err_zeta, err_f
+
+
+# -- the MJCF file -------------------------------------------------------------------------------
+
+def test_tank_xml_compiles_on_its_own_with_every_element_named():
+    path = assets.mjcf_path("tank.xml")
+    m = mujoco.MjModel.from_xml_path(str(path))
+    for kind, count in ((mujoco.mjtObj.mjOBJ_BODY, m.nbody), (mujoco.mjtObj.mjOBJ_JOINT, m.njnt),
+                        (mujoco.mjtObj.mjOBJ_GEOM, m.ngeom), (mujoco.mjtObj.mjOBJ_SITE, m.nsite),
+                        (mujoco.mjtObj.mjOBJ_SENSOR, m.nsensor)):
+        for i in range(1 if kind == mujoco.mjtObj.mjOBJ_BODY else 0, count):
+            assert mujoco.mj_id2name(m, kind, i), f"unnamed {kind} {i}"
+    for name in ("tank_slide", "slosh_x", "slosh_y", "slosh_z"):
+        assert m.joint(name).type == mujoco.mjtJoint.mjJNT_SLIDE
+    # Slosh joints along MuJoCo X (paper z), Y (paper y, the excitation axis), Z (the rise).
+    np.testing.assert_array_equal(m.joint("slosh_x").axis, [1, 0, 0])
+    np.testing.assert_array_equal(m.joint("slosh_y").axis, [0, 1, 0])
+    np.testing.assert_array_equal(m.joint("tank_slide").axis, [0, 1, 0])
+    assert not np.any(m.geom_contype) and not np.any(m.geom_conaffinity)
+    d = mujoco.MjData(m)
+    # Alone (no callback) nothing holds the mass on its vertical joint; hold it there
+    # and the sensor reads +m_s g: it gives the force of the tank on the mass.
+    mass = m.body("slosh").mass[0]
+    d.qfrc_applied[m.joint("slosh_z").dofadr[0]] = mass * 9.81
+    mujoco.mj_forward(m, d)
+    assert np.all(np.abs(d.qacc) < 1e-12)
+    np.testing.assert_allclose(d.sensordata, [0, 0, mass * 9.81], atol=1e-9)
+
+
+def test_assets_reject_unknown_names():
+    with pytest.raises(ValueError, match="name"):
+        assets.mjcf_path("nope.xml")
+    with pytest.raises(ValueError, match="name"):
+        assets.mjcf_path("../pyproject.toml")
+    assert "<mujoco" in assets.mjcf_text()
+
+
+def test_built_model_takes_its_numbers_from_the_parameters():
+    sim = analog.build(MODEL, tank=TANK)
+    m = sim.model
+    assert m.body("slosh").mass[0] == pytest.approx(MODEL.mass)
+    assert m.body("tank").mass[0] == pytest.approx(TANK.nonsloshing_mass(1))
+    assert m.geom("liquid").size[0] == pytest.approx(MODEL.radius)
+    assert m.geom("liquid").size[1] == pytest.approx(TANK.fill_height / 2)
+    assert m.site("vertex").pos[2] == pytest.approx(TANK.fill_height / 2 + TANK.slosh_height(1))
+    np.testing.assert_allclose(m.opt.gravity, [0, 0, -MODEL.gravity])
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert m.opt.timestep == pytest.approx(analog.default_timestep(MODEL))
+    assert sim.timestep <= MODEL.natural_period / 400
+
+
+# -- accuracy against the reference ---------------------------------------------------------------
+
+def test_planar_regime_matches_reference():
+    ex = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    duration = 40 * ex.period
+    ref = _reference(MODEL, ex, duration, "perturbed")
+    sim = analog.build(MODEL, ex, tank=TANK)
+    mj = sim.run(duration, t_eval=ref.t, initial="perturbed")
+    assert mj.engine == "mujoco"
+    _compare(mj, ref)
+    # The motion is planar and of a sensible size (so the bound above is not vacuous).
+    assert 0.01 < np.max(np.abs(ref.eta)) < 0.1
+    a = MODEL.radius
+    assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-9 * a
+    # MuJoCo's own vertical joint agrees with the constraint's rise.
+    np.testing.assert_allclose(mj.vertical, ref.vertical, rtol=0, atol=1e-9 * a)
+    # Drive force: the tank body obeys m_T ÿ_T = F_drive + F_y (slosh mass on tank).
+    m_tank = sim.model.body("tank").mass[0]
+    want = m_tank * ex.acceleration(ref.t) - ref.force[:, 0]
+    np.testing.assert_allclose(sim.record.drive_force, want, rtol=0, atol=1e-6 * np.max(np.abs(want)))
+    # MuJoCo's tank joint followed y_T(t).
+    assert sim.data.qpos[sim.model.joint("tank_slide").qposadr[0]] == pytest.approx(
+        ex.displacement(duration), abs=1e-10 * a)
+
+
+def test_rotary_regime_matches_reference():
+    ex = Harmonic.from_ratio(MODEL, ROTARY_NU, FORCING)
+    duration = 40 * ex.period
+    ref = _reference(MODEL, ex, duration, ROTARY_STATE)
+    # It is the rotary regime: a swirl of one sense throughout, ζ as large as η.
+    L = ref.angular_momentum
+    assert np.all(L < 0) and np.min(np.abs(L)) > 0.5 * np.max(np.abs(L))
+    assert np.max(np.abs(ref.zeta)) > 0.7 * np.max(np.abs(ref.eta))
+    sim = analog.build(MODEL, ex, tank=TANK)
+    mj = sim.run(duration, t_eval=ref.t, initial=ROTARY_STATE)
+    _compare(mj, ref)
+    assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-9 * MODEL.radius
+
+
+def test_growth_of_the_swirl_from_a_small_seed_matches_reference():
+    # Just above resonance the planar response is unstable: a ζ seed of 0.01 a grows.
+    # The growth amplifies any difference between engines, so this is a hard case.
+    ex = Harmonic.from_ratio(MODEL, ROTARY_NU, FORCING)
+    duration = 40 * ex.period
+    ref = _reference(MODEL, ex, duration, [0.0, 0.01, 0.0, 0.0])
+    mj = analog.simulate(MODEL, ex, duration, t_eval=ref.t, initial=[0.0, 0.01, 0.0, 0.0])
+    _compare(mj, ref)
+
+
+def test_energy_is_conserved_without_damping_and_forcing():
+    model = MODEL.replace(gamma=0.0)
+    w = model.omega
+    start = [0.3, 0.0, 0.0, 0.2 * w]  # nonplanar: an ellipse through r = 0.3 a
+    duration = 100 * model.natural_period
+    sim = analog.build(model, None)
+    mj = sim.run(duration, initial=start)
+    e = mj.energy
+    drift = np.max(np.abs(e - e[0])) / e[0]
+    assert drift <= 1e-8, f"relative energy drift {drift:.3g}"
+    assert np.max(np.abs(mj.zeta)) > 0.1  # it did move out of plane
+    assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-9 * model.radius
+
+
+def test_independent_C_with_correction_spring_matches_reference():
+    model = MODEL.replace(C=2.0)
+    assert abs(model.correction_stiffness) > 0.05 * model.mass * model.omega**2
+    ex = Harmonic.from_ratio(model, 0.85, FORCING)
+    duration = 40 * ex.period
+    ref = _reference(model, ex, duration, "perturbed")
+    mj = analog.simulate(model, ex, duration, t_eval=ref.t, initial="perturbed")
+    _compare(mj, ref)
+
+
+def test_output_falls_exactly_on_arbitrary_sample_times():
+    ex = Harmonic.from_ratio(MODEL, 0.9, FORCING)
+    rng = np.random.default_rng(3)
+    t_eval = np.sort(rng.uniform(0.0, 3.0, 40))
+    ref = _reference(MODEL, ex, 3.0, "swirl+", t_eval=t_eval)
+    mj = analog.simulate(MODEL, ex, 3.0, t_eval=t_eval, initial="swirl+")
+    np.testing.assert_array_equal(mj.t, t_eval)
+    _compare(mj, ref)
+
+
+def test_initial_presets_are_the_reference_ones():
+    for preset in ("rest", "perturbed", "swirl+", "swirl-"):
+        tr = analog.simulate(MODEL, None, 0.01, t_eval=[0.0, 0.01], initial=preset)
+        np.testing.assert_allclose(tr.state[0], reference.initial_state(MODEL, preset), rtol=0, atol=1e-15)
+
+
+# -- several tanks, several models, other models ----------------------------------------------------
+
+def test_two_tanks_in_one_model_each_match_their_reference():
+    other = BauerModel.from_tank(CylindricalTank(radius=0.2, fill_height=0.3), alpha=0.5, gamma=0.02, C=2.0)
+    ex1 = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    ex2 = Harmonic.from_ratio(other, 1.1, 0.01)
+    mounts = [analog.Mount(MODEL, "front_", excitation=ex1, tank=TANK),
+              analog.Mount(other, "rear_", excitation=ex2, pos=(1.0, 0.0, 0.0))]
+    sim = analog.build_many(mounts)
+    duration = 20 * ex1.period
+    t_eval = reference.default_t_eval(MODEL, ex1, duration)
+    out = sim.run_all(duration, t_eval=t_eval, initial={"front_": "perturbed", "rear_": "swirl+"})
+    _compare(out["front_"], _reference(MODEL, ex1, duration, "perturbed", t_eval))
+    _compare(out["rear_"], _reference(other, ex2, duration, "swirl+", t_eval))
+    assert set(sim.records) == {"front_", "rear_"}
+
+
+def _plain_model():
+    return mujoco.MjModel.from_xml_string(
+        "<mujoco><option integrator='RK4'/><worldbody><body name='p'><joint name='h' type='hinge' axis='0 1 0'/>"
+        "<geom type='capsule' fromto='0 0 0 0 0 -0.5' size='0.02' mass='1'/></body></worldbody></mujoco>")
+
+
+def test_two_models_in_one_process_and_a_plain_model_are_served_independently():
+    ex_a = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    model_b = MODEL.replace(C=2.0, gamma=0.03)
+    ex_b = Harmonic.from_ratio(model_b, 1.2, 0.01)
+    sim_a = analog.build(MODEL, ex_a)
+    sim_b = analog.build(model_b, ex_b)
+    plain = _plain_model()
+    d_plain = mujoco.MjData(plain)
+    d_plain.qpos[0] = 0.5
+    d_alone = mujoco.MjData(plain)
+    d_alone.qpos[0] = 0.5
+    sim_a.reset("swirl+")
+    sim_b.reset("swirl-")
+    steps = 1000
+    # Interleave the three models step by step under one installed callback.
+    with _passive.installed():
+        for _ in range(steps):
+            mujoco.mj_step(sim_a.model, sim_a.data)
+            mujoco.mj_step(sim_b.model, sim_b.data)
+            mujoco.mj_step(plain, d_plain)
+    mujoco.mj_step(plain, d_alone, steps)  # no callback at all
+    np.testing.assert_array_equal(d_plain.qpos, d_alone.qpos)
+    np.testing.assert_array_equal(d_plain.qvel, d_alone.qvel)
+    for sim, model, ex, start in ((sim_a, MODEL, ex_a, "swirl+"), (sim_b, model_b, ex_b, "swirl-")):
+        t_end = steps * sim.timestep
+        assert sim.data.time == pytest.approx(t_end)
+        ref = _reference(model, ex, t_end, start, t_eval=[t_end])
+        a = model.radius
+        got = np.array([sim.data.qpos[2] / a, sim.data.qpos[1] / a, sim.data.qvel[2] / a, sim.data.qvel[1] / a])
+        scale = np.max(np.abs(ref.state[-1, :2]))
+        np.testing.assert_allclose(got[:2], ref.state[-1, :2], rtol=0, atol=1e-6 * scale)
+
+
+# -- riding on a vehicle ---------------------------------------------------------------------------
+
+VEHICLE = """
+<mujoco model="cart">
+  <worldbody>
+    <body name="base" pos="0 0 0.2">
+      <geom type="box" size="0.4 0.3 0.05" mass="20" contype="0" conaffinity="0"/>
+      <site name="deck" pos="0.2 0 0.05"/>
+    </body>
+    <body name="cart" pos="0 2 0.2">
+      <joint name="cart_y" type="slide" axis="0 1 0"/>
+      <geom type="box" size="0.4 0.3 0.05" mass="20" contype="0" conaffinity="0"/>
+      <site name="cart_deck" pos="0 0 0.05"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_tank_on_a_static_vehicle_site_matches_the_still_reference():
+    sim = analog.build_many([analog.Mount(MODEL, "t1_", target="deck", tank=TANK),
+                             analog.Mount(MODEL, "t2_", target="base", pos=(-0.2, 0.0, 0.05))],
+                            vehicle=VEHICLE)
+    assert sim.model.joint("t1_slosh_x") is not None and sim.model.sensor("t2_slosh_force") is not None
+    duration = 10 * MODEL.natural_period
+    start = [0.2, 0.0, 0.0, 0.15 * MODEL.omega]
+    t_eval = reference.default_t_eval(MODEL, Still(), duration)
+    out = sim.run_all(duration, t_eval=t_eval, initial=start)
+    ref = _reference(MODEL, None, duration, start, t_eval)
+    for tr in out.values():
+        _compare(tr, ref)
+
+
+def test_tanks_riding_a_free_cart_conserve_momentum_and_energy():
+    model = MODEL.replace(gamma=0.0)
+    sim = analog.build_many([analog.Mount(model, "a_", target="cart_deck", pos=(0.2, 0.0, 0.0), tank=TANK),
+                             analog.Mount(model, "b_", target="cart_deck", pos=(-0.2, 0.0, 0.0), tank=TANK)],
+                            vehicle=VEHICLE)
+    m, d = sim.model, sim.data
+    sim.reset({"a_": [0.3, 0.0, 0.0, 0.0], "b_": [0.0, 0.2, 0.1 * model.omega, 0.0]})
+    m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+
+    def momentum_and_energy():
+        mujoco.mj_forward(m, d)
+        # Y momentum: cart + both tanks' rigid masses move with the cart; slosh masses add their own.
+        p = 0.0
+        for b in range(1, m.nbody):
+            vel = np.zeros(6)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+            p += m.body_mass[b] * vel[4]  # linear velocity of the body frame; frames sit at the c.o.m.
+        spring = 0.0
+        for prefix in ("a_", "b_"):
+            x = d.qpos[m.joint(prefix + "slosh_x").qposadr[0]]
+            y = d.qpos[m.joint(prefix + "slosh_y").qposadr[0]]
+            r2 = x * x + y * y
+            spring += 0.5 * model.correction_stiffness * r2 + model.spring_constant * r2**model.order / (2 * model.order)
+        return p, d.energy[0] + d.energy[1] + spring
+
+    p0, e0 = momentum_and_energy()
+    assert abs(p0) > 0.01 * model.mass * model.radius * model.omega  # the b_ mass starts moving along Y
+    residual = 0.0
+    with sim.installed():
+        for _ in range(40):
+            mujoco.mj_step(m, d, 50)
+            for prefix in ("a_", "b_"):
+                x = d.qpos[m.joint(prefix + "slosh_x").qposadr[0]]
+                y = d.qpos[m.joint(prefix + "slosh_y").qposadr[0]]
+                z = d.qpos[m.joint(prefix + "slosh_z").qposadr[0]]
+                residual = max(residual, abs(z - model.curvature * (x * x + y * y)))
+        p1, e1 = momentum_and_energy()
+    cart_v = d.qvel[m.joint("cart_y").dofadr[0]]
+    assert abs(cart_v) > 1e-3  # the sloshing really pushed the cart about
+    assert abs(p1 - p0) <= 1e-9 * abs(p0)
+    assert abs(e1 - e0) <= 1e-8 * abs(e0)
+    assert residual <= 1e-9 * model.radius
+
+
+# -- bad input, divergence, hooks ----------------------------------------------------------------------
+
+def test_too_coarse_timestep_is_refused():
+    with pytest.raises(ValueError, match="timestep"):
+        analog.build(MODEL, timestep=MODEL.natural_period / 19)
+    analog.build(MODEL, timestep=MODEL.natural_period / 21)
+    with pytest.raises(ValueError, match="timestep"):
+        analog.build(MODEL, timestep=-1.0)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"integrator": "RK5"}, "integrator"),
+])
+def test_bad_build_options(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        analog.build(MODEL, **kwargs)
+
+
+def test_bad_models_and_durations():
+    with pytest.raises(ValueError, match="model"):
+        analog.build("tank")
+    with pytest.raises(ValueError, match="duration"):
+        analog.simulate(MODEL, None, -1.0)
+    with pytest.raises(ValueError, match="excitation"):
+        analog.build(MODEL, 3.0)
+
+
+def test_attach_errors_name_the_problem():
+    with pytest.raises(ValueError, match="target.*'hull'"):
+        analog.build_many([analog.Mount(MODEL, "a_", target="hull")], vehicle=VEHICLE)
+    with pytest.raises(ValueError, match="prefix.*'a_'"):
+        analog.build_many([analog.Mount(MODEL, "a_", target="deck"), analog.Mount(MODEL, "a_", target="base")],
+                          vehicle=VEHICLE)
+    with pytest.raises(ValueError, match="prefix"):
+        analog.build_many([analog.Mount(MODEL, "", target="deck")], vehicle=VEHICLE)
+    with pytest.raises(ValueError, match="vehicle"):
+        analog.build_many([analog.Mount(MODEL, "a_", target="deck")])
+    with pytest.raises(ValueError, match="excitation"):
+        analog.Mount(MODEL, "a_", excitation=Harmonic(0.01, 5.0), target="deck")
+    with pytest.raises(ValueError, match="vehicle"):
+        analog.build_many([analog.Mount(MODEL, "a_", target="deck")], vehicle="/no/such/file.xml")
+
+
+def test_divergence_raises_with_the_partial_trajectory():
+    model = MODEL.replace(gamma=0.0, alpha=0.0)
+    ex = Harmonic.from_ratio(model, 1.0, 0.05)  # undamped resonance: the mass reaches the wall
+    with pytest.raises(SloshDivergence) as info:
+        analog.simulate(model, ex, 30.0)
+    err = info.value
+    part = err.trajectory
+    assert part is not None and 0 < len(part) and part.engine == "mujoco"
+    assert np.all(part.r <= 1.0) and err.time > part.t[-1]
+    assert err.time < 30.0
+
+
+def test_comparison_models_can_register_their_engine():
+    calls = []
+
+    class Fake:
+        kind = "fake-for-test"
+
+    def builder(model, excitation, *, timestep, integrator):
+        calls.append((model, excitation, timestep, integrator))
+        return "engine"
+
+    analog.register_engine("fake-for-test", builder)
+    fake = Fake()
+    assert analog.build(fake, None, timestep=0.001) == "engine"
+    assert calls == [(fake, None, 0.001, "RK4")]
+    with pytest.raises(ValueError, match="kind"):
+        analog.register_engine("", builder)
+
+
+def test_default_timestep_rule():
+    ex = Harmonic.from_ratio(MODEL, 3.0, FORCING)  # forcing faster than the natural frequency
+    assert analog.default_timestep(MODEL, ex) == pytest.approx(2 * math.pi / (analog.STEPS_PER_PERIOD * ex.frequency))
+    slow = Harmonic.from_ratio(MODEL, 0.5, FORCING)
+    assert analog.default_timestep(MODEL, slow) == pytest.approx(
+        2 * math.pi / (analog.STEPS_PER_PERIOD * MODEL.omega * math.sqrt(1 + MODEL.alpha)))

@@ -75,39 +75,50 @@ INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 _ENGINES: dict = {}
 
 
-def register_engine(kind: str, builder) -> None:
+def register_engine(kind: str, *, builder=None, simulator=None) -> None:
     """Let a comparison model (``model.kind == kind``) supply its own MuJoCo engine.
 
-    :func:`build` and :func:`simulate` hand a model whose ``kind`` is not
-    ``"bauer"`` to ``builder(model, excitation, timestep=..., integrator=...)``,
-    which must return an object with the same ``model``, ``data`` and
-    ``run(duration, *, t_eval=None, initial=None)`` as :class:`Simulation`.
-    ``sloshsim.pendulum`` is imported on demand for ``kind == "pendulum"`` so
-    that it can register itself (its ball-joint spherical pendulum).
+    :func:`build` hands a model whose ``kind`` is not ``"bauer"`` to
+    ``builder(model, excitation, timestep=..., integrator=...)``, which must
+    return an object with ``model``, ``data`` and ``run(duration, *,
+    t_eval=None, initial=None)`` like :class:`Simulation`; :func:`simulate`
+    uses ``simulator(model, excitation, duration, t_eval=..., initial=...,
+    timestep=...)`` if given, else the builder.  The spherical pendulum
+    (``sloshsim.pendulum``, kind ``"pendulum"``) is wired in by default
+    through its ``simulate_mujoco`` (its ball-joint engine needs no callback).
     """
-    if not isinstance(kind, str) or not kind:
-        raise ValueError(f"kind must be a non-empty string (got {kind!r})")
-    if not callable(builder):
-        raise ValueError(f"builder must be callable (got {builder!r})")
-    _ENGINES[kind] = builder
+    if not isinstance(kind, str) or not kind or kind == "bauer":
+        raise ValueError(f"kind must be a non-empty string other than 'bauer' (got {kind!r})")
+    if builder is None and simulator is None:
+        raise ValueError("builder or simulator must be given (got neither)")
+    for name, fn in (("builder", builder), ("simulator", simulator)):
+        if fn is not None and not callable(fn):
+            raise ValueError(f"{name} must be callable (got {fn!r})")
+    _ENGINES[kind] = (builder, simulator)
+
+
+def _pendulum_simulator(model, excitation, duration, *, t_eval=None, initial=None, timestep=None):
+    from . import pendulum
+
+    kwargs = {}
+    if timestep is not None:
+        # Its rule is steps per shortest period; convert the longest step to it.
+        fastest = max(model.omega, float(getattr(excitation, "max_frequency", 0.0) or 0.0))
+        kwargs["steps_per_period"] = max(20, math.ceil(2.0 * math.pi / fastest / v.positive("timestep", timestep)))
+    return pendulum.simulate_mujoco(model, excitation, duration, initial=initial, t_eval=t_eval, **kwargs)
 
 
 def _foreign_engine(model):
-    kind = getattr(model, "kind", None)
-    if isinstance(model, BauerModel) or kind is None:
+    """(builder, simulator) for a non-Bauer model, None for a BauerModel."""
+    if isinstance(model, BauerModel):
         return None
-    if kind not in _ENGINES:
-        with contextlib.suppress(ImportError):
-            __import__(f"{__package__}.{kind}")
-    builder = _ENGINES.get(kind)
-    if builder is None:
-        # The comparison module may offer a builder without registering itself.
-        mod = __import__(f"{__package__}.{kind}", fromlist=["build_mujoco"]) if kind == "pendulum" else None
-        builder = getattr(mod, "build_mujoco", None) if mod is not None else None
-    if builder is None:
-        raise ValueError(f"model must be a BauerModel or a model with a registered MuJoCo engine "
-                         f"(got {type(model).__name__} of kind {kind!r})")
-    return builder
+    kind = getattr(model, "kind", None)
+    if kind == "pendulum" and kind not in _ENGINES:
+        return (None, _pendulum_simulator)
+    if kind in _ENGINES:
+        return _ENGINES[kind]
+    raise ValueError(f"model must be a BauerModel or a model with a registered MuJoCo engine "
+                     f"(got {type(model).__name__}" + (f" of kind {kind!r})" if kind else ")"))
 
 
 # -- the default-timestep rule ----------------------------------------------------------------
@@ -909,10 +920,7 @@ class Simulation(MultiSimulation):
         (see :meth:`MultiSimulation.run_all`).  ``vertical`` is MuJoCo's Z joint,
         ``force`` its force sensor (negated: the mass on the tank).
         """
-        try:
-            return self.run_all(duration, t_eval=t_eval, initial=initial)[""]
-        except SloshDivergence:
-            raise
+        return self.run_all(duration, t_eval=t_eval, initial=initial)[""]
 
 
 def build(model, excitation=None, *, timestep=None, integrator="RK4", tank=None, tank_mass=None):
@@ -939,8 +947,12 @@ def build(model, excitation=None, *, timestep=None, integrator="RK4", tank=None,
     -------
     Simulation
     """
-    builder = _foreign_engine(model)
-    if builder is not None:
+    foreign = _foreign_engine(model)
+    if foreign is not None:
+        builder = foreign[0]
+        if builder is None:
+            raise ValueError(f"model of kind {model.kind!r} has a one-call MuJoCo engine only: "
+                             f"use sloshsim.analog.simulate")
         return builder(model, excitation, timestep=timestep, integrator=integrator)
     return Simulation(model, excitation, timestep=timestep, integrator=integrator, tank=tank, tank_mass=tank_mass)
 
@@ -990,8 +1002,11 @@ def simulate(model, excitation=None, duration: float = None, *, t_eval=None, ini
     if duration is None:
         raise ValueError("duration must be given, a finite number > 0 (s)")
     duration = v.positive("duration", duration)
-    builder = _foreign_engine(model)
-    if builder is not None:
+    foreign = _foreign_engine(model)
+    if foreign is not None:
+        builder, simulator = foreign
+        if simulator is not None:
+            return simulator(model, excitation, duration, t_eval=t_eval, initial=initial, timestep=timestep)
         return builder(model, excitation, timestep=timestep, integrator=integrator).run(
             duration, t_eval=t_eval, initial=initial)
     sim = Simulation(model, excitation, timestep=timestep, integrator=integrator, tank=tank)

@@ -382,12 +382,27 @@ def test_comparison_models_can_register_their_engine():
         calls.append((model, excitation, timestep, integrator))
         return "engine"
 
-    analog.register_engine("fake-for-test", builder)
+    analog.register_engine("fake-for-test", builder=builder)
     fake = Fake()
     assert analog.build(fake, None, timestep=0.001) == "engine"
     assert calls == [(fake, None, 0.001, "RK4")]
     with pytest.raises(ValueError, match="kind"):
-        analog.register_engine("", builder)
+        analog.register_engine("", builder=builder)
+    with pytest.raises(ValueError, match="builder or simulator"):
+        analog.register_engine("other")
+
+
+def test_spherical_pendulum_is_simulated_by_its_own_engine():
+    pendulum = pytest.importorskip("sloshsim.pendulum")
+    pm = pendulum.PendulumModel.from_bauer(MODEL)
+    ex = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    t_eval = np.linspace(0.0, 2.0, 21)
+    tr = analog.simulate(pm, ex, 2.0, t_eval=t_eval, initial="perturbed")
+    ref = pendulum.simulate_reference(pm, ex, 2.0, t_eval=t_eval, initial="perturbed")
+    assert tr.engine != "reference"
+    np.testing.assert_allclose(tr.eta, ref.eta, rtol=0, atol=1e-5 * np.max(np.abs(ref.eta)))
+    with pytest.raises(ValueError, match="simulate"):
+        analog.build(pm, ex)
 
 
 def test_default_timestep_rule():

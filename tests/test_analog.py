@@ -411,3 +411,54 @@ def test_default_timestep_rule():
     slow = Harmonic.from_ratio(MODEL, 0.5, FORCING)
     assert analog.default_timestep(MODEL, slow) == pytest.approx(
         2 * math.pi / (analog.STEPS_PER_PERIOD * MODEL.omega * math.sqrt(1 + MODEL.alpha)))
+
+
+PUSHED_CART = """
+<mujoco model="pushed">
+  <worldbody>
+    <body name="cart" pos="0 0 0.2">
+      <joint name="cart_y" type="slide" axis="0 1 0"/>
+      <geom type="box" size="0.4 0.3 0.05" mass="5" contype="0" conaffinity="0"/>
+    </body>
+  </worldbody>
+  <actuator><motor name="push" joint="cart_y" gear="1"/></actuator>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("how", ["actuator", "xfrc_applied", "qfrc_applied"])
+def test_forces_on_the_vehicle_enter_the_multiplier(how):
+    # Every way of pushing the vehicle must reach the paraboloid multiplier within the
+    # same RK4 stage, so the mass stays on its paraboloid and momentum grows by F t.
+    model = MODEL.replace(gamma=0.0)
+    sim = analog.build_many([analog.Mount(model, "t_", target="cart", tank=TANK)], vehicle=PUSHED_CART)
+    m, d = sim.model, sim.data
+    sim.reset([0.2, 0.0, 0.0, 0.1 * model.omega])
+    push = 3.0  # N along Y
+    if how == "actuator":
+        d.ctrl[0] = push
+    elif how == "xfrc_applied":
+        d.xfrc_applied[m.body("cart").id, 1] = push
+    else:
+        d.qfrc_applied[m.joint("cart_y").dofadr[0]] = push
+
+    def momentum():
+        mujoco.mj_forward(m, d)
+        total = 0.0
+        for b in range(1, m.nbody):
+            vel = np.zeros(6)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+            total += m.body_mass[b] * vel[4]
+        return total
+
+    p0 = momentum()
+    residual = 0.0
+    steps = 400
+    with sim.installed():
+        for _ in range(steps // 20):
+            mujoco.mj_step(m, d, 20)
+            x, y, z = (d.qpos[m.joint("t_slosh_" + c).qposadr[0]] for c in "xyz")
+            residual = max(residual, abs(z - model.curvature * (x * x + y * y)))
+    t = steps * m.opt.timestep
+    assert momentum() - p0 == pytest.approx(push * t, rel=1e-9)
+    assert residual <= 1e-9 * model.radius

@@ -5,7 +5,11 @@ sloshsim's passive callback installed (the real analog), then with no callback
 at all (MuJoCo alone, the mass merely resting on its joints).  The ratio is
 the figure of merit (issue #3 asks for >= 0.15).
 
-    PYTHONPATH=. python scripts/bench_analog.py [--steps N] [--repeats R]
+    PYTHONPATH=. python scripts/bench_analog.py [--steps N] [--repeats R] [--accuracy]
+
+With ``--accuracy`` it also prints the cross-engine figures of issue #3 (MuJoCo
+at its default timestep against the reference ODE at rtol 1e-12), the numbers
+quoted in docs/analog.md.
 """
 
 from __future__ import annotations
@@ -14,8 +18,42 @@ import argparse
 import time
 
 import mujoco
+import numpy as np
 
-from sloshsim import BauerModel, CylindricalTank, Harmonic, _passive, analog
+from sloshsim import BauerModel, CylindricalTank, Harmonic, _passive, analog, reference
+
+#: On the stable rotary orbit at ν = 1.005 (as in tests/test_analog.py).
+ROTARY_STATE = [-0.05154128604387115, 0.11397080844582633, 1.3979862790692137, -0.02928264735377217]
+
+
+def accuracy(model: BauerModel, tank: CylindricalTank) -> None:
+    """Print MuJoCo-vs-reference errors for the cases of issue #3."""
+    cases = [
+        ("planar  nu=0.85 ", model, 0.85, "perturbed"),
+        ("rotary  nu=1.005", model, 1.005, ROTARY_STATE),
+        ("C=2.0   nu=0.85 ", model.replace(C=2.0), 0.85, "perturbed"),
+    ]
+    for label, bm, nu, start in cases:
+        ex = Harmonic.from_ratio(bm, nu, 0.005)
+        duration = 40 * ex.period
+        ref = reference.simulate(bm, ex, duration, initial=start, rtol=1e-12, atol=1e-14)
+        sim = analog.build(bm, ex, tank=tank)
+        t0 = time.perf_counter()
+        mj = sim.run(duration, t_eval=ref.t, initial=start)
+        wall = time.perf_counter() - t0
+        scale = np.max(np.abs(ref.eta))
+        f_scale = np.max(np.abs(ref.force[:, :2]))
+        print(f"{label}: max|eta|={scale:.4f}  eta err={np.max(np.abs(mj.eta - ref.eta)) / scale:.2e}  "
+              f"zeta err={np.max(np.abs(mj.zeta - ref.zeta)) / scale:.2e}  "
+              f"force err={np.max(np.abs(mj.force - ref.force)) / f_scale:.2e}  "
+              f"residual={np.max(np.abs(sim.record.constraint_residual)) / bm.radius:.2e} a  "
+              f"({wall:.2f} s for 40 periods)")
+    still = model.replace(gamma=0.0)
+    sim = analog.build(still, None)
+    mj = sim.run(100 * still.natural_period, initial=[0.3, 0.0, 0.0, 0.2 * still.omega])
+    drift = np.max(np.abs(mj.energy - mj.energy[0])) / mj.energy[0]
+    print(f"energy  gamma=0, start 0.3a, 100 periods: relative drift={drift:.2e}  "
+          f"residual={np.max(np.abs(sim.record.constraint_residual)) / still.radius:.2e} a")
 
 
 def _rate(m, d, steps: int, repeats: int) -> float:
@@ -31,6 +69,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000, help="steps per timing (default 20000)")
     ap.add_argument("--repeats", type=int, default=5, help="timings per rate; the best is kept (default 5)")
+    ap.add_argument("--accuracy", action="store_true", help="also print the cross-engine accuracy figures")
     args = ap.parse_args(argv)
 
     tank = CylindricalTank(radius=0.15, fill_height=0.3)
@@ -49,6 +88,8 @@ def main(argv=None) -> int:
     print(f"slosh analog (callback)   : {slosh:12.0f} steps/s  ({1e6 / slosh:6.2f} us/step)")
     print(f"bare mj_step (no callback): {bare:12.0f} steps/s  ({1e6 / bare:6.2f} us/step)")
     print(f"ratio slosh / bare        : {slosh / bare:.3f}  (target >= 0.15)")
+    if args.accuracy:
+        accuracy(model, tank)
     return 0
 
 

@@ -345,31 +345,30 @@ class _Handler:
 def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
     """The handler of :func:`build`'s own model: one prescribed tank, dofs (T, x, y, z) = 0..3.
 
-    Same equations as :class:`_Handler`, specialised: the four unit vectors
-    and f are solved by one ``mj_solveM`` on constant rows, giving the 4×4
-    M⁻¹ and M⁻¹f, and the 2×2 system for the multipliers of the paraboloid
-    row G1 = (0, −2κx, −2κy, 1) and the drive row G2 = (1, 0, 0, 0) is
-    assembled and solved in scalar arithmetic.  This is what the benchmark
-    measures.
+    Same equations as :class:`_Handler`, specialised for speed (it is what
+    the benchmark measures): one ``mj_solveM`` on the constant unit rows
+    e_T, e_x, e_y, e_z and the bias row gives the 4×4 M⁻¹ and M⁻¹·bias; the
+    rest — M⁻¹ f, the 2×2 system for the multipliers of the paraboloid row
+    G1 = (0, −2κx, −2κy, 1) and the drive row G2 = (1, 0, 0, 0), and the
+    Baumgarte force along the rise — is scalar arithmetic on Python floats.
     """
     _px, _py, _pz, _ix, _iy, _iz, _row, kap, ks, pm1, kc, c = tank
     _pT, _iT, _drow, motion = drive
     R = np.zeros((5, 4))
-    R[:4] = np.eye(4)  # constant: M⁻¹ e_j, j = T, x, y, z
-    f = R[4]
+    R[:4] = np.eye(4)  # constant rows: M⁻¹ e_j, j = T, x, y, z
+    bias = R[4]        # mj_rne writes the bias forces straight into the last row
     Y = np.zeros((5, 4))
-    bias = np.zeros(4)
     b2 = beta * beta
     lam = [0.0, 0.0]  # (paraboloid, drive) = rows (0, 1) as in _Handler
     rne = mujoco.mj_rne
     solveM = mujoco.mj_solveM
-    subtract, add = np.subtract, np.add
 
     def handler(m, d):
         qfrc = d.qfrc_passive
         yT_, x, y, z = d.qpos.tolist()
         vT_, vx, vy, vz = d.qvel.tolist()
         q0, q1, q2, q3 = qfrc.tolist()
+        p0, p1, p2, p3 = d.qfrc_applied.tolist()
         yT, vT, aT = motion(d.time)
         # Tank-frame forces that MJCF cannot express (see _Handler).
         r2 = x * x + y * y
@@ -386,16 +385,20 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
             b2_ -= 2.0 * beta * (vT_ - vT)
         if yT == yT:
             b2_ -= b2 * (yT_ - yT)
+        # qfrc_bias is stale in the passive stage: recompute it.
         rne(m, d, 0, bias)
-        subtract(qfrc, bias, out=f)
-        add(f, d.qfrc_applied, out=f)
         solveM(m, d, Y, R)
         S0, S1, S2, S3, u = Y.tolist()
-        # w = M⁻¹(f + P), P = (0, fx, fy, fz);  h = M⁻¹ G1ᵀ.
-        w0 = u[0] + S1[0] * fx + S2[0] * fy + S3[0] * fz
-        w1 = u[1] + S1[1] * fx + S2[1] * fy + S3[1] * fz
-        w2 = u[2] + S1[2] * fx + S2[2] * fy + S3[2] * fz
-        w3 = u[3] + S1[3] * fx + S2[3] * fy + S3[3] * fz
+        # w = M⁻¹ f with f = passive + applied + spring/damping − bias.
+        F0 = q0 + p0
+        F1 = q1 + p1 + fx
+        F2 = q2 + p2 + fy
+        F3 = q3 + p3 + fz
+        w0 = S0[0] * F0 + S1[0] * F1 + S2[0] * F2 + S3[0] * F3 - u[0]
+        w1 = S0[1] * F0 + S1[1] * F1 + S2[1] * F2 + S3[1] * F3 - u[1]
+        w2 = S0[2] * F0 + S1[2] * F1 + S2[2] * F2 + S3[2] * F3 - u[2]
+        w3 = S0[3] * F0 + S1[3] * F1 + S2[3] * F2 + S3[3] * F3 - u[3]
+        # h = M⁻¹ G1ᵀ.
         h0 = S1[0] * gx + S2[0] * gy + S3[0]
         h1 = S1[1] * gx + S2[1] * gy + S3[1]
         h2 = S1[2] * gx + S2[2] * gy + S3[2]

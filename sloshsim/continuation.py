@@ -529,7 +529,24 @@ class _Tracer:
         last_state = None if last is None else to_physical(self.model, self.system.full(last.x))
         raise ContinuationError(f"{self.label}: {msg}", last_nu, last_state)
 
-    def trace(self, first: _Point, kind: BranchKind, stop_on_planar: bool = False):
+    def _outside(self, nu: float) -> bool:
+        """Has the branch left the range for good?
+
+        A branch may leave [lo, hi] on the near side and come back (the middle
+        branch between two folds can reach below lo), so only the far end
+        (for a planar branch started at one end) is final; elsewhere the branch
+        is followed out to an extended window of one range width either side.
+        """
+        lo, hi = self.nu_lo, self.nu_hi
+        ext = hi - lo
+        if self.far == "high" and nu > hi:
+            return True
+        if self.far == "low" and nu < lo:
+            return True
+        return nu < lo - ext or nu > hi + ext
+
+    def trace(self, first: _Point, kind: BranchKind, stop_on_planar: bool = False, far: str | None = None):
+        self.far = far
         pts = [first]
         events = []
         ds = self.ds
@@ -567,7 +584,7 @@ class _Tracer:
             elif it >= 4:
                 ds *= 0.7
             nu = new.x[-1]
-            if nu < self.nu_lo or nu > self.nu_hi:
+            if self._outside(nu):
                 end = BranchEnd.RANGE
                 break
             if new.mv.max_r > self.r_max:
@@ -746,7 +763,7 @@ def planar_branch(model: BauerModel, forcing: float, nu_range=(0.7, 1.3), *, sta
     t0 = np.zeros(3)
     t0[-1] = 1.0 if start == "low" else -1.0
     first = tr._point(x, Jx, mv, t0)
-    return tr.trace(first, BranchKind.PLANAR)
+    return tr.trace(first, BranchKind.PLANAR, far="high" if start == "low" else "low")
 
 
 def _options(options):

@@ -161,3 +161,13 @@ def test_non_convergence_states_the_last_point():
     # a corrector that cannot converge (one Newton step, absurd tolerance)
     with pytest.raises(ContinuationError, match="last point reached|no periodic orbit"):
         planar_branch(MODEL, F, (0.9, 1.1), tol=1e-30, max_iter=1)
+
+
+def test_branch_followed_outside_the_range_and_back():
+    # f = 0.01: the middle branch folds back at ν ≈ 0.864, below the range's
+    # low end; the branch must come back rather than stop there
+    pl = planar_branch(MODEL, 0.01, (0.9, 1.1))
+    assert pl.end == BranchEnd.RANGE and pl.nu[-1] > 1.1
+    folds = sorted(e.nu for e in pl.events if e.kind == EventKind.FOLD)
+    assert len(folds) == 2 and folds[0] < 0.9 < folds[1] < 1.0
+    assert pl.count_at(1.05) == 1 and pl.count_at(0.92) == 3

@@ -32,7 +32,7 @@ from .errors import SloshDivergence  # noqa: E402
 __all__ = ["main", "build_parser"]
 
 _D = cfg.Settings()
-_DEMO = cfg.Settings(forcing=0.01, nu=1.01, initial="swirl+")
+_DEMO = cfg.Settings(forcing=0.01, nu=1.0, duration=90.0, initial="swirl+")
 
 
 # -- argument types: the message names the flag (argparse prefixes it) ------------
@@ -151,26 +151,9 @@ def _settings(args, base=_D) -> cfg.Settings:
     return s.replace(**{k: getattr(args, k, None) for k in keys})
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(val) for k, val in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(val) for val in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, Path):
-        return str(x)
-    return x
-
-
 def _emit(args, result: dict, text: str):
     if args.json:
-        print(json.dumps(_jsonable(result), indent=2, allow_nan=False))
+        print(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False))
     else:
         print(text)
 
@@ -335,7 +318,7 @@ def _cmd_demo(args) -> int:
     res = figures.demo(s, Path(args.out), animate=not args.no_animation, progress=args.progress,
                        log=None if args.json else print)
     if args.json:
-        print(json.dumps(_jsonable(res), indent=2, allow_nan=False))
+        print(json.dumps(cfg.jsonable(res), indent=2, allow_nan=False))
     return 0
 
 
@@ -352,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="the default tank near resonance: both engines, plots, regime map, animation",
                        parents=[_common(defaults=_DEMO, out_help="output folder", out_default="sloshsim-demo")],
-                       description="Simulate a default tank (a = 0.15 m, h = 0.3 m, y0/a = 0.01, nu = 1.01) in "
+                       description="Simulate a default tank (a = 0.15 m, h = 0.3 m, y0/a = 0.01, nu = 1, 90 s, swirl seed) in "
                        "MuJoCo and in the reference ODE, print their agreement, and write a time history, a "
                        "response plot, a regime map and a short animation into the output folder.")
     d.add_argument("--no-animation", action="store_true", help="skip the animation")

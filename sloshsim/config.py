@@ -44,7 +44,7 @@ from .model import BauerModel
 from .reference import PRESETS
 from .tank import CylindricalTank
 
-__all__ = ["Settings", "load", "simulate", "require", "Unavailable", "ENGINES", "TABLES", "DEFAULT_FORCING", "ConfigError"]
+__all__ = ["Settings", "load", "simulate", "require", "Unavailable", "jsonable", "ENGINES", "TABLES", "DEFAULT_FORCING", "ConfigError"]
 
 ENGINES = ("mujoco", "reference")
 
@@ -292,3 +292,30 @@ def simulate(settings: Settings, *, engine: str | None = None, duration: float |
         return reference.simulate(model, excitation, duration, initial=initial, t_eval=t_eval)
     analog = require("analog", "the mujoco engine")
     return analog.simulate(model, excitation, duration, initial=initial, t_eval=t_eval)
+
+
+def jsonable(x):
+    """``x`` with numpy scalars and arrays, paths and enums made JSON-ready; NaN and ±inf become None."""
+    import enum
+    from pathlib import PurePath
+
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): jsonable(val) for k, val in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(val) for val in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, enum.Enum):
+        return jsonable(x.value)
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (np.floating, float)):
+        x = float(x)
+        return x if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, PurePath):
+        return str(x)
+    return x

@@ -12,8 +12,9 @@
   z = (C/2a)(x^2 + y^2) as an exact Lagrange multiplier, the radial spring
   k_s r^(2p-1) toward the axis, its linear correction m_s(w^2 - gC/a), the
   damping on the velocity relative to the paraboloid, and the prescribed tank
-  motion y_T(t).  Loaded on its own (python -m mujoco.viewer - -mjcf mjcf/tank.xml)
-  the mass simply rests on its joints at the paraboloid's vertex.
+  motion y_T(t).  Loaded on its own (in MuJoCo's viewer, say) the mass rests at the
+  paraboloid's vertex on the lower limit of its vertical joint; sloshsim removes
+  that limit, which the exact constraint makes unnecessary.
 -->
 <mujoco model="sloshsim_tank">
   <compiler angle="radian" autolimits="true"/>
@@ -42,7 +43,7 @@
       <body name="slosh" pos="0 0 0.1451">
         <joint name="slosh_x" type="slide" axis="1 0 0"/>
         <joint name="slosh_y" type="slide" axis="0 1 0"/>
-        <joint name="slosh_z" type="slide" axis="0 0 1"/>
+        <joint name="slosh_z" type="slide" axis="0 0 1" range="0 0.15"/>
         <geom name="slosh_mass" type="sphere" size="0.009" mass="8.69"
               contype="0" conaffinity="0" rgba="0.9 0.3 0.2 1"/>
         <!-- Frame of the force sensor: aligned with the tank (slide joints do not rotate). -->

@@ -526,6 +526,10 @@ def _tank_spec(mount: Mount) -> mujoco.MjSpec:
     ball.mass = model.mass
     ball.size = [0.06 * a, 0.0, 0.0]
     spec.body("tank").pos = list(mount.pos)
+    # The file's lower limit on the rise only props the mass up when the file is
+    # viewed alone; with the exact constraint it must not exist (a limit at z = 0
+    # would be active at rest and add solver forces).
+    spec.joint("slosh_z").limited = mujoco.mjtLimited.mjLIMITED_FALSE
     if mount.free:
         spec.delete(spec.joint("tank_slide"))
     return spec

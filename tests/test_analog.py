@@ -64,8 +64,12 @@ def test_tank_xml_compiles_on_its_own_with_every_element_named():
     np.testing.assert_array_equal(m.joint("tank_slide").axis, [0, 1, 0])
     assert not np.any(m.geom_contype) and not np.any(m.geom_conaffinity)
     d = mujoco.MjData(m)
-    # Alone (no callback) nothing holds the mass on its vertical joint; hold it there
-    # and the sensor reads +m_s g: it gives the force of the tank on the mass.
+    # Alone (no callback) the mass rests near the vertex on its vertical joint's limit.
+    mujoco.mj_step(m, d, 2000)
+    assert abs(d.qpos[m.joint("slosh_z").qposadr[0]]) < 1e-3
+    # Held by a force instead, the sensor reads +m_s g: the force of the tank on the mass.
+    m.jnt_limited[:] = 0
+    mujoco.mj_resetData(m, d)
     mass = m.body("slosh").mass[0]
     d.qfrc_applied[m.joint("slosh_z").dofadr[0]] = mass * 9.81
     mujoco.mj_forward(m, d)
@@ -93,6 +97,16 @@ def test_built_model_takes_its_numbers_from_the_parameters():
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     assert m.opt.timestep == pytest.approx(analog.default_timestep(MODEL))
     assert sim.timestep <= MODEL.natural_period / 400
+    assert not np.any(m.jnt_limited) and not np.any(m.jnt_stiffness) and not np.any(m.dof_damping)
+
+
+def test_runs_are_deterministic():
+    ex = Harmonic.from_ratio(MODEL, 0.95, FORCING)
+    sim = analog.build(MODEL, ex)
+    first = sim.run(1.0, initial="swirl+")
+    second = sim.run(1.0, initial="swirl+")
+    np.testing.assert_array_equal(first.state, second.state)
+    np.testing.assert_array_equal(first.force, second.force)
 
 
 # -- accuracy against the reference ---------------------------------------------------------------

@@ -1,0 +1,178 @@
+"""Offscreen rendering: the surface follows the slosh mass, frames are real pictures, movies are complete."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sloshsim import BauerModel, CylindricalTank, Harmonic, linear, reference
+from sloshsim import render
+from sloshsim.render import FrameState, TankScene, View
+
+pytestmark = pytest.mark.render
+
+TANK = CylindricalTank(0.15, 0.3)
+MODEL = BauerModel.from_tank(TANK, gamma=0.01)
+
+
+@pytest.fixture(scope="module")
+def egl():
+    reason = render.unavailable_reason()
+    if reason:
+        pytest.skip(reason)
+
+
+@pytest.fixture(scope="module")
+def run():
+    """A short planar run with visible sloshing (ν = 0.95, y0/a = 0.01)."""
+    return reference.simulate(MODEL, Harmonic.from_ratio(MODEL, 0.95, 0.01), 4.0)
+
+
+# -- data: the surface shape ------------------------------------------------------------------
+
+def test_surface_matches_the_linear_module_first_mode():
+    # Two independent implementations of MODEL.md §6 (render's is singularity-free).
+    rng = np.random.default_rng(1)
+    r = rng.uniform(0, TANK.radius, 50)
+    th = rng.uniform(-np.pi, np.pi, 50)
+    X, Y = r * np.sin(th), r * np.cos(th)  # θ from the excitation axis (MuJoCo Y) toward X (ζ)
+    for eta, zeta in [(0.2, 0.0), (0.0, -0.15), (0.1, 0.07), (0.0, 0.0)]:
+        ours = render.surface_elevation(TANK, eta, zeta, X, Y)
+        theirs = linear.slosh_surface(TANK, eta, zeta, r, th)
+        np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-15)
+
+
+def test_wall_wave_height_is_eq_2_7_of_the_mass_displacement():
+    q = 0.2
+    wall = render.surface_elevation(TANK, q, 0.0, 0.0, TANK.radius)  # at θ = 0 on the wall
+    assert wall == pytest.approx(TANK.displacement_to_wave(q * TANK.radius), rel=1e-12)
+    assert wall > 0  # high on the side of the mass
+    assert render.surface_elevation(TANK, q, 0.0, 0.0, -TANK.radius) == pytest.approx(-wall)
+
+
+@pytest.mark.parametrize("theta_s", np.deg2rad([0, 40, 90, 160, 225, 300]))
+def test_highest_surface_vertex_is_at_the_mass_azimuth(theta_s, egl):
+    with TankScene(TANK, width=32, height=24, parts=("surface",)) as sc:
+        s = FrameState(eta=0.2 * np.cos(theta_s), zeta=0.2 * np.sin(theta_s))
+        V = sc.surface_vertices(s)
+    k = int(np.argmax(V[:, 2]))
+    az = np.arctan2(V[k, 0], V[k, 1])  # X = ζ side, Y = η side
+    assert np.hypot(V[k, 0], V[k, 1]) == pytest.approx(TANK.radius)
+    assert abs(np.angle(np.exp(1j * (az - theta_s)))) <= np.pi / 64 + 1e-9  # one mesh sector
+
+
+def test_frame_times_give_real_time_or_slow_motion():
+    t = render.frame_times(2.0, 4.0, fps=10, speed=1.0)
+    assert len(t) == 21 and t[0] == 2.0 and t[-1] == pytest.approx(4.0)
+    slow = render.frame_times(2.0, 4.0, fps=10, speed=0.5)  # half speed: twice the frames
+    assert len(slow) == 41
+    np.testing.assert_allclose(np.diff(slow), 0.05)
+    with pytest.raises(ValueError, match="fps"):
+        render.frame_times(0, 1, fps=0)
+    with pytest.raises(ValueError, match="end"):
+        render.frame_times(2, 1, fps=10)
+
+
+def test_state_at_interpolates_and_refuses_times_outside(run):
+    s = render.state_at(run, 1.234)
+    assert s.eta == pytest.approx(np.interp(1.234, run.t, run.eta))
+    assert s.tank == pytest.approx(Harmonic.from_ratio(MODEL, 0.95, 0.01).displacement(1.234), rel=1e-3)
+    with pytest.raises(ValueError, match="time must lie in the run"):
+        render.state_at(run, 99.0)
+
+
+# -- pixels -----------------------------------------------------------------------------------
+
+def test_frame_is_not_blank_and_shows_the_tank(run, egl):
+    img = render.render_frame(run, 3.0, tank=TANK, width=160, height=120, overlay=False)
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
+    assert img.std() > 20  # a picture, not a flat colour
+    with TankScene(TANK, width=160, height=120, parts=("floor",)) as sc:
+        empty = sc.render(render.state_at(run, 3.0))
+    # Tank, liquid and mass change a large part of the picture.
+    assert np.mean(np.any(img != empty, axis=-1)) > 0.15
+    blue = (img[..., 2].astype(int) - img[..., 0].astype(int)) > 40
+    assert blue.mean() > 0.05  # the liquid is there
+
+
+@pytest.mark.parametrize("theta_s", np.deg2rad([0, 90, 200, 315]))
+def test_rendered_surface_is_nearest_to_a_top_camera_on_the_mass_side(theta_s, egl):
+    # Depth seen from straight above: the surface's high side is nearest.
+    # Top view: MuJoCo X to the right, Y up in the picture.
+    with TankScene(TANK, width=96, height=96, parts=("surface",), view=View.top()) as sc:
+        s = FrameState(eta=0.25 * np.cos(theta_s), zeta=0.25 * np.sin(theta_s))
+        depth = sc.render(s, depth=True)
+    hit = depth > 0
+    assert hit.mean() > 0.1
+    near = hit & (depth <= np.quantile(depth[hit], 0.05))
+    rows, cols = np.nonzero(near)
+    cy, cx = np.nonzero(hit)
+    dx = cols.mean() - cx.mean()
+    dy = -(rows.mean() - cy.mean())
+    az = np.arctan2(dx, dy)  # angle from Y toward X
+    assert abs(np.angle(np.exp(1j * (az - theta_s)))) < np.deg2rad(12)
+
+
+def test_tank_moves_with_the_excitation(egl):
+    with TankScene(TANK, width=32, height=24) as sc:
+        sc.render(FrameState(0.0, 0.0, tank=0.01))
+        import mujoco
+
+        gid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_GEOM, "wall")
+        y_plus = sc.data.geom_xpos[gid, 1]
+        sc.render(FrameState(0.0, 0.0, tank=-0.02))
+        y_minus = sc.data.geom_xpos[gid, 1]
+    assert y_plus == pytest.approx(0.01) and y_minus == pytest.approx(-0.02)
+
+
+def _read_movie(path):
+    import imageio.v2 as imageio
+
+    with imageio.get_reader(path) as reader:  # closes ffmpeg's pipe (a bare imread leaves it open)
+        return np.stack([frame for frame in reader])
+
+
+def test_mp4_frame_count_matches(tmp_path, run, egl):
+    info = render.write_movie(run, tmp_path / "run.mp4", tank=TANK, fps=10, width=96, height=72,
+                              start=1.0, end=3.0)
+    assert info.frames == len(render.frame_times(1.0, 3.0, 10)) == 21
+    frames = _read_movie(tmp_path / "run.mp4")
+    assert frames.shape == (21, 72, 96, 3)
+    assert frames.std() > 10
+    assert not list(tmp_path.glob(".run.*"))  # no temporary file left behind
+
+
+def test_gif_and_slow_motion(tmp_path, run, egl):
+    info = render.write_movie(run, tmp_path / "run.gif", tank=TANK, fps=5, width=64, height=48,
+                              start=0.0, end=1.0, speed=0.5)
+    assert info.frames == 11 and info.speed == 0.5
+    assert _read_movie(tmp_path / "run.gif").shape[0] == 11
+
+
+def test_movie_input_errors(tmp_path, run):
+    with pytest.raises(ValueError, match=r"\.mp4 or \.gif"):
+        render.write_movie(run, tmp_path / "run.avi", tank=TANK)
+    with pytest.raises(ValueError, match="fill_height"):
+        render.write_movie(run, tmp_path / "run.mp4")
+    with pytest.raises(ValueError, match="even"):
+        render.write_movie(run, tmp_path / "run.mp4", tank=TANK, width=95, height=72)
+    with pytest.raises(ValueError, match="parts"):
+        TankScene(TANK, parts=("surface", "foam"))
+
+
+def test_renders_when_mujoco_was_imported_before_egl_was_chosen(tmp_path, egl):
+    # A script that imports mujoco first (MUJOCO_GL unset, no display) still renders.
+    env = {k: val for k, val in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "PYOPENGL_PLATFORM")}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1])
+    code = ("import mujoco\n"
+            "from sloshsim import CylindricalTank\n"
+            "from sloshsim.render import TankScene, FrameState\n"
+            "with TankScene(CylindricalTank(0.1, 0.1), width=32, height=24) as s:\n"
+            "    img = s.render(FrameState(0.1, 0.0))\n"
+            "print(img.std() > 5)\n")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "True"

@@ -17,14 +17,19 @@ __all__ = ["mjcf_path", "mjcf_text", "load_spec", "TANK_XML"]
 TANK_XML = "tank.xml"
 
 
-def _installed_dir() -> Path | None:
+def _installed(name: str) -> Path | None:
+    """The file from the installed package ``sloshsim.mjcf``, if there is one."""
     try:
         root = importlib.resources.files("sloshsim.mjcf")
     except (ModuleNotFoundError, TypeError):
         return None
-    # Only a real directory is useful to MuJoCo, which opens files by path.
-    path = Path(str(root))
-    return path if path.is_dir() else None
+    candidate = root.joinpath(name)
+    if not candidate.is_file():
+        return None
+    # MuJoCo opens files by path; an installed package is a real directory, and
+    # as_file() returns that path itself (it would extract from a zip otherwise).
+    with importlib.resources.as_file(candidate) as path:
+        return Path(path) if Path(path).is_file() else None
 
 
 def _source_dir() -> Path:
@@ -41,15 +46,14 @@ def mjcf_path(name: str = TANK_XML) -> Path:
     """
     if not isinstance(name, str) or not name or Path(name).name != name:
         raise ValueError(f"name must be a plain MJCF file name such as 'tank.xml' (got {name!r})")
-    tried = []
-    for folder in (_installed_dir(), _source_dir()):
-        if folder is None:
-            continue
-        candidate = folder / name
-        tried.append(str(candidate))
-        if candidate.is_file():
-            return candidate
-    raise ValueError(f"name must be an MJCF file shipped with sloshsim (got {name!r}; looked in {tried})")
+    found = _installed(name)
+    if found is not None:
+        return found
+    candidate = _source_dir() / name
+    if candidate.is_file():
+        return candidate
+    raise ValueError(f"name must be an MJCF file shipped with sloshsim (got {name!r}; looked in the package "
+                     f"sloshsim.mjcf and in {str(_source_dir())!r})")
 
 
 def mjcf_text(name: str = TANK_XML) -> str:

@@ -476,3 +476,19 @@ def test_forces_on_the_vehicle_enter_the_multiplier(how):
     t = steps * m.opt.timestep
     assert momentum() - p0 == pytest.approx(push * t, rel=1e-9)
     assert residual <= 1e-9 * model.radius
+
+
+def test_assets_are_found_in_an_installed_layout(tmp_path):
+    # pyproject installs mjcf/ as the package sloshsim.mjcf; mimic that layout.
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = Path(assets.__file__).resolve().parent
+    shutil.copytree(src, tmp_path / "sloshsim", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(src.parent / "mjcf", tmp_path / "sloshsim" / "mjcf", ignore=shutil.ignore_patterns("__pycache__"))
+    code = "from sloshsim import assets; print(assets.mjcf_path('tank.xml'))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={"PYTHONPATH": str(tmp_path)},
+                         capture_output=True, text=True, check=True).stdout.strip()
+    assert Path(out) == tmp_path / "sloshsim" / "mjcf" / "tank.xml"

@@ -565,6 +565,12 @@ def _vehicle_spec(vehicle) -> mujoco.MjSpec:
                      f"(got {type(vehicle).__name__})")
 
 
+def _names(spec: mujoco.MjSpec) -> set:
+    elements = (list(spec.bodies) + list(spec.joints) + list(spec.geoms) + list(spec.sites)
+                + list(spec.sensors) + list(spec.actuators))
+    return {el.name for el in elements if el.name}
+
+
 def _find_target(spec: mujoco.MjSpec, name: str):
     body = spec.body(name)
     if body is not None:
@@ -685,11 +691,13 @@ class MultiSimulation:
             parent.option.gravity = [0.0, 0.0, -g.pop()]
         parent.option.timestep = self.timestep
         parent.option.integrator = _INTEGRATOR_ENUM[integrator]
-        existing = {b.name for b in parent.bodies} | {j.name for j in parent.joints}
+        existing = _names(parent)
         for mt in () if single else mounts:
-            if mt.prefix + "tank" in existing:
-                raise ValueError(f"prefix must make names unique: {mt.prefix + 'tank'!r} is already in the vehicle")
             child = _tank_spec(mt)
+            clash = sorted(existing & {mt.prefix + name for name in _names(child)})
+            if clash:
+                raise ValueError(f"prefix must make the tank's names unique: {mt.prefix!r} gives {clash[0]!r}, "
+                                 f"which the vehicle already has")
             _copy_options(parent, child)
             holder = parent.worldbody.add_frame() if mt.target is None else _find_target(parent, mt.target)
             holder.attach_body(child.body("tank"), mt.prefix, "")

@@ -368,6 +368,8 @@ def test_attach_errors_name_the_problem():
         analog.build_many([analog.Mount(MODEL, "", target="deck")], vehicle=VEHICLE)
     with pytest.raises(ValueError, match="vehicle"):
         analog.build_many([analog.Mount(MODEL, "a_", target="deck")])
+    with pytest.raises(ValueError, match="prefix.*'x_tank'"):
+        analog.build_many([analog.Mount(MODEL, "x_", target="deck")], vehicle=VEHICLE.replace('"cart"', '"x_tank"'))
     with pytest.raises(ValueError, match="excitation"):
         analog.Mount(MODEL, "a_", excitation=Harmonic(0.01, 5.0), target="deck")
     with pytest.raises(ValueError, match="vehicle"):

@@ -254,7 +254,23 @@ def mathieu_edges(model: BauerModel, forcing: float, nu_range=(0.8, 1.2), *, sam
         r = [(-A1 - math.sqrt(disc)) / (2 * A2), (-A1 + math.sqrt(disc)) / (2 * A2)]
         return [math.sqrt(x) if x > 0 else np.nan for x in sorted(r)]
 
+    def disc(R):
+        P0, P1 = R + 0.75 * al * R ** 3, -(R + 0.5 * C2 * R ** 3)
+        Q1 = 4 * g * g * R * R * (1 + 0.25 * C2 * R * R) ** 2
+        A2, A1, A0 = P1 * P1 - f * f, 2 * P0 * P1 + Q1, P0 * P0
+        return A1 * A1 - 4 * A2 * A0
+
     Rs = np.geomspace(1e-4, 0.95, samples)
+    # Where the two roots ν±(R) merge (the top of the resonance curve, a zero
+    # of the discriminant) the branches turn sharply: resolve it geometrically,
+    # or a tongue edge close to the top falls between samples.
+    d = np.array([disc(R) for R in Rs])
+    extra = []
+    for i in np.flatnonzero(np.sign(d[1:]) != np.sign(d[:-1])):
+        Rp = brentq(disc, Rs[i], Rs[i + 1], xtol=1e-16, rtol=1e-15)
+        side = -1.0 if d[i] >= 0 else 1.0
+        extra.append(Rp * (1.0 + side * np.geomspace(1e-13, 1e-1, 400)))
+    Rs = np.unique(np.concatenate([Rs, *extra])) if extra else Rs
     edges = []
     for k in range(2):
         def margin(R, k=k):

@@ -354,7 +354,7 @@ def _planar_solutions(bm: BauerModel, nu: float, f: float):
     return out
 
 
-def planar(model, nu, forcing, *, tank=None) -> PlanarResponse:
+def planar(model, nu, forcing, *, tank=None, max_amplitude: float = 1.0) -> PlanarResponse:
     """Every planar (ζ ≡ 0) harmonic-balance solution at each ν.
 
     Parameters
@@ -366,6 +366,9 @@ def planar(model, nu, forcing, *, tank=None) -> PlanarResponse:
         f = y0/a (>= 0).
     tank : CylindricalTank, optional
         For wave heights (otherwise inferred from ω_s; see :func:`sloshsim.linear.wave_factor`).
+    max_amplitude : float
+        Solutions with R >= this are dropped (default 1: the mass would pass
+        the wall; harmonic balance has formal roots far outside the tank).
 
     Returns
     -------
@@ -382,7 +385,8 @@ def planar(model, nu, forcing, *, tank=None) -> PlanarResponse:
     f = _forcing(forcing)
     bm = hb_equivalent(model)
     _order(bm)
-    sols = [sorted(_planar_solutions(bm, float(x), f), key=lambda rp: rp[0] if rp[1] <= math.pi / 2 else -rp[0])
+    rmax = v.positive("max_amplitude", max_amplitude)
+    sols = [sorted((rp for rp in _planar_solutions(bm, float(x), f) if rp[0] < rmax), key=lambda rp: rp[0] if rp[1] <= math.pi / 2 else -rp[0])
             for x in nus]
     k = max(1, max(len(s) for s in sols))
     n = len(nus)
@@ -439,6 +443,9 @@ def _quadratic_roots(a2, a1, a0):
     """Both roots (lower, upper) of a2 x² + a1 x + a0, positive only, NaN otherwise (stable form)."""
     a2, a1, a0 = np.broadcast_arrays(*(np.asarray(z, dtype=float) for z in (a2, a1, a0)))
     disc = a1 * a1 - 4 * a2 * a0
+    # A double root (the undamped backbone at f = 0, or the peak) can come out
+    # slightly negative by rounding.
+    disc = np.where((disc < 0) & (disc > -1e-13 * a1 * a1), 0.0, disc)
     with np.errstate(invalid="ignore", divide="ignore"):
         sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
         qq = -0.5 * (a1 + np.copysign(sq, a1))
@@ -490,7 +497,18 @@ def planar_curve(model, forcing, amplitude, *, wave_height: bool = False, tank=N
     inv_k = _wave(model, tank)
     R = amp / inv_k if wave_height else amp
     u = R * R
-    lo, hi = _quadratic_roots(*_planar_quadratic(bm, f, u))
+    if bm.gamma == 0.0:
+        # Undamped the quadratic factors: x (R s2 ± f) = R s1 (eq. 2.17), exact
+        # even where the roots merge (f = 0: both are the backbone).
+        s1 = 1.0 + bm.alpha * kappa(bm.order) * u ** (bm.order - 1)
+        s2 = 1.0 + 0.5 * bm.C**2 * u
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lo = R * s1 / (R * s2 + f)
+            hi = R * s1 / (R * s2 - f)
+        lo = np.where((lo > 0) & np.isfinite(lo), lo, np.nan)
+        hi = np.where((hi > 0) & np.isfinite(hi), hi, np.nan)
+    else:
+        lo, hi = _quadratic_roots(*_planar_quadratic(bm, f, u))
     nu = np.sqrt(np.stack([lo, hi], axis=-1))
     p = bm.order
     x = nu * nu
@@ -977,7 +995,8 @@ def _nonplanar_p2_or_general(bm, nus, f):
     return _nonplanar_general(bm, nus, f)
 
 
-def nonplanar(model, nu, forcing, *, method: str = "auto", tank=None) -> NonplanarResponse:
+def nonplanar(model, nu, forcing, *, method: str = "auto", tank=None,
+              max_amplitude: float = 1.0) -> NonplanarResponse:
     """Every nonplanar harmonic-balance solution at each ν.
 
     Parameters
@@ -996,6 +1015,9 @@ def nonplanar(model, nu, forcing, *, method: str = "auto", tank=None) -> Nonplan
         along the branch from the undamped solution.
     tank : CylindricalTank, optional
         For wave heights.
+    max_amplitude : float
+        Solutions whose orbit reaches |q| >= this (the largest singular value
+        of [[A, B], [D, E]]) are dropped; default 1, the tank wall.
 
     Returns
     -------
@@ -1016,6 +1038,8 @@ def nonplanar(model, nu, forcing, *, method: str = "auto", tank=None) -> Nonplan
         else:
             raw = _nonplanar_p2_or_general(bm, nus, f)
         sols = [[(A, 0.0, 0.0, math.sqrt(w)) for A, w in s if w > 0] for s in raw]
+    rmax = v.positive("max_amplitude", max_amplitude)
+    sols = [[X for X in s if np.linalg.norm(np.reshape(X, (2, 2)), 2) < rmax] for s in sols]
     k = max(1, max(len(s) for s in sols))
     arr = np.full((len(nus), k, 4), np.nan)
     for i, s in enumerate(sols):

@@ -77,12 +77,16 @@ def main(argv=None) -> int:
     sim = analog.build(model, Harmonic.from_ratio(model, 0.85, 0.005), tank=tank)
     m, d = sim.model, sim.data
 
-    sim.reset("swirl+")
-    with _passive.installed():
-        slosh = _rate(m, d, args.steps, args.repeats)
-    sim.reset("swirl+")
-    assert mujoco.get_mjcb_passive() is None, "a passive callback is installed: the bare rate would be wrong"
-    bare = _rate(m, d, args.steps, args.repeats)
+    # Interleave the two timings so that a change of machine load hits both alike;
+    # the best of the repeats is kept for each.
+    slosh = bare = 0.0
+    for _ in range(args.repeats):
+        sim.reset("swirl+")
+        with _passive.installed():
+            slosh = max(slosh, _rate(m, d, args.steps, 1))
+        sim.reset("swirl+")
+        assert mujoco.get_mjcb_passive() is None, "a passive callback is installed: the bare rate would be wrong"
+        bare = max(bare, _rate(m, d, args.steps, 1))
 
     print(f"model: nq={m.nq} nv={m.nv} integrator=RK4 timestep={m.opt.timestep:.3e} s")
     print(f"slosh analog (callback)   : {slosh:12.0f} steps/s  ({1e6 / slosh:6.2f} us/step)")

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -346,11 +346,14 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
     """The handler of :func:`build`'s own model: one prescribed tank, dofs (T, x, y, z) = 0..3.
 
     Same equations as :class:`_Handler`, specialised for speed (it is what
-    the benchmark measures): one ``mj_solveM`` on the constant unit rows
-    e_T, e_x, e_y, e_z and the bias row gives the 4×4 M⁻¹ and M⁻¹·bias; the
-    rest — M⁻¹ f, the 2×2 system for the multipliers of the paraboloid row
-    G1 = (0, −2κx, −2κy, 1) and the drive row G2 = (1, 0, 0, 0), and the
-    Baumgarte force along the rise — is scalar arithmetic on Python floats.
+    the benchmark measures).  The model's mass matrix couples only the tank
+    slide with the mass's Y joint (both along Y); x and z are alone (checked
+    when the model is built, see :func:`_block_pattern`), so M⁻¹ has the same
+    pattern.  One ``mj_solveM`` on the unit rows e_T, e_y and the bias gives
+    the needed entries of MuJoCo's M⁻¹ and M⁻¹·bias; the rest — M⁻¹ f, the 2×2
+    system for the multipliers of the paraboloid row G1 = (0, −2κx, −2κy, 1)
+    and the drive row G2 = (1, 0, 0, 0), and the Baumgarte force along the
+    rise — is scalar arithmetic on Python floats.
     """
     _px, _py, _pz, _ix, _iy, _iz, _row, kap, ks, pm1, kc, c = tank
     _pT, _iT, _drow, motion = drive
@@ -388,38 +391,42 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
         # qfrc_bias is stale in the passive stage: recompute it.
         rne(m, d, 0, bias)
         solveM(m, d, Y, R)
-        S0, S1, S2, S3, u = Y.tolist()
+        (sTT, _, sTy, _), (_, sxx, _, _), (_, _, syy, _), (_, _, _, szz), (u0, u1, u2, u3) = Y.tolist()
         # w = M⁻¹ f with f = passive + applied + spring/damping − bias.
         F0 = q0 + p0
-        F1 = q1 + p1 + fx
         F2 = q2 + p2 + fy
-        F3 = q3 + p3 + fz
-        w0 = S0[0] * F0 + S1[0] * F1 + S2[0] * F2 + S3[0] * F3 - u[0]
-        w1 = S0[1] * F0 + S1[1] * F1 + S2[1] * F2 + S3[1] * F3 - u[1]
-        w2 = S0[2] * F0 + S1[2] * F1 + S2[2] * F2 + S3[2] * F3 - u[2]
-        w3 = S0[3] * F0 + S1[3] * F1 + S2[3] * F2 + S3[3] * F3 - u[3]
-        # h = M⁻¹ G1ᵀ.
-        h0 = S1[0] * gx + S2[0] * gy + S3[0]
-        h1 = S1[1] * gx + S2[1] * gy + S3[1]
-        h2 = S1[2] * gx + S2[2] * gy + S3[2]
-        h3 = S1[3] * gx + S2[3] * gy + S3[3]
-        a11 = gx * h1 + gy * h2 + h3
-        a22 = S0[0]
+        w0 = sTT * F0 + sTy * F2 - u0
+        w1 = sxx * (q1 + p1 + fx) - u1
+        w2 = sTy * F0 + syy * F2 - u2
+        w3 = szz * (q3 + p3 + fz) - u3
+        # h = M⁻¹ G1ᵀ; A = [[G1 h, h_T], [h_T, sTT]].
+        h0 = sTy * gy
+        a11 = gx * gx * sxx + gy * gy * syy + szz
         r1 = b1 - (gx * w1 + gy * w2 + w3)
         r2_ = b2_ - w0
-        det = a11 * a22 - h0 * h0
-        l1 = (r1 * a22 - h0 * r2_) / det
+        det = a11 * sTT - h0 * h0
+        l1 = (r1 * sTT - h0 * r2_) / det
         l2 = (a11 * r2_ - h0 * r1) / det
-        # Baumgarte correction along the rise only (force s on z, with the drive row kept
-        # exact by dl2): G1 M⁻¹ e_z = h3, G2 M⁻¹ e_z = M⁻¹_Tz = S3[0].
-        det_s = h3 * a22 - h0 * S3[0]
-        s_z = b_stab * a22 / det_s
-        l2 -= S3[0] * b_stab / det_s
+        # Baumgarte correction along the rise only: a force s on z; G1 M⁻¹ e_z = szz and
+        # G2 M⁻¹ e_z = 0, so the drive row is untouched.
+        s_z = b_stab / szz
         lam[0] = l1
         lam[1] = l2
         qfrc[:] = (q0 + l2, q1 + fx + l1 * gx, q2 + fy + l1 * gy, q3 + fz + l1 + s_z)
 
     return handler, lam
+
+
+def _block_pattern(mjm: mujoco.MjModel) -> bool:
+    """True if M couples only dofs 0 (tank) and 2 (mass Y), as :func:`_single_tank_handler` assumes."""
+    d = mujoco.MjData(mjm)
+    mujoco.mj_forward(mjm, d)
+    M = np.zeros((mjm.nv, mjm.nv))
+    mujoco.mj_fullM(mjm, d, M)  # once, at build time
+    mask = np.ones((4, 4), bool)
+    mask[[0, 0, 2, 2], [0, 2, 0, 2]] = False
+    mask[1, 1] = mask[3, 3] = False
+    return bool(np.all(M[mask] == 0.0))
 
 
 # -- building the MuJoCo model -----------------------------------------------------------------
@@ -729,7 +736,7 @@ class MultiSimulation:
         generic = _Handler(mjm.nv, mjm.nu, tanks, drives, beta, external=free or mjm.nbody > 1 + 2 * n_tanks)
         t0 = tanks[0]
         if (n_tanks == 1 and drives and mjm.nv == 4 and mjm.nq == 4 and mjm.nu == 0
-                and t0[:6] == (1, 2, 3, 1, 2, 3) and drives[0][:2] == (0, 0)):
+                and t0[:6] == (1, 2, 3, 1, 2, 3) and drives[0][:2] == (0, 0) and _block_pattern(mjm)):
             call, lam = _single_tank_handler(t0, drives[0], beta)
         else:
             call, lam = generic.call, generic.lam

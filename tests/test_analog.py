@@ -494,3 +494,18 @@ def test_assets_are_found_in_an_installed_layout(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={"PYTHONPATH": str(tmp_path)},
                          capture_output=True, text=True, check=True).stdout.strip()
     assert Path(out) == tmp_path / "sloshsim" / "mjcf" / "tank.xml"
+
+
+def test_fast_single_tank_callback_agrees_with_the_general_one(monkeypatch):
+    # build() uses a specialised callback for its own 4-dof model; the general one
+    # (several tanks, vehicles) must give the same run to rounding.
+    ex = Harmonic.from_ratio(MODEL, 0.9, FORCING)
+    fast = analog.build(MODEL, ex)
+    monkeypatch.setattr(analog, "_block_pattern", lambda mjm: False)
+    general = analog.build(MODEL, ex)
+    assert fast._call.__qualname__ != general._call.__qualname__
+    a = fast.run(3.0, initial="swirl+")
+    b = general.run(3.0, initial="swirl+")
+    scale = np.max(np.abs(a.eta))
+    np.testing.assert_allclose(b.state[:, :2], a.state[:, :2], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(general.record.drive_force, fast.record.drive_force, rtol=1e-10)

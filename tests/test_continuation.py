@@ -163,11 +163,25 @@ def test_non_convergence_states_the_last_point():
         planar_branch(MODEL, F, (0.9, 1.1), tol=1e-30, max_iter=1)
 
 
-def test_branch_followed_outside_the_range_and_back():
-    # f = 0.01: the middle branch folds back at ν ≈ 0.864, below the range's
-    # low end; the branch must come back rather than stop there
-    pl = planar_branch(MODEL, 0.01, (0.9, 1.1))
-    assert pl.end == BranchEnd.RANGE and pl.nu[-1] > 1.1
+def test_branch_count_matches_harmonic_balance_at_larger_forcing():
+    # y0/a = 0.01: two rotary orbits per swirl direction above the resonance
+    # (the stable one and the unstable one returning to the planar branch).
+    # Not near ν ≈ 0.86: there the exact lower fold (0.8644) and harmonic
+    # balance's differ by more than the distance to it.
+    f = 0.01
+    pl = planar_branch(MODEL, f, (0.88, 1.15))
+    rot = rotary_branches(MODEL, pl)
+    nus = np.array([0.9, 0.95, 0.97, 1.0, 1.05, 1.09, 1.12])
+    hb = response.planar(MODEL, nus, f)
+    hbn = response.nonplanar(MODEL, nus, f)
+    for i, nu in enumerate(nus):
+        assert pl.count_at(nu) == int(hb.count[i]), nu
+        for kind in (BranchKind.ROTARY_POSITIVE, BranchKind.ROTARY_NEGATIVE):
+            assert sum(b.count_at(nu) for b in rot if b.kind == kind) == int(hbn.count[i]), nu
+    assert int(hbn.count[4]) == 2
+    # the middle branch folds back at ν ≈ 0.864, below the range's low end: the
+    # branch must come back rather than stop there
+    assert pl.end == BranchEnd.RANGE and pl.nu[-1] > 1.15
     folds = sorted(e.nu for e in pl.events if e.kind == EventKind.FOLD)
-    assert len(folds) == 2 and folds[0] < 0.9 < folds[1] < 1.0
-    assert pl.count_at(1.05) == 1 and pl.count_at(0.92) == 3
+    assert len(folds) == 2 and folds[0] < 0.88 < folds[1] < 1.0
+

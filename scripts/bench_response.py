@@ -1,0 +1,85 @@
+"""Speed and accuracy of the harmonic-balance response (prints figures; no assertions).
+
+    PYTHONPATH=. python scripts/bench_response.py
+
+Timings are the best of three runs of a curve of 1000 frequencies; the accuracy
+table compares harmonic balance with the exact periodic orbit (shooting) for
+C = 1.8, α = 2/3 and for the paper's pendulum.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sloshsim import BauerModel, CylindricalTank
+from sloshsim import response as R
+from sloshsim.pendulum import PendulumModel
+from sloshsim.periodic import shoot, state_from_amplitudes
+
+
+def best_of(fn, n=3):
+    best = np.inf
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main():
+    model = BauerModel(radius=0.5, omega=6.0, C=1.8, alpha=2.0 / 3.0)
+    nu = np.linspace(0.5, 1.5, 1000)
+    f = 0.005
+    rows = [
+        ("planar, undamped, p=2", lambda: R.planar(model, nu, f)),
+        ("planar, damped g=0.01, p=2", lambda: R.planar(model.replace(gamma=0.01), nu, f)),
+        ("planar, undamped, p=3", lambda: R.planar(model.replace(order=3), nu, f)),
+        ("planar curve nu(R), damped", lambda: R.planar_curve(model.replace(gamma=0.01), f, np.linspace(0, 0.9, 1000))),
+        ("planar folds, damped", lambda: R.planar_folds(model.replace(gamma=0.01), 0.01)),
+        ("nonplanar, undamped, p=2 closed", lambda: R.nonplanar(model, nu, f)),
+        ("nonplanar, undamped, p=2 numeric", lambda: R.nonplanar(model, nu, f, method="numeric")),
+        ("nonplanar, undamped, p=3 numeric", lambda: R.nonplanar(model.replace(order=3), nu, f)),
+        ("nonplanar, damped g=0.005, p=2", lambda: R.nonplanar(model.replace(gamma=0.005), nu, f)),
+        ("backbones (1000 amplitudes)", lambda: (R.backbone(model, nu - 0.5, "planar"),
+                                                 R.backbone(model, nu - 0.5, "rotary"))),
+    ]
+    print("harmonic balance, 1000 frequencies (best of 3)")
+    for name, fn in rows:
+        print(f"  {name:36s} {best_of(fn) * 1e3:8.1f} ms")
+    t = best_of(lambda: R.periodic_orbit(model, 0.9, 0.01), n=3)
+    print(f"  {'one exact planar orbit (shooting)':36s} {t * 1e3:8.1f} ms")
+    t = best_of(lambda: R.periodic_orbit(model, 1.01, 0.001, guess='rotary'), n=3)
+    print(f"  {'one exact rotary orbit (shooting)':36s} {t * 1e3:8.1f} ms")
+
+    print("\nharmonic balance vs exact periodic orbit, C = 1.8, alpha = 2/3 (hb_error = |X_hb - X| / |X|)")
+    print(f"  {'kind':10s} {'nu':>6s} {'f':>7s} {'|A| exact':>10s} {'max r':>7s} {'hb_error':>10s}")
+    cases = [("in-phase", 0.8, 0.01), ("in-phase", 0.9, 0.01), ("in-phase", 0.95, 0.01),
+             ("in-phase", 0.9, 0.0364), ("out-of-phase", 1.1, 0.01), ("out-of-phase", 1.02, 0.005),
+             ("middle", 0.98, 0.001), ("out-of-phase", 0.95, 0.01), ("out-of-phase", 0.9, 0.01),
+             ("out-of-phase", 0.8, 0.01)]
+    for guess, n, ff in cases:
+        o = R.periodic_orbit(model, n, ff, guess=guess)
+        print(f"  {guess:10s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
+              f"{o.hb_error:10.2e}")
+    for n, ff in ((1.0, 0.0005), (1.01, 0.001), (1.02, 0.002), (1.03, 0.002), (1.05, 0.005), (1.1, 0.005)):
+        npr = R.nonplanar(model, n, ff)
+        for j in range(npr.count[0]):
+            hb = npr.solution(0, j)
+            o = shoot(model, n, ff, state_from_amplitudes(model, n, hb), harmonic_balance=hb)
+            print(f"  {'rotary':10s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
+                  f"{o.hb_error:10.2e}")
+
+    tank = CylindricalTank(radius=0.5, fill_height=0.5)
+    pend = PendulumModel.from_bauer(BauerModel.from_tank(tank))
+    print(f"\nspherical pendulum a/L = {pend.ratio:.3f}: third-order harmonic balance vs exact orbit")
+    for guess, n, ff in (("in-phase", 0.9, 0.005), ("rotary", 1.002, 1e-4), ("rotary", 1.01, 5e-4),
+                         ("rotary", 1.03, 2e-3)):
+        o = R.periodic_orbit(pend, n, ff, guess=guess)
+        print(f"  {guess:10s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
+              f"{o.hb_error:10.2e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -219,12 +219,14 @@ def load(path, base: Settings | None = None) -> Settings:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
     changes = {}
     for table, body in data.items():
+        if not isinstance(body, dict):
+            home = [t for t, keys in TABLES.items() if table in keys]
+            where = f"in the table [{home[0]}]" if home else "in one of the tables " + \
+                ", ".join("[" + t + "]" for t in TABLES)
+            raise ConfigError(f"config file {str(path)!r}: key {table!r} must be {where}, not at the top level")
         if table not in TABLES:
             raise ConfigError(f"config file {str(path)!r}: unknown table [{table}]; "
                               f"allowed tables: {', '.join('[' + t + ']' for t in TABLES)}")
-        if not isinstance(body, dict):
-            raise ConfigError(f"config file {str(path)!r}: {table!r} must be a table [{table}] "
-                              f"with keys {', '.join(TABLES[table])}")
         for key, value in body.items():
             if key not in TABLES[table]:
                 raise ConfigError(f"config file {str(path)!r}: unknown key {key!r} in [{table}]; "

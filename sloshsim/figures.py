@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -237,7 +238,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
     result["files"]["time_history"] = plot_trajectory(ref, out / "time_history.png", tank=tank, others=others)
 
     try:
-        res = response_figure(model, settings.f, np.linspace(0.85, 1.15, 121), out, tank=tank,
+        res = response_figure(model, settings.f, np.linspace(0.85, 1.15, 91), out, tank=tank,
                               points=[(settings.ratio, result["summary"][n], n) for n in runs],
                               progress=progress, name="response")
         result["files"]["response"] = res["plot"]
@@ -247,7 +248,8 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
     try:
         forcings = sorted({settings.f, 0.5 * settings.f, 2 * settings.f})
         res = regime_figure(model, forcings, np.linspace(0.9, 1.1, 41), out, progress=progress,
-                            name="regimes", mark=(settings.ratio, settings.f))
+                            name="regimes", mark=(settings.ratio, settings.f),
+                            workers=min(2, os.cpu_count() or 1))
         result["files"]["regimes"] = res["plot"]
     except Unavailable as exc:
         result["skipped"]["regimes"] = str(exc)
@@ -397,10 +399,11 @@ def dropped_reason(dropped) -> str:
     return "; ".join(_DROPPED.get(float(f), "continuation failed") for f in dropped)
 
 
-def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map"):
+def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map", workers: int = 1):
     """:func:`sloshsim.stability.regime_map`, one amplitude at a time, keeping the rows that succeed.
 
-    A branch that cannot be continued at one amplitude
+    With ``workers`` > 1 the rows are first computed together in that many
+    processes.  A branch that cannot be continued at one amplitude
     (``ContinuationError``) should not cost the whole map: that row is left
     out and its y0/a returned in ``dropped``.  Raises the first error if no
     row succeeds.
@@ -411,6 +414,15 @@ def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map"):
     """
     stability = require("stability", "the regime map")
     forcings = np.atleast_1d(np.asarray(forcings, dtype=float))
+    workers = v.integer_at_least("workers", workers, 1)
+    if workers > 1 and len(forcings) > 1:
+        try:
+            with bar(total=1, desc=desc, unit="map", progress=progress) as b:
+                rm = stability.regime_map(model, forcings, nu, workers=workers)
+                b.update(1)
+            return rm, []
+        except (RuntimeError, ArithmeticError):
+            pass  # find out row by row which amplitude fails
     rows, dropped, first_error = [], [], None
     for f in bar(forcings, desc=desc, unit="amplitude", progress=progress):
         try:
@@ -434,10 +446,13 @@ def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map"):
     return rm, dropped
 
 
-def regime_figure(model, forcings, nu, out, *, progress=None, name: str = "regimes", mark=None) -> dict:
+def regime_figure(model, forcings, nu, out, *, progress=None, name: str = "regimes", mark=None,
+                  workers: int = 1) -> dict:
     """Regime map (:func:`sloshsim.stability.regime_map`) as PNG and JSON in ``out``.
 
-    ``mark`` = (ν, y0/a) puts a star on one point (the demo's run).
+    ``mark`` = (ν, y0/a) puts a star on one point (the demo's run).  Rows
+    whose branches cannot be continued are left out (``dropped``; see
+    :func:`regime_map_rows`); ``workers`` processes share the rows.
 
     Returns
     -------
@@ -445,7 +460,7 @@ def regime_figure(model, forcings, nu, out, *, progress=None, name: str = "regim
     and ``bands`` (per forcing: [(ν_lo, ν_hi, label), …]).
     """
     out = Path(out)
-    rm, dropped = regime_map_rows(model, forcings, nu, progress=progress)
+    rm, dropped = regime_map_rows(model, forcings, nu, progress=progress, workers=workers)
     fig = rm.plot()
     if mark is not None:
         a1 = fig.axes[0]

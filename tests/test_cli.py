@@ -1,0 +1,286 @@
+"""The command line: every subcommand on a small case, JSON output, one-line errors with exit 2."""
+
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sloshsim import CylindricalTank, Trajectory, cli, config
+from sloshsim._progress import bar, enabled
+
+ROOT = Path(__file__).resolve().parents[1]
+SUBCOMMANDS = ("demo", "params", "simulate", "response", "regimes", "render", "figures")
+
+
+def run(capsys, *argv):
+    """main() in this process: (exit status, stdout, stderr)."""
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_json(capsys, *argv):
+    code, out, err = run(capsys, *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+# -- help -----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("sub", SUBCOMMANDS)
+def test_help_of_every_subcommand_shows_units_and_defaults(sub, capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main([sub, "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    assert "--json" in text and "default" in text
+    if sub != "figures":
+        for flag in ("--radius", "--fill-height", "--alpha", "--C", "--gamma", "--order"):
+            assert flag in text
+        assert "radius a, m" in text and "liquid depth h, m" in text
+    if sub in ("demo", "simulate", "render"):
+        for flag in ("--amplitude", "--frequency", "--nu", "--duration", "--engine"):
+            assert flag in text
+        assert "Hz" in text and "run length, s" in text
+
+
+def test_python_m_sloshsim_runs_the_same_command():
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-m", "sloshsim", "params", "--json"], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["tank"]["radius_m"] == 0.15
+
+
+# -- params -------------------------------------------------------------------------------------
+
+def test_params_json_matches_the_tank(capsys):
+    r = run_json(capsys, "params", "--radius", "0.3", "--fill-height", "0.18", "--modes", "2")
+    tank = CylindricalTank(0.3, 0.18)
+    assert r["tank"]["liquid_mass_kg"] == pytest.approx(tank.liquid_mass)
+    assert len(r["modes"]) == 2
+    m1 = r["modes"][0]
+    assert m1["omega_rad_s"] == pytest.approx(tank.omega(1))
+    assert m1["frequency_hz"] == pytest.approx(tank.omega(1) / (2 * np.pi))
+    assert m1["slosh_mass_kg"] == pytest.approx(tank.slosh_mass(1))
+    assert m1["height_m"] == pytest.approx(tank.slosh_height(1))
+    assert r["modes"][1]["epsilon"] == pytest.approx(5.331443, abs=1e-6)
+    assert r["model"]["C"] == pytest.approx(tank.paraboloid_parameter)
+    assert r["wave_factor"] == pytest.approx(tank.wave_factor)
+    assert r["nonsloshing_mass_kg"] == pytest.approx(tank.nonsloshing_mass(1))
+    # Default excitation y0/a = 0.005 at ν = 1.
+    assert r["excitation"]["amplitude_m"] == pytest.approx(0.005 * 0.3)
+    assert r["excitation"]["omega_rad_s"] == pytest.approx(tank.omega(1))
+
+
+def test_params_text_and_frequency_in_hz(capsys):
+    code, out, err = run(capsys, "params", "--frequency", "2.0", "--C", "2", "--alpha", "0.5")
+    assert code == 0 and err == ""
+    assert "C_s = 2 " in out and "alpha_s = 0.5" in out and "2 Hz" in out
+    r = run_json(capsys, "params", "--frequency", "2.0")
+    assert r["excitation"]["frequency_hz"] == pytest.approx(2.0)
+    assert r["excitation"]["nu"] == pytest.approx(2 * np.pi * 2.0 / CylindricalTank(0.15, 0.3).omega(1))
+
+
+# -- simulate -----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("engine,suffix", [("reference", ".npz"), ("mujoco", ".csv")])
+def test_simulate_writes_trajectory_and_plot(engine, suffix, tmp_path, capsys):
+    out = tmp_path / f"run{suffix}"
+    r = run_json(capsys, "simulate", "--engine", engine, "--duration", "3", "--nu", "0.9",
+                 "--amplitude", "0.0015", "--out", str(out))
+    assert Path(r["trajectory"]) == out and out.stat().st_size > 0
+    assert Path(r["plot"]).stat().st_size > 0
+    tr = Trajectory.load(out)
+    assert tr.engine == engine and tr.t[-1] == pytest.approx(3.0)
+    assert tr.excitation.amplitude == pytest.approx(0.0015)
+    assert tr.excitation.frequency == pytest.approx(0.9 * tr.model.omega)
+    assert r["summary"]["r_max"] == pytest.approx(np.max(tr.since(2.25).r), rel=1e-9)
+
+
+def test_engines_agree_through_the_cli(tmp_path, capsys):
+    a = run_json(capsys, "simulate", "--engine", "reference", "--duration", "2", "--out", str(tmp_path / "a.npz"),
+                 "--no-plot")
+    b = run_json(capsys, "simulate", "--engine", "mujoco", "--duration", "2", "--out", str(tmp_path / "b.npz"),
+                 "--no-plot")
+    assert a["plot"] is None
+    ta, tb = Trajectory.load(a["trajectory"]), Trajectory.load(b["trajectory"])
+    assert np.max(np.abs(ta.eta - np.interp(ta.t, tb.t, tb.eta))) < 1e-4 * np.max(np.abs(ta.eta))
+
+
+def test_config_file_then_flags(tmp_path, capsys):
+    cfgfile = tmp_path / "tank.toml"
+    cfgfile.write_text("[tank]\nradius = 0.5\nfill_height = 0.4\n[model]\nalpha = 0.5\ngamma = 0.02\n"
+                       "[excitation]\nnu = 1.05\n[run]\nengine = \"reference\"\n")
+    r = run_json(capsys, "params", "--config", str(cfgfile), "--fill-height", "0.6")
+    assert r["tank"]["radius_m"] == 0.5 and r["tank"]["fill_height_m"] == 0.6  # flag wins over the file
+    assert r["model"]["alpha"] == 0.5 and r["model"]["gamma"] == 0.02
+    assert r["excitation"]["nu"] == pytest.approx(1.05)
+    # A frequency flag replaces the file's nu (either spelling overrides the other).
+    r = run_json(capsys, "params", "--config", str(cfgfile), "--frequency", "1.0")
+    assert r["excitation"]["frequency_hz"] == pytest.approx(1.0)
+    s = config.load(cfgfile)
+    assert s.engine == "reference" and s.model.alpha == 0.5
+
+
+# -- bad input: exit 2, one line, no traceback -----------------------------------------------
+
+def _one_line_error(code, err, *needles):
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("argv,needles", [
+    (["simulate", "--radius", "-0.1"], ["--radius", "> 0", "-0.1"]),
+    (["params", "--fill-height", "abc"], ["--fill-height", "number", "abc"]),
+    (["simulate", "--engine", "bullet"], ["--engine", "bullet", "mujoco", "reference"]),
+    (["params", "--order", "0"], ["--order", ">= 1"]),
+    (["params", "--gamma", "nan"], ["--gamma", ">= 0"]),
+    (["simulate", "--nu", "1", "--frequency", "2"], ["--frequency", "--nu"]),
+    (["regimes", "--nu-min", "1.1", "--nu-max", "0.9"], ["--nu-min", "--nu-max"]),
+    (["simulate", "--out", "run.txt", "--duration", "1"], ["--out", ".npz or .csv"]),
+    (["render", "--out", "movie.avi", "--duration", "1"], [".mp4 or .gif"]),
+    (["figures", "--only", "8"], ["--only", "8"]),
+    (["teleport"], ["teleport"]),
+])
+def test_bad_flags_exit_2_with_one_line(argv, needles, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = cli.main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    _one_line_error(code, capsys.readouterr().err, *needles)
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_missing_config_file(capsys, tmp_path):
+    code, out, err = run(capsys, "params", "--config", str(tmp_path / "nope.toml"))
+    _one_line_error(code, err, "nope.toml", "does not exist")
+
+
+@pytest.mark.parametrize("text,needles", [
+    ("[tank]\nradius = 0.2\nfilling = 0.1\n", ["unknown key 'filling'", "[tank]", "fill_height"]),
+    ("[tanks]\nradius = 0.2\n", ["unknown table [tanks]", "[tank]"]),
+    ("[tank]\nradius = -1.0\n", ["radius", "> 0", "-1.0"]),
+    ("[run]\nengine = \"ode\"\n", ["engine", "'mujoco', 'reference'"]),
+    ("[excitation]\nnu = 1.0\nfrequency = 2.0\n", ["frequency", "nu", "not both"]),
+    ("[tank\nradius = 1\n", ["not valid TOML"]),
+    ("radius = 0.2\n", ["'radius' must be in the table [tank]"]),
+    ("tank = 3\n", ["'tank' must be in one of the tables"]),
+])
+def test_bad_config_files(text, needles, capsys, tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    code, out, err = run(capsys, "params", "--config", str(f))
+    _one_line_error(code, err, *needles)
+
+
+def test_unavailable_part_is_a_one_line_error(capsys, tmp_path, monkeypatch):
+    # As if sloshsim.analog were not installed.
+    monkeypatch.setitem(sys.modules, "sloshsim.analog", None)
+    code, out, err = run(capsys, "simulate", "--engine", "mujoco", "--duration", "1", "--out",
+                         str(tmp_path / "r.npz"))
+    _one_line_error(code, err, "mujoco engine", "sloshsim.analog")
+    assert not (tmp_path / "r.npz").exists()
+
+
+def test_diverged_run_exits_1_and_leaves_no_file(capsys, tmp_path):
+    out = tmp_path / "run.npz"
+    code, _, err = run(capsys, "simulate", "--engine", "reference", "--amplitude", "0.05", "--nu", "1",
+                       "--gamma", "0", "--duration", "30", "--out", str(out))
+    assert code == 1
+    assert "diverged" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+# -- response, regimes, render, figures, demo -------------------------------------------------------
+
+def test_response_json_and_files(tmp_path, capsys):
+    from sloshsim import response
+
+    r = run_json(capsys, "response", "--points", "11", "--nu-min", "0.9", "--nu-max", "1.1",
+                 "--amplitude", "0.0015", "--out", str(tmp_path))
+    assert Path(r["plot"]).stat().st_size > 0
+    data = json.loads(Path(r["data"]).read_text())
+    nu = np.array(data["curves"]["nu"])
+    assert len(nu) == 11
+    s = config.Settings(amplitude=0.0015)
+    want = response.planar(s.model, nu, 0.01).select("in-phase")
+    got = np.array([np.nan if x is None else x for x in data["curves"]["planar"]["in-phase"]])
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_regimes_json(tmp_path, capsys):
+    r = run_json(capsys, "regimes", "--points", "9", "--nu-min", "0.95", "--nu-max", "1.05", "--forcing", "0.01",
+                 "--out", str(tmp_path))
+    assert Path(r["plot"]).stat().st_size > 0
+    assert np.array(r["labels"]).shape == (1, 9)
+    assert set(np.array(r["labels"]).ravel()) <= {"planar", "rotary", "planar+rotary", "erratic"}
+    assert "rotary" in r["labels"][0]  # the default tank swirls near ν = 1 at y0/a = 0.01
+
+
+@pytest.mark.render
+def test_render_command_writes_a_movie(tmp_path, capsys):
+    from sloshsim import render
+
+    if render.unavailable_reason():
+        pytest.skip(render.unavailable_reason())
+    traj = tmp_path / "run.npz"
+    run_json(capsys, "simulate", "--engine", "reference", "--duration", "2", "--out", str(traj), "--no-plot")
+    r = run_json(capsys, "render", "--trajectory", str(traj), "--fps", "5", "--width", "64", "--height", "48",
+                 "--out", str(tmp_path / "m.mp4"))
+    assert r["frames"] == 11 and Path(r["movie"]).stat().st_size > 0
+
+
+def test_figures_quick(tmp_path, capsys):
+    r = run_json(capsys, "figures", "--only", "6", "--quick", "--out", str(tmp_path))
+    assert list(r) == ["6"]
+    assert Path(r["6"]["path"]).stat().st_size > 0
+    assert (tmp_path / "figures.json").exists()
+
+
+@pytest.mark.slow
+def test_demo_short(tmp_path, capsys):
+    r = run_json(capsys, "demo", "--duration", "20", "--out", str(tmp_path / "demo"))
+    files = {k: Path(val) for k, val in r["files"].items()}
+    for key in ("time_history", "trajectory_reference", "trajectory_mujoco", "response", "regimes", "summary"):
+        assert files[key].exists() and files[key].stat().st_size > 0, key
+    assert r["agreement"]["relative_max_difference"] < 1e-4
+    assert r["summary"]["reference"]["r_max"] == pytest.approx(r["summary"]["mujoco"]["r_max"], rel=1e-4)
+    assert ("animation" in files) != ("animation" in r["skipped"])
+    assert json.loads(files["summary"].read_text())["settings"]["nu"] == 1.0
+
+
+# -- progress bars ------------------------------------------------------------------------------------
+
+class _TTY(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_only_on_a_terminal(monkeypatch):
+    assert not enabled(stream=io.StringIO())
+    assert enabled(stream=_TTY())
+    assert enabled(True, stream=io.StringIO()) and not enabled(False, stream=_TTY())
+    tty = _TTY()
+    monkeypatch.setattr(sys, "stderr", tty)
+    assert list(bar(range(3), desc="work")) == [0, 1, 2]
+    assert "work" in tty.getvalue()  # a bar was drawn
+    piped = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", piped)
+    assert list(bar(range(3), desc="work")) == [0, 1, 2]
+    assert piped.getvalue() == ""
+
+
+def test_piped_command_prints_no_progress(tmp_path, capsys):
+    code, out, err = run(capsys, "figures", "--only", "6", "--quick", "--out", str(tmp_path))
+    assert code == 0 and err == ""

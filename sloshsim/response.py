@@ -133,15 +133,6 @@ def spring_moments(order: int) -> tuple[np.ndarray, np.ndarray]:
     return c, s
 
 
-def _moment_poly_w(coef, a2):
-    """S(a2, w) as a polynomial in w (low → high), for a given a2 = A²."""
-    p = len(coef)
-    out = np.zeros(p)
-    for k in range(p):
-        out[p - 1 - k] += coef[k] * a2**k
-    return out
-
-
 # -- the general Ritz conditions ----------------------------------------------------
 
 def ritz_residual(model, nu, forcing, X, *, jacobian: bool = False):
@@ -233,26 +224,38 @@ def ritz_residual(model, nu, forcing, X, *, jacobian: bool = False):
 
 # -- planar response --------------------------------------------------------------
 
-def _roots(coef_low_to_high) -> np.ndarray:
-    """Real roots of a polynomial, polished by Newton; trailing tiny coefficients trimmed."""
-    c = np.asarray(coef_low_to_high, dtype=float)
-    scale = np.max(np.abs(c))
-    if scale == 0:
-        return np.array([])
-    hi = len(c) - 1
-    while hi > 0 and abs(c[hi]) <= 1e-14 * scale:
-        hi -= 1
-    c = c[: hi + 1]
-    if hi == 0:
-        return np.array([])
-    z = P.polyroots(c)
-    real = z.real[np.abs(z.imag) <= REAL_TOL * (1.0 + np.abs(z))]
-    dc = P.polyder(c)
-    for _ in range(3):
-        d = P.polyval(real, dc)
-        ok = d != 0
-        real = np.where(ok, real - P.polyval(real, c) / np.where(ok, d, 1.0), real)
-    return np.unique(real)
+def _roots_rows(C) -> list[np.ndarray]:
+    """Real roots of many polynomials at once (rows of C, low → high coefficients).
+
+    Companion matrices of equal degree are solved in one batched eigenvalue
+    call; real roots are polished by three Newton steps.  Returns one sorted
+    array of distinct real roots per row.
+    """
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    n, d1 = C.shape
+    scale = np.max(np.abs(C), axis=1)
+    nz = np.abs(C) > 1e-14 * scale[:, None]
+    deg = np.where(scale > 0, d1 - 1 - np.argmax(nz[:, ::-1], axis=1), 0)
+    out = [np.array([])] * n
+    for k in np.unique(deg):
+        if k < 1:
+            continue
+        rows = np.flatnonzero(deg == k)
+        c = C[rows, : k + 1]
+        comp = np.zeros((len(rows), k, k))
+        comp[:, np.arange(1, k), np.arange(k - 1)] = 1.0
+        comp[:, :, k - 1] = -c[:, :k] / c[:, k:]
+        z = np.linalg.eigvals(comp)
+        real = np.abs(z.imag) <= REAL_TOL * (1.0 + np.abs(z))
+        x = np.where(real, z.real, np.nan).T                      # (k, m)
+        dc = c[:, 1:] * np.arange(1, k + 1)
+        for _ in range(3):
+            d = P.polyval(x, dc.T, tensor=False)
+            x = np.where(d != 0, x - P.polyval(x, c.T, tensor=False) / np.where(d != 0, d, 1.0), x)
+        for j, r in enumerate(rows):
+            xr = x[:, j]
+            out[r] = np.unique(xr[np.isfinite(xr)])
+    return out
 
 
 def _labels(signed):
@@ -318,39 +321,44 @@ class PlanarResponse:
         return out
 
 
-def _planar_solutions(bm: BauerModel, nu: float, f: float):
-    """List of (R, ψ) of the planar Ritz conditions at one ν."""
+def _planar_solutions(bm: BauerModel, nus, f: float):
+    """For each ν: list of (R, ψ) of the planar Ritz conditions."""
     p = bm.order
     C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(bm.order)
-    x = nu * nu
-    deg = max(3, 2 * p - 1)
+    nus = np.asarray(nus, dtype=float)
+    x = nus * nus
+    n = len(x)
     if ga == 0.0:
         # A [ (1 − x) + ακ A^(2p−2) − ½ x C² A² ] − x f = 0, signed A.
-        c = np.zeros(deg + 1)
-        c[0] = -x * f
-        c[1] += 1.0 - x
-        c[3] += -0.5 * x * C2
-        c[2 * p - 1] += al * kap
-        out = []
-        for A in _roots(c):
-            out.append((abs(A), 0.0 if A >= 0 else math.pi))
-        return out
+        c = np.zeros((n, max(3, 2 * p - 1) + 1))
+        c[:, 0] = -x * f
+        c[:, 1] += 1.0 - x
+        c[:, 3] += -0.5 * x * C2
+        c[:, 2 * p - 1] += al * kap
+        return [[(abs(A), 0.0 if A >= 0 else math.pi) for A in roots] for roots in _roots_rows(c)]
     # u = R²:  u P1(u)² + 4γ² x u (1 + ¼C²u)² − x² f² = 0,  P1 = (1 − x) + ακ u^(p−1) − ½xC² u.
-    p1 = np.zeros(max(2, p))
-    p1[0] = 1.0 - x
-    p1[1] += -0.5 * x * C2
-    p1[p - 1] += al * kap
-    poly = P.polymul([0.0, 1.0], P.polymul(p1, p1))
-    poly = P.polyadd(poly, P.polymul([0.0, 4 * ga * ga * x], P.polymul([1.0, 0.25 * C2], [1.0, 0.25 * C2])))
-    poly = P.polyadd(poly, [-x * x * f * f])
+    m = max(2, p)
+    p1 = np.zeros((n, m))
+    p1[:, 0] = 1.0 - x
+    p1[:, 1] += -0.5 * x * C2
+    p1[:, p - 1] += al * kap
+    poly = np.zeros((n, 2 * m))
+    for i in range(m):
+        for j in range(m):
+            poly[:, i + j + 1] += p1[:, i] * p1[:, j]
+    damp = np.polynomial.polynomial.polymul([1.0, 0.25 * C2], [1.0, 0.25 * C2])    # (1 + ¼C²u)²
+    for i, cf in enumerate(damp):
+        poly[:, i + 1] += 4 * ga * ga * x * cf
+    poly[:, 0] -= x * x * f * f
     out = []
-    for u in _roots(poly):
-        if u <= 0:
-            continue
-        R = math.sqrt(u)
-        Pc = R * P.polyval(u, p1)
-        Qs = 2 * ga * nu * R * (1 + 0.25 * C2 * u)
-        out.append((R, math.atan2(Qs, Pc)))
+    for i, roots in enumerate(_roots_rows(poly)):
+        sols = []
+        for u in roots[roots > 0]:
+            R = math.sqrt(u)
+            Pc = R * P.polyval(u, p1[i])
+            Qs = 2 * ga * nus[i] * R * (1 + 0.25 * C2 * u)
+            sols.append((R, math.atan2(Qs, Pc)))
+        out.append(sols)
     return out
 
 
@@ -386,8 +394,8 @@ def planar(model, nu, forcing, *, tank=None, max_amplitude: float = 1.0) -> Plan
     bm = hb_equivalent(model)
     _order(bm)
     rmax = v.positive("max_amplitude", max_amplitude)
-    sols = [sorted((rp for rp in _planar_solutions(bm, float(x), f) if rp[0] < rmax), key=lambda rp: rp[0] if rp[1] <= math.pi / 2 else -rp[0])
-            for x in nus]
+    sols = [sorted((rp for rp in row if rp[0] < rmax), key=lambda rp: rp[0] if rp[1] <= math.pi / 2 else -rp[0])
+            for row in _planar_solutions(bm, nus, f)]
     k = max(1, max(len(s) for s in sols))
     n = len(nus)
     R = np.full((n, k), np.nan)
@@ -630,22 +638,22 @@ class NonplanarResponse:
         return {k: float(getattr(self, k)[i, j]) for k in "ABDE"}
 
 
-def _nonplanar_p2(bm, x, f):
-    """Undamped p = 2 closed form at x = ν²: list of (A, E²)."""
+def _nonplanar_p2(bm, nus, f):
+    """Undamped p = 2 closed form: for each ν, list of (A, E²)."""
     C2, al = bm.C**2, bm.alpha
+    x = np.asarray(nus, dtype=float) ** 2
     # Cubic in A from eliminating E² (MODEL.md §5):
     # (α² − 2C²αx) A³ + (2C²x² − 2C²x − αx + α) A + (C²x² − 3/2 αx) f = 0
-    c = [(C2 * x * x - 1.5 * al * x) * f, 2 * C2 * x * x - 2 * C2 * x - al * x + al, 0.0, al * al - 2 * C2 * al * x]
+    c = np.column_stack([(C2 * x * x - 1.5 * al * x) * f, 2 * C2 * x * x - 2 * C2 * x - al * x + al,
+                         np.zeros_like(x), al * al - 2 * C2 * al * x])
     out = []
-    for A in _roots(c):
-        if A == 0.0:
-            continue
+    for xi, roots in zip(x, _roots_rows(c)):
         # E² from the second Ritz condition divided by E (exact for it):
-        den = 0.75 * al - 0.5 * x * C2
+        den = 0.75 * al - 0.5 * xi * C2
         if den == 0.0:
+            out.append([])
             continue
-        w = (x - 1.0 - 0.5 * x * C2 * A * A - 0.25 * al * A * A) / den
-        out.append((A, w))
+        out.append([(A, (xi - 1.0 - 0.5 * xi * C2 * A * A - 0.25 * al * A * A) / den) for A in roots if A != 0.0])
     return out
 
 
@@ -713,29 +721,42 @@ class NonplanarCurve:
 
 
 def _curve_points(bm, f, A):
-    """For one A: list of (x, w) on the undamped nonplanar curve (any p)."""
+    """For each A (array): list of (x, w) on the undamped nonplanar curve (any p)."""
     p = bm.order
     cc, ss = spring_moments(p)
     C2, al = bm.C**2, bm.alpha
+    A = np.asarray(A, dtype=float)
     a2 = A * A
-    Sc = _moment_poly_w(cc, a2)
-    Ss = _moment_poly_w(ss, a2)
+    n = len(A)
+    # S(a2, w) as polynomials in w: coefficient of w^(p−1−k) is c_k a2^k.
+    Sc = np.zeros((n, p))
+    Ss = np.zeros((n, p))
+    for k in range(p):
+        Sc[:, p - 1 - k] += cc[k] * a2**k
+        Ss[:, p - 1 - k] += ss[k] * a2**k
     # From G1: x (A + ½C²A(a2 − w) + f) = A (1 + α Sc);  from G2/E: x (1 − ½C²(a2 − w)) = 1 + α Ss.
-    n1 = P.polyadd([A], al * A * Sc)
-    d1 = [A + 0.5 * C2 * A * a2 + f, -0.5 * C2 * A]
-    n2 = P.polyadd([1.0], al * Ss)
-    d2 = [1.0 - 0.5 * C2 * a2, 0.5 * C2]
-    poly = P.polysub(P.polymul(n1, d2), P.polymul(n2, d1))
+    n1 = al * A[:, None] * Sc
+    n1[:, 0] += A
+    d1 = np.column_stack([A + 0.5 * C2 * A * a2 + f, -0.5 * C2 * A])
+    n2 = al * Ss
+    n2[:, 0] += 1.0
+    d2 = np.column_stack([1.0 - 0.5 * C2 * a2, np.full(n, 0.5 * C2)])
+    poly = np.zeros((n, p + 1))
+    for i in range(p):
+        for j in range(2):
+            poly[:, i + j] += n1[:, i] * d2[:, j] - n2[:, i] * d1[:, j]
     out = []
-    for w in _roots(poly):
-        if w <= 0:
-            continue
-        den = P.polyval(w, d2)
-        if den == 0:
-            continue
-        x = P.polyval(w, n2) / den
-        if x > 0:
-            out.append((x, w))
+    for i, roots in enumerate(_roots_rows(poly)):
+        pts = []
+        if A[i] != 0:
+            for w in roots[roots > 0]:
+                den = d2[i, 0] + d2[i, 1] * w
+                if den == 0:
+                    continue
+                x = P.polyval(w, n2[i]) / den
+                if x > 0:
+                    pts.append((x, w))
+        out.append(pts)
     return out
 
 
@@ -757,7 +778,7 @@ def nonplanar_curve(model, forcing, A) -> NonplanarCurve:
     A = np.atleast_1d(np.asarray(A, dtype=float))
     if np.any(~np.isfinite(A)):
         raise ValueError(f"A must be finite (got {A!r})")
-    pts = [_curve_points(bm, f, float(a)) if a != 0 else [] for a in A]
+    pts = _curve_points(bm, f, A)
     k = max(1, max(len(s) for s in pts))
     nu = np.full((len(A), k), np.nan)
     E = np.full((len(A), k), np.nan)
@@ -776,7 +797,7 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
     refined by Newton on the two Ritz conditions in (A, E²).
     """
     A = np.concatenate([-np.geomspace(1.0, 1e-6, n_grid // 2), np.geomspace(1e-6, 1.0, n_grid // 2)])
-    pts = [sorted(_curve_points(bm, f, float(a)), key=lambda t: t[1]) for a in A]
+    pts = [sorted(row, key=lambda t: t[1]) for row in _curve_points(bm, f, A)]
     k = max([len(s) for s in pts] + [0])
     X = np.full((len(A), k), np.nan)
     W = np.full((len(A), k), np.nan)
@@ -991,7 +1012,7 @@ def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=4e-2):
 
 def _nonplanar_p2_or_general(bm, nus, f):
     if bm.order == 2:
-        return [[(A, w) for A, w in _nonplanar_p2(bm, nu * nu, f) if w > 0] for nu in nus]
+        return [[(A, w) for A, w in row if w > 0] for row in _nonplanar_p2(bm, nus, f)]
     return _nonplanar_general(bm, nus, f)
 
 

@@ -373,7 +373,9 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
         q0, q1, q2, q3 = qfrc.tolist()
         p0, p1, p2, p3 = d.qfrc_applied.tolist()
         yT, vT, aT = motion(d.time)
-        # Tank-frame forces that MJCF cannot express (see _Handler).
+        # Radial spring k_s r^(2p-1) and the linear correction spring m_s(ω² − gC/a)
+        # of MODEL.md §3 (nonzero whenever C ≠ aω²/g), horizontal toward the axis;
+        # damping −c̄ v_rel on all three relative velocities.
         r2 = x * x + y * y
         s = kc + (ks * r2**pm1 if pm1 else ks)
         fx = -s * x - c * vx

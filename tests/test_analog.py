@@ -509,3 +509,17 @@ def test_fast_single_tank_callback_agrees_with_the_general_one(monkeypatch):
     scale = np.max(np.abs(a.eta))
     np.testing.assert_allclose(b.state[:, :2], a.state[:, :2], rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(general.record.drive_force, fast.record.drive_force, rtol=1e-10)
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "implicitfast"])
+def test_first_order_integrators_work_less_accurately(integrator):
+    # The callback's forces are explicit in every integrator: a one-stage method is
+    # first order, so at the same step it is far less accurate than RK4, but sane.
+    ex = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    duration = 5 * ex.period
+    ref = _reference(MODEL, ex, duration, "swirl+")
+    sim = analog.build(MODEL, ex, integrator=integrator)
+    mj = sim.run(duration, t_eval=ref.t, initial="swirl+")
+    err = np.max(np.abs(mj.eta - ref.eta)) / np.max(np.abs(ref.eta))
+    assert 1e-6 < err < 2e-2
+    assert np.max(np.abs(sim.record.constraint_residual)) < 1e-4 * MODEL.radius

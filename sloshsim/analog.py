@@ -734,8 +734,7 @@ class MultiSimulation:
                 drives.append((ix.pT, ix.iT, dr, _motion_function(self.excitations[n])))
         self.index = tuple(index)
         beta = BAUMGARTE * max(_fastest(mt.model, ex) for mt, ex in zip(self.mounts, self.excitations))
-        free = any(mt.free for mt in self.mounts)
-        generic = _Handler(mjm.nv, mjm.nu, tanks, drives, beta, external=free or mjm.nbody > 1 + 2 * n_tanks)
+        generic = _Handler(mjm.nv, mjm.nu, tanks, drives, beta, external=True)
         t0 = tanks[0]
         if (n_tanks == 1 and drives and mjm.nv == 4 and mjm.nq == 4 and mjm.nu == 0
                 and t0[:6] == (1, 2, 3, 1, 2, 3) and drives[0][:2] == (0, 0) and _block_pattern(mjm)):
@@ -773,6 +772,11 @@ class MultiSimulation:
         y_T(0), ẏ_T(0) (0 where the excitation does not give them).
         """
         m, d = self.model, self.data
+        if isinstance(initial, dict):
+            unknown = sorted(set(initial) - {mt.prefix for mt in self.mounts})
+            if unknown:
+                raise ValueError(f"initial must be keyed by tank prefixes {[mt.prefix for mt in self.mounts]} "
+                                 f"(got unknown {unknown})")
         mujoco.mj_resetData(m, d)
         m.opt.timestep = self.timestep
         for mt, ix, ex in zip(self.mounts, self.index, self.excitations):
@@ -921,6 +925,14 @@ class Simulation(MultiSimulation):
         Longest RK4 step, s.
     record : RunRecord or None
         After :meth:`run`: drive force, constraint residual and multiplier.
+
+    Notes
+    -----
+    The callback of this single-tank model takes ``qfrc_applied`` into the
+    multipliers but not ``xfrc_applied`` (such as the viewer's mouse
+    perturbations), which only the Baumgarte term would then absorb; models
+    from :func:`build_many` take both.  Divergence (non-finite state, the mass
+    beyond the wall) is detected at the output samples.
     """
 
     def __init__(self, model: BauerModel, excitation=None, *, timestep=None, integrator="RK4", tank=None,

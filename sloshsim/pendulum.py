@@ -438,7 +438,11 @@ def simulate_mujoco(model: PendulumModel, excitation=None, duration: float = Non
     harmonic = isinstance(excitation, Harmonic) and excitation.amplitude > 0
     Om = excitation.frequency if harmonic else 0.0
     m_total = TANK_MASS_RATIO * model.mass + model.mass * 1e-6 + model.mass / (1.0 - BOB_INERTIA_RATIO)
-    mj = mujoco.MjModel.from_xml_string(mjcf(model, stiffness=m_total * Om * Om))
+    from . import _passive
+
+    # Compiled through the callback owner: compiling raises while a Python
+    # passive callback is installed (e.g. inside a Bauer analog run).
+    mj = _passive.compile_spec(mujoco.MjSpec.from_string(mjcf(model, stiffness=m_total * Om * Om)))
     d = mujoco.MjData(mj)
     jt = mj.joint("tank")
     js = mj.joint("swing")

@@ -161,3 +161,14 @@ def test_pendulum_periodic_orbit_by_shooting():
     tr = P.simulate_reference(PEND.replace(gamma=0.0), o.excitation, o.period, initial=o.state0, rtol=1e-12,
                               atol=1e-14, t_eval=np.array([0.0, o.period]))
     np.testing.assert_allclose(tr.state[-1, :2], o.state0[:2], atol=1e-9)
+
+
+def test_mujoco_engine_inside_an_installed_passive_callback():
+    """The pendulum needs no callback and runs (and compiles) while the Bauer analog's is installed."""
+    from sloshsim import _passive
+
+    exc = Harmonic.from_ratio(PEND, 0.9, 0.01)
+    plain = P.simulate_mujoco(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
+    with _passive.installed():
+        inside = P.simulate_mujoco(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
+    np.testing.assert_array_equal(inside.state, plain.state)

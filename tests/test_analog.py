@@ -523,3 +523,30 @@ def test_first_order_integrators_work_less_accurately(integrator):
     err = np.max(np.abs(mj.eta - ref.eta)) / np.max(np.abs(ref.eta))
     assert 1e-6 < err < 2e-2
     assert np.max(np.abs(sim.record.constraint_residual)) < 1e-4 * MODEL.radius
+
+
+@pytest.mark.parametrize("order", [1, 3])
+def test_other_spring_orders_match_reference(order):
+    model = MODEL.replace(order=order, alpha=0.5)
+    ex = Harmonic.from_ratio(model, 0.9, 0.02)
+    duration = 5 * ex.period
+    ref = _reference(model, ex, duration, "swirl+")
+    mj = analog.simulate(model, ex, duration, t_eval=ref.t, initial="swirl+")
+    _compare(mj, ref)
+
+
+def test_chirp_and_prescribed_excitations_match_reference():
+    from sloshsim import Chirp, Prescribed
+
+    w = MODEL.omega
+    chirp = Chirp(amplitude=0.005 * MODEL.radius, start_frequency=0.8 * w, end_frequency=1.2 * w, sweep_time=4.0)
+    y0, Om = 0.004 * MODEL.radius, 0.95 * w
+    pre = Prescribed(lambda t: -y0 * Om * Om * math.cos(Om * t), max_frequency=Om,
+                     disp=lambda t: y0 * math.cos(Om * t), vel=lambda t: -y0 * Om * math.sin(Om * t))
+    for ex in (chirp, pre):
+        ref = _reference(MODEL, ex, 4.0, "perturbed")
+        sim = analog.build(MODEL, ex)
+        mj = sim.run(4.0, t_eval=ref.t, initial="perturbed")
+        _compare(mj, ref)
+        # The tank joint followed the prescribed displacement.
+        assert sim.data.qpos[0] == pytest.approx(ex.displacement(4.0), abs=1e-9 * MODEL.radius)

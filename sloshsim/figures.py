@@ -69,7 +69,7 @@ def summarize(traj, *, tank=None) -> dict:
     ``zeta_amplitude`` (max |η|, max |ζ|), ``wall_wave_m`` (wall wave amplitude
     for r_max by eq. 2.7, if ``tank`` is given), ``angular_momentum`` (mean of
     η ζ̇ − ζ η̇, 1/s: ≠ 0 means swirl, its sign the direction), ``swirl_fraction``
-    (that mean over r_max² ω_s: ≈ ±1 for a circular swirl, 0 for planar motion),
+    (that mean over the mean of |q||q̇|: ±1 for a circular swirl, 0 for planar motion),
     and ``regime`` (from :func:`sloshsim.regimes.classify` when available).
     """
     s = _steady(traj)
@@ -82,8 +82,10 @@ def summarize(traj, *, tank=None) -> dict:
         "zeta_amplitude": float(np.max(np.abs(s.zeta))),
         "angular_momentum": float(np.mean(s.angular_momentum)),
     }
-    w = traj.model.omega if traj.model is not None else 1.0
-    out["swirl_fraction"] = out["angular_momentum"] / (r_max**2 * w) if r_max > 0 else 0.0
+    # Mean of |q||q̇| sin(angle between q and q̇) over mean |q||q̇|: ±1 for a
+    # circular swirl whatever its rate or decay, 0 for motion along a line.
+    norm = float(np.mean(s.r * np.hypot(s.eta_dot, s.zeta_dot)))
+    out["swirl_fraction"] = out["angular_momentum"] / norm if norm > 0 else 0.0
     if tank is not None:
         out["wall_wave_m"] = float(tank.displacement_to_wave(r_max * traj.radius))
     out["regime"] = _classify(traj)

@@ -1,0 +1,190 @@
+"""The paper's figures and the plots: files are written, and the numbers drawn are the library's numbers."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sloshsim import BauerModel, CylindricalTank, Harmonic, figures, linear, reference, response, stability
+from sloshsim.pendulum import PendulumModel
+
+
+@pytest.fixture(scope="module")
+def figs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("figures")
+    return out, figures.make_all(out, quick=True)
+
+
+def test_every_figure_file_is_written(figs):
+    out, res = figs
+    assert sorted(res) == ["3", "4", "5", "6", "7"]
+    for key, r in res.items():
+        assert r["path"].exists() and r["path"].stat().st_size > 10_000, key
+        assert r["path"].parent == out
+        assert r["caption"]
+    saved = json.loads((out / "figures.json").read_text())
+    assert sorted(saved) == sorted(res)
+    assert not list(out.glob(".*"))  # no temporary files left
+
+
+def test_captions_state_the_unstated_parameters(figs):
+    _, res = figs
+    for key in ("3", "4", "5"):
+        cap = res[key]["caption"]
+        assert "y0/a = 0.01" in cap and "a = 0.15 m" in cap and "not stated" in cap
+    assert "α (2/3) is not stated" in res["6"]["caption"]
+    assert "γ = 0.01" in res["7"]["caption"]
+
+
+def test_paper_parameters():
+    m = figures.paper_model()
+    assert m.C == 2.0 and m.alpha == pytest.approx(2 / 3) and m.order == 2
+
+
+def _finite(a):
+    return np.array([np.nan if x is None else x for x in a], dtype=float)
+
+
+def test_fig3_curves_are_the_response_api(figs):
+    _, res = figs
+    d = res["3"]["curves"]
+    model = figures.paper_model()
+    nu = d["nu"]
+    pr = response.planar(model, nu, figures.PAPER_FORCING)
+    for lab in ("in-phase", "out-of-phase", "middle"):
+        np.testing.assert_array_equal(d["planar"][lab], pr.select(lab))
+    np.testing.assert_array_equal(d["linear"], linear.spring_mass_response(model, nu, figures.PAPER_FORCING).amplitude)
+    pp = response.planar(PendulumModel.from_bauer(model), nu, figures.PAPER_FORCING)
+    np.testing.assert_array_equal(d["pendulum"]["in-phase"], pp.select("in-phase"))
+
+
+def test_fig3_simulation_points_lie_on_a_planar_branch(figs):
+    _, res = figs
+    model = figures.paper_model()
+    assert len(res["3"]["points"]) >= 2
+    for p in res["3"]["points"]:
+        amps = np.abs(response.planar(model, [p["nu"]], figures.PAPER_FORCING).amplitude[0])
+        amps = amps[np.isfinite(amps)]
+        # Harmonic balance is an approximation; away from the fold it is within a few percent.
+        assert np.min(np.abs(amps - p["eta"])) < 0.03 * p["eta"], p
+
+
+def test_fig4_5_curves_and_rotary_points_agree_with_nonplanar_response(figs):
+    _, res = figs
+    model = figures.paper_model()
+    for key, comp, field in (("4", "eta", "nonplanar_eta"), ("5", "zeta", "nonplanar_zeta")):
+        d = res[key]["curves"]
+        npr = response.nonplanar(model, d["nu"], figures.PAPER_FORCING)
+        want = np.hypot(npr.A, npr.B) if comp == "eta" else np.hypot(npr.D, npr.E)
+        np.testing.assert_allclose(d[field], want, rtol=1e-10, equal_nan=True)
+        rotary = [p for p in res[key]["points"] if p["regime"] == "rotary"]
+        assert rotary, res[key]["points"]
+        for p in rotary:
+            sol = response.nonplanar(model, [p["nu"]], figures.PAPER_FORCING)
+            hb = (np.hypot(sol.A, sol.B) if comp == "eta" else np.hypot(sol.D, sol.E))[0]
+            hb = hb[np.isfinite(hb)]
+            assert np.min(np.abs(hb - p[comp])) < 0.05 * p[comp], (p, hb)
+
+
+def test_fig6_backbones_are_the_api_and_simulated_swirls_turn_at_their_rate(figs):
+    _, res = figs
+    r6 = res["6"]
+    amp = r6["amplitude"]
+    np.testing.assert_array_equal(r6["curves"]["cubic spring, α = 2/3"],
+                                  response.backbone(figures.paper_model(gamma=0.0), amp, "rotary"))
+    np.testing.assert_array_equal(r6["curves"]["fifth-order spring, α = 2/3"],
+                                  response.backbone(figures.paper_model(gamma=0.0, order=3), amp, "rotary"))
+    pm = PendulumModel.from_bauer(figures.paper_model(gamma=0.0))
+    np.testing.assert_array_equal(r6["curves"]["spherical pendulum (exact)"],
+                                  response.backbone(pm, amp, "rotary", exact=True))
+    assert len(r6["points"]) == 4
+    for p in r6["points"]:
+        want = np.interp(p["r"], amp, r6["curves"][p["curve"]])
+        # The rotary backbone is exact for Bauer's model and for the conical pendulum.
+        assert p["nu"] == pytest.approx(want, rel=2e-4), p
+        assert p["r_mean"] == pytest.approx(p["r"], rel=1e-3)  # the swirl stays circular
+    # The paper's point: the pendulum hardens more than the cubic spring.
+    assert np.all(r6["curves"]["spherical pendulum (exact)"][1:] > r6["curves"]["cubic spring, α = 2/3"][1:])
+
+
+def test_fig7_labels_are_the_stability_api(figs):
+    _, res = figs
+    r7 = res["7"]
+    rm = stability.regime_map(figures.paper_model(), r7["forcing"], r7["nu"])
+    np.testing.assert_array_equal(r7["labels"], rm.labels)
+    assert {p["map"] for p in r7["points"]} <= {"planar", "rotary", "planar+rotary", "erratic"}
+    for p in r7["points"]:
+        i = int(np.argmin(np.abs(rm.forcing - p["forcing"])))
+        assert p["map"] == rm.label_at(i, p["nu"])
+
+
+def test_a_failing_row_is_dropped_not_fatal(monkeypatch):
+    from sloshsim.continuation import ContinuationError
+
+    def fake(model, forcing, nu, **kw):
+        f = float(np.atleast_1d(forcing)[0])
+        if len(np.atleast_1d(forcing)) > 1 or f == 0.02:
+            raise ContinuationError(f"corrector failed at f = {f}", 1.0, None)
+        n = len(nu)
+        return stability.RegimeMap(model=model, forcing=np.array([f]), nu=np.asarray(nu),
+                                   labels=np.full((1, n), "planar" if f < 0.01 else "rotary"),
+                                   planar_stable=(((0.0, 2.0),),), rotary_stable=((),), edges=((),),
+                                   branches=((),), elapsed=0.0)
+
+    monkeypatch.setattr(stability, "regime_map", fake)
+    model = figures.paper_model()
+    nu = np.linspace(0.95, 1.05, 5)
+    rm, dropped = figures.regime_map_rows(model, [0.005, 0.02, 0.01], nu, workers=2)
+    assert dropped == [0.02]
+    np.testing.assert_array_equal(rm.forcing, [0.005, 0.01])
+    np.testing.assert_array_equal(rm.labels, [["planar"] * 5, ["rotary"] * 5])
+    assert "f = 0.02" in figures.dropped_reason(dropped)
+    with pytest.raises(ContinuationError):
+        figures.regime_map_rows(model, [0.02], nu)
+
+
+def test_response_figure_data_and_points(tmp_path):
+    tank = CylindricalTank(0.15, 0.3)
+    model = BauerModel.from_tank(tank, gamma=0.01)
+    nu = np.linspace(0.9, 1.1, 21)
+    res = figures.response_figure(model, 0.01, nu, tmp_path, tank=tank, simulate_points=1, duration=5.0)
+    assert res["plot"].stat().st_size > 0
+    saved = json.loads(res["data"].read_text())
+    np.testing.assert_allclose(_finite(saved["curves"]["planar"]["out-of-phase"]),
+                               response.planar(model, nu, 0.01).select("out-of-phase"), rtol=1e-12)
+    np.testing.assert_allclose(saved["curves"]["backbone_rotary"],
+                               response.backbone(model, saved["curves"]["backbone_amplitude"], "rotary"))
+    assert [p["nu"] for p in saved["points"]] == [pytest.approx(1.0)]
+
+
+def test_summary_of_planar_and_swirling_runs():
+    tank = CylindricalTank(0.15, 0.3)
+    model = BauerModel.from_tank(tank, gamma=0.01)
+    planar = reference.simulate(model, Harmonic.from_ratio(model, 0.9, 0.01), 20.0, initial="rest")
+    s = figures.summarize(planar, tank=tank)
+    assert s["zeta_amplitude"] == 0.0 and s["swirl_fraction"] == 0.0
+    assert s["wall_wave_m"] == pytest.approx(tank.displacement_to_wave(s["r_max"] * tank.radius))
+    assert s["regime"] == "planar"
+    swirl = reference.simulate(model, None, 5.0, initial=[0.2, 0.0, 0.0, 0.2 * model.omega * np.sqrt(1 + model.alpha * 0.04)])
+    s = figures.summarize(swirl)
+    assert s["swirl_fraction"] == pytest.approx(1.0, abs=1e-3)  # counter-clockwise, circular
+    assert figures.summary_text(s).startswith("steady state")
+
+
+def test_compare_finds_no_difference_with_itself_and_a_shift():
+    tank = CylindricalTank(0.15, 0.3)
+    model = BauerModel.from_tank(tank, gamma=0.01)
+    a = reference.simulate(model, Harmonic.from_ratio(model, 0.95, 0.01), 5.0)
+    assert figures.compare(a, a)["max_difference"] == 0.0
+    b = reference.simulate(model, Harmonic.from_ratio(model, 0.95, 0.0101), 5.0, t_eval=a.t)
+    c = figures.compare(a, b)
+    assert 0 < c["relative_max_difference"] < 0.05
+    assert c["max_difference"] == pytest.approx(np.max(np.hypot(a.eta - b.eta, a.zeta - b.zeta)))
+
+
+def test_time_history_plot(tmp_path):
+    tank = CylindricalTank(0.15, 0.3)
+    model = BauerModel.from_tank(tank, gamma=0.01)
+    a = reference.simulate(model, Harmonic.from_ratio(model, 0.95, 0.01), 3.0)
+    p = figures.plot_trajectory(a, tmp_path / "th.png", others=[a])
+    assert p.stat().st_size > 10_000

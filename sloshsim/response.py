@@ -1140,8 +1140,8 @@ def periodic_orbit(model, nu, forcing, *, guess=None, tol: float = 1e-11, max_it
     guess : None, "in-phase", "out-of-phase", "middle", "rotary", or array (4,)
         Which harmonic-balance solution to start from (None: "in-phase" when
         it exists, else "out-of-phase"), or an explicit state (η, ζ, η̇, ζ̇)
-        at t = 0.  "rotary" takes the nonplanar solution with the smallest
-        |A| (for more control pass its state from :func:`nonplanar` through
+        at t = 0.  "rotary" takes the nonplanar solution closest to a circle
+        (for another one pass its state from :func:`nonplanar` through
         :func:`sloshsim.periodic.state_from_amplitudes`).
     tol, max_iter : see :func:`sloshsim.periodic.shoot`.
 
@@ -1166,8 +1166,11 @@ def periodic_orbit(model, nu, forcing, *, guess=None, tol: float = 1e-11, max_it
         npr = nonplanar(model, nu, f)
         if npr.count[0] == 0:
             raise ValueError(f"no nonplanar harmonic-balance solution at nu = {nu:g}, forcing = {f:g}")
-        j = int(np.nanargmin(np.abs(npr.A[0])))
-        hb = npr.solution(0, j)
+        # The most nearly circular solution: largest ratio of the singular
+        # values of [[A, B], [D, E]] (1 for a circle, 0 for a line).
+        roundness = [np.divide(*np.linalg.svd(np.reshape(list(npr.solution(0, j).values()), (2, 2)),
+                                              compute_uv=False)[::-1]) for j in range(npr.count[0])]
+        hb = npr.solution(0, int(np.argmax(roundness)))
         planar_flag = False
     else:
         pr = planar(model, nu, f)

@@ -49,6 +49,7 @@ __all__ = [
     "planar_branch",
     "rotary_branches",
     "continue_branches",
+    "seeded_rotary_branches",
     "STABILITY_TOL",
 ]
 
@@ -546,6 +547,11 @@ class _Tracer:
         return nu < lo - ext or nu > hi + ext
 
     def trace(self, first: _Point, kind: BranchKind, stop_on_planar: bool = False, far: str | None = None):
+        pts, events, end = self.run(first, stop_on_planar, far)
+        return self._branch(pts, events, kind, end)
+
+    def run(self, first: _Point, stop_on_planar: bool = False, far: str | None = None):
+        """Points, events and end reason of the branch from ``first`` along its tangent."""
         self.far = far
         pts = [first]
         events = []
@@ -593,7 +599,7 @@ class _Tracer:
             if stop_on_planar and np.sign(new.mv.mean_angular_momentum) != L0:
                 end = BranchEnd.PLANAR
                 break
-        return self._branch(pts, events, kind, end)
+        return pts, events, end
 
     def _branch(self, pts, events, kind, end):
         states = np.array([to_physical(self.model, self.system.full(p.x)) for p in pts])
@@ -679,6 +685,21 @@ class _Tracer:
                     p = self._locate(a, b, lambda q: _ns_test(q.mu, force=True))
                     if p is not None:
                         out.append(self._event(EventKind.TORUS, p, index))
+        na, nb = _unstable_count(a.mu), _unstable_count(b.mu)
+        if na != nb and not out:
+            # a change no test function above caught (e.g. a complex pair that
+            # turns real outside the unit circle): locate it on the modulus of
+            # the multiplier whose rank changes side
+            rank = min(na, nb)
+
+            def h(q, rank=rank):
+                return float(np.sort(np.abs(q.mu))[::-1][rank]) - 1.0
+
+            p = self._locate(a, b, h)
+            if p is not None:
+                mu_c = p.mu[np.argmin(np.abs(np.abs(p.mu) - 1.0))]
+                kind = EventKind.TORUS if abs(mu_c.imag) > 1e-6 else EventKind.STABILITY
+                out.append(self._event(kind, p, index))
         return out
 
 
@@ -779,7 +800,7 @@ def _options(options):
     return opts
 
 
-def rotary_branches(model: BauerModel, planar: Branch, nu_range=None, **options) -> list:
+def rotary_branches(model: BauerModel, planar, nu_range=None, **options) -> list:
     """Continue both swirl directions of every rotary branch born on ``planar``.
 
     Each pitchfork of the planar branch is the birth of a rotary branch; the
@@ -788,18 +809,33 @@ def rotary_branches(model: BauerModel, planar: Branch, nu_range=None, **options)
     until they leave the ν range, reach the wall limit, or return to the planar
     branch at another pitchfork (which is then not traced again).
 
+    Parameters
+    ----------
+    model : BauerModel
+    planar : Branch or sequence of Branch
+        Planar branch(es) of one forcing (an undamped system has two
+        disconnected ones); a rotary branch may join pitchforks of different ones.
+    nu_range : (float, float), optional
+        Default: the ν span of the planar branches.
+    **options
+        As for :func:`planar_branch`.
+
     Returns
     -------
     list of Branch
         Kinds ROTARY_POSITIVE / ROTARY_NEGATIVE, by the sign of the orbit-mean
         angular momentum η ζ̇ − ζ η̇.
     """
-    if not isinstance(planar, Branch) or planar.kind != BranchKind.PLANAR:
-        raise ValueError("planar must be a planar Branch from planar_branch()")
-    lo, hi = (float(planar.nu.min()), float(planar.nu.max())) if nu_range is None else nu_range
-    forcing, lo, hi = _check_common(model, planar.forcing, (lo, hi))
+    planars = [planar] if isinstance(planar, Branch) else list(planar) if isinstance(planar, (list, tuple)) else [planar]
+    if not planars or any(not isinstance(b, Branch) or b.kind != BranchKind.PLANAR for b in planars):
+        raise ValueError("planar must be a planar Branch from planar_branch() (or a list of them)")
+    if len({b.forcing for b in planars}) != 1:
+        raise ValueError("planar branches must share one forcing")
+    if nu_range is None:
+        nu_range = (min(float(b.nu.min()) for b in planars), max(float(b.nu.max()) for b in planars))
+    forcing, lo, hi = _check_common(model, planars[0].forcing, nu_range)
     opts = _options(options)
-    pitch = [e for e in planar.events if e.kind == EventKind.PITCHFORK]
+    pitch = [e for b in planars for e in b.events if e.kind == EventKind.PITCHFORK]
     traced = set()
     out = []
     for k, ev in enumerate(pitch):
@@ -832,10 +868,12 @@ def rotary_branches(model: BauerModel, planar: Branch, nu_range=None, **options)
             kind = BranchKind.ROTARY_POSITIVE if mvx.mean_angular_momentum > 0 else BranchKind.ROTARY_NEGATIVE
             br = tr.trace(first, kind, stop_on_planar=True)
             if br.end == BranchEnd.PLANAR:
-                nu_end = br.nu[-1]
+                # the pitchfork it came back to: nearest in (ν, state)
+                end = np.concatenate([to_unit(model, br.states[-1]), [br.nu[-1]]])
                 others = [j for j in range(len(pitch)) if j != k]
                 if others:
-                    j = min(others, key=lambda j: abs(pitch[j].nu - nu_end))
+                    j = min(others, key=lambda j: np.linalg.norm(
+                        np.concatenate([to_unit(model, pitch[j].state0), [pitch[j].nu]]) - end))
                     traced.add(j)
                     br = _close_at(br, pitch[j])
             out.append(_open_at(br, ev))
@@ -874,7 +912,90 @@ def _close_at(br: Branch, ev: Event) -> Branch:
     return Branch(br.kind, br.forcing, nu, states, mus, stable, *ends, events, BranchEnd.PLANAR, br.evaluations)
 
 
-def continue_branches(model: BauerModel, forcing: float, nu_range=(0.7, 1.3), **options) -> list:
-    """The planar branch and all rotary branches born on it, for one forcing."""
-    pl = planar_branch(model, forcing, nu_range, **options)
-    return [pl] + rotary_branches(model, pl, (min(nu_range), max(nu_range)), **options)
+def _on_branches(model, nu, u, branches, rtol=0.02) -> bool:
+    """Does the orbit (ν, u) lie on one of ``branches`` (to ``rtol`` of its size)?"""
+    scale = max(float(np.max(np.abs(u))), 1e-6)
+    for b in branches:
+        x = b.nu - nu
+        for k in np.flatnonzero(np.sign(x[1:]) != np.sign(x[:-1])):
+            w = x[k] / (x[k] - x[k + 1])
+            s = (1 - w) * to_unit(model, b.states[k]) + w * to_unit(model, b.states[k + 1])
+            if np.max(np.abs(s - u)) < rtol * scale:
+                return True
+    return False
+
+
+def seeded_rotary_branches(model: BauerModel, forcing: float, known, nu_range, *, samples: int = 17,
+                           **options) -> list:
+    """Rotary branches found from harmonic balance that ``known`` branches miss.
+
+    Not every rotary branch is born at a pitchfork of the planar branch:
+    without damping, for instance, the stable swirl above resonance is a
+    separate curve.  At ``samples`` frequencies across ``nu_range`` every
+    nonplanar harmonic-balance solution (:func:`sloshsim.response.nonplanar`)
+    is corrected to an exact orbit by Newton; one that lies on no known branch
+    seeds a new branch, continued both ways from it, for both swirl
+    directions (the seed and its mirror ζ → −ζ).  Seeds that do not converge
+    are skipped (harmonic balance is an approximation; the branches it misses
+    by more than Newton's reach are then not found).
+    """
+    from . import response
+    from .periodic import state_from_amplitudes
+
+    forcing, lo, hi = _check_common(model, forcing, nu_range)
+    opts = _options(options)
+    known = list(known)
+    found = []
+    nus = np.linspace(lo, hi, samples)
+    hb = response.nonplanar(model, nus, forcing)
+    for i, nu in enumerate(nus):
+        for j in range(hb.A.shape[1]):
+            if not np.isfinite(hb.A[i, j]):
+                continue
+            s0 = state_from_amplitudes(model, nu, hb.solution(i, j))
+            for mirror in (1.0, -1.0):
+                u0 = to_unit(model, s0 * [1.0, mirror, 1.0, mirror])
+                tr = _Tracer(model, forcing, planar=False, nu_range=(lo, hi),
+                             label=f"rotary branch seeded at ν = {nu:.6f}, f = {forcing:g}", **opts)
+                res = _solve_fixed_nu(tr.system, np.concatenate([u0, [nu]]), tol=opts["tol"], max_iter=20)
+                if res is None:
+                    continue
+                x, Jx, mv, _ = res
+                if abs(x[1]) + abs(x[3]) < 1e-6 or _on_branches(model, nu, x[:4], known + found):
+                    continue
+                t0 = np.zeros(5)
+                t0[-1] = 1.0
+                first = tr._point(x, Jx, mv, t0)
+                back = _Point(first.x, -first.t, first.mv, first.mu, first.Jx)
+                pa, ea, end_a = tr.run(first, stop_on_planar=True)
+                pb, eb, end_b = tr.run(back, stop_on_planar=True)
+                nb = len(pb)
+                pts = pb[::-1] + pa[1:]
+                events = ([Event(e.kind, e.nu, e.state0, nb - e.index, e.multipliers) for e in eb]
+                          + [Event(e.kind, e.nu, e.state0, e.index + nb - 1, e.multipliers) for e in ea])
+                kind = BranchKind.ROTARY_POSITIVE if mv.mean_angular_momentum > 0 else BranchKind.ROTARY_NEGATIVE
+                br = tr._branch(pts, events, kind, end_a)
+                found.append(br)
+    return found
+
+
+def continue_branches(model: BauerModel, forcing: float, nu_range=(0.7, 1.3), *, seed: bool = True,
+                      **options) -> list:
+    """The planar branch(es) and all rotary branches born on them, for one forcing.
+
+    Returns a list of Branch, planar first.  When the planar branch started at
+    the low end does not reach the high end (no damping, or the wall limit), a
+    second one is continued from the high end.  With ``seed`` (default), rotary
+    branches not connected to the planar ones are looked for from harmonic
+    balance (:func:`seeded_rotary_branches`).
+    """
+    planars = [planar_branch(model, forcing, nu_range, **options)]
+    if planars[0].end != BranchEnd.RANGE:
+        # Without damping (or with a wall hit) the branch from the low end does
+        # not reach the high end: the out-of-phase part is a separate curve.
+        planars.append(planar_branch(model, forcing, nu_range, start="high", **options))
+    rng = (min(nu_range), max(nu_range))
+    rot = rotary_branches(model, planars, rng, **options)
+    if seed:
+        rot += seeded_rotary_branches(model, forcing, planars + rot, rng, **options)
+    return planars + rot

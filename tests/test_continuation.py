@@ -185,3 +185,26 @@ def test_branch_count_matches_harmonic_balance_at_larger_forcing():
     folds = sorted(e.nu for e in pl.events if e.kind == EventKind.FOLD)
     assert len(folds) == 2 and folds[0] < 0.88 < folds[1] < 1.0
 
+
+
+def test_undamped_branches_complete_by_harmonic_balance_seeds():
+    # Without damping the in-phase and out-of-phase planar branches are
+    # separate curves, and the stable swirl above resonance is born at no
+    # pitchfork: it is found from a harmonic-balance seed.  Counts at chosen ν
+    # must then match harmonic balance's, with both swirl directions.
+    from sloshsim.continuation import continue_branches
+
+    m = MODEL.replace(gamma=0.0)
+    bs = continue_branches(m, F, (0.9, 1.1))
+    planar = [b for b in bs if b.kind == BranchKind.PLANAR]
+    assert len(planar) == 2
+    nus = np.array([0.95, 0.99, 1.0, 1.02, 1.05, 1.08])
+    hb = response.planar(m, nus, F)
+    hbn = response.nonplanar(m, nus, F)
+    for i, nu in enumerate(nus):
+        assert sum(b.count_at(nu) for b in planar) == int(hb.count[i]), nu
+        for kind in (BranchKind.ROTARY_POSITIVE, BranchKind.ROTARY_NEGATIVE):
+            assert sum(b.count_at(nu) for b in bs if b.kind == kind) == int(hbn.count[i]), nu
+    # the seeded swirl is the stable one above resonance
+    seeded = [b for b in bs if b.kind == BranchKind.ROTARY_POSITIVE and b.stable.any()]
+    assert seeded and any(lo < 1.0 < 1.05 < hi for b in seeded for lo, hi in b.stable_intervals())

@@ -221,15 +221,15 @@ class _Handler:
     actuator, external, minus bias) the multipliers solve
     (G M⁻¹ Gᵀ) λ = b − G M⁻¹ f, b being the constraint's velocity-product
     term.  The Baumgarte correction −2βφ̇ − β²φ of each paraboloid is then
-    applied as a force s along that tank's rise joint alone (the drive rows
-    kept exact): RK4's intermediate stages leave the manifold by a little, and
+    applied as a force s along that tank's rise joint alone: RK4's intermediate stages leave the manifold by a little, and
     a correction along the constraint normal would feed β² times that error
     into the lateral motion (docs/analog.md).  One ``mj_solveM`` on the k rows
     of G, one unit row e_z per tank and f gives everything; no dense nv×nv
     matrix is formed.
     """
 
-    def __init__(self, nv: int, nu: int, tanks: list, drives: list, beta: float, external: bool):
+    def __init__(self, nv: int, nu: int, tanks: list, drives: list, beta: float, external: bool,
+                 blocks: list | None = None):
         self.k = k = len(tanks) + len(drives)
         nt = len(tanks)
         R = np.zeros((k + nt + 1, nv))  # rows: G (k), e_z of each tank (nt), then f
@@ -247,6 +247,7 @@ class _Handler:
             R[dr[2], dr[1]] = 1.0
         self.lam = lam = [0.0] * k
         b = [0.0] * k
+        blocks = [list(blk) for blk in blocks] if blocks is not None else [list(range(k))]
         G = R[:k]
         f = R[k + nt]
         YT = Y.T
@@ -316,20 +317,31 @@ class _Handler:
                         apply_ft(m, d, xfrc[body, :3], xfrc[body, 3:], xipos[body], body, f)
             solveM(m, d, Y, R)
             dot(G, YT, out=GY)
-            if k == 1:
-                (a00, bz, c0), = GY.tolist()
-                lam[0] = (b[0] - c0) / a00
-                sz = [stab[0] / bz]
-            else:
-                A = GY[:, :k]
-                lam[:] = solve(A, asarray(b) - GY[:, k + nt]).tolist()
-                # Unknowns: s along each rise joint, then extra drive multipliers that
-                # keep the drive rows exact; columns G M⁻¹ e_z and G M⁻¹ G_driveᵀ.
-                D = np.concatenate((GY[:, k:k + nt], A[:, nt:]), axis=1)
-                sol = solve(D, asarray(stab)).tolist()
-                sz = sol[:nt]
-                for j in range(nt, k):
-                    lam[j] += sol[j]
+            g = GY.tolist()
+            # Rows of different kinematic trees do not couple (G M⁻¹ Gᵀ is block
+            # diagonal): solve each block, in closed form up to 2×2.
+            for blk in blocks:
+                if len(blk) == 1:
+                    i = blk[0]
+                    lam[i] = (b[i] - g[i][-1]) / g[i][i]
+                elif len(blk) == 2:
+                    i, j = blk
+                    gi, gj = g[i], g[j]
+                    r0 = b[i] - gi[-1]
+                    r1 = b[j] - gj[-1]
+                    a00, a01, a10, a11 = gi[i], gi[j], gj[i], gj[j]
+                    det = a00 * a11 - a01 * a10
+                    lam[i] = (r0 * a11 - a01 * r1) / det
+                    lam[j] = (a00 * r1 - a10 * r0) / det
+                else:
+                    sub = np.ix_(blk, blk)
+                    rhs = [b[i] - g[i][-1] for i in blk]
+                    for i, val in zip(blk, solve(GY[sub], asarray(rhs)).tolist()):
+                        lam[i] = val
+            # Baumgarte force along each rise joint, s = target / (G M⁻¹ e_z).  Exact for
+            # tanks on the world (e_z couples to nothing else); on a vehicle s also nudges
+            # the vehicle and the other rows by an amount of the order of the residual.
+            sz = [stab[tk[6]] / g[tk[6]][k + n] for n, tk in enumerate(tanks)]
             for n, tk in enumerate(tanks):
                 w0, w1, w2, gx, gy = work[n]
                 lr = lam[tk[6]]
@@ -734,7 +746,18 @@ class MultiSimulation:
                 drives.append((ix.pT, ix.iT, dr, _motion_function(self.excitations[n])))
         self.index = tuple(index)
         beta = BAUMGARTE * max(_fastest(mt.model, ex) for mt, ex in zip(self.mounts, self.excitations))
-        generic = _Handler(mjm.nv, mjm.nu, tanks, drives, beta, external=True)
+        # Constraint rows grouped by kinematic tree: rows in different trees are
+        # decoupled in G M⁻¹ Gᵀ (the mass matrix is block diagonal by tree).
+        row_tree = {}
+        for n, ix in enumerate(index):
+            tree = int(mjm.body_rootid[mjm.dof_bodyid[ix.ix]])
+            row_tree[ix.constraint_row] = tree
+            if ix.drive_row is not None:
+                row_tree[ix.drive_row] = tree
+        blocks = {}
+        for row in sorted(row_tree):
+            blocks.setdefault(row_tree[row], []).append(row)
+        generic = _Handler(mjm.nv, mjm.nu, tanks, drives, beta, external=True, blocks=list(blocks.values()))
         t0 = tanks[0]
         if (n_tanks == 1 and drives and mjm.nv == 4 and mjm.nq == 4 and mjm.nu == 0
                 and t0[:6] == (1, 2, 3, 1, 2, 3) and drives[0][:2] == (0, 0) and _block_pattern(mjm)):

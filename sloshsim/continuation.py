@@ -953,15 +953,23 @@ def seeded_rotary_branches(model: BauerModel, forcing: float, known, nu_range, *
             if not np.isfinite(hb.A[i, j]):
                 continue
             s0 = state_from_amplitudes(model, nu, hb.solution(i, j))
+            tr = _Tracer(model, forcing, planar=False, nu_range=(lo, hi),
+                         label=f"rotary branch seeded at ν = {nu:.6f}, f = {forcing:g}", **opts)
+            res = _solve_fixed_nu(tr.system, np.concatenate([to_unit(model, s0), [nu]]), tol=opts["tol"],
+                                  max_iter=10)
+            if res is None:
+                continue
+            x0 = res[0]
             for mirror in (1.0, -1.0):
-                u0 = to_unit(model, s0 * [1.0, mirror, 1.0, mirror])
-                tr = _Tracer(model, forcing, planar=False, nu_range=(lo, hi),
-                             label=f"rotary branch seeded at ν = {nu:.6f}, f = {forcing:g}", **opts)
-                res = _solve_fixed_nu(tr.system, np.concatenate([u0, [nu]]), tol=opts["tol"], max_iter=20)
-                if res is None:
-                    continue
-                x, Jx, mv, _ = res
-                if abs(x[1]) + abs(x[3]) < 1e-6 or _on_branches(model, nu, x[:4], known + found):
+                # the mirror image ζ → −ζ of an orbit is an orbit: the other swirl
+                x = x0 * [1.0, mirror, 1.0, mirror, 1.0]
+                if mirror < 0:
+                    R, Jx, mv = tr.system.evaluate(x)
+                else:
+                    _, Jx, mv, _ = res
+                if abs(x[1]) + abs(x[3]) < 1e-6 or mv.max_r > opts["r_max"]:
+                    continue   # planar after all, or beyond the wall limit the branches stop at
+                if _on_branches(model, nu, x[:4], known + found):
                     continue
                 t0 = np.zeros(5)
                 t0[-1] = 1.0

@@ -195,7 +195,7 @@ def test_undamped_branches_complete_by_harmonic_balance_seeds():
     from sloshsim.continuation import continue_branches
 
     m = MODEL.replace(gamma=0.0)
-    bs = continue_branches(m, F, (0.9, 1.1))
+    bs = continue_branches(m, F, (0.9, 1.1), r_max=0.55)
     planar = [b for b in bs if b.kind == BranchKind.PLANAR]
     assert len(planar) == 2
     nus = np.array([0.95, 0.99, 1.0, 1.02, 1.05, 1.08])

@@ -115,3 +115,15 @@ def test_no_callback_left_behind_by_sloshsim_runs():
     analog.simulate(model, None, 0.05, initial="swirl+")
     assert mujoco.get_mjcb_passive() is None
     np.testing.assert_equal(_passive.is_installed(), False)
+
+
+def test_a_discarded_simulation_leaves_no_handler():
+    from sloshsim import BauerModel, analog
+
+    before = len(_passive._handlers)
+    sim = analog.build(BauerModel(radius=0.15, omega=11.0, C=1.8), None)
+    assert _passive.is_registered(sim.model)
+    assert len(_passive._handlers) == before + 1
+    del sim
+    gc.collect()
+    assert len(_passive._handlers) == before

@@ -80,6 +80,24 @@ def main():
         print(f"  {guess:10s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
               f"{o.hb_error:10.2e}")
 
+    from sloshsim.excitation import Harmonic
+    from sloshsim.pendulum import simulate_mujoco, simulate_reference
+
+    pend = pend.replace(gamma=0.01)
+    exc = Harmonic.from_ratio(pend, 0.97, 0.01)
+    T = 20 * pend.natural_period
+    s0 = [0.05, 0.02, 0.0, 0.1]
+    t0 = time.perf_counter()
+    ref = simulate_reference(pend, exc, T, initial=s0, rtol=1e-12, atol=1e-14)
+    t_ref = time.perf_counter() - t0
+    print(f"\npendulum engines, 20 forcing periods, gamma = 0.01 (reference {t_ref * 1e3:.0f} ms)")
+    for spp in (100, 200, 400, 800):
+        t0 = time.perf_counter()
+        mj = simulate_mujoco(pend, exc, T, initial=s0, steps_per_period=spp)
+        dt = time.perf_counter() - t0
+        err = np.max(np.abs(mj.state - ref.state) / np.max(np.abs(ref.state), axis=0))
+        print(f"  MuJoCo RK4 {spp:4d} steps/period: max relative state difference {err:.2e}  ({dt * 1e3:.0f} ms)")
+
 
 if __name__ == "__main__":
     main()

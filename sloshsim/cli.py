@@ -238,7 +238,7 @@ def _cmd_simulate(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".npz", ".csv"):
         raise ValueError(f"--out must end in .npz or .csv (got {str(out)!r})")
-    traj = cfg.simulate(s)
+    traj = cfg.simulate(s, progress=args.progress)
     traj.save(out)
     plot = None
     if not args.no_plot:
@@ -264,7 +264,7 @@ def _cmd_render(args) -> int:
             raise ValueError(f"{args.trajectory!r} does not record its model; cannot render it")
         tank = s.tank
     else:
-        traj = cfg.simulate(s)
+        traj = cfg.simulate(s, progress=args.progress)
         tank = s.tank
     info = render.write_movie(traj, args.out, tank=tank, fps=args.fps, width=args.width, height=args.height,
                               speed=args.speed, start=args.start, end=args.end, overlay=not args.no_overlay,

@@ -266,7 +266,7 @@ def require(module: str, purpose: str):
 
 
 def simulate(settings: Settings, *, engine: str | None = None, duration: float | None = None,
-             t_eval=None, initial=None):
+             t_eval=None, initial=None, progress=False):
     """One run of ``settings`` with ``engine`` (default ``settings.engine``).
 
     Parameters
@@ -279,6 +279,8 @@ def simulate(settings: Settings, *, engine: str | None = None, duration: float |
         Output times, s; default: the engine's own sampling.
     initial : str or sequence of 4 floats, optional
         Start state; default ``settings.initial``.
+    progress : bool or None
+        Show a (one-step) bar while the run lasts; None: only on a terminal.
 
     Returns
     -------
@@ -289,11 +291,18 @@ def simulate(settings: Settings, *, engine: str | None = None, duration: float |
     initial = settings.initial if initial is None else initial
     model, excitation = settings.model, settings.excitation
     if engine == "reference":
-        from . import reference
+        from . import reference as mod
 
-        return reference.simulate(model, excitation, duration, initial=initial, t_eval=t_eval)
-    analog = require("analog", "the mujoco engine")
-    return analog.simulate(model, excitation, duration, initial=initial, t_eval=t_eval)
+        run = mod.simulate
+    else:
+        run = require("analog", "the mujoco engine").simulate
+    from ._progress import bar
+
+    # The engines integrate in one call, so the bar only says a run is going on.
+    with bar(total=1, desc=f"{engine} run, {duration:g} s", unit="run", progress=progress) as b:
+        traj = run(model, excitation, duration, initial=initial, t_eval=t_eval)
+        b.update(1)
+    return traj
 
 
 def jsonable(x):

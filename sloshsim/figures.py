@@ -209,12 +209,12 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
 
     runs = {}
     t0 = time.perf_counter()
-    ref = simulate(settings, engine="reference")
+    ref = simulate(settings, engine="reference", progress=progress)
     runs["reference"] = ref
     log(f"reference ODE (scipy DOP853): {time.perf_counter() - t0:.2f} s")
     try:
         t0 = time.perf_counter()
-        runs["mujoco"] = simulate(settings, engine="mujoco", t_eval=ref.t)
+        runs["mujoco"] = simulate(settings, engine="mujoco", t_eval=ref.t, progress=progress)
         log(f"MuJoCo analog: {time.perf_counter() - t0:.2f} s")
     except Unavailable as exc:
         result["skipped"]["mujoco"] = str(exc)

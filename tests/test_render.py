@@ -131,7 +131,21 @@ def test_tank_moves_with_the_excitation(egl):
 def _read_movie(path):
     import imageio.v2 as imageio
 
-    with imageio.get_reader(path) as reader:  # closes ffmpeg's pipe (a bare imread leaves it open)
+    path = Path(path)
+    if path.suffix == ".mp4":
+        # Decode with the packaged ffmpeg binary ourselves: imageio's ffmpeg reader leaves
+        # the subprocess's pipes open when ffmpeg has already exited (a ResourceWarning).
+        import imageio_ffmpeg
+
+        info = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(path), "-f", "rawvideo",
+                               "-pix_fmt", "rgb24", "-"], capture_output=True, check=True)
+        meta = imageio_ffmpeg.read_frames(str(path))
+        try:
+            w, h = next(meta)["size"]
+        finally:
+            meta.close()
+        return np.frombuffer(info.stdout, np.uint8).reshape(-1, h, w, 3)
+    with imageio.get_reader(path) as reader:
         return np.stack([frame for frame in reader])
 
 

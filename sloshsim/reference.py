@@ -104,7 +104,10 @@ def simulate(model: BauerModel, excitation=None, duration: float = None, *, init
 
     Parameters
     ----------
-    model : BauerModel
+    model : BauerModel or PendulumModel
+        A :class:`sloshsim.pendulum.PendulumModel` is integrated by
+        :func:`sloshsim.pendulum.simulate_reference` (the spherical pendulum's own
+        equations, in the bob's horizontal coordinates), with the same options.
     excitation : Excitation or None
         Prescribed tank motion (None: the tank stands still).
     duration : float
@@ -127,8 +130,17 @@ def simulate(model: BauerModel, excitation=None, duration: float = None, *, init
         If the state becomes non-finite or the mass passes the wall (|q| = 1);
         the trajectory up to that time is attached.
     """
+    from .pendulum import PendulumModel
+
+    if isinstance(model, PendulumModel):
+        from .pendulum import simulate_reference
+
+        if method != "DOP853":
+            raise ValueError(f"method must be 'DOP853' for a PendulumModel (got {method!r})")
+        return simulate_reference(model, excitation, duration, initial=initial, t_eval=t_eval, rtol=rtol,
+                                  atol=atol)
     if not isinstance(model, BauerModel):
-        raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
+        raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
     excitation = as_excitation(excitation)
     if duration is None:
         raise ValueError("duration must be given, a finite number > 0 (s)")

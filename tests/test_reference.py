@@ -197,3 +197,18 @@ def test_compare_and_plot(model, tmp_path):
     fig = a.plot()
     fig.savefig(tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 1000
+
+
+def test_pendulum_model_runs_through_the_same_entry_point(model):
+    from sloshsim.pendulum import PendulumModel, simulate_reference
+
+    pend = PendulumModel.from_bauer(model)
+    exc = Harmonic.from_ratio(pend, 0.95, 0.01)
+    a = reference.simulate(pend, exc, 2.0, initial=[0.05, 0.01, 0.0, 0.0])
+    b = simulate_reference(pend, exc, 2.0, initial=[0.05, 0.01, 0.0, 0.0])
+    np.testing.assert_array_equal(a.state, b.state)
+    assert a.engine == "pendulum-reference"
+    with pytest.raises(ValueError, match="method"):
+        reference.simulate(pend, exc, 1.0, method="RK45")
+    with pytest.raises(ValueError, match="BauerModel or a PendulumModel"):
+        reference.simulate("tank", exc, 1.0)

@@ -3,29 +3,88 @@
 A slosh mass point on a paraboloid fixed in the tank, with a nonlinear radial
 spring and damping, beside a rigid nonsloshing mass; simulated in MuJoCo and
 checked against an independent scipy ODE of the paper's equations (2.12–2.13).
+
+Modules, by subject:
+
+* parameters — :class:`CylindricalTank`, :class:`BauerModel`, the excitations
+  (:class:`Harmonic`, :class:`Chirp`, :class:`Prescribed`, :class:`Still`);
+* engines — :mod:`sloshsim.reference` (scipy ODE) and :mod:`sloshsim.analog`
+  (MuJoCo), both returning a :class:`Trajectory`; :mod:`sloshsim.pendulum`, the
+  spherical-pendulum comparison model, runs in both;
+* theory — :mod:`sloshsim.response` (harmonic balance, backbones, exact periodic
+  orbits), :mod:`sloshsim.linear` (potential-flow free surface),
+  :mod:`sloshsim.stability` (Floquet, Mathieu, regime map),
+  :mod:`sloshsim.continuation` (branches), :mod:`sloshsim.regimes` (labels of
+  simulations);
+* output — :mod:`sloshsim.render` (EGL animations), :mod:`sloshsim.figures` (the
+  paper's figures), :mod:`sloshsim.cli` (the ``sloshsim`` command).
+
+The theory modules depend on numpy and scipy only and are imported with the
+package; ``analog``, ``render``, ``figures``, ``config`` and ``cli`` load MuJoCo or
+matplotlib and are imported on first use (``sloshsim.analog`` works after
+``import sloshsim``).
 """
 
-from . import dynamics, reference
+import importlib
+
+from . import continuation, dynamics, linear, pendulum, periodic, reference, regimes, response, stability
+from .continuation import ContinuationError
 from .errors import SloshDivergence
 from .excitation import Chirp, Excitation, Harmonic, Prescribed, Still
 from .model import BauerModel, kappa
+from .pendulum import PendulumModel
+from .periodic import PeriodicOrbit, ShootingError
+from .regimes import classify
+from .stability import Floquet, Regime, RegimeMap, floquet, regime_map
 from .tank import CylindricalTank, bessel_roots
 from .trajectory import Trajectory
 
 __version__ = "0.1.0"
 
+_LAZY = ("analog", "render", "figures", "config", "cli")
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'sloshsim' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
 __all__ = [
     "BauerModel",
     "Chirp",
+    "ContinuationError",
     "CylindricalTank",
     "Excitation",
+    "Floquet",
     "Harmonic",
+    "PendulumModel",
+    "PeriodicOrbit",
     "Prescribed",
+    "Regime",
+    "RegimeMap",
+    "ShootingError",
     "SloshDivergence",
     "Still",
     "Trajectory",
+    "analog",
     "bessel_roots",
+    "classify",
+    "continuation",
     "dynamics",
+    "floquet",
     "kappa",
+    "linear",
+    "pendulum",
+    "periodic",
     "reference",
+    "regime_map",
+    "regimes",
+    "render",
+    "response",
+    "stability",
 ]

@@ -826,20 +826,33 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
 
 
 def _homotopy_gamma(bm, nu, f, X0):
-    """Follow a solution from γ = 0 to bm.gamma at fixed ν (adaptive steps); None if it folds."""
+    """Follow a solution from γ = 0 to bm.gamma at fixed ν (adaptive steps); None if it folds.
+
+    Each step starts Newton from the secant predictor through the last two
+    solutions, so that a converging step needs a few iterations; Newton is
+    therefore given few (a start that folds in γ is abandoned after the step
+    has been halved ten times, and most of the cost of a failed start is
+    the Newton iterations spent on the halvings).
+    """
     g_target = bm.gamma
     g, X, dg = 0.0, np.array(X0, dtype=float), g_target / 4.0
+    g_prev, X_prev = None, None
     while g < g_target:
         g_next = min(g_target, g + dg)
-        Xn = _newton_fixed(bm.replace(gamma=g_next), nu, f, X)
+        guess = X if g_prev is None else X + (X - X_prev) * ((g_next - g) / (g - g_prev))
+        Xn = _newton_fixed(bm.replace(gamma=g_next), nu, f, guess, iters=_HOMOTOPY_NEWTON)
         if Xn is None:
             dg *= 0.5
             if dg < g_target * 1e-3:
                 return None
             continue
-        g, X = g_next, Xn
+        g_prev, X_prev, g, X = g, X, g_next, Xn
         dg = min(2.0 * dg, g_target)
     return X
+
+
+#: Newton iterations per homotopy step (from the secant predictor, 3–5 suffice).
+_HOMOTOPY_NEWTON = 10
 
 
 def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=4, max_starts=8):

@@ -149,7 +149,7 @@ def _check_timestep(models, timestep, excitations) -> float:
     timestep = v.positive("timestep", timestep)
     limit = min(m.natural_period for m in models) * MAX_PERIOD_FRACTION
     if timestep > limit:
-        raise ValueError(f"timestep must be at most 1/20 of the natural period, {limit:.6g} s "
+        raise ValueError(f"timestep must be in (0, {limit:.6g}] s, at most 1/20 of the natural period "
                          f"(got {timestep!r} s)")
     return timestep
 
@@ -599,7 +599,10 @@ def _find_target(spec: mujoco.MjSpec, name: str):
     site = spec.site(name)
     if site is not None:
         return site
-    raise ValueError(f"target must name a body or site of the vehicle (no body or site {name!r})")
+    bodies = [b.name for b in spec.bodies if b.name and b.name != "world"]
+    sites = [st.name for st in spec.sites if st.name]
+    raise ValueError(f"target must name a body or site of the vehicle (got {name!r}; bodies {bodies}, "
+                     f"sites {sites})")
 
 
 @dataclass(frozen=True)
@@ -690,7 +693,9 @@ class MultiSimulation:
         prefixes = [mt.prefix for mt in mounts]
         dup = sorted({p for p in prefixes if prefixes.count(p) > 1})
         if dup:
-            raise ValueError(f"prefix must be unique per tank (duplicated: {dup!r})")
+            where = [n for n, p in enumerate(prefixes) if p == dup[0]]
+            raise ValueError(f"prefix must be unique per tank, each used by one mount only (got {dup[0]!r} "
+                             f"for mounts {where}; prefixes {prefixes})")
         if vehicle is None and any(mt.free for mt in mounts):
             raise ValueError("vehicle must be given for a Mount with a target (got vehicle=None)")
         v.choice("integrator", integrator, INTEGRATORS)

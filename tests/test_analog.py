@@ -63,6 +63,16 @@ def test_tank_xml_compiles_on_its_own_with_every_element_named():
     np.testing.assert_array_equal(m.joint("slosh_y").axis, [0, 1, 0])
     np.testing.assert_array_equal(m.joint("tank_slide").axis, [0, 1, 0])
     assert not np.any(m.geom_contype) and not np.any(m.geom_conaffinity)
+    # A translucent cylinder for the liquid; the slosh body is the tank's child; the
+    # vertex and spring-anchor sites on the tank axis; the force sensor on the mass.
+    assert m.geom("liquid").type == mujoco.mjtGeom.mjGEOM_CYLINDER and 0 < m.geom("liquid").rgba[3] < 1
+    assert m.body("slosh").parentid[0] == m.body("tank").id
+    assert m.geom("slosh_mass").bodyid[0] == m.body("slosh").id
+    for name in ("vertex", "spring_anchor"):
+        assert m.site(name).bodyid[0] == m.body("tank").id
+        np.testing.assert_array_equal(m.site(name).pos[:2], [0, 0])
+    assert m.sensor("slosh_force").type == mujoco.mjtSensor.mjSENS_FORCE
+    assert m.sensor("slosh_force").objid[0] == m.site("slosh_site").id
     d = mujoco.MjData(m)
     # Alone (no callback) the mass rests near the vertex on its vertical joint's limit.
     mujoco.mj_step(m, d, 2000)
@@ -98,6 +108,38 @@ def test_built_model_takes_its_numbers_from_the_parameters():
     assert m.opt.timestep == pytest.approx(analog.default_timestep(MODEL))
     assert sim.timestep <= MODEL.natural_period / 400
     assert not np.any(m.jnt_limited) and not np.any(m.jnt_stiffness) and not np.any(m.dof_damping)
+
+
+_KINDS = (mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_GEOM,
+          mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_SENSOR)
+
+
+def _names(m):
+    """(kind, name) of every body (but the world), joint, geom, site and sensor; None for unnamed ones."""
+    counts = {mujoco.mjtObj.mjOBJ_BODY: m.nbody, mujoco.mjtObj.mjOBJ_JOINT: m.njnt,
+              mujoco.mjtObj.mjOBJ_GEOM: m.ngeom, mujoco.mjtObj.mjOBJ_SITE: m.nsite,
+              mujoco.mjtObj.mjOBJ_SENSOR: m.nsensor}
+    return [(int(kind), mujoco.mj_id2name(m, kind, i) or None) for kind in _KINDS
+            for i in range(1 if kind == mujoco.mjtObj.mjOBJ_BODY else 0, counts[kind])]
+
+
+def test_every_element_of_built_models_is_named_with_its_prefix():
+    in_file = _names(mujoco.MjModel.from_xml_path(str(assets.mjcf_path())))
+    assert all(name for _, name in in_file)
+    # build(): the file's elements, all named, unprefixed.
+    assert set(_names(analog.build(MODEL, tank=TANK).model)) == set(in_file)
+    # build_many(): each tank's elements once under its prefix, nothing else
+    # (the tank slide is deleted for a tank riding on a vehicle).
+    sim = analog.build_many([analog.Mount(MODEL, "p_", excitation=Harmonic(0.001, 10.0)),
+                             analog.Mount(MODEL, "q_", target="deck")], vehicle=VEHICLE)
+    names = _names(sim.model)
+    got = [(kind, name) for kind, name in names if name is not None and name[:2] in ("p_", "q_")]
+    want = [(kind, "p_" + name) for kind, name in in_file]
+    want += [(kind, "q_" + name) for kind, name in in_file if name != "tank_slide"]
+    assert sorted(got) == sorted(want)
+    # The only unnamed elements are the vehicle's own.
+    assert sum(name is None for _, name in names) == sum(
+        name is None for _, name in _names(mujoco.MjModel.from_xml_string(VEHICLE)))
 
 
 def test_runs_are_deterministic():
@@ -334,11 +376,19 @@ def test_tanks_riding_a_free_cart_conserve_momentum_and_energy():
 # -- bad input, divergence, hooks ----------------------------------------------------------------------
 
 def test_too_coarse_timestep_is_refused():
-    with pytest.raises(ValueError, match="timestep"):
-        analog.build(MODEL, timestep=MODEL.natural_period / 19)
+    # The message names the parameter, the value given and the valid range.
+    coarse = MODEL.natural_period / 19
+    limit = MODEL.natural_period / 20
+    with pytest.raises(ValueError, match=rf"timestep must be in \(0, {limit:.6g}\] s.*1/20 of the natural "
+                                         rf"period \(got {coarse!r} s\)"):
+        analog.build(MODEL, timestep=coarse)
     analog.build(MODEL, timestep=MODEL.natural_period / 21)
-    with pytest.raises(ValueError, match="timestep"):
+    with pytest.raises(ValueError, match=r"timestep must be a finite number > 0 \(got -1.0\)"):
         analog.build(MODEL, timestep=-1.0)
+    # With several tanks the shortest natural period sets the limit.
+    fast = MODEL.replace(omega=2 * MODEL.omega)
+    with pytest.raises(ValueError, match=rf"timestep must be in \(0, {fast.natural_period / 20:.6g}\] s"):
+        analog.build_many([analog.Mount(MODEL, "a_"), analog.Mount(fast, "b_")], timestep=limit)
 
 
 @pytest.mark.parametrize("kwargs, match", [
@@ -359,11 +409,14 @@ def test_bad_models_and_durations():
 
 
 def test_attach_errors_name_the_problem():
-    with pytest.raises(ValueError, match="target.*'hull'"):
+    # Parameter, value given, and what would be valid.
+    with pytest.raises(ValueError, match=r"target must name a body or site of the vehicle \(got 'hull'; "
+                                         r"bodies \['base', 'cart'\], sites \['deck', 'cart_deck'\]\)"):
         analog.build_many([analog.Mount(MODEL, "a_", target="hull")], vehicle=VEHICLE)
-    with pytest.raises(ValueError, match="prefix.*'a_'"):
-        analog.build_many([analog.Mount(MODEL, "a_", target="deck"), analog.Mount(MODEL, "a_", target="base")],
-                          vehicle=VEHICLE)
+    with pytest.raises(ValueError, match=r"prefix must be unique per tank.*\(got 'a_' for mounts \[0, 2\]; "
+                                         r"prefixes \['a_', 'b_', 'a_'\]\)"):
+        analog.build_many([analog.Mount(MODEL, "a_", target="deck"), analog.Mount(MODEL, "b_", target="deck"),
+                           analog.Mount(MODEL, "a_", target="base")], vehicle=VEHICLE)
     with pytest.raises(ValueError, match="prefix"):
         analog.build_many([analog.Mount(MODEL, "", target="deck")], vehicle=VEHICLE)
     with pytest.raises(ValueError, match="vehicle"):

@@ -115,6 +115,88 @@ def test_pitchfork_located_to_1e8_in_nu(branches):
         assert signs[0] != signs[1]
 
 
+def _periodicity_residual(model, f, u, nu):
+    """P(u; ν) − u (nondimensional) and Φ by the foundation's adaptive variational flow."""
+    ex = Harmonic.from_ratio(model, nu, f)
+    sT, Phi = dynamics.flow_with_monodromy(model, ex, to_physical(model, u), 0.0, ex.period,
+                                           rtol=1e-12, atol=1e-14)
+    return to_unit(model, sT) - u, Phi
+
+
+def _nu_with_component_held(model, f, u_guess, nu_guess, k, free):
+    """ν of the orbit on the branch with u_k held at u_guess[k].
+
+    An independent parameterization of the branch (not arclength, not the
+    period map under test): Newton on the periodicity residual in the other
+    free components and ν, with the monodromy of ``dynamics.flow_with_monodromy``
+    and ∂/∂ν by a central difference (test only).
+    """
+    u, nu = np.array(u_guess, dtype=float), float(nu_guess)
+    others = [j for j in free if j != k]
+    D = np.diag([1.0, 1.0, model.omega, model.omega])
+    for _ in range(20):
+        r, Phi = _periodicity_residual(model, f, u, nu)
+        if np.max(np.abs(r[free])) < 1e-13:
+            return nu
+        dPu = np.linalg.inv(D) @ Phi @ D - np.eye(4)
+        h = 1e-6
+        dnu = (_periodicity_residual(model, f, u, nu + h)[0] - _periodicity_residual(model, f, u, nu - h)[0]) / (2 * h)
+        J = np.column_stack([dPu[np.ix_(free, others)], dnu[free]])
+        dx = np.linalg.solve(J, -r[free])
+        u[others] += dx[:-1]
+        nu += dx[-1]
+    raise AssertionError("the held-component Newton did not converge")
+
+
+def test_folds_located_to_1e8_in_nu(branches):
+    # At a fold ν is extremal along the branch.  Parameterize the branch
+    # independently by the state component that moves most through the fold,
+    # solve for ν at that component's fold value and ±h, and take the vertex
+    # of the parabola through the three: the exact fold ν (to O(h⁴) and the
+    # solver's 1e-12).  Planar folds are the jumps of a sweep; the rotary fold
+    # ends the hysteresis band.
+    pl, rot = branches
+    checked = 0
+    for b in (pl, rot[0]):
+        free = [0, 2] if b.kind == BranchKind.PLANAR else [0, 1, 2, 3]
+        for e in (e for e in b.events if e.kind == EventKind.FOLD):
+            du = to_unit(MODEL, b.states[e.index]) - to_unit(MODEL, b.states[e.index - 1])
+            k = free[int(np.argmax(np.abs(du[free])))]
+            h = 0.02 * abs(du[k])
+            u = to_unit(MODEL, e.state0)
+            nus = []
+            for d in (-h, 0.0, h):
+                g = u.copy()
+                g[k] += d
+                nus.append(_nu_with_component_held(MODEL, F, g, e.nu, k, free))
+            lo, mid, hi = nus
+            curv, slope = 0.5 * (hi + lo) - mid, 0.5 * (hi - lo)
+            vertex = mid - slope * slope / (4 * curv)
+            # an extremum (both neighbours on one side) at the located ν
+            assert np.sign(lo - mid) == np.sign(hi - mid) != 0
+            assert abs(vertex - e.nu) < 1e-8, (b.kind, e.nu, vertex - e.nu)
+            checked += 1
+    assert checked == 4
+
+
+def test_torus_points_located_to_1e8_in_nu(branches):
+    # The Neimark–Sacker points of the rotary branch bound the erratic band
+    # (below them no steady swirl is stable): independently shot orbits at
+    # ν* ± 1e-8 have their complex multiplier pair on opposite sides of |μ| = 1.
+    _, rot = branches
+    tori = [e for e in rot[0].events if e.kind == EventKind.TORUS]
+    assert len(tori) == 2
+    for ev in tori:
+        side = []
+        for dn in (-1e-8, 1e-8):
+            orb = shoot(MODEL, ev.nu + dn, F, ev.state0, planar=False)
+            mu = floquet(MODEL, ev.nu + dn, F, orb).multipliers
+            cpx = mu[np.abs(mu.imag) > 1e-6]
+            assert cpx.size >= 2
+            side.append(np.sign(np.max(np.abs(cpx)) - 1.0))   # the pair that crosses
+        assert side[0] == -side[1] != 0, ev.nu
+
+
 def test_folds_have_a_unit_multiplier_and_extremal_nu(branches):
     pl, rot = branches
     folds = [(b, e) for b in [pl, *rot] for e in b.events if e.kind == EventKind.FOLD]

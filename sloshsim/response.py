@@ -25,6 +25,7 @@ model with C = a/L, α = ½(a/L)², p = 2 (:func:`hb_equivalent`).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -127,9 +128,15 @@ def spring_moments(order: int) -> tuple[np.ndarray, np.ndarray]:
     s_k = 2 C(p−1, k) ⟨cos^(2k) sin^(2(p−k))⟩.  Returns (c, s), each shape (p,).
     p = 2: S_c = ¾A² + ¼E², S_s = ¼A² + ¾E².  The planar case E = 0 gives κ_p.
     """
-    p = v.integer_at_least("order", order, 1)
-    c = np.array([2 * math.comb(p - 1, k) * _avg_cs(k + 1, p - 1 - k) for k in range(p)])
-    s = np.array([2 * math.comb(p - 1, k) * _avg_cs(k, p - k) for k in range(p)])
+    c, s = _spring_moments(v.integer_at_least("order", order, 1))
+    return np.array(c), np.array(s)
+
+
+@functools.lru_cache(maxsize=None)
+def _spring_moments(p: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    # Cached: the nonplanar Newton iterations ask for them at every step.
+    c = tuple(2 * math.comb(p - 1, k) * _avg_cs(k + 1, p - 1 - k) for k in range(p))
+    s = tuple(2 * math.comb(p - 1, k) * _avg_cs(k, p - k) for k in range(p))
     return c, s
 
 
@@ -660,7 +667,7 @@ def _nonplanar_p2(bm, nus, f):
 def _g1g2(bm, x, f, A, w):
     """Undamped nonplanar Ritz conditions G1 (η, cos) and G2/E (ζ, sin) at A, w = E²."""
     p = bm.order
-    cc, ss = spring_moments(p)
+    cc, ss = _spring_moments(p)
     a2 = A * A
     Sc = sum(cc[k] * a2**k * w ** (p - 1 - k) for k in range(p))
     Ss = sum(ss[k] * a2**k * w ** (p - 1 - k) for k in range(p))
@@ -673,7 +680,7 @@ def _g1g2(bm, x, f, A, w):
 def _g_jac(bm, x, f, A, w):
     """∂(G1, G2/E)/∂(A, w)."""
     p = bm.order
-    cc, ss = spring_moments(p)
+    cc, ss = _spring_moments(p)
     a2 = A * A
     C2, al = bm.C**2, bm.alpha
     Sc = sum(cc[k] * a2**k * w ** (p - 1 - k) for k in range(p))
@@ -688,21 +695,32 @@ def _g_jac(bm, x, f, A, w):
     return np.array([[g1A, g1w], [g2A, g2w]])
 
 
-def _newton_aw(bm, x, f, A, w, iters=30):
-    for _ in range(iters):
-        g = np.array(_g1g2(bm, x, f, A, w))
-        J = _g_jac(bm, x, f, A, w)
-        try:
-            d = np.linalg.solve(J, -g)
-        except np.linalg.LinAlgError:
-            return None
-        A, w = A + d[0], w + d[1]
-        if abs(d[0]) <= 1e-15 * (1 + abs(A)) and abs(d[1]) <= 1e-15 * (1 + abs(w)):
-            break
-    g = np.array(_g1g2(bm, x, f, A, w))
-    if not np.all(np.abs(g) <= 1e-11 * (1 + abs(x) + abs(f))):
-        return None
-    return A, w
+def _newton_aw_batch(bm, x, f, A, w, iters=30):
+    """Newton on (G1, G2/E) in (A, w = E²) at many (x = ν², A, w) at once.
+
+    Returns (A, w, converged), each shape (m,); converged means both
+    conditions hold to 1e-11 (1 + x + f).
+    """
+    A, w, x = (np.array(z, dtype=float) for z in (A, w, x))
+    done = np.zeros(len(A), dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for _ in range(iters):
+            act = np.flatnonzero(~done)
+            if act.size == 0:
+                break
+            g1, g2 = _g1g2(bm, x[act], f, A[act], w[act])
+            (j11, j12), (j21, j22) = _g_jac(bm, x[act], f, A[act], w[act])
+            det = j11 * j22 - j12 * j21
+            dA = (-g1 * j22 + g2 * j12) / det
+            dw = (-g2 * j11 + g1 * j21) / det
+            A[act] += dA
+            w[act] += dw
+            small = (np.abs(dA) <= 1e-15 * (1 + np.abs(A[act]))) & (np.abs(dw) <= 1e-15 * (1 + np.abs(w[act])))
+            done[act[small | ~np.isfinite(dA) | ~np.isfinite(dw)]] = True
+        g1, g2 = _g1g2(bm, x, f, A, w)
+        ok = (np.isfinite(A) & np.isfinite(w) & (np.abs(g1) <= 1e-11 * (1 + np.abs(x) + abs(f)))
+              & (np.abs(g2) <= 1e-11 * (1 + np.abs(x) + abs(f))))
+    return A, w, ok
 
 
 @dataclass(frozen=True, eq=False)
@@ -723,7 +741,7 @@ class NonplanarCurve:
 def _curve_points(bm, f, A):
     """For each A (array): list of (x, w) on the undamped nonplanar curve (any p)."""
     p = bm.order
-    cc, ss = spring_moments(p)
+    cc, ss = _spring_moments(p)
     C2, al = bm.C**2, bm.alpha
     A = np.asarray(A, dtype=float)
     a2 = A * A
@@ -804,24 +822,30 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
     for i, s in enumerate(pts):
         for j, (x, w) in enumerate(s):
             X[i, j], W[i, j] = x, w
-    out = []
-    for nu in nus:
+    # Every crossing of every requested ν first, then one batched Newton for all.
+    idx, a0, w0 = [], [], []
+    for i_nu, nu in enumerate(nus):
         x = nu * nu
-        sols = []
         for j in range(k):
             d = X[:, j] - x
             hit = np.flatnonzero(np.isfinite(d[:-1]) & np.isfinite(d[1:]) & (np.sign(d[:-1]) * np.sign(d[1:]) <= 0)
                                  & (np.sign(A[:-1]) == np.sign(A[1:])))
-            for i in hit:
-                t = d[i] / (d[i] - d[i + 1]) if d[i] != d[i + 1] else 0.5
-                a0 = A[i] + t * (A[i + 1] - A[i])
-                w0 = W[i, j] + t * (W[i + 1, j] - W[i, j])
-                res = _newton_aw(bm, x, f, a0, w0)
-                if res is None or res[1] <= 0:
-                    continue
-                if not any(abs(res[0] - s[0]) < 1e-9 * (1 + abs(s[0])) and abs(res[1] - s[1]) < 1e-9 for s in sols):
-                    sols.append(res)
-        out.append(sols)
+            den = d[hit] - d[hit + 1]
+            t = np.where(den != 0, d[hit] / np.where(den != 0, den, 1.0), 0.5)
+            idx.extend([i_nu] * len(hit))
+            a0.extend(A[hit] + t * (A[hit + 1] - A[hit]))
+            w0.extend(W[hit, j] + t * (W[hit + 1, j] - W[hit, j]))
+    out = [[] for _ in nus]
+    if not idx:
+        return out
+    idx = np.array(idx)
+    As, ws, ok = _newton_aw_batch(bm, np.asarray(nus, dtype=float)[idx] ** 2, f, np.array(a0), np.array(w0))
+    for i_nu, Ar, wr, good in zip(idx, As, ws, ok):
+        if not good or wr <= 0:
+            continue
+        sols = out[i_nu]
+        if not any(abs(Ar - s[0]) < 1e-9 * (1 + abs(s[0])) and abs(wr - s[1]) < 1e-9 for s in sols):
+            sols.append((float(Ar), float(wr)))
     return out
 
 

@@ -85,8 +85,14 @@ class ContinuationError(RuntimeError):
     def __init__(self, message: str, last_nu=None, last_state=None):
         self.last_nu = last_nu
         self.last_state = None if last_state is None else np.array(last_state, dtype=float)
+        self._message = message
         where = "no point reached" if last_nu is None else f"last point reached ν = {last_nu:.10g}"
         super().__init__(f"{message} ({where})")
+
+    def __reduce__(self):
+        # regime_map(workers > 1) raises it in a worker process: rebuild it from
+        # the original arguments, not from the formatted message.
+        return (type(self), (self._message, self.last_nu, self.last_state))
 
 
 # -- vectorized analytic Jacobian ----------------------------------------------

@@ -167,3 +167,28 @@ def test_regime_map_bad_input():
         regime_map(MODEL, [0.003], [1.0, 0.9])
     with pytest.raises(ValueError, match="model"):
         regime_map("tank", [0.003], [1.0])
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_regime_map_that_cannot_converge_says_where_it_stopped(workers):
+    # too few points to cross the resonance: the map fails, naming the last
+    # point reached, rather than labelling from a truncated branch — also when
+    # the error is raised in a worker process and re-raised here
+    from sloshsim.continuation import ContinuationError
+
+    with pytest.raises(ContinuationError) as info:
+        regime_map(MODEL, [0.003, 0.01], np.linspace(0.95, 1.05, 11), workers=workers, max_points=5)
+    msg = str(info.value)
+    assert msg.count("last point reached ν = 0.9") == 1 and "no point reached" not in msg
+    assert 0.9 < info.value.last_nu < 1.0 and info.value.last_state.shape == (4,)
+
+
+def test_mathieu_bad_input():
+    with pytest.raises(ValueError, match="forcing"):
+        mathieu(MODEL, 1.0, 0.0)
+    with pytest.raises(ValueError, match="nu"):
+        mathieu(MODEL, -1.0, 0.003)
+    with pytest.raises(ValueError, match="forcing"):
+        mathieu_edges(MODEL, -0.003)
+    with pytest.raises(ValueError, match="order"):
+        planar_harmonic_balance(MODEL.replace(order=3), 1.0, 0.003)

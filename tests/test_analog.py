@@ -13,8 +13,10 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
-from sloshsim import BauerModel, CylindricalTank, Harmonic, SloshDivergence, Still, _passive, analog, assets, reference
+from sloshsim import (BauerModel, CylindricalTank, Harmonic, SloshDivergence, Still, _passive, analog, assets, dynamics,
+                      reference)
 
 TANK = CylindricalTank(radius=0.15, fill_height=0.3)
 MODEL = BauerModel.from_tank(TANK, alpha=2.0 / 3.0, gamma=0.01, C=1.8)
@@ -190,6 +192,44 @@ def test_rotary_regime_matches_reference():
     assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-9 * MODEL.radius
 
 
+def test_constraint_residual_holds_at_every_step():
+    # The records sample the run; here the residual is read after every single step
+    # of 40 forcing periods on the rotary orbit (the largest excursion of the tests).
+    ex = Harmonic.from_ratio(MODEL, ROTARY_NU, FORCING)
+    sim = analog.build(MODEL, ex, tank=TANK)
+    m, d = sim.model, sim.data
+    px, py, pz = (m.joint("slosh_" + c).qposadr[0] for c in "xyz")
+    kap = MODEL.curvature
+    sim.reset(ROTARY_STATE)
+    worst = 0.0
+    with sim.installed():
+        for _ in range(math.ceil(40 * ex.period / sim.timestep)):
+            mujoco.mj_step(m, d)
+            x, y, z = d.qpos[px], d.qpos[py], d.qpos[pz]
+            worst = max(worst, abs(z - kap * (x * x + y * y)))
+    assert d.time >= 40 * ex.period
+    assert math.hypot(d.qpos[px], d.qpos[py]) > 0.1 * MODEL.radius  # still swirling
+    assert worst <= 1e-9 * MODEL.radius
+
+
+def test_prescribed_motion_is_exact_at_every_rk4_stage():
+    # y_T(t) is evaluated at each RK4 stage's own time, so the analog converges at
+    # fourth order: halving the step divides the error by about 16.  A force held
+    # over the step (a mocap body, a force set between steps) would make it first
+    # order (a factor of 2).
+    ex = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    duration = 5 * ex.period
+    t_eval = np.arange(51) * (ex.period / 10)
+    ref = _reference(MODEL, ex, duration, "swirl+", t_eval=t_eval)
+    scale = np.max(np.abs(ref.eta))
+    errors = []
+    for n in (40, 80, 160):
+        mj = analog.simulate(MODEL, ex, duration, t_eval=t_eval, initial="swirl+", timestep=MODEL.natural_period / n)
+        errors.append(np.max(np.abs(mj.state[:, :2] - ref.state[:, :2])) / scale)
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all(ratios > 10), f"errors {errors} fall by {ratios}, not at fourth order"
+
+
 def test_growth_of_the_swirl_from_a_small_seed_matches_reference():
     # Just above resonance the planar response is unstable: a ζ seed of 0.01 a grows.
     # The growth amplifies any difference between engines, so this is a hard case.
@@ -243,18 +283,23 @@ def test_initial_presets_are_the_reference_ones():
 # -- several tanks, several models, other models ----------------------------------------------------
 
 def test_two_tanks_in_one_model_each_match_their_reference():
-    other = BauerModel.from_tank(CylindricalTank(radius=0.2, fill_height=0.3), alpha=0.5, gamma=0.02, C=2.0)
+    # The second tank differs in size and C (and so in every constant of the callback),
+    # and is in the other regime, so a mix-up between tanks cannot go unnoticed.
+    big = CylindricalTank(radius=0.2, fill_height=0.4)
+    other = BauerModel.from_tank(big, alpha=2.0 / 3.0, gamma=0.01, C=2.0)
     ex1 = Harmonic.from_ratio(MODEL, 0.85, FORCING)
-    ex2 = Harmonic.from_ratio(other, 1.1, 0.01)
+    ex2 = Harmonic.from_ratio(other, ROTARY_NU, FORCING)
     mounts = [analog.Mount(MODEL, "front_", excitation=ex1, tank=TANK),
-              analog.Mount(other, "rear_", excitation=ex2, pos=(1.0, 0.0, 0.0))]
+              analog.Mount(other, "rear_", excitation=ex2, tank=big, pos=(1.0, 0.0, 0.0))]
     sim = analog.build_many(mounts)
-    duration = 20 * ex1.period
+    duration = 40 * max(ex1.period, ex2.period)
     t_eval = reference.default_t_eval(MODEL, ex1, duration)
     out = sim.run_all(duration, t_eval=t_eval, initial={"front_": "perturbed", "rear_": "swirl+"})
     _compare(out["front_"], _reference(MODEL, ex1, duration, "perturbed", t_eval))
     _compare(out["rear_"], _reference(other, ex2, duration, "swirl+", t_eval))
     assert set(sim.records) == {"front_", "rear_"}
+    for prefix, bm in (("front_", MODEL), ("rear_", other)):
+        assert np.max(np.abs(sim.records[prefix].constraint_residual)) <= 1e-9 * bm.radius
 
 
 def _plain_model():
@@ -263,37 +308,53 @@ def _plain_model():
         "<geom type='capsule' fromto='0 0 0 0 0 -0.5' size='0.02' mass='1'/></body></worldbody></mujoco>")
 
 
+def _slosh_state(sim, prefix=""):
+    """(η, ζ, η̇, ζ̇) of a tank, read through the joint names."""
+    m, d = sim.model, sim.data
+    a = next(mt.model.radius for mt in sim.mounts if mt.prefix == prefix)
+    x, y = (m.joint(prefix + "slosh_" + c) for c in "xy")
+    return np.array([d.qpos[y.qposadr[0]], d.qpos[x.qposadr[0]], d.qvel[y.dofadr[0]], d.qvel[x.dofadr[0]]]) / a
+
+
 def test_two_models_in_one_process_and_a_plain_model_are_served_independently():
+    # Two slosh models and a plain pendulum, stepped in turn under one installed
+    # callback for 40 forcing periods: each slosh model matches its own reference,
+    # and the pendulum is bit for bit what it is with no callback at all.
     ex_a = Harmonic.from_ratio(MODEL, 0.85, FORCING)
-    model_b = MODEL.replace(C=2.0, gamma=0.03)
-    ex_b = Harmonic.from_ratio(model_b, 1.2, 0.01)
+    model_b = MODEL.replace(C=2.0)
+    ex_b = Harmonic.from_ratio(model_b, 1.1, FORCING)
     sim_a = analog.build(MODEL, ex_a)
     sim_b = analog.build(model_b, ex_b)
+    assert sim_a.timestep == sim_b.timestep
+    dt = sim_a.timestep
     plain = _plain_model()
+    plain.opt.timestep = dt
     d_plain = mujoco.MjData(plain)
-    d_plain.qpos[0] = 0.5
     d_alone = mujoco.MjData(plain)
-    d_alone.qpos[0] = 0.5
-    sim_a.reset("swirl+")
+    hinge = plain.joint("h").qposadr[0]
+    d_plain.qpos[hinge] = d_alone.qpos[hinge] = 0.5
+    sim_a.reset("perturbed")
     sim_b.reset("swirl-")
-    steps = 1000
-    # Interleave the three models step by step under one installed callback.
+    per_sample = 8
+    n_samples = math.ceil(40 * ex_a.period / (per_sample * dt))
+    states = {"a": [_slosh_state(sim_a)], "b": [_slosh_state(sim_b)]}
     with _passive.installed():
-        for _ in range(steps):
-            mujoco.mj_step(sim_a.model, sim_a.data)
-            mujoco.mj_step(sim_b.model, sim_b.data)
-            mujoco.mj_step(plain, d_plain)
-    mujoco.mj_step(plain, d_alone, steps)  # no callback at all
+        for _ in range(n_samples):
+            mujoco.mj_step(sim_a.model, sim_a.data, per_sample)
+            mujoco.mj_step(sim_b.model, sim_b.data, per_sample)
+            mujoco.mj_step(plain, d_plain, per_sample)
+            states["a"].append(_slosh_state(sim_a))
+            states["b"].append(_slosh_state(sim_b))
+    mujoco.mj_step(plain, d_alone, n_samples * per_sample)  # no callback at all
     np.testing.assert_array_equal(d_plain.qpos, d_alone.qpos)
     np.testing.assert_array_equal(d_plain.qvel, d_alone.qvel)
-    for sim, model, ex, start in ((sim_a, MODEL, ex_a, "swirl+"), (sim_b, model_b, ex_b, "swirl-")):
-        t_end = steps * sim.timestep
-        assert sim.data.time == pytest.approx(t_end)
-        ref = _reference(model, ex, t_end, start, t_eval=[t_end])
-        a = model.radius
-        got = np.array([sim.data.qpos[2] / a, sim.data.qpos[1] / a, sim.data.qvel[2] / a, sim.data.qvel[1] / a])
-        scale = np.max(np.abs(ref.state[-1, :2]))
-        np.testing.assert_allclose(got[:2], ref.state[-1, :2], rtol=0, atol=1e-6 * scale)
+    t_eval = np.arange(n_samples + 1) * (per_sample * dt)
+    for key, sim, model, ex, start in (("a", sim_a, MODEL, ex_a, "perturbed"), ("b", sim_b, model_b, ex_b, "swirl-")):
+        assert sim.data.time == pytest.approx(t_eval[-1], rel=1e-12)
+        ref = _reference(model, ex, t_eval[-1], start, t_eval=t_eval)
+        got = np.array(states[key])
+        scale = np.max(np.abs(ref.eta))
+        assert np.max(np.abs(got[:, :2] - ref.state[:, :2])) <= 1e-6 * scale
 
 
 # -- riding on a vehicle ---------------------------------------------------------------------------
@@ -373,6 +434,56 @@ def test_tanks_riding_a_free_cart_conserve_momentum_and_energy():
     assert residual <= 1e-9 * model.radius
 
 
+def test_tank_riding_a_free_cart_matches_the_coupled_equations():
+    # Free mode against an independent ODE of the whole system: a cart of rigid mass
+    # M_r (cart, tank body, nonsloshing mass) sliding freely along Y, carrying the
+    # slosh mass.  The tank's acceleration is no longer given: the slosh force moves
+    # the cart, (M_r + m_s) Ÿ + m_s a η̈ = 0, and the mass feels −Ÿ as in MODEL.md §4.
+    # q̈ is affine in that forcing, so each right-hand side solves for Ÿ exactly.
+    model = MODEL
+    sim = analog.build_many([analog.Mount(model, "t_", target="cart_deck", tank=TANK)], vehicle=VEHICLE)
+    m, d = sim.model, sim.data
+    ms, a = model.mass, model.radius
+    M_r = m.body_subtreemass[m.body("cart").id] - m.body("t_slosh").mass[0]
+    assert M_r == pytest.approx(20.0 + TANK.nonsloshing_mass(1))
+    np.testing.assert_allclose(m.opt.gravity, [0, 0, -model.gravity])
+
+    def accelerations(s):
+        q = s[2:6]
+        free = dynamics.acceleration(model, q, 0.0)
+        per_unit = dynamics.acceleration(model, q, 1.0) - free
+        ydd = -ms * a * free[0] / (M_r + ms - ms * per_unit[0])
+        return ydd, free - per_unit * ydd / a
+
+    def rhs(t, s):
+        ydd, qdd = accelerations(s)
+        return [s[1], ydd, s[4], s[5], qdd[0], qdd[1]]
+
+    start = [0.2, 0.0, 0.0, 0.15 * model.omega]
+    duration = 20 * model.natural_period
+    t_eval = reference.default_t_eval(model, None, duration)
+    sol = solve_ivp(rhs, (0.0, duration), [0.0, 0.0, *start], method="DOP853", t_eval=t_eval, rtol=RTOL, atol=ATOL)
+    want = sol.y.T
+    tr = sim.run_all(duration, t_eval=t_eval, initial=start)["t_"]
+    scale = np.max(np.abs(want[:, 2]))
+    assert np.max(np.abs(tr.state[:, :2] - want[:, 2:4])) <= 1e-6 * scale
+    # The cart really moved, and to where the coupled equations put it.
+    cart = m.joint("cart_y")
+    assert np.max(np.abs(want[:, 0])) > 0.01 * a
+    assert d.qpos[cart.qposadr[0]] == pytest.approx(want[-1, 0], abs=1e-6 * np.max(np.abs(want[:, 0])))
+    assert d.qvel[cart.dofadr[0]] == pytest.approx(want[-1, 1], abs=1e-6 * np.max(np.abs(want[:, 1])))
+    # MuJoCo's force of the mass on the tank (its sensor) is the coupled system's.
+    acc = [accelerations(s) for s in want]
+    ydd = np.array([x[0] for x in acc])
+    qdd = np.array([x[1] for x in acc])
+    q, dq = want[:, 2:4], want[:, 4:6]
+    zdd = model.C * a * (np.sum(q * qdd, axis=1) + np.sum(dq * dq, axis=1))
+    force = np.column_stack([-ms * (ydd + a * qdd[:, 0]), -ms * a * qdd[:, 1], -ms * (zdd + model.gravity)])
+    assert np.max(np.abs(tr.force - force)) <= 1e-6 * np.max(np.abs(force[:, :2]))
+    assert np.max(np.abs(sim.records["t_"].constraint_residual)) <= 1e-9 * a
+    assert np.all(np.isnan(sim.records["t_"].drive_force))  # no drive in free mode
+
+
 # -- bad input, divergence, hooks ----------------------------------------------------------------------
 
 def test_too_coarse_timestep_is_refused():
@@ -439,6 +550,65 @@ def test_divergence_raises_with_the_partial_trajectory():
     assert part is not None and 0 < len(part) and part.engine == "mujoco"
     assert np.all(part.r <= 1.0) and err.time > part.t[-1]
     assert err.time < 30.0
+    assert mujoco.get_mjcb_passive() is None
+    # As in the reference: it diverges there too, MuJoCo noticing at the first output
+    # sample after the reference's wall event, with the same samples before it.
+    with pytest.raises(SloshDivergence) as ref_info:
+        _reference(model, ex, 30.0, None)
+    ref_err = ref_info.value
+    spacing = part.t[1] - part.t[0]
+    assert ref_err.time <= err.time <= ref_err.time + spacing
+    np.testing.assert_array_equal(part.t, ref_err.trajectory.t)
+    np.testing.assert_allclose(part.eta, ref_err.trajectory.eta, rtol=0, atol=1e-6)
+
+
+def test_an_exception_in_the_callback_surfaces_from_run_and_the_user_callback_is_restored():
+    # The excitation is evaluated inside the callback, at every RK4 stage: what it
+    # raises must come out of mj_step (and run) as the very same object.
+    from sloshsim import Prescribed
+
+    boom = ArithmeticError("accelerometer failed")
+
+    def accel(t):
+        if t > 0.5:
+            raise boom
+        return 0.0
+
+    seen = []
+
+    def user_callback(m, d):
+        seen.append(m.nv)
+
+    sim = analog.build(MODEL, Prescribed(accel, max_frequency=MODEL.omega))
+    plain = _plain_model()
+    mujoco.set_mjcb_passive(user_callback)
+    try:
+        with pytest.raises(ArithmeticError) as info:
+            sim.run(1.0, initial="swirl+")
+        assert info.value is boom
+        assert mujoco.get_mjcb_passive() is user_callback
+        assert 0.5 < sim.data.time <= 0.5 + sim.timestep * 1.01
+        # Inside sloshsim's block the user's callback still serves the user's models.
+        with sim.installed():
+            mujoco.mj_step(plain, mujoco.MjData(plain))
+        assert seen and mujoco.get_mjcb_passive() is user_callback
+    finally:
+        mujoco.set_mjcb_passive(None)
+
+
+def test_building_and_stepping_inside_an_installed_block():
+    # MuJoCo refuses to compile while a Python callback is installed; building a
+    # simulation (and any model through _passive.compile_spec) works inside the block.
+    ex = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    with _passive.installed():
+        sim = analog.build(MODEL, ex)
+        assert mujoco.get_mjcb_passive() is not None
+        sim.reset("swirl+")
+        sim.step(100)
+    got = _slosh_state(sim)
+    ref = _reference(MODEL, ex, sim.data.time, "swirl+", t_eval=[sim.data.time])
+    np.testing.assert_allclose(got[:2], ref.state[-1, :2], rtol=0, atol=1e-6 * np.max(np.abs(got[:2])))
+    assert mujoco.get_mjcb_passive() is None
 
 
 def test_comparison_models_can_register_their_engine():
@@ -602,4 +772,4 @@ def test_chirp_and_prescribed_excitations_match_reference():
         mj = sim.run(4.0, t_eval=ref.t, initial="perturbed")
         _compare(mj, ref)
         # The tank joint followed the prescribed displacement.
-        assert sim.data.qpos[0] == pytest.approx(ex.displacement(4.0), abs=1e-9 * MODEL.radius)
+        assert sim.data.qpos[sim.model.joint("tank_slide").qposadr[0]] == pytest.approx(ex.displacement(4.0), abs=1e-9 * MODEL.radius)

@@ -71,17 +71,28 @@ def test_exception_in_a_handler_surfaces_unchanged_and_the_callback_is_restored(
     class Boom(Exception):
         pass
 
+    boom = Boom("from the handler")
+
     def fail(m, d):
-        raise Boom("from the handler")
+        raise boom
+
+    def previous(m, d):
+        pass
 
     _passive.register(served, fail)
+    mujoco.set_mjcb_passive(previous)
     try:
-        with pytest.raises(Boom, match="from the handler"):
+        with pytest.raises(Boom, match="from the handler") as info:
             with _passive.installed():
                 mujoco.mj_step(served, mujoco.MjData(served))
+        assert info.value is boom  # the same object, not a wrapper
+        assert info.value.__cause__ is None
+        assert mujoco.get_mjcb_passive() is previous
     finally:
+        mujoco.set_mjcb_passive(None)
         _passive.unregister(served)
     assert mujoco.get_mjcb_passive() is None
+    assert not _passive.is_installed()
 
 
 def test_models_compile_inside_an_installed_block():

@@ -246,10 +246,29 @@ def test_energy_is_conserved_without_damping_and_forcing():
     start = [0.3, 0.0, 0.0, 0.2 * w]  # nonplanar: an ellipse through r = 0.3 a
     duration = 100 * model.natural_period
     sim = analog.build(model, None)
+    m, d = sim.model, sim.data
+    m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+
+    def mujoco_energy():
+        # MuJoCo's own kinetic and gravitational energy (its z and ż, its mass matrix)
+        # plus the callback's springs.
+        x, y = (d.qpos[m.joint("slosh_" + c).qposadr[0]] for c in "xy")
+        r2 = x * x + y * y
+        spring = 0.5 * model.correction_stiffness * r2 + model.spring_constant * r2**model.order / (2 * model.order)
+        return d.energy[0] + d.energy[1] + spring
+
+    sim.reset(start)
+    mujoco.mj_forward(m, d)
+    e_start = mujoco_energy()
     mj = sim.run(duration, initial=start)
     e = mj.energy
     drift = np.max(np.abs(e - e[0])) / e[0]
     assert drift <= 1e-8, f"relative energy drift {drift:.3g}"
+    # The same from MuJoCo's side, start to end (measured from rest at the vertex).
+    e_rest = model.mass * model.gravity * m.site("vertex").pos[2] + m.body("tank").mass[0] * model.gravity * \
+        m.geom("rigid_mass").pos[2]
+    assert abs(e_start - e_rest - e[0]) <= 1e-9 * e[0]
+    assert abs(mujoco_energy() - e_start) <= 1e-8 * e[0]
     assert np.max(np.abs(mj.zeta)) > 0.1  # it did move out of plane
     assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-9 * model.radius
 

@@ -998,8 +998,9 @@ def build(model, excitation=None, *, timestep=None, integrator="RK4", tank=None,
     excitation : Excitation or None
         Prescribed tank displacement y_T(t) along MuJoCo Y (None: standing still).
     timestep : float, optional
-        Longest step, s; default :func:`default_timestep`.  Over 1/20 of the
-        natural period: ValueError.
+        Longest step, s; default :func:`default_timestep`, 2π / (400 ω_max)
+        with ω_max = max(ω_s √(1 + α), Ω_max).  Over 1/20 of the natural
+        period: ValueError.
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
         MuJoCo integrator; the accuracy figures hold for RK4.
     tank : CylindricalTank, optional

@@ -3,11 +3,11 @@
 Both rates are measured in this one run on the same compiled model: first with
 sloshsim's passive callback installed (the real analog), then with no callback
 at all (MuJoCo alone, the mass merely resting on its joints).  The ratio is
-the figure of merit (issue #3 asks for >= 0.15).
+the figure of merit: it must be at least 0.15 (the exit status is 1 if not).
 
     PYTHONPATH=. python scripts/bench_analog.py [--steps N] [--repeats R] [--accuracy]
 
-With ``--accuracy`` it also prints the cross-engine figures of issue #3 (MuJoCo
+With ``--accuracy`` it also prints the cross-engine accuracy figures (MuJoCo
 at its default timestep against the reference ODE at rtol 1e-12), the numbers
 quoted in docs/analog.md.
 """
@@ -22,12 +22,14 @@ import numpy as np
 
 from sloshsim import BauerModel, CylindricalTank, Harmonic, _passive, analog, reference
 
+#: The slosh model must step at least this fraction of bare mj_step's rate.
+TARGET_RATIO = 0.15
 #: On the stable rotary orbit at ν = 1.005 (as in tests/test_analog.py).
 ROTARY_STATE = [-0.05154128604387115, 0.11397080844582633, 1.3979862790692137, -0.02928264735377217]
 
 
 def accuracy(model: BauerModel, tank: CylindricalTank) -> None:
-    """Print MuJoCo-vs-reference errors for the cases of issue #3."""
+    """Print MuJoCo-vs-reference errors for the accuracy cases of docs/analog.md §5."""
     cases = [
         ("planar  nu=0.85 ", model, 0.85, "perturbed"),
         ("rotary  nu=1.005", model, 1.005, ROTARY_STATE),
@@ -91,10 +93,12 @@ def main(argv=None) -> int:
     print(f"model: nq={m.nq} nv={m.nv} integrator=RK4 timestep={m.opt.timestep:.3e} s")
     print(f"slosh analog (callback)   : {slosh:12.0f} steps/s  ({1e6 / slosh:6.2f} us/step)")
     print(f"bare mj_step (no callback): {bare:12.0f} steps/s  ({1e6 / bare:6.2f} us/step)")
-    print(f"ratio slosh / bare        : {slosh / bare:.3f}  (target >= 0.15)")
+    ratio = slosh / bare
+    verdict = "met" if ratio >= TARGET_RATIO else "NOT met"
+    print(f"ratio slosh / bare        : {ratio:.3f}  (target >= {TARGET_RATIO}: {verdict})")
     if args.accuracy:
         accuracy(model, tank)
-    return 0
+    return 0 if ratio >= TARGET_RATIO else 1
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""The MuJoCo analog against the reference ODE (issue #3).
+"""The MuJoCo analog against the reference ODE.
 
 Every accuracy test runs both engines on identical parameters (C = 1.8,
 α = 2/3, h/a = 2, γ = 0.01, y0/a = 0.005) and the same output times: MuJoCo
@@ -792,3 +792,21 @@ def test_chirp_and_prescribed_excitations_match_reference():
         _compare(mj, ref)
         # The tank joint followed the prescribed displacement.
         assert sim.data.qpos[sim.model.joint("tank_slide").qposadr[0]] == pytest.approx(ex.displacement(4.0), abs=1e-9 * MODEL.radius)
+
+
+def test_benchmark_script_measures_both_rates(capsys):
+    # A smoke run of scripts/bench_analog.py (tiny step counts: the figures are not
+    # judged here, only that it measures and prints what the README quotes).
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scripts" / "bench_analog.py"
+    spec = importlib.util.spec_from_file_location("bench_analog", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    status = bench.main(["--steps", "200", "--repeats", "1"])
+    out = capsys.readouterr().out
+    assert "slosh analog (callback)" in out and "bare mj_step (no callback)" in out
+    ratio = float(out.split("ratio slosh / bare        :")[1].split()[0])
+    assert status == (0 if ratio >= bench.TARGET_RATIO else 1)
+    assert mujoco.get_mjcb_passive() is None

@@ -9,7 +9,8 @@ import pytest
 from sloshsim import BauerModel, Chirp, CylindricalTank, Harmonic, analog, reference
 from sloshsim.continuation import BranchKind
 from sloshsim.regimes import MODULATION, PLANAR_RATIO, Motion, classify
-from sloshsim.stability import regime_map
+from sloshsim.periodic import shoot
+from sloshsim.stability import floquet, regime_map
 
 MODEL = BauerModel.from_tank(CylindricalTank(0.15, 0.3), C=1.8, gamma=0.005)
 FORCING = (0.003, 0.01)
@@ -30,18 +31,30 @@ def _run(nu, f, initial="perturbed", periods=PERIODS, engine=reference):
     return engine.simulate(MODEL, ex, periods * ex.period, initial=initial, **kw)
 
 
+#: How far inside a band (in ν) the time-domain checks sit.
+INSIDE = 0.01
+
+
 def _test_points(rmap, i):
-    """One point per band: 0.01 inside both edges where the band is >= 0.02
-    wide (the midpoint), else the midpoint of bands >= 0.008 wide."""
+    """Points INSIDE from each regime change of every band at least 2·INSIDE wide
+    (the grid's ends are not regime changes); the midpoint of narrower bands
+    at least 0.008 wide, which are then only half their width inside."""
     pts = []
+    lo_grid, hi_grid = float(rmap.nu[0]), float(rmap.nu[-1])
     for lo, hi, label in rmap.bands(i):
-        if hi - lo >= 0.008:
+        if hi - lo >= 2 * INSIDE:
+            if lo > lo_grid:
+                pts.append((lo + INSIDE, label, hi - lo))
+            if hi < hi_grid:
+                pts.append((hi - INSIDE, label, hi - lo))
+        elif hi - lo >= 0.008:
             pts.append((0.5 * (lo + hi), label, hi - lo))
     return pts
 
 
 def _rotary_state(rmap, i, nu):
-    """The state at t = 0 of a stable rotary orbit at the branch point nearest ν."""
+    """The state at t = 0 of the stable rotary orbit at ν: shot from the
+    nearest stable point of the continued rotary branches."""
     best = None
     for b in rmap.branches[i]:
         if b.kind == BranchKind.PLANAR:
@@ -50,9 +63,12 @@ def _rotary_state(rmap, i, nu):
         j = k[np.argmin(np.abs(b.nu[k] - nu))]
         if best is None or abs(b.nu[j] - nu) < abs(best[0] - nu):
             best = (b.nu[j], b.states[j])
-    return best
+    orb = shoot(MODEL, nu, rmap.forcing[i], best[1], planar=False)
+    assert orb.kind == "nonplanar" and floquet(MODEL, nu, rmap.forcing[i], orb).stable
+    return orb.state0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", [0, 1])
 def test_long_simulations_land_in_the_predicted_regime(rmap, i):
     f = FORCING[i]
@@ -60,15 +76,20 @@ def test_long_simulations_land_in_the_predicted_regime(rmap, i):
     labels = {p[1] for p in pts}
     assert {"planar", "erratic", "rotary"} <= labels
     if f == 0.01:
-        assert "planar+rotary" in labels
+        # every band is wide enough for points 0.01 inside both its edges
+        assert "planar+rotary" in labels and all(width >= 2 * INSIDE for _, _, width in pts)
+    else:
+        # the erratic and rotary bands are 0.0128 and 0.0137 wide: no point is
+        # 0.01 inside both edges, so their midpoints (~0.0065 inside) are used
+        narrow = {label for _, label, width in pts if width < 2 * INSIDE}
+        assert {"erratic", "rotary"} <= narrow
     for nu, label, width in pts:
         if label == "planar+rotary":
             # both are attractors: each start stays on its own branch
             assert classify(_run(nu, f), periods=WINDOW).motion == Motion.PLANAR
-            nu_b, s0 = _rotary_state(rmap, i, nu)
-            seed = s0 + np.array([1e-4, 1e-4, 0.0, 0.0])
-            c = classify(_run(nu_b, f, initial=seed, periods=300), periods=WINDOW)
-            assert c.motion == Motion.ROTARY, (nu_b, c)
+            seed = _rotary_state(rmap, i, nu) + np.array([1e-4, 1e-4, 0.0, 0.0])
+            c = classify(_run(nu, f, initial=seed, periods=300), periods=WINDOW)
+            assert c.motion == Motion.ROTARY, (nu, c)
             continue
         c = classify(_run(nu, f), periods=WINDOW)
         expected = {"planar": Motion.PLANAR, "rotary": Motion.ROTARY, "erratic": Motion.ERRATIC}[label]

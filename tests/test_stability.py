@@ -104,6 +104,13 @@ def test_mathieu_and_floquet_edges_agree_to_first_order_as_y0_to_zero():
         nu_m = mathieu_edges(UNDAMPED, f, (1.0, 1.1))
         assert len(nu_m) == 1
         errors.append(abs(nu_m[0] - nu_f) / (nu_f - 1.0))
+        # and neither criterion has another edge in the window: the in-phase
+        # branch (separate without damping, up to the wall limit) keeps its
+        # out-of-plane stability by both
+        low = planar_branch(UNDAMPED, f, (0.95, 1.1), start="low")
+        pitch = [e.nu for b in (pl, low) for e in b.events
+                 if e.kind == EventKind.PITCHFORK and 0.95 <= e.nu <= 1.1]
+        assert len(pitch) == len(mathieu_edges(UNDAMPED, f, (0.95, 1.1))) == 1
     # the edge offset ν − 1 ~ f^(2/3) is matched with a relative error that
     # vanishes as y0 → 0 (it falls like the HB amplitude squared, ~ f^(2/3))
     assert errors[0] < 2e-3

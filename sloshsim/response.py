@@ -877,18 +877,49 @@ def _homotopy_gamma(bm, nu, f, X0):
 
 #: Newton iterations per homotopy step (from the secant predictor, 3–5 suffice).
 _HOMOTOPY_NEWTON = 10
+#: Equal steps of the batched homotopy in γ (:func:`_homotopy_gamma_batch`).
+_HOMOTOPY_STEPS = 16
 
 
-def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=4, max_starts=8):
+def _homotopy_gamma_batch(bm, nus, f, X0, steps=_HOMOTOPY_STEPS):
+    """Many solutions at once from γ = 0 to bm.gamma at fixed ν, in ``steps`` equal steps.
+
+    Each step starts a batched Newton from the secant predictor 2X_k − X_(k−1).
+    Returns (X (m, 4), ok (m,)); a start whose Newton fails at some step (the
+    solution folds in γ, i.e. the damped branch does not reach that ν) is
+    dropped.
+    """
+    nus = np.asarray(nus, dtype=float)
+    X = np.array(X0, dtype=float)
+    ok = np.ones(len(X), dtype=bool)
+    X_prev = X.copy()
+    for k in range(1, steps + 1):
+        act = np.flatnonzero(ok)
+        if act.size == 0:
+            break
+        guess = 2.0 * X[act] - X_prev[act] if k > 1 else X[act]
+        with np.errstate(invalid="ignore", over="ignore"):
+            Xn, good = _newton_batch(bm.replace(gamma=bm.gamma * k / steps), nus[act], f, guess)
+        good &= np.max(np.abs(np.where(np.isfinite(Xn), Xn, np.inf)), axis=1) < 10.0
+        X_prev[act], X[act] = X[act], np.where(good[:, None], Xn, X[act])
+        ok[act[~good]] = False
+    return X, ok
+
+
+def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=8):
     """Damped nonplanar solutions (A, B, D, E) by continuation from the undamped ones.
 
-    Starting points: undamped nonplanar solutions on a probe grid of ν,
-    carried to the model's γ at fixed ν by a homotopy in γ (Newton at each
-    step).  Each start is traced by pseudo-arclength continuation in (X, ν)
-    both ways until the branch joins the planar solution (D, E → 0), folds
-    back past its start or leaves |q| < 1, and cut at each requested ν; each
-    cut is refined by Newton at fixed ν.  Starts already on a traced branch
-    are skipped.
+    Starting points: every undamped nonplanar solution on a probe grid of ν,
+    carried to the model's γ at fixed ν by a homotopy in γ (all at once,
+    :func:`_homotopy_gamma_batch`).  The starts, smallest amplitude first,
+    are traced by pseudo-arclength continuation in (X, ν) both ways until the
+    branch joins the planar solution (D, E → 0), closes, or leaves |q| < 1,
+    and cut at each requested ν; each cut is refined by Newton at fixed ν.
+    Starts already on a traced branch are skipped, so that every branch any
+    start reaches is traced once (an undamped solution set can have branches
+    of larger amplitude only, e.g. the second rotary branch for p = 3).
+    If no start survives the batched homotopy, the first ``max_starts``
+    are retried with adaptive steps (:func:`_homotopy_gamma`).
     """
     undamped = bm.replace(gamma=0.0)
     lo, hi = float(np.min(nus)), float(np.max(nus))
@@ -896,11 +927,19 @@ def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=4, max_starts=
     und = _nonplanar_p2_or_general(undamped, probe, f)
     cands = [(nu, A, w) for nu, sols in zip(probe, und) for A, w in sols]
     cands.sort(key=lambda c: c[1] ** 2 + c[2])       # small amplitudes first
+    starts = []
+    if cands:
+        nu0s = np.array([c[0] for c in cands])
+        X0s = np.array([[A, 0.0, 0.0, math.sqrt(w)] for _, A, w in cands])
+        Xs, ok = _homotopy_gamma_batch(bm, nu0s, f, X0s)
+        starts = [(nu0, X) for nu0, X, good in zip(nu0s, Xs, ok) if good]
+        if not starts:
+            starts = [(nu0, _homotopy_gamma(bm, nu0, f, [A, 0.0, 0.0, math.sqrt(w)]))
+                      for nu0, A, w in cands[:max_starts]]
     branches = []
-    for nu0, A, w in cands[:max_starts]:
+    for nu0, X0 in starts:
         if len(branches) >= max_branches:
             break
-        X0 = _homotopy_gamma(bm, nu0, f, [A, 0.0, 0.0, math.sqrt(w)])
         if X0 is None or abs(X0[2]) + abs(X0[3]) < 1e-6:
             continue
         if any(_on_branch(b, nu0, X0) for b in branches):
@@ -953,12 +992,18 @@ def _newton_batch(bm, nus, f, X0, iters=30, tol=1e-13):
     return X, ok
 
 
-def _on_branch(branch, nu0, X0):
+def _on_branch(branch, nu0, X0, tol=5e-3):
+    """Whether (X0, ν0) or its mirror (ζ → −ζ) lies within ``tol`` of the traced polyline."""
     pts = np.concatenate([branch[:, :4], branch[:, 4:5]], axis=1)
     y = np.concatenate([X0, [nu0]])
-    ym = y * np.array([1, 1, -1, -1, 1])
-    d = min(np.min(np.linalg.norm(pts - y, axis=1)), np.min(np.linalg.norm(pts - ym, axis=1)))
-    return d < 2e-2
+    a, seg = pts[:-1], pts[1:] - pts[:-1]
+    len2 = np.maximum(np.sum(seg * seg, axis=1), 1e-300)
+    d = np.inf
+    for yy in (y, y * np.array([1, 1, -1, -1, 1])):
+        t = np.clip(np.sum((yy - a) * seg, axis=1) / len2, 0.0, 1.0)
+        near = a + t[:, None] * seg
+        d = min(d, float(np.min(np.linalg.norm(near - yy, axis=1))) if len(a) else float(np.linalg.norm(pts[0] - yy)))
+    return d < tol
 
 
 def _newton_fixed(bm, nu, f, X0, iters=40, tol=1e-13):

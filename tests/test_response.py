@@ -243,6 +243,39 @@ def test_nonplanar_closed_form_agrees_with_general_p_numeric():
         np.testing.assert_allclose(numeric.E[ok], closed.E[ok], atol=1e-10)
 
 
+def test_nonplanar_solutions_agree_with_newton_on_the_four_ritz_conditions():
+    """Closed form (p = 2) and general-p elimination (p = 3) against Newton on the four
+    conditions R(A, B, D, E) = 0 of :func:`ritz_residual`, started off the solution: 1e-10."""
+    checked = 0
+    for model in (PAPER, PAPER.replace(order=3), PAPER.replace(C=0.5, alpha=0.5)):
+        for f in (0.002, 0.01):
+            npr = R.nonplanar(model, [0.97, 1.03, 1.1], f)
+            for i, nu in enumerate(npr.nu):
+                for j in range(npr.count[i]):
+                    X = np.array(list(npr.solution(i, j).values()))
+                    X0 = X * 1.003 + np.array([0.0, 2e-3, -2e-3, 0.0])
+                    got = R._newton_fixed(model, nu, f, X0)
+                    assert got is not None
+                    np.testing.assert_allclose(got, X, rtol=0, atol=1e-10)
+                    checked += 1
+    assert checked > 15
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_backbones_solve_the_free_ritz_conditions(p):
+    """ν(A) of both backbones makes the four (sympy-checked) Ritz conditions vanish at f = 0:
+    planar η = A cos τ, rotary η = A cos τ, ζ = A sin τ."""
+    for model in (PAPER.replace(order=p), PAPER.replace(order=p, C=0.3, alpha=1.5)):
+        for A in (0.05, 0.3, 0.7):
+            nu_p = R.backbone(model, A, "planar")
+            nu_r = R.backbone(model, A, "rotary")
+            assert _ritz_max(model, nu_p, 0.0, [A, 0, 0, 0]) < 1e-14
+            assert _ritz_max(model, nu_r, 0.0, [A, 0, 0, A]) < 1e-14
+            # and nowhere else along the frequency axis
+            assert _ritz_max(model, nu_p * 1.001, 0.0, [A, 0, 0, 0]) > 1e-6
+            assert _ritz_max(model, nu_r * 1.001, 0.0, [A, 0, 0, A]) > 1e-6
+
+
 def test_nonplanar_solutions_satisfy_ritz_conditions_and_model_md_formulas():
     f = 0.005
     C2, al = PAPER.C**2, PAPER.alpha
@@ -287,6 +320,40 @@ def test_damped_nonplanar_solves_the_four_conditions_and_tends_to_undamped():
     np.testing.assert_allclose(light.A[0], und.A[0], atol=1e-4)
     np.testing.assert_allclose(light.E[0], und.E[0], atol=1e-4)
     assert np.nanmax(np.abs(light.B)) < 1e-3 and np.nanmax(np.abs(light.D)) < 1e-3
+
+
+def test_damped_nonplanar_any_order_is_continued_from_the_undamped_branch():
+    """p = 3: the damped (A, B, D, E) solve the four conditions, every undamped solution has
+    its damped continuation (including the second rotary branch, of larger amplitude
+    only), and the departure from the undamped (A, 0, 0, E) is first order in γ."""
+    f, nus = 0.005, np.array([1.0, 1.03])
+    m3 = PAPER.replace(order=3)
+    und = R.nonplanar(m3, nus, f)
+    assert list(und.count) == [1, 2]
+    devs = []
+    for gamma in (1e-3, 1e-4, 1e-5):
+        model = m3.replace(gamma=gamma)
+        npr = R.nonplanar(model, nus, f)
+        assert np.array_equal(npr.count, und.count)
+        for i, nu in enumerate(nus):
+            for j in range(npr.count[i]):
+                assert _ritz_max(model, nu, f, list(npr.solution(i, j).values())) < 1e-11
+        devs.append(max(np.nanmax(np.abs(npr.A - und.A)), np.nanmax(np.abs(npr.E - und.E)),
+                        np.nanmax(np.abs(npr.B)), np.nanmax(np.abs(npr.D))))
+    assert devs[2] < 3e-3
+    assert devs[1] / devs[2] == pytest.approx(10.0, rel=0.02)
+
+
+@pytest.mark.parametrize("changes", [{}, {"order": 3}, {"order": 4}, {"C": 0.5, "alpha": 0.5}])
+def test_light_damping_keeps_every_undamped_nonplanar_solution(changes):
+    """The damped solver's branch set is complete: at γ = 1e-6 it has, at every ν, the undamped solutions."""
+    model = PAPER.replace(**changes)
+    nus = np.linspace(0.9, 1.2, 31)
+    und = R.nonplanar(model, nus, 0.002)
+    light = R.nonplanar(model.replace(gamma=1e-6), nus, 0.002)
+    assert np.array_equal(light.count, und.count) and und.count.sum() > 30
+    for k in "AE":
+        np.testing.assert_allclose(getattr(light, k), getattr(und, k), atol=1e-3)
 
 
 # -- backbones and limits -----------------------------------------------------------------

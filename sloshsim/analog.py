@@ -354,7 +354,7 @@ class _Handler:
         self.call = handler
 
 
-def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
+def _single_tank_handler(tank: tuple, drive: tuple, beta: float, general: _Handler):
     """The handler of :func:`build`'s own model: one prescribed tank, dofs (T, x, y, z) = 0..3.
 
     Same equations as :class:`_Handler`, specialised for speed (it is what
@@ -366,6 +366,11 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
     system for the multipliers of the paraboloid row G1 = (0, −2κx, −2κy, 1)
     and the drive row G2 = (1, 0, 0, 0), and the Baumgarte force along the
     rise — is scalar arithmetic on Python floats.
+
+    Cartesian forces (``xfrc_applied``: the viewer's perturbations, a user's
+    push on a body) are rare and costly to map; while any is set, the stage is
+    handed to ``general``, which maps them with ``mj_applyFT``, and its
+    multipliers are copied.  The check costs a fraction of a microsecond.
     """
     _px, _py, _pz, _ix, _iy, _iz, _row, kap, ks, pm1, kc, c = tank
     _pT, _iT, _drow, motion = drive
@@ -377,8 +382,14 @@ def _single_tank_handler(tank: tuple, drive: tuple, beta: float):
     lam = [0.0, 0.0]  # (paraboloid, drive) = rows (0, 1) as in _Handler
     rne = mujoco.mj_rne
     solveM = mujoco.mj_solveM
+    count_nonzero = np.count_nonzero
+    general_call, general_lam = general.call, general.lam
 
     def handler(m, d):
+        if count_nonzero(d.xfrc_applied):
+            general_call(m, d)
+            lam[0], lam[1] = general_lam  # the same rows: (paraboloid, drive)
+            return
         qfrc = d.qfrc_passive
         yT_, x, y, z = d.qpos.tolist()
         vT_, vx, vy, vz = d.qvel.tolist()
@@ -766,7 +777,7 @@ class MultiSimulation:
         t0 = tanks[0]
         if (n_tanks == 1 and drives and mjm.nv == 4 and mjm.nq == 4 and mjm.nu == 0
                 and t0[:6] == (1, 2, 3, 1, 2, 3) and drives[0][:2] == (0, 0) and _block_pattern(mjm)):
-            call, lam = _single_tank_handler(t0, drives[0], beta)
+            call, lam = _single_tank_handler(t0, drives[0], beta, generic)
         else:
             call, lam = generic.call, generic.lam
         self._call = call
@@ -956,11 +967,11 @@ class Simulation(MultiSimulation):
 
     Notes
     -----
-    The callback of this single-tank model takes ``qfrc_applied`` into the
-    multipliers but not ``xfrc_applied`` (such as the viewer's mouse
-    perturbations), which only the Baumgarte term would then absorb; models
-    from :func:`build_many` take both.  Divergence (non-finite state, the mass
-    beyond the wall) is detected at the output samples.
+    The multipliers take in ``qfrc_applied`` and ``xfrc_applied`` (such as the
+    viewer's mouse perturbations): while a Cartesian force is set, the
+    specialised callback of this model hands the stage to the general one.
+    Divergence (non-finite state, the mass beyond the wall) is detected at the
+    output samples.
     """
 
     def __init__(self, model: BauerModel, excitation=None, *, timestep=None, integrator="RK4", tank=None,

@@ -624,6 +624,10 @@ def test_building_and_stepping_inside_an_installed_block():
         assert mujoco.get_mjcb_passive() is not None
         sim.reset("swirl+")
         sim.step(100)
+        riding = analog.build_many([analog.Mount(MODEL, "a_", target="deck")], vehicle=VEHICLE)
+        riding.reset("swirl+")
+        riding.step(10)
+        assert riding.data.time > 0
     got = _slosh_state(sim)
     ref = _reference(MODEL, ex, sim.data.time, "swirl+", t_eval=[sim.data.time])
     np.testing.assert_allclose(got[:2], ref.state[-1, :2], rtol=0, atol=1e-6 * np.max(np.abs(got[:2])))
@@ -720,6 +724,45 @@ def test_forces_on_the_vehicle_enter_the_multiplier(how):
     t = steps * m.opt.timestep
     assert momentum() - p0 == pytest.approx(push * t, rel=1e-9)
     assert residual <= 1e-9 * model.radius
+
+
+@pytest.mark.parametrize("how", ["qfrc_applied", "xfrc_applied", "xfrc_on_tank"])
+def test_applied_forces_enter_the_multipliers_of_a_built_model(how):
+    # A steady push F along Y on the slosh mass acts like a tank acceleration −F/m_s:
+    # MuJoCo must match the reference forced by ÿ_T − F/m_s, the mass staying on its
+    # paraboloid.  A push on the tank body is taken up by the drive: no change at all.
+    from sloshsim import Prescribed
+
+    ex = Harmonic.from_ratio(MODEL, 0.85, FORCING)
+    push = 0.02 * MODEL.mass * MODEL.omega**2 * MODEL.radius
+    sim = analog.build(MODEL, ex)
+    m, d = sim.model, sim.data
+    sim.reset("perturbed")
+    if how == "qfrc_applied":
+        d.qfrc_applied[m.joint("slosh_y").dofadr[0]] = push
+    elif how == "xfrc_applied":
+        d.xfrc_applied[m.body("slosh").id, 1] = push
+    else:
+        d.xfrc_applied[m.body("tank").id, 1] = push
+    per_sample = 8
+    n_samples = math.ceil(10 * ex.period / (per_sample * sim.timestep))
+    px, py, pz = (m.joint("slosh_" + c).qposadr[0] for c in "xyz")
+    states = [_slosh_state(sim)]
+    residual = 0.0
+    with sim.installed():
+        for _ in range(n_samples):
+            mujoco.mj_step(m, d, per_sample)
+            states.append(_slosh_state(sim))
+            residual = max(residual, abs(d.qpos[pz] - MODEL.curvature * (d.qpos[px] ** 2 + d.qpos[py] ** 2)))
+    t_eval = np.arange(n_samples + 1) * (per_sample * sim.timestep)
+    shift = 0.0 if how == "xfrc_on_tank" else push / MODEL.mass
+    felt = Prescribed(lambda t: ex.acceleration(t) - shift, max_frequency=ex.frequency)
+    ref = _reference(MODEL, felt, t_eval[-1], "perturbed", t_eval=t_eval)
+    states = np.array(states)
+    assert np.max(np.abs(states[:, :2] - ref.state[:, :2])) <= 1e-6 * np.max(np.abs(ref.eta))
+    assert residual <= 1e-9 * MODEL.radius
+    # The tank still follows y_T(t).
+    assert d.qpos[m.joint("tank_slide").qposadr[0]] == pytest.approx(ex.displacement(d.time), abs=1e-10 * MODEL.radius)
 
 
 def test_assets_are_found_in_an_installed_layout(tmp_path):

@@ -84,15 +84,20 @@ def _fmt(x) -> str:
     return "none" if x is None else f"{x:g}" if isinstance(x, float) else str(x)
 
 
-def _common(*, physics=True, excitation=True, run=True, defaults=_D, out_help=None, out_default=None):
-    """The shared options as a parent parser."""
+def _common(*, physics=True, excitation=True, frequency=True, run=True, config=True, defaults=_D, out_help=None,
+            out_default=None):
+    """The shared options as a parent parser.
+
+    ``frequency`` False leaves out --frequency/--nu (a sweep has its own range);
+    ``config`` False leaves out --config (the paper's figures take no settings).
+    """
     p = argparse.ArgumentParser(add_help=False)
     if physics:
         _physics(p, defaults)
     else:
         excitation = run = False
-    _excitation_run(p, defaults, excitation, run)
-    _io(p, out_help, out_default)
+    _excitation_run(p, defaults, excitation, frequency, run)
+    _io(p, out_help, out_default, config)
     return p
 
 
@@ -114,15 +119,19 @@ def _physics(p, defaults):
                    help=f"spring order p, force ~ r^(2p-1) (default {defaults.order}: cubic)")
 
 
-def _excitation_run(p, defaults, excitation, run):
+def _excitation_run(p, defaults, excitation, frequency, run):
     if excitation:
         g = p.add_argument_group("excitation y_T = y0 cos(Omega t)")
         g.add_argument("--amplitude", type=_nonneg, metavar="M",
                        help=f"y0, m (default {_fmt(defaults.forcing)} x radius)")
-        freq = g.add_mutually_exclusive_group()
-        freq.add_argument("--frequency", type=_pos, metavar="HZ", help="Omega/2pi, Hz")
-        freq.add_argument("--nu", type=_pos,
-                          help=f"Omega/omega_s, nondimensional (default {_fmt(defaults.nu if defaults.nu else 1.0)})")
+        if frequency:
+            # Not an argparse mutually exclusive group: nested in an argument
+            # group, its options would be listed outside it in --help.
+            # main() refuses both together.
+            g.add_argument("--frequency", type=_pos, metavar="HZ",
+                           help="Omega/2pi, Hz (default: from --nu); not with --nu")
+            g.add_argument("--nu", type=_pos,
+                           help=f"Omega/omega_s, nondimensional (default {_fmt(defaults.nu if defaults.nu else 1.0)})")
     if run:
         g = p.add_argument_group("run")
         g.add_argument("--duration", type=_pos, metavar="S", help=f"run length, s (default {_fmt(defaults.duration)})")
@@ -131,10 +140,11 @@ def _excitation_run(p, defaults, excitation, run):
                        help=f"start state preset (default {defaults.initial})")
 
 
-def _io(p, out_help, out_default):
+def _io(p, out_help, out_default, config=True):
     g = p.add_argument_group("input and output")
-    g.add_argument("--config", metavar="TOML", help="read tank, model, excitation and run settings from a TOML file "
-                   "(tables [tank] [model] [excitation] [run]; flags override it)")
+    if config:
+        g.add_argument("--config", metavar="TOML", help="read tank, model, excitation and run settings from a TOML "
+                       "file (tables [tank] [model] [excitation] [run]; flags override it)")
     if out_help:
         g.add_argument("--out", metavar="PATH", default=out_default, help=f"{out_help} (default {out_default})")
     g.add_argument("--json", action="store_true", help="print the result as JSON on standard output")
@@ -254,7 +264,7 @@ def _cmd_simulate(args) -> int:
 # -- render ---------------------------------------------------------------------------
 
 def _cmd_render(args) -> int:
-    from . import render
+    from . import figures, render
     from .trajectory import Trajectory
 
     s = _settings(args)
@@ -266,14 +276,26 @@ def _cmd_render(args) -> int:
     else:
         traj = cfg.simulate(s, progress=args.progress)
         tank = s.tank
-    info = render.write_movie(traj, args.out, tank=tank, fps=args.fps, width=args.width, height=args.height,
+    out = Path(args.out)
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"--out must end in .mp4 or .gif (got {str(out)!r})")
+    # The regime of the run's steady state (None if the run is too short to tell).
+    regime = figures.summarize(traj)["regime"] if not args.no_overlay else None
+    info = render.write_movie(traj, out, tank=tank, fps=args.fps, width=args.width, height=args.height,
                               speed=args.speed, start=args.start, end=args.end, overlay=not args.no_overlay,
-                              progress=args.progress)
+                              regime=regime, progress=args.progress)
     _emit(args, {"movie": info.path, "frames": info.frames, "fps": info.fps, "speed": info.speed,
-                 "start_s": info.start, "end_s": info.end, "width": info.width, "height": info.height},
+                 "start_s": info.start, "end_s": info.end, "width": info.width, "height": info.height,
+                 "regime": regime},
           f"wrote {info.path}: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height}, "
-          f"t = {info.start:g}..{info.end:g} s, {info.speed:g}x real time")
+          f"t = {info.start:g}..{info.end:g} s, " + _speed_text(info.speed))
     return 0
+
+
+def _speed_text(speed: float) -> str:
+    if speed == 1.0:
+        return "real time"
+    return f"{1 / speed:g}x slow motion" if speed < 1.0 else f"{speed:g}x fast motion"
 
 
 # -- response / regimes / figures / demo (library: sloshsim.figures) -------------------
@@ -282,11 +304,22 @@ def _nu_grid(args):
     return np.linspace(args.nu_min, args.nu_max, args.points)
 
 
+def _plot_target(out: str, name: str) -> tuple[Path, str]:
+    """--out of response/regimes: a folder (``<name>.png``/``.json`` in it) or a ``.png`` file (data beside it)."""
+    path = Path(out)
+    if path.suffix.lower() == ".png":
+        return path.parent, path.stem
+    if path.suffix and not path.is_dir():
+        raise ValueError(f"--out must be a folder or end in .png (got {out!r})")
+    return path, name
+
+
 def _cmd_response(args) -> int:
     from . import figures
 
     s = _settings(args)
-    res = figures.response_figure(s.model, s.f, _nu_grid(args), Path(args.out), tank=s.tank,
+    folder, name = _plot_target(args.out, "response")
+    res = figures.response_figure(s.model, s.f, _nu_grid(args), folder, tank=s.tank, name=name,
                                   simulate_points=args.simulate, duration=s.duration, progress=args.progress)
     _emit(args, res, f"wrote {res['plot']} and {res['data']}")
     return 0
@@ -297,7 +330,8 @@ def _cmd_regimes(args) -> int:
 
     s = _settings(args)
     forcings = [s.f] if not args.forcing else args.forcing
-    res = figures.regime_figure(s.model, forcings, _nu_grid(args), Path(args.out), progress=args.progress)
+    folder, name = _plot_target(args.out, "regimes")
+    res = figures.regime_figure(s.model, forcings, _nu_grid(args), folder, name=name, progress=args.progress)
     _emit(args, res, f"wrote {res['plot']} and {res['data']}")
     return 0
 
@@ -355,8 +389,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     rs = sub.add_parser("response", help="frequency-response curves (planar, nonplanar, backbones, linear, "
                         "pendulum): plot and data",
-                        parents=[_common(run=False, out_help="output folder", out_default="sloshsim-response")])
-    _sweep_options(rs)
+                        parents=[_common(run=False, frequency=False, out_help="output folder (response.png and "
+                                         "response.json in it), or a .png file (data beside it as .json)",
+                                         out_default="sloshsim-response")])
+    # Nonplanar branches are born and end at folds: a fine grid draws them whole (and costs little).
+    _sweep_options(rs, 401)
     rs.add_argument("--simulate", type=_integer_at_least(0), default=0, metavar="N",
                     help="also overlay N time-domain reference runs (default 0)")
     rs.add_argument("--duration", type=_pos, metavar="S",
@@ -364,8 +401,10 @@ def build_parser() -> argparse.ArgumentParser:
     rs.set_defaults(func=_cmd_response)
 
     rg = sub.add_parser("regimes", help="regime map (planar / erratic / rotary) over amplitudes and frequencies",
-                        parents=[_common(run=False, out_help="output folder", out_default="sloshsim-regimes")])
-    _sweep_options(rg)
+                        parents=[_common(run=False, frequency=False, out_help="output folder (regimes.png and "
+                                         "regimes.json in it), or a .png file (data beside it as .json)",
+                                         out_default="sloshsim-regimes")])
+    _sweep_options(rg, 81)
     rg.add_argument("--forcing", type=_pos, nargs="+", metavar="Y0_A",
                     help="excitation amplitudes y0/a, nondimensional (default: --amplitude / radius)")
     rg.set_defaults(func=_cmd_regimes)
@@ -387,22 +426,24 @@ def build_parser() -> argparse.ArgumentParser:
     rn.set_defaults(func=_cmd_render)
 
     fg = sub.add_parser("figures", help="the paper's Figs. 3-7 as PNG into a folder",
-                        parents=[_common(physics=False, out_help="output folder",
+                        parents=[_common(physics=False, config=False, out_help="output folder",
                                          out_default="sloshsim-figures")],
                         description="Figs. 3-7 of Bauer (1966) with overlaid time-domain simulation points. "
-                        "The paper's parameters are used (C_s = 2, alpha_s = 1/2 ... 2/3); each caption states the "
-                        "values the paper leaves open.")
+                        "The paper's parameters are used (C_s = 2, alpha_s = 1/2 ... 2/3), so there are no tank, "
+                        "model or --config options; each caption states the values the paper leaves open "
+                        "(tank a = 0.15 m, h = 0.3 m, y0/a = 0.01, gamma_s = 0.01).")
     fg.add_argument("--only", nargs="+", choices=("3", "4", "5", "6", "7"), help="make only these figures")
     fg.add_argument("--quick", action="store_true", help="fewer points (for a fast look)")
     fg.set_defaults(func=_cmd_figures)
     return p
 
 
-def _sweep_options(p):
+def _sweep_options(p, points: int):
     g = p.add_argument_group("frequency sweep")
     g.add_argument("--nu-min", type=_pos, default=0.8, help="lowest Omega/omega_s (default 0.8)")
     g.add_argument("--nu-max", type=_pos, default=1.2, help="highest Omega/omega_s (default 1.2)")
-    g.add_argument("--points", type=_integer_at_least(2), default=81, help="number of frequencies (default 81)")
+    g.add_argument("--points", type=_integer_at_least(2), default=points,
+                   help=f"number of frequencies (default {points})")
 
 
 def main(argv=None) -> int:
@@ -414,6 +455,10 @@ def main(argv=None) -> int:
         print(f"{prog}: error: --nu-min must be below --nu-max (got {args.nu_min:g} >= {args.nu_max:g})",
               file=sys.stderr)
         return 2
+    if getattr(args, "frequency", None) is not None and getattr(args, "nu", None) is not None:
+        print(f"{prog}: error: give either --frequency (Hz) or --nu (Omega/omega_s), not both "
+              f"(got --frequency {args.frequency:g} --nu {args.nu:g})", file=sys.stderr)
+        return 2
     try:
         return args.func(args)
     except cfg.Unavailable as exc:
@@ -423,6 +468,10 @@ def main(argv=None) -> int:
         msg = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
             f"{exc.strerror}: {exc.filename!r}"
         print(f"{prog}: error: {msg}", file=sys.stderr)
+        return 2
+    except ArithmeticError as exc:  # e.g. a radius of 1e-300 or a spring order of 1000
+        print(f"{prog}: error: the numbers are out of range for floating point ({type(exc).__name__}: {exc}); "
+              f"choose tank sizes, amplitudes and orders of ordinary magnitude", file=sys.stderr)
         return 2
     except SloshDivergence as exc:
         print(f"{prog}: error: {exc} (try a smaller --amplitude or a larger --gamma)", file=sys.stderr)

@@ -49,6 +49,18 @@ def test_help_of_every_subcommand_shows_units_and_defaults(sub, capsys):
         assert "Hz" in text and "run length, s" in text
 
 
+@pytest.mark.parametrize("sub", ("demo", "params", "simulate", "render"))
+def test_help_lists_frequency_and_nu_with_the_excitation(sub, capsys):
+    with pytest.raises(SystemExit):
+        cli.main([sub, "--help"])
+    text = capsys.readouterr().out
+    group = text[text.index("excitation y_T = y0 cos(Omega t):"):]
+    group = group[:group.index("\n\n")]
+    for flag in ("--amplitude M", "--frequency HZ", "--nu NU"):
+        assert flag in group, group
+    assert "Hz" in group and "not with --nu" in group
+
+
 def test_python_m_sloshsim_runs_the_same_command():
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-m", "sloshsim", "params", "--json"], env=env, capture_output=True,
@@ -162,6 +174,32 @@ def test_bad_flags_exit_2_with_one_line(argv, needles, capsys, tmp_path, monkeyp
     assert not list(tmp_path.iterdir())  # nothing written
 
 
+@pytest.mark.parametrize("argv,needles", [
+    # The figures use the paper's parameters: no settings to read.
+    (["figures", "--config", "x.toml"], ["unrecognized arguments", "--config"]),
+    # A sweep has its own frequency range.
+    (["response", "--nu", "1.0"], ["--nu could match --nu-min, --nu-max"]),
+    (["regimes", "--frequency", "2"], ["unrecognized arguments", "--frequency"]),
+    (["response", "--out", "curves.pdf"], ["--out", "folder", ".png"]),
+])
+def test_options_a_command_does_not_use_are_refused(argv, needles, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = cli.main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    _one_line_error(code, capsys.readouterr().err, *needles)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv", [["params", "--order", "1000"], ["params", "--radius", "1e300"],
+                                  ["params", "--radius", "1e-300"]])
+def test_numbers_out_of_floating_point_range_exit_2(argv, capsys):
+    code, out, err = run(capsys, *argv)
+    _one_line_error(code, err)
+    assert "error:" in err
+
+
 def test_missing_config_file(capsys, tmp_path):
     code, out, err = run(capsys, "params", "--config", str(tmp_path / "nope.toml"))
     _one_line_error(code, err, "nope.toml", "does not exist")
@@ -219,6 +257,14 @@ def test_response_json_and_files(tmp_path, capsys):
     np.testing.assert_allclose(got, want, rtol=1e-12)
 
 
+def test_response_out_may_name_the_png(tmp_path, capsys):
+    r = run_json(capsys, "response", "--points", "5", "--nu-min", "0.9", "--nu-max", "1.1",
+                 "--out", str(tmp_path / "sub" / "curves.png"))
+    assert Path(r["plot"]) == tmp_path / "sub" / "curves.png" and Path(r["plot"]).stat().st_size > 0
+    assert Path(r["data"]) == tmp_path / "sub" / "curves.json"
+    assert len(json.loads(Path(r["data"]).read_text())["curves"]["nu"]) == 5
+
+
 def test_regimes_json(tmp_path, capsys):
     r = run_json(capsys, "regimes", "--points", "9", "--nu-min", "0.95", "--nu-max", "1.05", "--forcing", "0.01",
                  "--out", str(tmp_path))
@@ -239,6 +285,11 @@ def test_render_command_writes_a_movie(tmp_path, capsys):
     r = run_json(capsys, "render", "--trajectory", str(traj), "--fps", "5", "--width", "64", "--height", "48",
                  "--out", str(tmp_path / "m.mp4"))
     assert r["frames"] == 11 and Path(r["movie"]).stat().st_size > 0
+    assert r["regime"] is None  # 2 s is too short to classify
+    code, out, err = run(capsys, "render", "--trajectory", str(traj), "--fps", "5", "--width", "64", "--height",
+                         "48", "--speed", "0.25", "--end", "1", "--out", str(tmp_path / "m.gif"))
+    assert code == 0 and "21 frames" in out and "4x slow motion" in out
+    assert (tmp_path / "m.gif").stat().st_size > 0
 
 
 def test_figures_quick(tmp_path, capsys):
@@ -258,6 +309,34 @@ def test_demo_short(tmp_path, capsys):
     assert r["summary"]["reference"]["r_max"] == pytest.approx(r["summary"]["mujoco"]["r_max"], rel=1e-4)
     assert ("animation" in files) != ("animation" in r["skipped"])
     assert json.loads(files["summary"].read_text())["settings"]["nu"] == 1.0
+
+
+def test_demo_skips_missing_parts_with_one_line_notices(tmp_path, capsys, monkeypatch):
+    # As if this machine had no EGL and the theory modules were not installed.
+    from sloshsim import figures, render
+
+    def missing(name):
+        def fail(*a, **k):
+            raise config.Unavailable(f"the {name} needs sloshsim.{name}, which this installation does not include")
+        return fail
+
+    monkeypatch.setattr(render, "unavailable_reason", lambda: "no OpenGL/EGL rendering available (test)")
+    monkeypatch.setattr(figures, "response_figure", missing("response"))
+    monkeypatch.setattr(figures, "regime_figure", missing("stability"))
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "demo", "--duration", "3")
+    assert code == 0, err
+    notices = [line for line in out.splitlines() if "skipped" in line]
+    assert notices == ["response plot skipped: the response needs sloshsim.response, which this installation "
+                       "does not include",
+                       "regime map skipped: the stability needs sloshsim.stability, which this installation "
+                       "does not include",
+                       "animation skipped: no OpenGL/EGL rendering available (test)"]
+    assert "MuJoCo vs reference: max |dq|" in out
+    written = sorted(f.name for f in (tmp_path / "sloshsim-demo").iterdir())
+    assert written == ["summary.json", "time_history.png", "trajectory_mujoco.npz", "trajectory_reference.npz"]
+    summary = json.loads((tmp_path / "sloshsim-demo" / "summary.json").read_text())
+    assert set(summary["skipped"]) == {"response", "regimes", "animation"}
 
 
 # -- progress bars ------------------------------------------------------------------------------------

@@ -240,7 +240,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
     result["files"]["time_history"] = plot_trajectory(ref, out / "time_history.png", tank=tank, others=others)
 
     try:
-        res = response_figure(model, settings.f, np.linspace(0.85, 1.15, 91), out, tank=tank,
+        res = response_figure(model, settings.f, np.linspace(0.85, 1.15, 601), out, tank=tank,
                               points=[(settings.ratio, result["summary"][n], n) for n in runs],
                               progress=progress, name="response")
         result["files"]["response"] = res["plot"]
@@ -266,11 +266,14 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
             log(f"animation skipped: {reason}")
         else:
             end = float(main_run.t[-1])
+            regime = result["summary"]["mujoco" if "mujoco" in runs else "reference"]["regime"]
             info = render.write_movie(main_run, out / "slosh.mp4", tank=tank, start=max(0.0, end - 8.0), end=end,
-                                      fps=20, width=480, height=360, progress=progress)
+                                      fps=20, width=480, height=360, regime=regime, progress=progress)
             result["files"]["animation"] = info.path
             result["files"]["animation_frame"] = render.write_frame(
-                main_run, out / "frame.png", tank=tank, time=end, width=480, height=360)
+                main_run, out / "frame.png", tank=tank, time=end, width=480, height=360, regime=regime)
+            log(f"animation: {info.frames} frames at {info.fps:g} fps, t = {info.start:g}..{info.end:g} s, "
+                f"real time")
     result["elapsed_s"] = time.perf_counter() - t_start
     result["files"]["summary"] = out / "summary.json"
     _write_json(result, out / "summary.json")
@@ -316,6 +319,76 @@ def response_data(model, forcing: float, nu, *, tank=None) -> dict:
         "backbone_planar": response.backbone(model, amp, "planar"),
         "backbone_rotary": response.backbone(model, amp, "rotary"),
     }
+
+
+def nonplanar_tracks(nu, eta, zeta, *, max_step: float = 0.05):
+    """The nonplanar solutions regrouped from columns into continuous curves, for drawing.
+
+    :func:`sloshsim.response.nonplanar` sorts the solutions at each ν by A, so
+    a column jumps from one branch to another where the number of solutions
+    changes (near a fold); joined column by column the curve would zigzag.
+    Here each solution is attached to the curve whose last point is nearest
+    (at most ``max_step`` away in (|η|, |ζ|)); two curves that end at the same
+    step meet at a fold between two grid frequencies, and so do two that
+    start together (after the first frequency): each such pair gets a
+    ``bridge`` segment.
+
+    Parameters
+    ----------
+    nu : (n,) frequency ratios.
+    eta, zeta : (n, k) amplitudes along and across the excitation, NaN-padded.
+
+    Returns
+    -------
+    (tracks, bridges): lists of (m, 3) arrays of rows (ν, |η|, |ζ|); every
+    finite solution is in exactly one track, bridges have two rows.
+    """
+    nu = np.asarray(nu, dtype=float)
+    eta = np.atleast_2d(np.asarray(eta, dtype=float))
+    zeta = np.atleast_2d(np.asarray(zeta, dtype=float))
+    if eta.shape != zeta.shape or eta.shape[0] != len(nu):
+        raise ValueError(f"eta and zeta must both have shape (len(nu), k) (got {eta.shape}, {zeta.shape}, "
+                         f"len(nu) = {len(nu)})")
+    tracks: list[list] = []
+    bridges = []
+    active: list[int] = []
+
+    def pair_up(ends):
+        ends = list(ends)
+        while len(ends) >= 2:
+            best = min(((np.hypot(*(ends[i][1:] - ends[j][1:])), i, j) for i in range(len(ends))
+                        for j in range(i + 1, len(ends))))
+            _, i, j = best
+            bridges.append(np.array([ends[i], ends[j]]))
+            ends = [e for k, e in enumerate(ends) if k not in (i, j)]
+
+    for i, x in enumerate(nu):
+        pts = [np.array([x, e, z]) for e, z in zip(eta[i], zeta[i]) if np.isfinite(e) and np.isfinite(z)]
+        pairs = sorted((float(np.hypot(*(tracks[t][-1][1:] - q[1:]))), t, j) for t in active
+                       for j, q in enumerate(pts))
+        used_t, used_p = {}, set()
+        for dist, t, j in pairs:
+            if dist <= max_step and t not in used_t and j not in used_p:
+                used_t[t] = j
+                used_p.add(j)
+        pair_up(tracks[t][-1] for t in active if t not in used_t)
+        for t, j in used_t.items():
+            tracks[t].append(pts[j])
+        born = [j for j in range(len(pts)) if j not in used_p]
+        if i > 0:  # curves entering at the grid's first frequency were not born at a fold
+            pair_up(pts[j] for j in born)
+        active = list(used_t)
+        for j in born:
+            tracks.append([pts[j]])
+            active.append(len(tracks) - 1)
+    return [np.array(t) for t in tracks], bridges
+
+
+def _plot_tracks(ax, nu, eta, zeta, which, style, color, label, lw=1.4):
+    """Draw the nonplanar curves of :func:`nonplanar_tracks`; ``which`` maps (|η|, |ζ|) to the plotted value."""
+    tracks, bridges = nonplanar_tracks(nu, eta, zeta)
+    for k, seg in enumerate([*tracks, *bridges]):
+        ax.plot(seg[:, 0], which(seg[:, 1], seg[:, 2]), style, color=color, lw=lw, label=label if k == 0 else None)
 
 
 def _plot_planar_branches(ax, nu, branches, style, label, color):
@@ -364,11 +437,10 @@ def response_figure(model, forcing: float, nu, out, *, tank=None, points=(), sim
     ax = fig.subplots()
     x = d["nu"]
     _plot_planar_branches(ax, x, d["planar"], "-", "planar (harmonic balance)", "C0")
-    for j in range(d["nonplanar_eta"].shape[1]):
-        ax.plot(x, d["nonplanar_eta"][:, j], "-", color="C3", lw=1.2,
-                label="nonplanar, along excitation |η|" if j == 0 else None)
-        ax.plot(x, d["nonplanar_zeta"][:, j], "--", color="C3", lw=1.2,
-                label="nonplanar, across excitation |ζ|" if j == 0 else None)
+    _plot_tracks(ax, x, d["nonplanar_eta"], d["nonplanar_zeta"], lambda e, z: e, "-", "C3",
+                 "nonplanar, along excitation |η|", lw=1.2)
+    _plot_tracks(ax, x, d["nonplanar_eta"], d["nonplanar_zeta"], lambda e, z: z, "--", "C3",
+                 "nonplanar, across excitation |ζ|", lw=1.2)
     ax.plot(x, np.abs(d["linear"]), "--", color="0.4", lw=1.0, label="linear theory")
     _plot_planar_branches(ax, x, d["pendulum"], "-.", "spherical pendulum (planar)", "C2")
     ax.plot(d["backbone_planar"], d["backbone_amplitude"], ":", color="C0", lw=1.0, label="planar backbone")
@@ -465,10 +537,18 @@ def regime_figure(model, forcings, nu, out, *, progress=None, name: str = "regim
     rm, dropped = regime_map_rows(model, forcings, nu, progress=progress, workers=workers)
     fig = rm.plot()
     if mark is not None:
+        from matplotlib.lines import Line2D
+
         a1 = fig.axes[0]
         i = int(np.argmin(np.abs(rm.forcing - mark[1])))
-        a1.plot([mark[0]], [i], "*", ms=14, mfc="gold", mec="k", label="this run")
-        a1.legend(fontsize=8, loc="upper left")
+        a1.plot([mark[0]], [i], "*", ms=14, mfc="gold", mec="k")
+        # Keep the map's own legend (what each colour means) and add the star to it.
+        old = a1.get_legend()
+        handles = list(getattr(old, "legend_handles", None) or getattr(old, "legendHandles", None) or []) \
+            if old is not None else []
+        labels = [t.get_text() for t in old.get_texts()] if old is not None else []
+        star = Line2D([], [], ls="none", marker="*", ms=12, mfc="gold", mec="k")
+        a1.legend(handles + [star], labels + ["this run"], fontsize=8, loc="upper left")
     path = out / f"{name}.png"
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=100)
@@ -619,15 +699,15 @@ def _nonplanar_runs(model, f, sim_nu, dur, progress, desc):
 
 def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
     model, tank, f = paper_model(), _paper_tank(), PAPER_FORCING
-    nu = np.linspace(0.9, 1.1, 41 if quick else 161)
+    nu = np.linspace(0.9, 1.1, 81 if quick else 801)
     d = response_data(model, f, nu, tank=tank)
     sim_nu = np.array([1.0]) if quick else np.array([0.97, 0.985, 1.0, 1.01, 1.02, 1.03])
     pts = _nonplanar_runs(model, f, sim_nu, 40.0 if quick else 100.0, progress, f"Fig. {which} runs")
     key, comp = ("nonplanar_eta", "eta") if which == "4" else ("nonplanar_zeta", "zeta")
     fig = _figure(7.5, 5.0)
     ax = fig.subplots()
-    for j in range(d[key].shape[1]):
-        ax.plot(nu, d[key][:, j], "-", color="C3", lw=1.4, label="nonplanar (harmonic balance)" if j == 0 else None)
+    _plot_tracks(ax, nu, d["nonplanar_eta"], d["nonplanar_zeta"], (lambda e, z: e) if which == "4" else
+                 (lambda e, z: z), "-", "C3", "nonplanar (harmonic balance)")
     if which == "4":
         _plot_planar_branches(ax, nu, d["planar"], ":", "planar (harmonic balance)", "C0")
     ax.plot(d["backbone_rotary"], d["backbone_amplitude"], "--", color="0.4", lw=1.0, label="rotary backbone")
@@ -695,7 +775,7 @@ def figure6(out, *, quick=False, progress=None) -> dict:
     pm = pendulum.PendulumModel.from_bauer(variants["cubic spring, α = 2/3"])
     curves["spherical pendulum (exact)"] = response.backbone(pm, amp, "rotary", exact=True)
     curves["spherical pendulum (3rd order)"] = response.backbone(pm, amp, "rotary")
-    nu = np.linspace(0.9, 1.15, 41 if quick else 126)
+    nu = np.linspace(0.9, 1.15, 81 if quick else 1001)
     d = response_data(paper_model(), f, nu, tank=tank)
     radii = np.array([0.2]) if quick else np.array([0.1, 0.2, 0.3, 0.4])
     jobs = []
@@ -716,9 +796,8 @@ def figure6(out, *, quick=False, progress=None) -> dict:
     colors = ["C3", "C1", "C4", "C2", "C2"]
     for (name, y), ls, col in zip(curves.items(), styles, colors):
         ax.plot(y, amp, ls, color=col, lw=1.4, label=f"backbone, {name}")
-    for j in range(d["nonplanar_eta"].shape[1]):
-        ax.plot(nu, np.hypot(d["nonplanar_eta"][:, j], d["nonplanar_zeta"][:, j]) / math.sqrt(2), "-",
-                color="0.5", lw=0.9, label=f"nonplanar response, y0/a = {f:g} (rms radius)" if j == 0 else None)
+    _plot_tracks(ax, nu, d["nonplanar_eta"], d["nonplanar_zeta"], lambda e, z: np.hypot(e, z) / math.sqrt(2), "-",
+                 "0.5", f"nonplanar response, y0/a = {f:g} (rms radius)", lw=0.9)
     for name, col in zip(curves, colors):
         sel = [p_ for p_ in pts if p_["curve"] == name]
         if sel:

@@ -188,3 +188,55 @@ def test_time_history_plot(tmp_path):
     a = reference.simulate(model, Harmonic.from_ratio(model, 0.95, 0.01), 3.0)
     p = figures.plot_trajectory(a, tmp_path / "th.png", others=[a])
     assert p.stat().st_size > 10_000
+
+
+# -- drawing the nonplanar branches ----------------------------------------------------------
+
+def test_tracks_follow_a_branch_when_the_column_order_changes():
+    # Branch a exists everywhere; branch b appears below it halfway, so column 0
+    # (solutions sorted by amplitude) jumps from a to b.
+    nu = np.linspace(0.0, 1.0, 11)
+    a = 0.2 + 0.01 * np.arange(11)
+    b = np.where(np.arange(11) >= 5, 0.05 + 0.002 * np.arange(11), np.nan)
+    eta = np.full((11, 2), np.nan)
+    for i in range(11):
+        vals = sorted(x for x in (a[i], b[i]) if np.isfinite(x))
+        eta[i, :len(vals)] = vals
+    tracks, bridges = figures.nonplanar_tracks(nu, eta, np.zeros_like(eta))
+    assert len(tracks) == 2 and not bridges
+    ta = max(tracks, key=len)
+    np.testing.assert_array_equal(ta[:, 0], nu)
+    np.testing.assert_allclose(ta[:, 1], a)
+    assert sum(len(t) for t in tracks) == np.isfinite(eta).sum()
+
+
+def test_tracks_meeting_at_a_fold_are_bridged():
+    # Upper and lower halves of a fold x = 1 - (y - 0.3)^2 / 0.01, sampled in x.
+    nu = np.linspace(0.9, 1.005, 22)
+    half = np.sqrt(np.clip(0.01 * (1.0 - nu), 0, None))
+    ok = nu <= 1.0
+    eta = np.column_stack([np.where(ok, 0.3 - half, np.nan), np.where(ok, 0.3 + half, np.nan)])
+    tracks, bridges = figures.nonplanar_tracks(nu, eta, eta)
+    assert len(tracks) == 2 and len(bridges) == 1
+    (b0, b1) = bridges[0]
+    assert b0[0] == b1[0] == nu[ok][-1]  # both ends are the last frequency with solutions
+    assert {round(b0[1], 12), round(b1[1], 12)} == {round(eta[ok][-1, 0], 12), round(eta[ok][-1, 1], 12)}
+
+
+def test_paper_rotary_branch_is_drawn_as_one_curve_closed_at_its_fold():
+    model = figures.paper_model()
+    nu = np.linspace(0.9, 1.1, 801)
+    npr = response.nonplanar(model, nu, figures.PAPER_FORCING)
+    eta, zeta = np.hypot(npr.A, npr.B), np.hypot(npr.D, npr.E)
+    tracks, bridges = figures.nonplanar_tracks(nu, eta, zeta)
+    assert sum(len(t) for t in tracks) == np.isfinite(eta).sum()
+    for t in tracks:  # no jumps along a curve
+        assert np.all(np.hypot(np.diff(t[:, 1]), np.diff(t[:, 2])) <= 0.05)
+    # The upper rotary branch runs from where it leaves the planar branch (ν ≈ 0.91) to its fold (ν ≈ 1.02).
+    longest = max(tracks, key=len)
+    assert longest[0, 0] < 0.915 and longest[-1, 0] > 1.02
+    # Where it folds back (ν ≈ 1.0225) it meets the lower branch: a bridge there joins nearly equal
+    # amplitudes.  The lower branch is born at a fold of its own near ν = 1.019.
+    fold = [b for b in bridges if 1.021 < b[0, 0] < 1.03]
+    assert len(fold) == 1 and np.hypot(*(fold[0][0, 1:] - fold[0][1, 1:])) < 0.02
+    assert len(bridges) == 2 and 1.0185 < min(b[0, 0] for b in bridges) < 1.0195

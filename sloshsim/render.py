@@ -563,8 +563,12 @@ def _tank_for(traj, tank, fill_height):
     return CylindricalTank(radius, fill_height)
 
 
-def _overlay_text(traj, s: FrameState, regime: str | None, arrow_factor: float | None) -> str:
+def _overlay_text(traj, s: FrameState, regime: str | None, arrow_factor: float | None,
+                  speed: float | None = None) -> str:
+    """The frame's text: time (and, in a movie, its speed), ν and y0/a, regime, arrow scale."""
     lines = [f"t = {s.time:6.2f} s"]
+    if speed is not None and speed != 1.0:
+        lines[0] += f"  ({1 / speed:g}x slow motion)" if speed < 1.0 else f"  ({speed:g}x fast motion)"
     ex, m = traj.excitation, traj.model
     if ex is not None and getattr(ex, "frequency", None) and m is not None:
         lines.append(f"nu = {ex.frequency / m.omega:.3f}, y0/a = {ex.amplitude / m.radius:.3g}")
@@ -638,14 +642,16 @@ def write_movie(traj, path, *, tank: CylindricalTank | None = None, fill_height:
     fps : float
         Frames per movie second.
     width, height : int
-        Pixels (MP4: rounded up to a multiple of 16 by nothing — choose even
-        sizes; 480×360 is the default).
+        Pixels; an MP4 (H.264, yuv420p) needs both even.  Default 480×360.
     speed : float
         Simulated seconds per movie second: 1 real time, 0.25 four times slower.
     start, end : float, optional
         Simulated span shown, s (default: the whole run).
     overlay : bool
-        Time, ν, y0/a (and ``regime`` if given) in the corner.
+        Time, ν, y0/a (and ``regime`` if given) in the corner; a ``speed``
+        other than 1 is stated beside the time ("4x slow motion").
+    regime : str, optional
+        Label shown in the overlay (e.g. the run's ``regimes.classify`` label).
 
     Returns
     -------
@@ -679,7 +685,7 @@ def write_movie(traj, path, *, tank: CylindricalTank | None = None, fill_height:
                            view=view, arrow_reference=ref) as scene:
                 for t in bar(times, desc=f"rendering {path.name}", unit="frame", progress=progress):
                     s = state_at(traj, t)
-                    text = _overlay_text(traj, s, regime, factor) if overlay else None
+                    text = _overlay_text(traj, s, regime, factor, speed) if overlay else None
                     writer.append_data(scene.render(s, overlay=text))
         finally:
             writer.close()

@@ -190,3 +190,13 @@ def test_renders_when_mujoco_was_imported_before_egl_was_chosen(tmp_path, egl):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "True"
+
+
+def test_overlay_states_time_nu_regime_and_slow_motion(run):
+    s = render.state_at(run, 1.5)
+    text = render._overlay_text(run, s, "rotary", 60.0, 0.25)
+    lines = text.splitlines()
+    assert lines[0] == "t =   1.50 s  (4x slow motion)"
+    assert lines[1] == "nu = 0.950, y0/a = 0.01"
+    assert "regime: rotary" in lines and "tank motion (arrow) x60" in lines
+    assert render._overlay_text(run, s, None, None, 1.0) == "t =   1.50 s\nnu = 0.950, y0/a = 0.01"

@@ -20,7 +20,23 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.0005" integrator="RK4" gravity="0 0 -9.81"/>
 
+  <!-- Scenery for viewing the file alone: a headlight bright enough for the translucent
+       liquid, a sky, a floor and a light.  None of it is in the tank's subtree, so none
+       of it is copied when sloshsim attaches the tank to a vehicle. -->
+  <visual>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+  </visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="1 1 1" rgb2="0.75 0.8 0.9"
+             width="64" height="64"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.85" rgb2="0.7 0.7 0.7"
+             width="64" height="64"/>
+    <material name="floor" texture="grid" texrepeat="10 10" reflectance="0"/>
+  </asset>
+
   <worldbody>
+    <light name="key" pos="-0.3 -0.3 1.5" dir="0.2 0.2 -1" directional="true" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" type="plane" size="1 1 0.01" material="floor" contype="0" conaffinity="0"/>
     <!-- Tank frame: origin at the centre of the tank bottom, Z along the tank axis. -->
     <body name="tank" pos="0 0 0">
       <!-- Prescribed lateral motion y_T(t) along the excitation axis (removed when the
@@ -29,7 +45,7 @@
       <!-- The liquid at rest: a translucent cylinder of radius a and depth h, no collisions,
            no mass (the rigid part of the liquid is the next geom). -->
       <geom name="liquid" type="cylinder" size="0.15 0.15" pos="0 0 0.15" mass="0"
-            contype="0" conaffinity="0" group="1" rgba="0.25 0.5 0.9 0.25"/>
+            contype="0" conaffinity="0" group="1" rgba="0.2 0.45 0.9 0.3"/>
       <!-- The nonsloshing mass m0 at its height h/2 + H0 (or the tank's own mass). -->
       <geom name="rigid_mass" type="sphere" size="0.012" pos="0 0 0.1505" mass="15.0"
             contype="0" conaffinity="0" group="2" rgba="0.2 0.2 0.3 1"/>

@@ -65,6 +65,7 @@ def test_tank_xml_compiles_on_its_own_with_every_element_named():
     np.testing.assert_array_equal(m.joint("slosh_y").axis, [0, 1, 0])
     np.testing.assert_array_equal(m.joint("tank_slide").axis, [0, 1, 0])
     assert not np.any(m.geom_contype) and not np.any(m.geom_conaffinity)
+    assert m.geom("floor").bodyid[0] == 0 and m.light("key") is not None  # scenery, in the world
     # A translucent cylinder for the liquid; the slosh body is the tank's child; the
     # vertex and spring-anchor sites on the tank axis; the force sensor on the mass.
     assert m.geom("liquid").type == mujoco.mjtGeom.mjGEOM_CYLINDER and 0 < m.geom("liquid").rgba[3] < 1
@@ -136,8 +137,10 @@ def test_every_element_of_built_models_is_named_with_its_prefix():
                              analog.Mount(MODEL, "q_", target="deck")], vehicle=VEHICLE)
     names = _names(sim.model)
     got = [(kind, name) for kind, name in names if name is not None and name[:2] in ("p_", "q_")]
-    want = [(kind, "p_" + name) for kind, name in in_file]
-    want += [(kind, "q_" + name) for kind, name in in_file if name != "tank_slide"]
+    # Only the tank's subtree is attached: the file's floor (scenery) is not.
+    subtree = [(kind, name) for kind, name in in_file if name != "floor"]
+    want = [(kind, "p_" + name) for kind, name in subtree]
+    want += [(kind, "q_" + name) for kind, name in subtree if name != "tank_slide"]
     assert sorted(got) == sorted(want)
     # The only unnamed elements are the vehicle's own.
     assert sum(name is None for _, name in names) == sum(

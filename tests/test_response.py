@@ -205,6 +205,25 @@ def test_damped_fold_pair_bounds_the_three_solution_band():
     assert R.planar_folds(PAPER.replace(gamma=0.02), f) == []
 
 
+def test_hardening_fold_is_a_minimum_on_the_out_of_phase_branch():
+    """Small C (¾α > ½C²): the response hardens and the jump point is the lowest ν of the
+    out-of-phase branch; the fold is exact (dense sampling of the closed form never goes below it)."""
+    model = PAPER.replace(C=0.3)
+    f = 0.01
+    (fold,) = R.planar_folds(model, f)
+    assert fold.kind == "min" and fold.branch == 1 and fold.nu > 1.0
+    Rs = np.linspace(0.01, 0.99, 200001)
+    nu_dense = R.planar_curve(model, f, Rs).nu[:, 1]
+    assert np.nanmin(nu_dense) >= fold.nu * (1 - 1e-15)
+    assert np.nanmin(nu_dense) - fold.nu < 1e-9
+    assert abs(Rs[np.nanargmin(nu_dense)] - fold.amplitude) < 1e-4
+    # one solution below the jump point, three above it (two of them out of phase)
+    assert R.planar(model, fold.nu * (1 - 1e-9), f).count[0] == 1
+    above = R.planar(model, fold.nu * (1 + 1e-9), f)
+    assert sorted(above.branch[0]) == ["in-phase", "middle", "out-of-phase"]
+    assert np.sum(above.amplitude[0] < 0) == 2
+
+
 def test_planar_curve_round_trip_and_damped_phase():
     model = PAPER.replace(gamma=0.02)
     f = 0.01
@@ -404,6 +423,30 @@ def test_planar_linear_limit():
         np.testing.assert_allclose(mainB, lin.B, rtol=1e-6, atol=1e-18)
 
 
+def test_every_curve_reduces_to_the_linear_one_at_small_forcing():
+    """Small y0: the amplitude curve ν(R), the pendulum's response and the exact orbit are the
+    linear spring-mass response; both backbones start at ν = 1."""
+    f = 1e-7
+    nus = np.array([0.5, 0.8, 0.95, 1.05, 1.3, 2.0])
+    for model in (PAPER, PAPER.replace(gamma=0.05, order=3), PendulumModel(radius=0.5, length=0.3),
+                  PendulumModel(radius=0.5, length=0.3, gamma=0.02)):
+        lin = R.linear(model, nus, f)
+        c = R.planar_curve(model, f, np.abs(lin.amplitude))
+        # the curve through the linear amplitude passes through ν (one of its two columns)
+        assert np.all(np.nanmin(np.abs(c.nu - nus[:, None]), axis=1) < 1e-6 * nus)
+        pr = R.planar(model, nus, f)
+        main = np.array([pr.A[i, np.nanargmin(np.abs(pr.A[i] - lin.A[i]))] for i in range(len(nus))])
+        np.testing.assert_allclose(main, lin.A, rtol=1e-6)
+    for model in (PAPER, PAPER.replace(order=3), PendulumModel(radius=0.5, length=0.3)):
+        for kind in ("planar", "rotary"):
+            assert R.backbone(model, 0.0, kind) == 1.0
+            assert abs(R.backbone(model, 1e-4, kind) - 1.0) < 1e-7
+    o = R.periodic_orbit(PAPER.replace(gamma=0.02), 0.9, 1e-5)
+    lin = R.linear(PAPER.replace(gamma=0.02), 0.9, 1e-5)
+    assert o.amplitudes["A"] == pytest.approx(lin.A[0], rel=1e-6)
+    assert o.amplitudes["B"] == pytest.approx(lin.B[0], rel=1e-5)
+
+
 def test_pendulum_rotary_backbone_hardens_more_than_the_cubic_spring():
     tank = CylindricalTank(radius=0.5, fill_height=0.75)
     bauer = BauerModel.from_tank(tank, alpha=2.0 / 3.0)
@@ -421,6 +464,26 @@ def test_pendulum_rotary_backbone_hardens_more_than_the_cubic_spring():
     assert np.all(np.abs(err) < 1.0 * (pend.ratio * small) ** 4)     # agree to fourth order
 
 
+def test_entry_points_take_the_pendulum_through_its_third_order_equivalent():
+    pend = PendulumModel(radius=0.5, length=0.3, gamma=0.001)
+    eq = R.hb_equivalent(pend)
+    assert (eq.C, eq.alpha, eq.order) == (pytest.approx(0.5 / 0.3), pytest.approx(0.5 * (0.5 / 0.3) ** 2), 2)
+    nus = np.linspace(0.9, 1.1, 7)
+    a, b = R.planar(pend, nus, 0.003), R.planar(eq, nus, 0.003)
+    assert a.model is pend
+    for k in ("amplitude", "phase", "A", "B"):
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+    a, b = R.nonplanar(pend, nus, 0.003), R.nonplanar(eq, nus, 0.003)
+    assert a.count.sum() > 3
+    for k in "ABDE":
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+    for kind in ("planar", "rotary"):
+        np.testing.assert_array_equal(R.backbone(pend, [0.1, 0.2], kind), R.backbone(eq, [0.1, 0.2], kind))
+    # the exact orbit, though, is the pendulum's own
+    o = R.periodic_orbit(pend, 0.9, 0.003)
+    assert o.model is pend and o.hb_error < 1e-3
+
+
 def test_wave_height_conversion():
     tank = CylindricalTank(radius=0.4, fill_height=0.6)
     model = BauerModel.from_tank(tank)
@@ -433,6 +496,31 @@ def test_wave_height_conversion():
                                rtol=1e-14)
     npr = R.nonplanar(model, 1.05, 0.005, tank=tank)
     np.testing.assert_allclose(npr.wave_height_zeta, npr.E / tank.wave_factor, rtol=1e-14)
+    np.testing.assert_allclose(npr.wave_height_eta, npr.A / tank.wave_factor, rtol=1e-14)
+    # the amplitude curve can be asked for by wave height: the same curve
+    c = R.planar_curve(model, 0.01, [abs(pr.wave_height[0, 0])], wave_height=True, tank=tank)
+    assert c.amplitude[0] == pytest.approx(abs(pr.amplitude[0, 0]), rel=1e-14)
+    assert np.nanmin(np.abs(c.nu[0] - 0.9)) < 1e-12
+    np.testing.assert_allclose(c.wave_height, np.abs(pr.wave_height[0, :1]), rtol=1e-14)
+    # a model whose ω_s is no tank frequency has no wave height unless a tank is given
+    fast = model.replace(omega=100.0)
+    assert np.all(np.isnan(R.planar(fast, 0.9, 0.01).wave_height))
+    np.testing.assert_allclose(R.planar(fast, 0.9, 0.01, tank=tank).wave_height,
+                               R.planar(fast, 0.9, 0.01).amplitude / tank.wave_factor, rtol=1e-14)
+
+
+def test_a_curve_of_1000_frequencies_takes_well_under_a_second():
+    import time
+
+    nus = np.linspace(0.5, 1.5, 1000)
+    for fn in (lambda: R.planar(PAPER, nus, 0.005), lambda: R.planar(PAPER.replace(gamma=0.01, order=3), nus, 0.005),
+               lambda: R.nonplanar(PAPER, nus, 0.005), lambda: R.nonplanar(PAPER.replace(order=3), nus, 0.005)):
+        best = math.inf
+        for _ in range(2):
+            t0 = time.perf_counter()
+            fn()
+            best = min(best, time.perf_counter() - t0)
+        assert best < 0.5
 
 
 # -- against exact periodic orbits -----------------------------------------------------------
@@ -461,6 +549,49 @@ def test_rotary_hb_within_one_percent_of_exact_for_small_amplitude(nu, f):
         assert o.hb_error <= 0.01
         checked += 1
     assert checked >= 1
+
+
+def _sensitivity(model, f, A):
+    """S = |d ln R / d ln ν| along the undamped harmonic-balance curve at signed amplitude A."""
+    R0, h = abs(A), 1e-6 * abs(A)
+    c = R.planar_curve(model, f, [R0 - h, R0 + h])
+    col = 0 if A > 0 else 1
+    return abs(math.log((R0 + h) / (R0 - h)) / math.log(c.nu[1, col] / c.nu[0, col]))
+
+
+@pytest.mark.parametrize("f", [0.01, 0.001])
+def test_planar_gap_law_over_the_resonance(f):
+    """Every planar branch with |A| ≤ 0.2 from ν = 0.9 to 1.1 against its exact orbit.
+
+    At a given amplitude harmonic balance misses the frequency by c A⁴, c = 0.31 (ν = 0.9)
+    … 0.49 (ν = 1.1) (the third harmonic's effect, second order in the A² nonlinearity);
+    at a given ν that becomes an amplitude error S times larger, S = |d ln R/d ln ν| of
+    the curve.  So the error is ≤ 1 % wherever 0.55 S A⁴ ≤ 0.01, and exceeds it, at
+    |A| ≤ 0.2, only where the curve is steep: the middle branch and next to a fold.
+    """
+    over = []
+    for nu in np.round(np.arange(0.90, 1.101, 0.01), 3):
+        pr = R.planar(PAPER, nu, f)
+        for j in np.flatnonzero(np.isfinite(pr.A[0]) & (np.abs(pr.A[0]) <= 0.2)):
+            A = pr.A[0, j]
+            hb = {"A": A, "B": 0.0, "D": 0.0, "E": 0.0}
+            o = shoot(PAPER, nu, f, state_from_amplitudes(PAPER, nu, hb), planar=True, harmonic_balance=hb)
+            S = _sensitivity(PAPER, f, A)
+            # frequency error at the exact amplitude
+            c = R.planar_curve(PAPER, f, [abs(o.amplitudes["A"])])
+            nu_err = abs(c.nu[0, 0 if A > 0 else 1] / nu - 1)
+            assert 0.28 * A**4 <= nu_err <= 0.52 * A**4
+            assert 0.28 * S * A**4 <= o.hb_error <= 0.52 * S * A**4
+            if 0.55 * S * A**4 <= 0.01:
+                assert o.hb_error <= 0.01
+            if o.hb_error > 0.01:
+                over.append((nu, pr.branch[0, j], abs(A), o.hb_error, S))
+    if f == 0.001:
+        # reported, not hidden: the middle branch at ν = 0.98 (|A| = 0.18, S = 32)
+        assert [(nu, b) for nu, b, *_ in over] == [(0.98, "middle")]
+        assert 0.01 < over[0][3] < 0.013 and over[0][4] > 20
+    else:
+        assert over == []
 
 
 def test_gap_grows_with_amplitude_and_is_reported():
@@ -519,20 +650,25 @@ def test_pendulum_hb_against_its_exact_orbit():
 
 # -- input checking --------------------------------------------------------------------------
 
-@pytest.mark.parametrize("call,name", [
-    (lambda: R.planar(PAPER, 0.0, 0.01), "nu"),
-    (lambda: R.planar(PAPER, [-1.0, 1.0], 0.01), "nu"),
-    (lambda: R.nonplanar(PAPER, 1.0, -0.01), "forcing"),
-    (lambda: R.planar(PAPER, 1.0, -1e-3), "forcing"),
-    (lambda: R.periodic_orbit(PAPER, -1.0, 0.01), "nu"),
-    (lambda: R.backbone(PAPER, 0.1, kind="spiral"), "kind"),
-    (lambda: R.backbone(PAPER, -0.1), "amplitude"),
-    (lambda: R.nonplanar(PAPER.replace(order=3), 1.0, 0.01, method="closed"), "order"),
-    (lambda: R.nonplanar(PAPER.replace(order=0), 1.0, 0.01), "order"),
-    (lambda: R.periodic_orbit(PAPER, 1.0, 0.01, guess="sideways"), "guess"),
+@pytest.mark.parametrize("call,message", [
+    (lambda: R.planar(PAPER, 0.0, 0.01), r"nu must be .*> 0.*\(got 0\.0\)"),
+    (lambda: R.planar(PAPER, [-1.0, 1.0], 0.01), r"nu must be .*> 0.*got \[-1\.0, 1\.0\]"),
+    (lambda: R.nonplanar(PAPER, -0.5, 0.01), r"nu must be .*> 0.*\(got -0\.5\)"),
+    (lambda: R.backbone(PAPER, 0.1, kind="spiral"), r"kind must be one of 'planar', 'rotary' \(got 'spiral'\)"),
+    (lambda: R.nonplanar(PAPER, 1.0, -0.01), r"forcing must be .*>= 0 \(got -0\.01\)"),
+    (lambda: R.planar(PAPER, 1.0, -1e-3), r"forcing must be .*>= 0 \(got -0\.001\)"),
+    (lambda: R.planar_curve(PAPER, -1e-3, [0.1]), r"forcing must be .*>= 0 \(got -0\.001\)"),
+    (lambda: R.periodic_orbit(PAPER, 1.0, -0.01), r"forcing must be .*>= 0 \(got -0\.01\)"),
+    (lambda: R.periodic_orbit(PAPER, -1.0, 0.01), r"nu must be .*> 0 \(got -1\.0\)"),
+    (lambda: R.backbone(PAPER, -0.1), r"amplitude must be .*>= 0 \(got -0\.1\)"),
+    (lambda: R.nonplanar(PAPER.replace(order=3), 1.0, 0.01, method="closed"), r"order p = 2 \(got order = 3\)"),
+    (lambda: R.nonplanar(PAPER.replace(order=0), 1.0, 0.01), r"order must be an integer >= 1 \(got 0\)"),
+    (lambda: R.spring_moments(0), r"order must be an integer >= 1 \(got 0\)"),
+    (lambda: R.periodic_orbit(PAPER, 1.0, 0.01, guess="sideways"), r"guess must be one of .*\(got 'sideways'\)"),
+    (lambda: R.planar(PAPER, 1.0, 0.01, max_amplitude=0.0), r"max_amplitude must be .*> 0 \(got 0\.0\)"),
 ])
-def test_bad_input_names_the_parameter(call, name):
-    with pytest.raises(ValueError, match=name):
+def test_bad_input_names_the_parameter_its_value_and_range(call, message):
+    with pytest.raises(ValueError, match=message):
         call()
 
 

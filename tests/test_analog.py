@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sloshsim import (BauerModel, CylindricalTank, Harmonic, SloshDivergence, Still, _passive, analog, assets, dynamics,
-                      reference)
+from sloshsim import (BauerModel, CylindricalTank, Excitation, Harmonic, SloshDivergence, Still, _passive, analog, assets,
+                      dynamics, reference)
 
 TANK = CylindricalTank(radius=0.15, fill_height=0.3)
 MODEL = BauerModel.from_tank(TANK, alpha=2.0 / 3.0, gamma=0.01, C=1.8)
@@ -856,3 +856,38 @@ def test_benchmark_script_measures_both_rates(capsys):
     ratio = float(out.split("ratio slosh / bare        :")[1].split()[0])
     assert status == (0 if ratio >= bench.TARGET_RATIO else 1)
     assert mujoco.get_mjcb_passive() is None
+
+
+class _TwoTones(Excitation):
+    """A user's own excitation (the base-class contract): two harmonics."""
+
+    def __init__(self, y1, w1, y2, w2):
+        self.parts = ((y1, w1), (y2, w2))
+        self.max_frequency = max(w1, w2)
+
+    def displacement(self, t):
+        return sum(y * np.cos(w * np.asarray(t, dtype=float)) for y, w in self.parts)
+
+    def velocity(self, t):
+        return sum(-y * w * np.sin(w * np.asarray(t, dtype=float)) for y, w in self.parts)
+
+    def acceleration(self, t):
+        return sum(-y * w * w * np.cos(w * np.asarray(t, dtype=float)) for y, w in self.parts)
+
+    def to_dict(self):
+        return {"type": "TwoTones"}
+
+
+@pytest.mark.parametrize("kind", ["acceleration only", "own subclass"])
+def test_any_excitation_object_drives_the_tank(kind):
+    from sloshsim import Prescribed
+
+    w, a = MODEL.omega, MODEL.radius
+    if kind == "acceleration only":
+        # No y_T, ẏ_T given: the drive follows ÿ_T alone (no Baumgarte on the tank).
+        ex = Prescribed(lambda t: 0.004 * a * (0.9 * w) ** 2 * math.sin(0.9 * w * t), max_frequency=0.9 * w)
+    else:
+        ex = _TwoTones(0.003 * a, 0.85 * w, 0.002 * a, 1.3 * w)
+    ref = _reference(MODEL, ex, 3.0, "perturbed")
+    mj = analog.simulate(MODEL, ex, 3.0, t_eval=ref.t, initial="perturbed")
+    _compare(mj, ref)

@@ -46,6 +46,7 @@ def main(argv=None):
     model = BauerModel.from_tank(CylindricalTank(0.15, 0.3), C=1.8, gamma=0.005)
     print(f"model: C = {model.C}, alpha = {model.alpha:.4f}, gamma = {model.gamma}; "
           f"grid {len(FORCING)} amplitudes x {len(NU)} frequencies; {os.cpu_count()} cores")
+    print("load average before (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
 
     t = time.perf_counter()
     serial = regime_map(model, FORCING, NU, workers=1)
@@ -78,6 +79,7 @@ def main(argv=None):
           f"find an attractor whose basin neither start is in)")
     print(f"ratio brute force / continuation: {full / t_serial:.0f}x (1 process each), "
           f"{full / 2 / t_par:.0f}x (2 processes each)")
+    print("load average after (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 
 if __name__ == "__main__":

@@ -69,6 +69,8 @@ _A = np.array(_dop.A[:_S, :_S], dtype=float)
 _B = np.array(_dop.B[:_S], dtype=float)
 _C = np.array(_dop.C[:_S], dtype=float)
 _A_ROWS = [(_A[i, :i].copy()) for i in range(_S)]
+_A_SPARSE = [[(j, float(_A[i, j])) for j in range(i) if _A[i, j] != 0.0] for i in range(_S)]
+_B_SPARSE = [(j, float(_B[j])) for j in range(_S) if _B[j] != 0.0]
 
 
 class ContinuationError(RuntimeError):
@@ -203,23 +205,39 @@ class PeriodMap:
         n = self.steps
         rhs = make_rhs(unit, Harmonic(f0 * unit.radius, nu))
         H = 2.0 * math.pi / nu / n          # step in τ
-        rows = _A_ROWS
-        Y = np.empty((n, _S, 4))
-        K = np.empty((_S, 4))
-        y = np.array(u0, dtype=float)
-        t = 0.0
-        bH = _B * H
+        # The state loop is sequential, so it runs on Python floats: numpy's
+        # per-call overhead on 4-vectors would cost more than the arithmetic.
+        # Only the nonzero entries of the tableau are used.
+        ha = [[(j, H * a) for j, a in cols] for cols in _A_SPARSE]
+        hb = [(j, H * b) for j, b in _B_SPARSE]
+        hc = [H * c for c in _C]
+        stages = []
+        K = [None] * _S
+        y0, y1, y2, y3 = (float(x) for x in u0)
         for step in range(n):
-            Yst = Y[step]
-            for i in range(_S):
-                if i == 0:
-                    yi = y
-                else:
-                    yi = y + H * (rows[i] @ K[:i])
-                Yst[i] = yi
-                K[i] = rhs(t + _C[i] * H, yi.tolist())
-            y = y + bH @ K
-            t += H
+            t = step * H
+            yi = [y0, y1, y2, y3]
+            stages.append(yi)
+            K[0] = rhs(t, yi)
+            for i in range(1, _S):
+                s0, s1, s2, s3 = y0, y1, y2, y3
+                for j, a in ha[i]:
+                    k = K[j]
+                    s0 += a * k[0]
+                    s1 += a * k[1]
+                    s2 += a * k[2]
+                    s3 += a * k[3]
+                yi = [s0, s1, s2, s3]
+                stages.append(yi)
+                K[i] = rhs(t + hc[i], yi)
+            for j, b in hb:
+                k = K[j]
+                y0 += b * k[0]
+                y1 += b * k[1]
+                y2 += b * k[2]
+                y3 += b * k[3]
+        y = np.array([y0, y1, y2, y3])
+        Y = np.array(stages).reshape(n, _S, 4)
         # Stage states of every step; the rest is vectorized over them.
         flat = Y.reshape(-1, 4)
         r2 = flat[:, 0] ** 2 + flat[:, 1] ** 2

@@ -172,3 +172,26 @@ def test_mujoco_engine_inside_an_installed_passive_callback():
     with _passive.installed():
         inside = P.simulate_mujoco(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
     np.testing.assert_array_equal(inside.state, plain.state)
+
+
+def test_third_order_expansion_is_bauers_model_with_c_lambda_alpha_half_lambda_squared():
+    """The pendulum's equations and those of its harmonic-balance equivalent (C = λ, α = λ²/2, p = 2)
+    differ only at fifth order: scaling the state by ε scales the difference of q̈ by ε⁵."""
+    from sloshsim import dynamics
+
+    model = PEND.replace(gamma=0.02)
+    eq = R.hb_equivalent(model)
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        s = rng.uniform(-1, 1, 4) * np.array([0.3, 0.3, 0.3 * model.omega, 0.3 * model.omega])
+        F = rng.uniform(-1, 1) * 0.01
+        diffs = []
+        for eps in (0.1, 0.05):
+            d = P.acceleration(model, eps * s, eps * F) - dynamics.acceleration(eq, eps * s, eps * F)
+            diffs.append(np.max(np.abs(d)))
+        # the cubic terms, which harmonic balance keeps, are there (and agree): the difference
+        # from the linear oscillator is much larger
+        cubic = P.acceleration(model, eps * s, eps * F) - dynamics.acceleration(eq.replace(C=0.0, alpha=0.0),
+                                                                                eps * s, eps * F)
+        assert np.max(np.abs(cubic)) > 10 * diffs[-1]
+        assert diffs[0] / diffs[1] == pytest.approx(32.0, rel=0.1)

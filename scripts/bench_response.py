@@ -3,8 +3,9 @@
     PYTHONPATH=. python scripts/bench_response.py
 
 Timings are the best of three runs of a curve of 1000 frequencies; the accuracy
-table compares harmonic balance with the exact periodic orbit (shooting) for
-C = 1.8, α = 2/3 and for the paper's pendulum.
+tables compare harmonic balance with the exact periodic orbit (shooting) for
+C = 1.8, α = 2/3 (chosen points, then every planar solution with |A| ≤ 0.2 on a
+grid of ν) and for the paper's pendulum.
 """
 
 from __future__ import annotations
@@ -26,6 +27,17 @@ def best_of(fn, n=3):
         fn()
         best = min(best, time.perf_counter() - t0)
     return best
+
+
+def _frequency_error(model, nu, f, orbit):
+    """(|ν_HB(A_exact)/ν − 1|, S = |d ln R/d ln ν|) of a planar orbit on the undamped HB curve."""
+    A = orbit.amplitudes["A"]
+    col = 0 if A > 0 else 1
+    c = R.planar_curve(model, f, [abs(A)])
+    h = 1e-6 * abs(A)
+    d = R.planar_curve(model, f, [abs(A) - h, abs(A) + h])
+    S = abs(np.log((abs(A) + h) / (abs(A) - h)) / np.log(d.nu[1, col] / d.nu[0, col]))
+    return abs(c.nu[0, col] / nu - 1.0), S
 
 
 def main():
@@ -54,26 +66,51 @@ def main():
     print(f"  {'one exact rotary orbit (shooting)':36s} {t * 1e3:8.1f} ms")
 
     print("\nharmonic balance vs exact periodic orbit, C = 1.8, alpha = 2/3 (hb_error = |X_hb - X| / |X|)")
-    print(f"  {'kind':10s} {'nu':>6s} {'f':>7s} {'|A| exact':>10s} {'max r':>7s} {'hb_error':>10s}")
+    print("  planar: nu_err = HB frequency error at the exact amplitude, S = |d ln R / d ln nu| of the HB curve")
+    print(f"  {'kind':12s} {'nu':>6s} {'f':>7s} {'|A| exact':>10s} {'max r':>7s} {'hb_error':>10s} {'nu_err':>9s} "
+          f"{'S':>6s}")
     cases = [("in-phase", 0.8, 0.01), ("in-phase", 0.9, 0.01), ("in-phase", 0.95, 0.01),
              ("in-phase", 0.9, 0.0364), ("out-of-phase", 1.1, 0.01), ("out-of-phase", 1.02, 0.005),
              ("middle", 0.98, 0.001), ("out-of-phase", 0.95, 0.01), ("out-of-phase", 0.9, 0.01),
              ("out-of-phase", 0.8, 0.01)]
     for guess, n, ff in cases:
         o = R.periodic_orbit(model, n, ff, guess=guess)
-        print(f"  {guess:10s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
-              f"{o.hb_error:10.2e}")
-    for n, ff in ((1.0, 0.0005), (1.01, 0.001), (1.02, 0.002), (1.03, 0.002), (1.05, 0.005), (1.1, 0.005)):
+        nu_err, S = _frequency_error(model, n, ff, o)
+        print(f"  {guess:12s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
+              f"{o.hb_error:10.2e} {nu_err:9.2e} {S:6.1f}")
+    print(f"  {'nonplanar':12s} {'nu':>6s} {'f':>7s} {'|A| exact':>10s} {'max r':>7s} {'hb_error':>10s} "
+          f"{'E/|A| (1 = circle)':>19s}")
+    for n, ff in ((0.98, 0.001), (1.0, 0.0005), (1.01, 0.001), (1.02, 0.002), (1.03, 0.002), (1.05, 0.005),
+                  (1.1, 0.005)):
         npr = R.nonplanar(model, n, ff)
         for j in range(npr.count[0]):
             hb = npr.solution(0, j)
             o = shoot(model, n, ff, state_from_amplitudes(model, n, hb), harmonic_balance=hb)
-            print(f"  {'rotary':10s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
-                  f"{o.hb_error:10.2e}")
+            ratio = hb["E"] / abs(hb["A"])
+            # nearly circular: rotary; E ≫ |A|: a nearly planar motion across the excitation
+            kind = "rotary" if 0.5 < ratio < 2.0 else "across"
+            print(f"  {kind:12s} {n:6.3f} {ff:7.4f} {abs(o.amplitudes['A']):10.4f} {o.amplitudes['max_r']:7.4f} "
+                  f"{o.hb_error:10.2e} {ratio:19.2f}")
+
+    print("\nplanar branches with |A| <= 0.2, nu = 0.90 ... 1.10 step 0.01: where harmonic balance is off by > 1 %")
+    for ff in (0.01, 0.003, 0.001):
+        n_pts, worst, over = 0, 0.0, []
+        for n in np.round(np.arange(0.90, 1.101, 0.01), 3):
+            pr = R.planar(model, n, ff)
+            for j in np.flatnonzero(np.isfinite(pr.A[0]) & (np.abs(pr.A[0]) <= 0.2)):
+                hb = {"A": float(pr.A[0, j])}
+                o = shoot(model, n, ff, state_from_amplitudes(model, n, hb), planar=True, harmonic_balance=hb)
+                n_pts += 1
+                worst = max(worst, o.hb_error)
+                if o.hb_error > 0.01:
+                    _, S = _frequency_error(model, n, ff, o)
+                    over.append(f"{pr.branch[0, j]} nu={n:.2f} |A|={abs(pr.A[0, j]):.3f} {o.hb_error:.2e} (S={S:.0f})")
+        print(f"  f = {ff:6.4f}: {n_pts:2d} solutions, largest hb_error {worst:.2e}; > 1 %: {'; '.join(over) or 'none'}")
 
     tank = CylindricalTank(radius=0.5, fill_height=0.5)
     pend = PendulumModel.from_bauer(BauerModel.from_tank(tank))
     print(f"\nspherical pendulum a/L = {pend.ratio:.3f}: third-order harmonic balance vs exact orbit")
+    print(f"  {'kind':10s} {'nu':>6s} {'f':>7s} {'|A| exact':>10s} {'max r':>7s} {'hb_error':>10s}")
     for guess, n, ff in (("in-phase", 0.9, 0.005), ("rotary", 1.002, 1e-4), ("rotary", 1.01, 5e-4),
                          ("rotary", 1.03, 2e-3)):
         o = R.periodic_orbit(pend, n, ff, guess=guess)

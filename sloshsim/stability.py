@@ -443,7 +443,8 @@ def regime_map(model: BauerModel, forcing, nu, *, workers: int = 1, margin: floa
     margin : float
         The branches are continued over [min ν − margin, max ν + margin].
     **options
-        Passed to :func:`sloshsim.continuation.planar_branch`.
+        Passed to :func:`sloshsim.continuation.continue_branches` (``seed``, and
+        the continuation options of :func:`sloshsim.continuation.planar_branch`).
 
     Returns
     -------
@@ -471,9 +472,16 @@ def regime_map(model: BauerModel, forcing, nu, *, workers: int = 1, margin: floa
         # spawn, not fork: forking a process that may hold threads (BLAS, a
         # test runner) can deadlock, and Python warns about it.
         ctx = multiprocessing.get_context("spawn")
+        # Larger amplitudes have longer branches: hand them out first, so that
+        # the last row to finish is a short one (longest-processing-time order).
+        order = np.argsort(-forcing, kind="stable")
         with ProcessPoolExecutor(max_workers=min(workers, len(forcing), os.cpu_count() or 1), mp_context=ctx) as ex:
-            rows = list(ex.map(_row, [model] * len(forcing), [float(f) for f in forcing],
-                               [nu_range] * len(forcing), [options] * len(forcing)))
+            futures = {int(k): ex.submit(_row, model, float(forcing[k]), nu_range, options) for k in order}
+            try:
+                rows = [futures[k].result() for k in range(len(forcing))]
+            except BaseException:
+                ex.shutdown(wait=True, cancel_futures=True)   # do not finish rows nobody will see
+                raise
     labels = np.empty((len(forcing), len(nu)), dtype=object)
     pst, rst, edges = [], [], []
     for i, branches in enumerate(rows):

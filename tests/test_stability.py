@@ -199,3 +199,12 @@ def test_mathieu_bad_input():
         mathieu_edges(MODEL, -0.003)
     with pytest.raises(ValueError, match="order"):
         planar_harmonic_balance(MODEL.replace(order=3), 1.0, 0.003)
+
+
+@pytest.mark.slow
+def test_regime_map_on_two_processes_is_the_serial_map():
+    nu = np.linspace(0.97, 1.03, 31)
+    one = regime_map(MODEL, [0.003, 0.005], nu, margin=0.03)
+    two = regime_map(MODEL, [0.003, 0.005], nu, margin=0.03, workers=2)
+    assert np.array_equal(one.labels, two.labels)
+    assert one.edges == two.edges and [len(r) for r in one.branches] == [len(r) for r in two.branches]

@@ -9,7 +9,9 @@ Writes into docs/img/:
   (1966) as made by ``sloshsim figures`` (curves from sloshsim.response and
   sloshsim.stability, points from time-domain runs);
 * ``swirl_frame.png``: one frame of the demo's animation (the default tank
-  swirling at ν = 1, y0/a = 0.01, t = 88 s), rendered offscreen through EGL.
+  swirling at ν = 1, y0/a = 0.01, in its last two seconds), rendered offscreen
+  through EGL, at the instant the slosh mass (and so the surface's crest) is
+  50° left of the camera's line of sight: the tilted surface is seen whole.
 
 Every image stays below 300 KB (checked at the end).
 """
@@ -28,12 +30,29 @@ if sys.platform.startswith("linux"):
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import numpy as np  # noqa: E402
+
 from sloshsim import figures, render  # noqa: E402
 from sloshsim.cli import _DEMO  # noqa: E402  (the demo's settings: one place)
 from sloshsim.config import simulate  # noqa: E402
 
 README_FIGURES = ("3", "7")
 MAX_BYTES = 300_000
+
+
+def frame_time(traj, *, span: float = 2.0, angle_deg: float = 50.0) -> float:
+    """The time in the run's last ``span`` s when the mass's azimuth is ``angle_deg`` left of the view.
+
+    The default camera (:class:`sloshsim.render.View`) looks along
+    (cos az, sin az) in MuJoCo's (X, Y) = (ζ, η) plane; the mass is at
+    (ζ, η)/|q| there.
+    """
+    az = np.deg2rad(render.View().azimuth + angle_deg)
+    want = np.array([np.cos(az), np.sin(az)])
+    sel = traj.t >= traj.t[-1] - span
+    d = np.column_stack([traj.zeta[sel], traj.eta[sel]])
+    score = d @ want / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
+    return float(traj.t[sel][int(np.argmax(score))])
 
 
 def main(argv=None) -> int:
@@ -56,9 +75,11 @@ def main(argv=None) -> int:
         print(f"animation frame skipped: {reason}")
     else:
         traj = simulate(_DEMO, engine="reference")
-        frame = render.write_frame(traj, img / "swirl_frame.png", time=float(traj.t[-1]) - 2.0,
-                                   tank=_DEMO.tank, width=480, height=360)
-        print(f"frame: {frame}")
+        t = frame_time(traj)
+        regime = figures.summarize(traj)["regime"]
+        frame = render.write_frame(traj, img / "swirl_frame.png", time=t, tank=_DEMO.tank, width=480, height=360,
+                                   regime=regime)
+        print(f"frame: {frame} (t = {t:.2f} s, regime {regime})")
 
     too_big = [f for f in img.glob("*.png") if f.stat().st_size > MAX_BYTES]
     for f in too_big:

@@ -836,14 +836,18 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     rm, dropped = regime_map_rows(model, forcings, nu, progress=progress, desc="Fig. 7 map")
     forcings = rm.forcing
     sim_nu = np.array([0.94, 1.0]) if quick else np.array([0.92, 0.96, 0.98, 1.0, 1.02, 1.06])
-    dur = 60.0 if quick else 150.0
+    # The swirl grows from the seed at a rate ~ y0/a: a small amplitude needs a
+    # longer run to reach its steady state (at y0/a = 0.003, ν = 1 it is still
+    # planar after 150 s and rotary after 600 s).
+    durations = {float(f): (60.0 if quick else max(150.0, 2.0 / float(f))) for f in forcings}
     jobs = [((float(f), float(x)), lambda f=f, x=x: reference.simulate(
-        model, Harmonic.from_ratio(model, x, f), dur, initial="swirl+")) for f in forcings for x in sim_nu]
+        model, Harmonic.from_ratio(model, x, f), durations[float(f)], initial="swirl+"))
+        for f in forcings for x in sim_nu]
     pts = []
     for (f, x), tr in _runs(jobs, "Fig. 7 runs", progress):
         i = int(np.argmin(np.abs(forcings - f)))
-        pts.append({"forcing": f, "nu": x, "regime": _classify(tr) if tr is not None else "diverged",
-                    "map": rm.label_at(i, x)})
+        pts.append({"forcing": f, "nu": x, "duration_s": durations[f],
+                    "regime": _classify(tr) if tr is not None else "diverged", "map": rm.label_at(i, x)})
     fig = rm.plot()
     fig.set_size_inches(11, 5.6)
     a1 = fig.axes[0]
@@ -862,7 +866,10 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     a1.legend(handles=regime_handles + sim_handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13),
               ncol=4, frameon=False)
     fig.suptitle("Fig. 7  Regimes near the first resonance for several excitation amplitudes", fontsize=10)
-    caption = (f"C = 2, α = 2/3, γ = {model.gamma:g} (map and runs); runs of {dur:g} s from a 1e-3 swirl seed, "
+    spans = sorted(set(durations.values()))
+    dur_text = (f"{spans[0]:.0f} s" if len(spans) == 1 else
+                ", ".join(f"{d:.0f} s" for d in spans) + " (longer at smaller y0/a, where the swirl grows slowly)")
+    caption = (f"C = 2, α = 2/3, γ = {model.gamma:g} (map and runs); runs of {dur_text} from a 1e-3 swirl seed, "
                f"classified over their last 20 forcing periods; in 'planar+rotary' the seed decides which appears."
                + (f" Rows y0/a = {', '.join(f'{x:g}' for x in dropped)} left out: {dropped_reason(dropped)}"
                   if dropped else ""))

@@ -121,3 +121,14 @@ def test_bad_input():
         L.wave_factor(MODEL.replace(omega=100.0))
     # no tank frequency: wave heights are NaN rather than wrong
     assert np.isnan(L.spring_mass_response(MODEL.replace(omega=100.0), 0.5, 0.01).wave_height[0])
+
+
+def test_renderer_surface_is_the_first_mode_shape_of_the_theory():
+    """The renderer's mesh heights are slosh_surface at the same points (MuJoCo axes: η along Y, ζ along X)."""
+    render = pytest.importorskip("sloshsim.render")
+    rng = np.random.default_rng(3)
+    X, Y = (rng.uniform(-1, 1, (2, 50)) * TANK.radius / np.sqrt(2))
+    r, theta = np.hypot(X, Y), np.arctan2(X, Y)
+    for eta, zeta in ((0.1, 0.0), (-0.05, 0.08), (0.0, 0.0)):
+        np.testing.assert_allclose(render.surface_elevation(TANK, eta, zeta, X, Y),
+                                   L.slosh_surface(TANK, eta, zeta, r, theta), rtol=1e-12, atol=1e-15)

@@ -594,6 +594,27 @@ def test_planar_gap_law_over_the_resonance(f):
         assert over == []
 
 
+def test_every_small_rotary_solution_within_one_percent_of_exact():
+    """All nonplanar solutions with |q| ≤ 0.2 on a grid through the rotary range: the nearly circular
+    ones (rotary) are within 1 %; the one that is a nearly planar motion across the excitation,
+    next to the planar backbone, has the planar gap (reported, not hidden)."""
+    rotary, across = [], []
+    for f in (0.0005, 0.001):
+        nus = np.array([0.98, 1.0, 1.01, 1.02])
+        npr = R.nonplanar(PAPER, nus, f)
+        for i, nu in enumerate(nus):
+            for j in range(npr.count[i]):
+                hb = npr.solution(i, j)
+                if np.linalg.norm(np.reshape(list(hb.values()), (2, 2)), 2) > 0.2:
+                    continue
+                o = shoot(PAPER, nu, f, state_from_amplitudes(PAPER, nu, hb), harmonic_balance=hb)
+                ratio = hb["E"] / abs(hb["A"])
+                (rotary if 0.5 < ratio < 2 else across).append((nu, f, o.hb_error))
+    assert len(rotary) == 6 and max(e for *_, e in rotary) < 0.001
+    assert [(nu, f) for nu, f, _ in across] == [(0.98, 0.0005), (0.98, 0.001)]
+    assert all(0.01 < e < 0.015 for *_, e in across)
+
+
 def test_gap_grows_with_amplitude_and_is_reported():
     """Larger planar amplitudes: harmonic balance drifts from the exact orbit (reported, not hidden)."""
     errs = []

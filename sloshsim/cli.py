@@ -20,6 +20,7 @@ if sys.platform.startswith("linux"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -288,7 +289,8 @@ def _cmd_render(args) -> int:
                  "start_s": info.start, "end_s": info.end, "width": info.width, "height": info.height,
                  "regime": regime},
           f"wrote {info.path}: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height}, "
-          f"t = {info.start:g}..{info.end:g} s, " + _speed_text(info.speed))
+          f"t = {info.start:g}..{info.end:g} s, " + _speed_text(info.speed)
+          + (f"; run's regime {regime}" if regime else ""))
     return 0
 
 
@@ -464,6 +466,12 @@ def main(argv=None) -> int:
     except cfg.Unavailable as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader of our output went away (`sloshsim params --json | head`):
+        # stop quietly, and keep the interpreter's final flush from failing again.
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (ValueError, OSError) as exc:
         msg = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
             f"{exc.strerror}: {exc.filename!r}"

@@ -69,6 +69,20 @@ def test_python_m_sloshsim_runs_the_same_command():
     assert json.loads(out.stdout)["tank"]["radius_m"] == 0.15
 
 
+def test_a_closed_pipe_ends_quietly():
+    # `sloshsim params --json | head -1`: the reader is gone before the output is written.
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "sloshsim", "params", "--json"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    try:
+        err = proc.stderr.read().decode()
+        proc.wait(timeout=120)
+    finally:
+        proc.stderr.close()
+    assert err == "" and proc.returncode == 1
+
+
 # -- params -------------------------------------------------------------------------------------
 
 def test_params_json_matches_the_tank(capsys):

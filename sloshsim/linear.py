@@ -69,8 +69,11 @@ def wave_factor(model, tank: CylindricalTank | None = None) -> float:
 
 def _rho(name, rho):
     rho = np.asarray(rho, dtype=float)
-    if np.any(~np.isfinite(rho)) or np.any(rho < 0.0) or np.any(rho > 1.0):
-        raise ValueError(f"{name} must be r/a in [0, 1] (got {rho!r})")
+    bad = ~np.isfinite(rho) | (rho < 0.0) | (rho > 1.0)
+    if np.any(bad):
+        first = float(rho[bad].ravel()[0])
+        got = f"{first!r}" if rho.ndim == 0 else f"{first!r} among {rho.size} values"
+        raise ValueError(f"{name} must be r/a in [0, 1] (got {got})")
     return rho
 
 
@@ -233,6 +236,10 @@ def spring_mass_response(model, nu, forcing, *, tank: CylindricalTank | None = N
 
 def _nu(nu) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(nu, dtype=float))
-    if arr.ndim != 1 or arr.size == 0 or np.any(~np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"nu must be a finite number > 0 or a 1-D array of them (got {nu!r})")
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"nu must be a finite number > 0 or a 1-D array of them (got shape {np.shape(nu)})")
+    bad = ~np.isfinite(arr) | (arr <= 0)
+    if np.any(bad):
+        got = f"{float(arr[bad][0])!r}" + (f" among {arr.size} values" if np.ndim(nu) else "")
+        raise ValueError(f"nu must be a finite number > 0 or a 1-D array of them (got {got})")
     return arr

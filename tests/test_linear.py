@@ -107,15 +107,15 @@ def test_damped_spring_mass_response():
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match="nu"):
+    with pytest.raises(ValueError, match=r"nu must be .*> 0.*\(got 0\.0\)"):
         L.spring_mass_response(MODEL, 0.0, 0.01)
-    with pytest.raises(ValueError, match="forcing"):
+    with pytest.raises(ValueError, match=r"forcing must be .*>= 0 \(got -0\.01\)"):
         L.spring_mass_response(MODEL, 1.1, -0.01)
-    with pytest.raises(ValueError, match="frequency"):
+    with pytest.raises(ValueError, match=r"frequency must be finite and > 0 rad/s \(got -1\.0\)"):
         L.surface_elevation(TANK, 0.1, 0.0, amplitude=0.01, frequency=-1.0)
-    with pytest.raises(ValueError, match="amplitude"):
+    with pytest.raises(ValueError, match=r"amplitude must be .*>= 0 \(got -0\.01\)"):
         L.surface_elevation(TANK, 0.1, 0.0, amplitude=-0.01, frequency=1.0)
-    with pytest.raises(ValueError, match="r / radius"):
+    with pytest.raises(ValueError, match=r"r / radius must be r/a in \[0, 1\] \(got 1\.2"):
         L.surface_elevation(TANK, 0.6, 0.0, amplitude=0.01, frequency=1.0)
     with pytest.raises(ValueError, match="omega"):
         L.wave_factor(MODEL.replace(omega=100.0))

@@ -100,7 +100,9 @@ def test_fourier_amplitudes_of_a_known_signal():
                                [1, 3, 2 * 12.0, 4 * 12.0])
 
 
-@pytest.mark.parametrize("kw,name", [({"nu": 0.0}, "nu"), ({"forcing": -1.0}, "forcing"), ({"tol": 0.0}, "tol")])
+@pytest.mark.parametrize("kw,name", [({"nu": 0.0}, r"nu must be .*> 0 \(got 0\.0\)"),
+                                     ({"forcing": -1.0}, r"forcing must be .*>= 0 \(got -1\.0\)"),
+                                     ({"tol": 0.0}, r"tol must be .*> 0 \(got 0\.0\)")])
 def test_bad_input(kw, name):
     args = {"nu": 1.0, "forcing": 0.01, "tol": 1e-11} | kw
     with pytest.raises(ValueError, match=name):

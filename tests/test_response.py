@@ -673,7 +673,8 @@ def test_pendulum_hb_against_its_exact_orbit():
 
 @pytest.mark.parametrize("call,message", [
     (lambda: R.planar(PAPER, 0.0, 0.01), r"nu must be .*> 0.*\(got 0\.0\)"),
-    (lambda: R.planar(PAPER, [-1.0, 1.0], 0.01), r"nu must be .*> 0.*got \[-1\.0, 1\.0\]"),
+    (lambda: R.planar(PAPER, np.array([1.0, -1.0]), 0.01), r"nu must be .*> 0.*\(got -1\.0 among 2 values\)"),
+    (lambda: R.planar(PAPER, [[1.0]], 0.01), r"nu must be .*1-D array.*\(got shape \(1, 1\)\)"),
     (lambda: R.nonplanar(PAPER, -0.5, 0.01), r"nu must be .*> 0.*\(got -0\.5\)"),
     (lambda: R.backbone(PAPER, 0.1, kind="spiral"), r"kind must be one of 'planar', 'rotary' \(got 'spiral'\)"),
     (lambda: R.nonplanar(PAPER, 1.0, -0.01), r"forcing must be .*>= 0 \(got -0\.01\)"),

@@ -269,17 +269,29 @@ def _cmd_render(args) -> int:
     from .trajectory import Trajectory
 
     s = _settings(args)
+    # Everything that can be refused is refused before a run is spent on it.
+    out = Path(args.out)
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"--out must end in .mp4 or .gif (got {str(out)!r})")
+    if out.suffix.lower() == ".mp4" and (args.width % 2 or args.height % 2):
+        raise ValueError(f"--width and --height must be even for MP4 (got {args.width}x{args.height})")
+    if args.start is not None and args.end is not None and args.end < args.start:
+        raise ValueError(f"--end must not be before --start (got --start {args.start:g} --end {args.end:g})")
+    reason = render.unavailable_reason()
+    if reason:
+        raise cfg.Unavailable(reason)
     if args.trajectory:
         traj = Trajectory.load(args.trajectory)
         if traj.model is None:
             raise ValueError(f"{args.trajectory!r} does not record its model; cannot render it")
+        if not math.isclose(traj.model.radius, s.radius, rel_tol=1e-9):
+            raise ValueError(f"{args.trajectory!r} was made with a tank of radius {traj.model.radius:g} m; give "
+                             f"--radius {traj.model.radius:g} and the --fill-height it was made with "
+                             f"(got --radius {s.radius:g})")
         tank = s.tank
     else:
         traj = cfg.simulate(s, progress=args.progress)
         tank = s.tank
-    out = Path(args.out)
-    if out.suffix.lower() not in (".mp4", ".gif"):
-        raise ValueError(f"--out must end in .mp4 or .gif (got {str(out)!r})")
     # The regime of the run's steady state (None if the run is too short to tell).
     regime = figures.summarize(traj)["regime"] if not args.no_overlay else None
     info = render.write_movie(traj, out, tank=tank, fps=args.fps, width=args.width, height=args.height,

@@ -306,6 +306,39 @@ def test_render_command_writes_a_movie(tmp_path, capsys):
     assert (tmp_path / "m.gif").stat().st_size > 0
 
 
+def test_render_refuses_a_trajectory_of_another_tank(tmp_path, capsys):
+    traj = tmp_path / "run.npz"
+    run_json(capsys, "simulate", "--engine", "reference", "--radius", "0.3", "--duration", "1", "--out", str(traj),
+             "--no-plot")
+    code, out, err = run(capsys, "render", "--trajectory", str(traj), "--out", str(tmp_path / "m.mp4"))
+    _one_line_error(code, err, "radius 0.3 m", "--radius 0.3", "got --radius 0.15")
+    assert not (tmp_path / "m.mp4").exists()
+
+
+@pytest.mark.parametrize("argv,needles", [
+    (["--width", "95"], ["--width and --height must be even", "95x360"]),
+    (["--start", "3", "--end", "2"], ["--end must not be before --start"]),
+])
+def test_render_refuses_bad_movie_options_before_running(argv, needles, capsys, tmp_path, monkeypatch):
+    from sloshsim import config as c
+
+    def no_run(*a, **k):
+        raise AssertionError("simulated before checking the options")
+
+    monkeypatch.setattr(c, "simulate", no_run)
+    code, out, err = run(capsys, "render", *argv, "--out", str(tmp_path / "m.mp4"))
+    _one_line_error(code, err, *needles)
+
+
+def test_render_without_egl_is_a_one_line_error(capsys, tmp_path, monkeypatch):
+    from sloshsim import render
+
+    monkeypatch.setattr(render, "unavailable_reason", lambda: "no OpenGL/EGL rendering available (test)")
+    code, out, err = run(capsys, "render", "--duration", "1", "--out", str(tmp_path / "m.mp4"))
+    _one_line_error(code, err, "no OpenGL/EGL rendering available (test)")
+    assert not list(tmp_path.iterdir())
+
+
 def test_figures_quick(tmp_path, capsys):
     r = run_json(capsys, "figures", "--only", "6", "--quick", "--out", str(tmp_path))
     assert list(r) == ["6"]

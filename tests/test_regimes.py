@@ -103,6 +103,15 @@ def test_swirl_direction_follows_the_seed(rmap):
     for seed, sign in (("swirl+", 1), ("swirl-", -1)):
         c = classify(_run(nu, FORCING[i], initial=seed, periods=300), periods=WINDOW)
         assert c.motion == Motion.ROTARY and c.swirl == sign
+    # from rest with a 1e-6 out-of-plane displacement the swirl grows out of the
+    # unstable planar motion; the swirl is not preferred (MODEL.md §9): the
+    # mirrored perturbation gives the mirrored swirl
+    swirls = []
+    for zeta0 in (reference.PERTURBATION, -reference.PERTURBATION):
+        c = classify(_run(nu, FORCING[i], initial=[0.0, zeta0, 0.0, 0.0]), periods=WINDOW)
+        assert c.motion == Motion.ROTARY
+        swirls.append(c.swirl)
+    assert swirls[0] == -swirls[1] != 0
 
 
 def test_mujoco_analog_lands_in_the_predicted_rotary_regime(rmap):

@@ -407,6 +407,26 @@ def test_progress_only_on_a_terminal(monkeypatch):
     assert piped.getvalue() == ""
 
 
+def test_command_on_a_terminal_shows_progress(tmp_path, capsys, monkeypatch):
+    tty = _TTY()
+    monkeypatch.setattr(sys, "stderr", tty)
+    assert cli.main(["figures", "--only", "6", "--quick", "--out", str(tmp_path)]) == 0
+    assert "Fig. 6 runs" in tty.getvalue() and "run/s" in tty.getvalue()
+
+
+def test_interrupted_write_leaves_no_file(tmp_path, capsys, monkeypatch):
+    # Ctrl-C while the trajectory is being written: neither the file nor its temporary remains.
+    def interrupted(fh, **arrays):
+        fh.write(b"PK\x03\x04 half an archive")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez", interrupted)
+    out = tmp_path / "run.npz"
+    code, _, err = run(capsys, "simulate", "--engine", "reference", "--duration", "1", "--out", str(out))
+    assert code == 130 and err.strip() == "sloshsim simulate: interrupted"
+    assert not list(tmp_path.iterdir())
+
+
 def test_piped_command_prints_no_progress(tmp_path, capsys):
     code, out, err = run(capsys, "figures", "--only", "6", "--quick", "--out", str(tmp_path))
     assert code == 0 and err == ""

@@ -130,7 +130,7 @@ def test_ritz_jacobian_against_finite_differences():
 
 # -- planar -----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("p", [2, 3])
+@pytest.mark.parametrize("p", [1, 2, 3, 4])
 def test_planar_closed_form_is_eq_2_17(p):
     model = PAPER.replace(order=p)
     f = 0.01
@@ -150,8 +150,9 @@ def test_planar_closed_form_is_eq_2_17(p):
 
 def test_planar_closed_form_agrees_with_numerically_solved_ritz_conditions():
     """Newton on the four general conditions from a perturbed start lands on the closed form to 1e-10."""
-    for model in (PAPER, PAPER.replace(gamma=0.03), PAPER.replace(order=3, gamma=0.01)):
-        pr = R.planar(model, [0.8, 0.95, 1.1], 0.01)
+    for model in (PAPER, PAPER.replace(gamma=0.03), PAPER.replace(order=3, gamma=0.01),
+                  PAPER.replace(order=1, gamma=0.01), PAPER.replace(order=4, gamma=0.005, C=0.5)):
+        pr = R.planar(model, [0.8, 0.95, 1.1], 0.01, max_amplitude=0.9)
         for i, nu in enumerate(pr.nu):
             for j in np.flatnonzero(np.isfinite(pr.A[i])):
                 X0 = np.array([pr.A[i, j] * 1.01, pr.B[i, j] + 1e-3, 0.0, 0.0])

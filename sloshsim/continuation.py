@@ -9,8 +9,9 @@ the orbits are isolated and no phase condition is needed.  This module
   whose variational part is the exact derivative of the discrete map
   ("internal differentiation"), so Newton converges quadratically;
 * follows the planar branch (ζ ≡ 0) and the rotary branches born where the
-  planar branch loses out-of-plane stability, through folds, by
-  pseudo-arclength continuation with a bordered Newton corrector;
+  planar branch loses out-of-plane stability (both swirl directions), through
+  folds, by pseudo-arclength continuation with a bordered Newton corrector,
+  and the rotary branches born at no pitchfork from harmonic-balance seeds;
 * locates folds, branch (pitchfork) points and stability changes to 1e-8 in ν
   by Brent's method on a smooth test function along the branch.
 

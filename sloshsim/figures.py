@@ -244,6 +244,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
                               points=[(settings.ratio, result["summary"][n], n) for n in runs],
                               progress=progress, name="response")
         result["files"]["response"] = res["plot"]
+        result["files"]["response_data"] = res["data"]
     except Unavailable as exc:
         result["skipped"]["response"] = str(exc)
         log(f"response plot skipped: {exc}")
@@ -253,6 +254,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
                             name="regimes", mark=(settings.ratio, settings.f),
                             workers=min(2, os.cpu_count() or 1))
         result["files"]["regimes"] = res["plot"]
+        result["files"]["regimes_data"] = res["data"]
     except Unavailable as exc:
         result["skipped"]["regimes"] = str(exc)
         log(f"regime map skipped: {exc}")

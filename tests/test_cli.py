@@ -350,11 +350,14 @@ def test_figures_quick(tmp_path, capsys):
 def test_demo_short(tmp_path, capsys):
     r = run_json(capsys, "demo", "--duration", "20", "--out", str(tmp_path / "demo"))
     files = {k: Path(val) for k, val in r["files"].items()}
-    for key in ("time_history", "trajectory_reference", "trajectory_mujoco", "response", "regimes", "summary"):
+    for key in ("time_history", "trajectory_reference", "trajectory_mujoco", "response", "response_data", "regimes",
+                "regimes_data", "summary"):
         assert files[key].exists() and files[key].stat().st_size > 0, key
     assert r["agreement"]["relative_max_difference"] < 1e-4
     assert r["summary"]["reference"]["r_max"] == pytest.approx(r["summary"]["mujoco"]["r_max"], rel=1e-4)
     assert ("animation" in files) != ("animation" in r["skipped"])
+    # Everything in the folder is listed, nothing else (no temporaries).
+    assert sorted(f.name for f in (tmp_path / "demo").iterdir()) == sorted(f.name for f in files.values())
     assert json.loads(files["summary"].read_text())["settings"]["nu"] == 1.0
 
 

@@ -446,7 +446,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "The paper's parameters are used (C_s = 2, alpha_s = 1/2 ... 2/3), so there are no tank, "
                         "model or --config options; each caption states the values the paper leaves open "
                         "(tank a = 0.15 m, h = 0.3 m, y0/a = 0.01, gamma_s = 0.01).")
-    fg.add_argument("--only", nargs="+", choices=("3", "4", "5", "6", "7"), help="make only these figures")
+    fg.add_argument("--only", nargs="+", choices=("3", "4", "5", "6", "7"),
+                    help="make only these figures (default: all five)")
     fg.add_argument("--quick", action="store_true", help="fewer points (for a fast look)")
     fg.set_defaults(func=_cmd_figures)
     return p

@@ -44,6 +44,25 @@ def _save(fig, path, dpi=100) -> Path:
     return path
 
 
+def _describe(fig) -> dict:
+    """What a reader sees: the figure's title and, per axes, its title, axis labels (a wave-height
+    axis too) and legend entries.
+
+    Kept with every figure's data, so tests can check that a figure is
+    labelled without looking at its pixels.
+    """
+    sup = getattr(fig, "_suptitle", None)
+    out = []
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        right = [c.get_ylabel() for c in getattr(ax, "child_axes", []) if c.get_ylabel()]
+        out.append({"title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(),
+                    "secondary_ylabel": right[0] if right else "",
+                    "legend": [t.get_text() for t in leg.get_texts()] if leg is not None else []})
+    title = sup.get_text() if sup is not None and sup.get_text() else (out[0]["title"] if out else "")
+    return {"title": title, "axes": out}
+
+
 def _write_json(obj, path) -> Path:
     path = Path(path)
     with atomic_path(path) as tmp:
@@ -671,7 +690,8 @@ def figure3(out, *, quick=False, progress=None) -> dict:
                f"(K = {tank.wave_factor:.3f}); not stated in the paper. Dotted: middle (unstable) branch.")
     _caption(fig, caption)
     path = _save(fig, Path(out) / "fig3_planar_response.png")
-    return {"path": path, "caption": caption, "model": model.to_dict(), "forcing": f, "curves": d, "points": pts}
+    return {"path": path, "caption": caption, "text": _describe(fig), "model": model.to_dict(), "forcing": f,
+            "curves": d, "points": pts}
 
 
 def _nonplanar_runs(model, f, sim_nu, dur, progress, desc):
@@ -734,7 +754,8 @@ def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
     _caption(fig, caption)
     name = "fig4_nonplanar_along.png" if which == "4" else "fig5_nonplanar_across.png"
     path = _save(fig, Path(out) / name)
-    return {"path": path, "caption": caption, "model": model.to_dict(), "forcing": f, "curves": d, "points": pts}
+    return {"path": path, "caption": caption, "text": _describe(fig), "model": model.to_dict(), "forcing": f,
+            "curves": d, "points": pts}
 
 
 def figure4(out, *, quick=False, progress=None) -> dict:
@@ -817,7 +838,8 @@ def figure6(out, *, quick=False, progress=None) -> dict:
                f"tank a = {tank.radius:g} m, h = {tank.fill_height:g} m for the wave axis.")
     _caption(fig, caption)
     path = _save(fig, Path(out) / "fig6_rotary_backbones.png")
-    return {"path": path, "caption": caption, "amplitude": amp, "curves": curves, "response": d, "points": pts,
+    return {"path": path, "caption": caption, "text": _describe(fig), "amplitude": amp, "curves": curves,
+            "response": d, "points": pts,
             "models": {k: m.to_dict() for k, m in variants.items()}, "pendulum": pm.to_dict()}
 
 
@@ -882,7 +904,8 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     import matplotlib.pyplot as plt
 
     plt.close(fig)
-    return {"path": path, "caption": caption, "model": model.to_dict(), "forcing": rm.forcing, "nu": rm.nu,
+    return {"path": path, "caption": caption, "text": _describe(fig), "model": model.to_dict(), "forcing": rm.forcing,
+            "nu": rm.nu,
             "labels": rm.labels, "dropped": dropped, "bands": [rm.bands(i) for i in range(len(rm.forcing))], "points": pts}
 
 

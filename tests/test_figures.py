@@ -27,6 +27,24 @@ def test_every_figure_file_is_written(figs):
     assert not list(out.glob(".*"))  # no temporary files left
 
 
+def test_every_figure_is_labelled_and_shows_simulation_points(figs):
+    _, res = figs
+    for key, r in res.items():
+        assert r["text"]["title"].startswith(f"Fig. {key} "), (key, r["text"])
+        main = r["text"]["axes"][0]
+        assert main["xlabel"] == "frequency ratio ν = Ω/ω_s", key
+        assert main["ylabel"], key
+        legend = [entry for ax in r["text"]["axes"] for entry in ax["legend"]]
+        assert any(entry.startswith("simulat") or "simulation" in entry for entry in legend), (key, legend)
+        if key != "7":
+            assert main["secondary_ylabel"] == "wall wave amplitude x̄_w/a", key
+    legend = lambda key: res[key]["text"]["axes"][0]["legend"]  # noqa: E731
+    assert any("linear theory" in e for e in legend("3")) and any("pendulum" in e for e in legend("3"))
+    assert any("nonplanar" in e for e in legend("4")) and any("nonplanar" in e for e in legend("5"))
+    assert any("fifth-order" in e for e in legend("6")) and any("pendulum" in e for e in legend("6"))
+    assert {"planar", "rotary", "erratic"} <= set(legend("7"))
+
+
 def test_captions_state_the_unstated_parameters(figs):
     _, res = figs
     for key in ("3", "4", "5"):

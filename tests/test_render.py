@@ -156,6 +156,9 @@ def test_mp4_frame_count_matches(tmp_path, run, egl):
     frames = _read_movie(tmp_path / "run.mp4")
     assert frames.shape == (21, 72, 96, 3)
     assert frames.std() > 10
+    # The liquid moves: half a forcing period later (0.3 s, 3 frames at 10 fps) the picture differs.
+    moved = np.mean(np.any(np.abs(frames[0].astype(int) - frames[3].astype(int)) > 24, axis=-1))
+    assert moved > 0.01
     assert not list(tmp_path.glob(".run.*"))  # no temporary file left behind
 
 

@@ -85,11 +85,12 @@ def _fmt(x) -> str:
     return "none" if x is None else f"{x:g}" if isinstance(x, float) else str(x)
 
 
-def _common(*, physics=True, excitation=True, frequency=True, run=True, config=True, defaults=_D, out_help=None,
-            out_default=None):
+def _common(*, physics=True, excitation=True, frequency=True, run=True, engine=True, config=True, defaults=_D,
+            out_help=None, out_default=None):
     """The shared options as a parent parser.
 
     ``frequency`` False leaves out --frequency/--nu (a sweep has its own range);
+    ``engine`` False leaves out --engine (the demo runs both);
     ``config`` False leaves out --config (the paper's figures take no settings).
     """
     p = argparse.ArgumentParser(add_help=False)
@@ -97,7 +98,7 @@ def _common(*, physics=True, excitation=True, frequency=True, run=True, config=T
         _physics(p, defaults)
     else:
         excitation = run = False
-    _excitation_run(p, defaults, excitation, frequency, run)
+    _excitation_run(p, defaults, excitation, frequency, run, engine)
     _io(p, out_help, out_default, config)
     return p
 
@@ -120,7 +121,7 @@ def _physics(p, defaults):
                    help=f"spring order p, force ~ r^(2p-1) (default {defaults.order}: cubic)")
 
 
-def _excitation_run(p, defaults, excitation, frequency, run):
+def _excitation_run(p, defaults, excitation, frequency, run, engine=True):
     if excitation:
         g = p.add_argument_group("excitation y_T = y0 cos(Omega t)")
         g.add_argument("--amplitude", type=_nonneg, metavar="M",
@@ -136,7 +137,8 @@ def _excitation_run(p, defaults, excitation, frequency, run):
     if run:
         g = p.add_argument_group("run")
         g.add_argument("--duration", type=_pos, metavar="S", help=f"run length, s (default {_fmt(defaults.duration)})")
-        g.add_argument("--engine", choices=cfg.ENGINES, help=f"simulator (default {defaults.engine})")
+        if engine:
+            g.add_argument("--engine", choices=cfg.ENGINES, help=f"simulator (default {defaults.engine})")
         g.add_argument("--initial", choices=cfg.PRESETS,
                        help=f"start state preset (default {defaults.initial})")
 
@@ -382,7 +384,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     d = sub.add_parser("demo", help="the default tank near resonance: both engines, plots, regime map, animation",
-                       parents=[_common(defaults=_DEMO, out_help="output folder", out_default="sloshsim-demo")],
+                       parents=[_common(defaults=_DEMO, engine=False, out_help="output folder",
+                                        out_default="sloshsim-demo")],
                        description="Simulate a default tank (a = 0.15 m, h = 0.3 m, y0/a = 0.01, nu = 1, 90 s, swirl seed) in "
                        "MuJoCo and in the reference ODE, print their agreement, and write a time history, a "
                        "response plot, a regime map and a short animation into the output folder.")

@@ -44,7 +44,7 @@ def test_help_of_every_subcommand_shows_units_and_defaults(sub, capsys):
             assert flag in text
         assert "radius a, m" in text and "liquid depth h, m" in text
     if sub in ("demo", "simulate", "render"):
-        for flag in ("--amplitude", "--frequency", "--nu", "--duration", "--engine"):
+        for flag in ("--amplitude", "--frequency", "--nu", "--duration") + (("--engine",) if sub != "demo" else ()):
             assert flag in text
         assert "Hz" in text and "run length, s" in text
 
@@ -194,6 +194,8 @@ def test_bad_flags_exit_2_with_one_line(argv, needles, capsys, tmp_path, monkeyp
     # A sweep has its own frequency range.
     (["response", "--nu", "1.0"], ["--nu could match --nu-min, --nu-max"]),
     (["regimes", "--frequency", "2"], ["unrecognized arguments", "--frequency"]),
+    # The demo runs both engines.
+    (["demo", "--engine", "reference"], ["unrecognized arguments", "--engine"]),
     (["response", "--out", "curves.pdf"], ["--out", "folder", ".png"]),
 ])
 def test_options_a_command_does_not_use_are_refused(argv, needles, capsys, tmp_path, monkeypatch):

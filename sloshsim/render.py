@@ -640,7 +640,10 @@ def write_movie(traj, path, *, tank: CylindricalTank | None = None, fill_height:
     tank : CylindricalTank, optional
         The tank drawn; or give ``fill_height`` (m) and the radius is the model's.
     fps : float
-        Frames per movie second.
+        Frames per movie second.  A GIF stores each frame's delay in whole
+        hundredths of a second (at least 2), so its fps is 100/n: the
+        nearest such value is used, the frames are sampled for it (the speed
+        stays exact) and :attr:`MovieInfo.fps` reports it.
     width, height : int
         Pixels; an MP4 (H.264, yuv420p) needs both even.  Default 480×360.
     speed : float
@@ -668,6 +671,9 @@ def write_movie(traj, path, *, tank: CylindricalTank | None = None, fill_height:
     height = v.integer_at_least("height", height, 16)
     if fmt == ".mp4" and (width % 2 or height % 2):
         raise ValueError(f"width and height must be even for MP4 (got {width}x{height})")
+    fps = v.positive("fps", fps)
+    if fmt == ".gif":
+        fps = 100.0 / max(2, round(100.0 / fps))
     t0 = float(traj.t[0]) if start is None else max(float(start), float(traj.t[0]))
     t1 = float(traj.t[-1]) if end is None else min(float(end), float(traj.t[-1]))
     times = frame_times(t0, t1, fps, speed)

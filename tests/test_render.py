@@ -169,6 +169,25 @@ def test_gif_and_slow_motion(tmp_path, run, egl):
     assert _read_movie(tmp_path / "run.gif").shape[0] == 11
 
 
+def test_gif_frame_delay_gives_the_stated_speed(tmp_path, run, egl):
+    # GIF delays are whole hundredths of a second: 15 fps is stored as 7/100 s per frame (14.29 fps),
+    # and the frames are sampled for that rate, so one movie second still shows one simulated second.
+    from PIL import Image
+
+    info = render.write_movie(run, tmp_path / "run.gif", tank=TANK, fps=15, width=32, height=24, start=0.0, end=1.0)
+    assert info.fps == pytest.approx(100 / 7)
+    assert info.frames == len(render.frame_times(0.0, 1.0, 100 / 7)) == 15
+    with Image.open(tmp_path / "run.gif") as im:
+        assert im.n_frames == 15
+        delays = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            delays.append(im.info["duration"])
+    assert delays == [70] * 15
+    # Each frame advances the run by the 0.07 s it is shown for: real time.
+    np.testing.assert_allclose(np.diff(render.frame_times(info.start, 1.0, info.fps, info.speed)), 0.07)
+
+
 def test_movie_input_errors(tmp_path, run):
     with pytest.raises(ValueError, match=r"\.mp4 or \.gif"):
         render.write_movie(run, tmp_path / "run.avi", tank=TANK)

@@ -160,6 +160,16 @@ def test_mp4_frame_count_matches(tmp_path, run, egl):
     moved = np.mean(np.any(np.abs(frames[0].astype(int) - frames[3].astype(int)) > 24, axis=-1))
     assert moved > 0.01
     assert not list(tmp_path.glob(".run.*"))  # no temporary file left behind
+    # Played at the stored rate, the 2 s of run last 2.1 s of movie (21 frames of 0.1 s): real time.
+    import imageio_ffmpeg
+
+    gen = imageio_ffmpeg.read_frames(str(tmp_path / "run.mp4"))
+    try:
+        meta = next(gen)
+    finally:
+        gen.close()
+    assert meta["fps"] == pytest.approx(10.0)
+    assert meta["duration"] == pytest.approx(2.1, abs=0.05)
 
 
 def test_gif_and_slow_motion(tmp_path, run, egl):

@@ -391,7 +391,9 @@ class RegimeMap:
         a1.set_xlabel("frequency ratio ν = Ω/ω_s")
         a1.set_ylabel("excitation amplitude y0/a")
         a1.set_title("stable steady motions")
-        a1.legend(handles=[Patch(color=c, label=l) for c, l in zip(colors, order)], loc="upper left", fontsize=8)
+        # below the axes: inside, it would hide part of the map
+        a1.legend(handles=[Patch(color=c, label=l) for c, l in zip(colors, order)], loc="upper center",
+                  bbox_to_anchor=(0.5, -0.14), ncol=4, fontsize=8, frameon=False)
         cyc = plt.rcParams["axes.prop_cycle"].by_key()["color"]
         for i in range(nf):
             col = cyc[i % len(cyc)]

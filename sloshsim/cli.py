@@ -283,7 +283,14 @@ def _cmd_render(args) -> int:
     if reason:
         raise cfg.Unavailable(reason)
     if args.trajectory:
-        traj = Trajectory.load(args.trajectory)
+        try:
+            traj = Trajectory.load(args.trajectory)
+        except OSError:
+            raise  # missing or unreadable: its own message names the file
+        except Exception as exc:  # a damaged or foreign file fails in many ways (zip, JSON, arrays)
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ValueError(f"--trajectory {args.trajectory!r} is not a readable sloshsim trajectory (.npz or .csv "
+                             f"written by sloshsim simulate): {first}") from None
         if traj.model is None:
             raise ValueError(f"{args.trajectory!r} does not record its model; cannot render it")
         if not math.isclose(traj.model.radius, s.radius, rel_tol=1e-9):

@@ -332,6 +332,15 @@ def test_render_refuses_bad_movie_options_before_running(argv, needles, capsys, 
     _one_line_error(code, err, *needles)
 
 
+@pytest.mark.parametrize("name,content", [("bad.npz", b"garbage"), ("bad.csv", b"# sloshsim {not json\n"),
+                                          ("other.csv", b"t,x\n0,1\n")])
+def test_render_refuses_a_file_that_is_not_a_trajectory(name, content, capsys, tmp_path):
+    (tmp_path / name).write_bytes(content)
+    code, out, err = run(capsys, "render", "--trajectory", str(tmp_path / name), "--out", str(tmp_path / "m.mp4"))
+    _one_line_error(code, err, name)
+    assert "trajectory" in err and not (tmp_path / "m.mp4").exists()
+
+
 def test_render_without_egl_is_a_one_line_error(capsys, tmp_path, monkeypatch):
     from sloshsim import render
 

@@ -217,6 +217,9 @@ def load(path, base: Settings | None = None) -> Settings:
         raise ConfigError(f"config file {str(path)!r} cannot be read ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: TOML is UTF-8 text, but byte "
+                          f"{exc.start} is {exc.object[exc.start:exc.start + 1]!r}") from None
     changes = {}
     for table, body in data.items():
         if not isinstance(body, dict):

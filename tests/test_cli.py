@@ -238,6 +238,13 @@ def test_bad_config_files(text, needles, capsys, tmp_path):
     _one_line_error(code, err, *needles)
 
 
+def test_binary_config_file(capsys, tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_bytes(b"\xff\xfe\x00radius")
+    code, out, err = run(capsys, "params", "--config", str(f))
+    _one_line_error(code, err, "bad.toml", "not valid TOML", "UTF-8")
+
+
 def test_unavailable_part_is_a_one_line_error(capsys, tmp_path, monkeypatch):
     # As if sloshsim.analog were not installed.
     monkeypatch.setitem(sys.modules, "sloshsim.analog", None)

@@ -8,8 +8,8 @@ import pytest
 
 from sloshsim import BauerModel, Chirp, CylindricalTank, Harmonic, analog, reference
 from sloshsim.continuation import BranchKind
-from sloshsim.regimes import MODULATION, PLANAR_RATIO, Motion, classify
 from sloshsim.periodic import shoot
+from sloshsim.regimes import MODULATION, PLANAR_RATIO, Motion, classify
 from sloshsim.stability import floquet, regime_map
 
 MODEL = BauerModel.from_tank(CylindricalTank(0.15, 0.3), C=1.8, gamma=0.005)
@@ -122,6 +122,17 @@ def test_mujoco_analog_lands_in_the_predicted_rotary_regime(rmap):
     assert tr.engine == "mujoco"
     c = classify(tr, periods=WINDOW)
     assert c.motion == Motion.ROTARY and c.swirl == -1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("label", ["erratic", "rotary"])
+def test_mujoco_analog_from_rest_lands_in_the_predicted_regime(rmap, label):
+    # the instability has to grow out of the 1e-6 seed in the analog too
+    i = 1
+    lo, hi, _ = next(b for b in rmap.bands(i) if b[2] == label and b[1] - b[0] > 0.02)
+    tr = _run(0.5 * (lo + hi), FORCING[i], periods=PERIODS, engine=analog)
+    assert tr.engine == "mujoco"
+    assert classify(tr, periods=WINDOW).motion == Motion(label)
 
 
 def _sweep(f, nu0, nu1, periods):

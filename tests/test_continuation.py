@@ -46,11 +46,16 @@ def test_period_map_matches_flow_with_monodromy():
     assert np.all(np.abs(end - s1) / (1e-12 + 1e-10 * np.abs(s1)) < 5)
     D = np.diag([1, 1, MODEL.omega, MODEL.omega])
     np.testing.assert_allclose(D @ mv.monodromy @ np.linalg.inv(D), Phi, atol=1e-9 * np.abs(Phi).max())
-    # ∂P/∂ν against a central difference of the map (the test only; never in the inner loop)
-    h = 1e-5
+    # ∂P/∂ν against central differences of the map, Richardson-extrapolated
+    # (error O(h⁴) + roundoff/h ≈ 1e-12 at h = 4e-4); the test only, never in the inner loop
     pm = PeriodMap(MODEL, f)
-    fd = (pm(u0, nu + h, derivatives=False).end - pm(u0, nu - h, derivatives=False).end) / (2 * h)
-    np.testing.assert_allclose(mv.dnu, fd, rtol=1e-7, atol=1e-8)
+
+    def central(h):
+        return (pm(u0, nu + h, derivatives=False).end - pm(u0, nu - h, derivatives=False).end) / (2 * h)
+
+    h = 4e-4
+    fd = (4 * central(h / 2) - central(h)) / 3
+    np.testing.assert_allclose(mv.dnu, fd, rtol=0, atol=1e-10 * np.abs(fd).max())
 
 
 def test_unit_state_conversion_round_trips():

@@ -719,10 +719,52 @@ def _nonplanar_runs(model, f, sim_nu, dur, progress, desc):
     return pts
 
 
+_EXACT: dict = {}
+
+
+def exact_rotary_branch(model, forcing: float, nu):
+    """The counter-clockwise rotary branch of exact periodic orbits, with stability, or None.
+
+    From :func:`sloshsim.stability.regime_map` (pseudo-arclength continuation
+    of the period map); the clockwise branch is its mirror image.  None when
+    the stability module is missing or the branch cannot be continued.  Kept
+    per (model, forcing, ν range), so Figs. 4 and 5 share one continuation.
+    """
+    from .continuation import BranchKind
+
+    nu = np.asarray(nu, dtype=float)
+    key = (json.dumps(jsonable(model.to_dict()), sort_keys=True), float(forcing), float(nu.min()), float(nu.max()))
+    if key not in _EXACT:
+        try:
+            rm, _ = regime_map_rows(model, [forcing], np.linspace(nu.min(), nu.max(), 41))
+            found = [b for b in rm.branches[0] if b.kind == BranchKind.ROTARY_POSITIVE]
+            _EXACT[key] = found[0] if found else None
+        except (Unavailable, RuntimeError, ArithmeticError):
+            _EXACT[key] = None
+    return _EXACT[key]
+
+
+def _plot_by_stability(ax, x, y, stable, color, labels):
+    """Stable runs of points solid and thick, unstable ones dotted; neighbouring runs share their end point."""
+    n = len(x)
+    k, first = 0, {True: True, False: True}
+    while k < n:
+        j = k
+        while j + 1 < n and stable[j + 1] == stable[k]:
+            j += 1
+        sl = slice(k, min(j + 2, n))
+        st = bool(stable[k])
+        ax.plot(x[sl], y[sl], "-" if st else ":", color=color, lw=2.4 if st else 1.3, alpha=0.55 if st else 0.9,
+                label=labels[st] if first[st] else None)
+        first[st] = False
+        k = j + 1
+
+
 def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
     model, tank, f = paper_model(), _paper_tank(), PAPER_FORCING
     nu = np.linspace(0.9, 1.1, 81 if quick else 801)
     d = response_data(model, f, nu, tank=tank)
+    exact = exact_rotary_branch(model, f, nu)
     sim_nu = np.array([1.0]) if quick else np.array([0.97, 0.985, 1.0, 1.01, 1.02, 1.03])
     pts = _nonplanar_runs(model, f, sim_nu, 40.0 if quick else 100.0, progress, f"Fig. {which} runs")
     key, comp = ("nonplanar_eta", "eta") if which == "4" else ("nonplanar_zeta", "zeta")
@@ -730,6 +772,9 @@ def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
     ax = fig.subplots()
     _plot_tracks(ax, nu, d["nonplanar_eta"], d["nonplanar_zeta"], (lambda e, z: e) if which == "4" else
                  (lambda e, z: z), "-", "C3", "nonplanar (harmonic balance)")
+    if exact is not None:
+        _plot_by_stability(ax, exact.nu, exact.max_eta if which == "4" else exact.max_zeta, exact.stable, "k",
+                           {True: "exact rotary orbits, stable", False: "exact rotary orbits, unstable"})
     if which == "4":
         _plot_planar_branches(ax, nu, d["planar"], ":", "planar (harmonic balance)", "C0")
     ax.plot(d["backbone_rotary"], d["backbone_amplitude"], "--", color="0.4", lw=1.0, label="rotary backbone")
@@ -749,22 +794,27 @@ def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     caption = (f"y0/a = {f:g}, γ = {model.gamma:g}, C = {model.C:g}, α = {model.alpha:.3g}, p = 2; runs (reference "
-               f"ODE) start on the harmonic-balance solution, amplitude = max over the last quarter; "
-               f"tank a = {tank.radius:g} m, h = {tank.fill_height:g} m for the wave axis (not stated in the paper).")
+               f"ODE) start on the harmonic-balance solution, amplitude = max over the last quarter"
+               + ("; exact orbits: continued periodic orbits, max over a period, stability from their Floquet "
+                  "multipliers" if exact is not None else "")
+               + f"; tank a = {tank.radius:g} m, h = {tank.fill_height:g} m for the wave axis (not stated in the "
+               f"paper).")
     _caption(fig, caption)
     name = "fig4_nonplanar_along.png" if which == "4" else "fig5_nonplanar_across.png"
     path = _save(fig, Path(out) / name)
+    ex = None if exact is None else {"nu": exact.nu, "max_eta": exact.max_eta, "max_zeta": exact.max_zeta,
+                                     "stable": exact.stable}
     return {"path": path, "caption": caption, "text": _describe(fig), "model": model.to_dict(), "forcing": f,
-            "curves": d, "points": pts}
+            "curves": d, "exact": ex, "points": pts}
 
 
 def figure4(out, *, quick=False, progress=None) -> dict:
-    """Fig. 4: nonplanar response, amplitude along the excitation (|η|), with simulation points."""
+    """Fig. 4: nonplanar response along the excitation (|η|): harmonic balance, exact orbits with stability, runs."""
     return _nonplanar_figure(out, "4", quick=quick, progress=progress)
 
 
 def figure5(out, *, quick=False, progress=None) -> dict:
-    """Fig. 5: nonplanar response, amplitude perpendicular to the excitation (|ζ|), with simulation points."""
+    """Fig. 5: nonplanar response across the excitation (|ζ|): harmonic balance, exact orbits with stability, runs."""
     return _nonplanar_figure(out, "5", quick=quick, progress=progress)
 
 

@@ -104,6 +104,27 @@ def test_fig4_5_curves_and_rotary_points_agree_with_nonplanar_response(figs):
             assert np.min(np.abs(hb - p[comp])) < 0.05 * p[comp], (p, hb)
 
 
+def test_fig4_5_exact_orbits_are_the_stability_api_and_steady_swirls_lie_where_they_are_stable(figs):
+    from sloshsim.continuation import BranchKind
+
+    _, res = figs
+    rm = stability.regime_map(figures.paper_model(), [figures.PAPER_FORCING], np.linspace(0.9, 1.1, 41))
+    (branch,) = [b for b in rm.branches[0] if b.kind == BranchKind.ROTARY_POSITIVE]
+    stable = branch.stable_intervals()
+    assert stable
+    for key in ("4", "5"):
+        ex = res[key]["exact"]
+        np.testing.assert_array_equal(ex["nu"], branch.nu)
+        np.testing.assert_array_equal(ex["max_eta"], branch.max_eta)
+        np.testing.assert_array_equal(ex["max_zeta"], branch.max_zeta)
+        np.testing.assert_array_equal(ex["stable"], branch.stable)
+        for p in res[key]["points"]:
+            inside = any(lo <= p["nu"] <= hi for lo, hi in stable)
+            if p["regime"] == "rotary":
+                assert inside, (p, stable)
+        assert "exact orbits" in res[key]["caption"]
+
+
 def test_fig6_backbones_are_the_api_and_simulated_swirls_turn_at_their_rate(figs):
     _, res = figs
     r6 = res["6"]

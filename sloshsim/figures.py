@@ -202,9 +202,11 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
     Runs ``settings`` in the reference ODE and in MuJoCo (when available) on
     the same output times, and writes into the folder ``out``:
     ``time_history.png`` (both engines overlaid), ``trajectory_<engine>.npz``,
-    ``response.png`` (harmonic-balance curves with the runs' amplitudes),
-    ``regimes.png`` (regime map), ``slosh.mp4`` (the run's last part) and
-    ``summary.json``.  A part whose module is missing, or the animation where
+    ``response.png`` and ``.json`` (harmonic-balance curves with the runs'
+    amplitudes), ``regimes.png`` and ``.json`` (regime map with the run
+    marked), ``slosh.mp4`` (the run's last 8 s in real time, its regime in
+    the overlay), ``frame.png`` (its last frame) and ``summary.json``.  A part
+    whose module is missing, or the animation where
     no EGL/OpenGL is available, is skipped with a one-line notice through
     ``log``.
 

@@ -232,3 +232,12 @@ def test_overlay_states_time_nu_regime_and_slow_motion(run):
     assert lines[1] == "nu = 0.950, y0/a = 0.01"
     assert "regime: rotary" in lines and "tank motion (arrow) x60" in lines
     assert render._overlay_text(run, s, None, None, 1.0) == "t =   1.50 s\nnu = 0.950, y0/a = 0.01"
+
+
+def test_movies_use_the_packaged_ffmpeg_not_the_system_one():
+    import imageio_ffmpeg
+
+    if os.environ.get("IMAGEIO_FFMPEG_EXE"):
+        pytest.skip("IMAGEIO_FFMPEG_EXE chooses the ffmpeg binary explicitly")
+    exe = Path(imageio_ffmpeg.get_ffmpeg_exe()).resolve()
+    assert exe.is_relative_to(Path(imageio_ffmpeg.__file__).resolve().parent), exe

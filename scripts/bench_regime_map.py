@@ -89,18 +89,20 @@ def main(argv=None):
     if args.full:
         pts = [(i, j) for i in range(len(FORCING)) for j in range(len(NU))]
     t = time.perf_counter()
+    cpu = time.process_time()
     agree = 0
     for i, j in pts:
         lab = brute_label(model, FORCING[i], NU[j], args.periods)
         agree += lab == rm.labels[i, j]
         print(f"  brute force y0/a = {FORCING[i]:g}, nu = {NU[j]:.4f}: {lab:14s} map: {rm.labels[i, j]}")
     t_sub = time.perf_counter() - t
+    cpu_sub = time.process_time() - cpu
     per_point = t_sub / len(pts)
     full = per_point * len(FORCING) * len(NU)
     how = "measured" if args.full else "estimated"
-    print(f"brute force: {per_point:.2f} s per point (2-3 runs x {args.periods} periods), measured on "
-          f"{len(pts)} points; full grid {how} {full:.0f} s on 1 process, {full / 2:.0f} s on 2 "
-          f"(perfect split)")
+    print(f"brute force: {per_point:.2f} s per point (2-3 runs x {args.periods} periods; "
+          f"CPU {cpu_sub / len(pts):.2f} s), measured on {len(pts)} points; full grid {how} "
+          f"{full:.0f} s on 1 process, {full / 2:.0f} s on 2 (perfect split)")
     print(f"labels agree at {agree}/{len(pts)} subset points (brute force from a few starts cannot "
           f"find an attractor whose basin none of them is in)")
     print(f"ratio brute force / continuation: {full / t_serial:.0f}x (1 process each), "

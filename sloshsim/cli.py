@@ -382,6 +382,7 @@ def _cmd_demo(args) -> int:
 # -- the parser ---------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``sloshsim`` argument parser with its seven subcommands (each sets ``func``)."""
     from . import __version__
 
     p = _Parser(prog="sloshsim", description="Bauer's (1966) nonlinear mechanical slosh model: MuJoCo "

@@ -28,6 +28,25 @@ __all__ = [
     "summary_text",
     "compare",
     "demo",
+    "response_data",
+    "response_figure",
+    "nonplanar_tracks",
+    "regime_map_rows",
+    "dropped_reason",
+    "regime_figure",
+    "exact_rotary_branch",
+    "paper_model",
+    "figure3",
+    "figure4",
+    "figure5",
+    "figure6",
+    "figure7",
+    "make_all",
+    "FIGURES",
+    "PAPER_TANK",
+    "PAPER_FORCING",
+    "PAPER_FORCINGS",
+    "PAPER_GAMMA",
 ]
 
 
@@ -124,6 +143,7 @@ def _classify(traj):
 
 
 def summary_text(summ: dict) -> str:
+    """One line of a :func:`summarize` result, as the CLI prints it."""
     s = (f"steady state (t = {summ['t_from_s']:.4g}..{summ['t_to_s']:.4g} s): |q| max {summ['r_max']:.4g} a, "
          f"|eta| {summ['eta_amplitude']:.4g}, |zeta| {summ['zeta_amplitude']:.4g}, "
          f"swirl {summ['swirl_fraction']:+.3f}")
@@ -493,6 +513,7 @@ _DROPPED: dict = {}
 
 
 def dropped_reason(dropped) -> str:
+    """Why the rows ``dropped`` (y0/a) of :func:`regime_map_rows` were left out, one clause per row."""
     return "; ".join(_DROPPED.get(float(f), "continuation failed") for f in dropped)
 
 

@@ -43,9 +43,10 @@ def test_period_map_matches_flow_with_monodromy():
     s1, Phi = dynamics.flow_with_monodromy(MODEL, ex, to_physical(MODEL, u0), 0.0, ex.period, rtol=rtol, atol=atol)
     end = to_physical(MODEL, mv.end)
     # the fixed-step map is within a few solver tolerances of the adaptive run
-    assert np.all(np.abs(end - s1) / (1e-12 + 1e-10 * np.abs(s1)) < 5)
+    assert np.all(np.abs(end - s1) / (atol + rtol * np.abs(s1)) < 5)
     D = np.diag([1, 1, MODEL.omega, MODEL.omega])
-    np.testing.assert_allclose(D @ mv.monodromy @ np.linalg.inv(D), Phi, atol=1e-9 * np.abs(Phi).max())
+    # within ten solver tolerances (rtol 1e-12) of the adaptive monodromy (measured: 3e-13)
+    np.testing.assert_allclose(D @ mv.monodromy @ np.linalg.inv(D), Phi, rtol=0, atol=1e-11 * np.abs(Phi).max())
     # ∂P/∂ν against central differences of the map, Richardson-extrapolated
     # (error O(h⁴) + roundoff/h ≈ 1e-12 at h = 4e-4); the test only, never in the inner loop
     pm = PeriodMap(MODEL, f)

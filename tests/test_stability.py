@@ -29,7 +29,7 @@ def test_planar_floquet_blocks_and_liouville():
     fl = floquet(MODEL, nu, f, orb)
     assert fl.planar and fl.defect < 1e-9
     # the foundation's monodromy (adaptive variational integration) has the same spectrum
-    np.testing.assert_allclose(np.sort_complex(fl.multipliers), np.sort_complex(orb.multipliers), atol=1e-8)
+    np.testing.assert_allclose(np.sort_complex(fl.multipliers), np.sort_complex(orb.multipliers), atol=1e-10)
     # block-diagonal on ζ ≡ 0: the off-diagonal blocks vanish
     Phi = fl.monodromy
     assert np.abs(Phi[np.ix_([0, 2], [1, 3])]).max() == 0.0 and np.abs(Phi[np.ix_([1, 3], [0, 2])]).max() == 0.0
@@ -69,10 +69,14 @@ def test_forced_undamped_rotary_orbit_is_symplectic():
     mu = fl.multipliers
     # conservative: det Φ = 1 and the spectrum is closed under μ → 1/μ
     assert abs(np.prod(mu) - 1.0) < 1e-10
-    np.testing.assert_allclose(np.sort_complex(mu), np.sort_complex(1.0 / mu), atol=1e-8)
+    np.testing.assert_allclose(np.sort_complex(mu), np.sort_complex(1.0 / mu), atol=1e-11)
     # neutral pairs sit on the unit circle; the others come as (μ, 1/μ)
     mods = np.sort(np.abs(mu))
-    np.testing.assert_allclose(mods * mods[::-1], 1.0, atol=1e-8)
+    np.testing.assert_allclose(mods * mods[::-1], 1.0, atol=1e-11)
+    # this swirl is the stable one above resonance: without damping, stable
+    # means elliptic, two neutral complex pairs on the unit circle
+    assert np.all(np.abs(mu.imag) > 1e-3)
+    np.testing.assert_allclose(np.abs(mu), 1.0, atol=1e-11)
 
 
 def test_floquet_rejects_non_periodic_and_bad_input():

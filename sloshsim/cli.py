@@ -408,7 +408,10 @@ def build_parser() -> argparse.ArgumentParser:
     pp.set_defaults(func=_cmd_params)
 
     sm = sub.add_parser("simulate", help="one run; writes the trajectory (CSV or NPZ) and a time-history plot",
-                        parents=[_common(out_help="trajectory file, .npz or .csv", out_default="sloshsim-run.npz")])
+                        parents=[_common(out_help="trajectory file, .npz or .csv", out_default="sloshsim-run.npz")],
+                        description="Simulate the tank shaken by y_T = y0 cos(Omega t) with MuJoCo or the reference "
+                        "ODE; write the trajectory (time, slosh-mass state, forces, energy, tank motion) and "
+                        "<out>.png, and print the steady state (amplitudes, wall wave height, swirl, regime).")
     sm.add_argument("--no-plot", action="store_true", help="do not write the time-history plot (<out>.png)")
     sm.set_defaults(func=_cmd_simulate)
 
@@ -416,7 +419,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "pendulum): plot and data",
                         parents=[_common(run=False, frequency=False, out_help="output folder (response.png and "
                                          "response.json in it), or a .png file (data beside it as .json)",
-                                         out_default="sloshsim-response")])
+                                         out_default="sloshsim-response")],
+                        description="Harmonic-balance response of the slosh mass over a sweep of nu at one "
+                        "excitation amplitude: planar branches, nonplanar (rotary) solutions along and across the "
+                        "excitation, planar and rotary backbones, linear theory and the spherical pendulum; "
+                        "optionally with time-domain runs overlaid.")
     # Nonplanar branches are born and end at folds: a fine grid draws them whole (and costs little).
     _sweep_options(rs, 401)
     rs.add_argument("--simulate", type=_integer_at_least(0), default=0, metavar="N",
@@ -428,7 +435,10 @@ def build_parser() -> argparse.ArgumentParser:
     rg = sub.add_parser("regimes", help="regime map (planar / erratic / rotary) over amplitudes and frequencies",
                         parents=[_common(run=False, frequency=False, out_help="output folder (regimes.png and "
                                          "regimes.json in it), or a .png file (data beside it as .json)",
-                                         out_default="sloshsim-regimes")])
+                                         out_default="sloshsim-regimes")],
+                        description="Which steady motions are stable (planar, rotary, both, or neither: erratic) "
+                        "over a sweep of nu, for one or more excitation amplitudes, from continuation of the exact "
+                        "periodic orbits and their Floquet multipliers; with every band edge in the JSON.")
     _sweep_options(rg, 81)
     rg.add_argument("--forcing", type=_pos, nargs="+", metavar="Y0_A",
                     help="excitation amplitudes y0/a, nondimensional (default: --amplitude / radius)")

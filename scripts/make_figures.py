@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from sloshsim import figures, render  # noqa: E402
+from sloshsim._io import atomic_path  # noqa: E402
 from sloshsim.cli import _DEMO  # noqa: E402  (the demo's settings: one place)
 from sloshsim.config import simulate  # noqa: E402
 
@@ -67,7 +68,8 @@ def main(argv=None) -> int:
     res = figures.make_all(figdir, quick=args.quick)
     for key in README_FIGURES:
         src = res[key]["path"]
-        shutil.copyfile(src, img / src.name)
+        with atomic_path(img / src.name) as tmp:
+            shutil.copyfile(src, tmp)
         print(f"Fig. {key}: {img / src.name}\n    {res[key]['caption']}")
 
     reason = render.unavailable_reason()

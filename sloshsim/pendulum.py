@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 from . import _validate as v
 from .errors import SloshDivergence
 from .excitation import Excitation, Harmonic, Still, as_excitation
-from .reference import check_t_eval, default_t_eval, initial_state
+from .reference import check_t_eval, default_t_eval, initial_state, integrate
 from .trajectory import MODEL_TYPES, Trajectory
 
 __all__ = [
@@ -156,6 +156,12 @@ def _forcing_fn(model, excitation):
     return lambda t: -acc(t) * inv_a
 
 
+#: The reference run stops where |q| reaches max_displacement·(1 − WALL_MARGIN):
+#: the bob's equations in horizontal coordinates are singular at the hinge's
+#: plane (|q| = L/a), which the solver can approach but never step across.
+WALL_MARGIN = 1e-6
+
+
 def make_rhs(model, excitation: Excitation):
     """``f(t, s)`` for solve_ivp, s = (η, ζ, η̇, ζ̇)."""
     lam2, w2, d = _consts(model)
@@ -163,6 +169,11 @@ def make_rhs(model, excitation: Excitation):
 
     def rhs(t, s):
         e, z, de, dz = s
+        if lam2 * (e * e + z * z) >= 1.0:
+            # A trial stage at or beyond the hinge's horizontal plane, where the
+            # equations are singular: NaN makes the solver reject the step and
+            # shorten it, so the wall event is found from inside the domain.
+            return [de, dz, math.nan, math.nan]
         a1, a2 = _accel(lam2, w2, d, forcing(t), e, z, de, dz)
         return [de, dz, a1, a2]
 
@@ -277,7 +288,7 @@ def simulate_reference(model: PendulumModel, excitation=None, duration: float = 
     Raises
     ------
     SloshDivergence
-        If |q| reaches min(1, L/a) or the state becomes non-finite.
+        If |q| reaches min(1, L/a) (to :data:`WALL_MARGIN`) or the state becomes non-finite.
     """
     _check_model(model)
     excitation = as_excitation(excitation)
@@ -288,26 +299,10 @@ def simulate_reference(model: PendulumModel, excitation=None, duration: float = 
     v.positive("atol", atol)
     s0 = _check_initial(model, initial)
     t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
-    lim2 = model.max_displacement**2
-
-    def wall(t, s):
-        return lim2 - (s[0] * s[0] + s[1] * s[1])
-
-    wall.terminal = True
-    wall.direction = -1
-    sol = solve_ivp(make_rhs(model, excitation), (0.0, duration), s0, method="DOP853", t_eval=t_eval,
-                    rtol=rtol, atol=atol, events=wall)
-    states = sol.y.T
-    finite = np.all(np.isfinite(states), axis=1)
-    if sol.status == 1 or not sol.success or not np.all(finite):
-        good = np.cumprod(finite).astype(bool)
-        partial = _assemble(model, excitation, sol.t[good], states[good], engine="pendulum-reference")
-        if sol.status == 1:
-            raise SloshDivergence("the bob reached the tank wall or the hinge's horizontal plane",
-                                  float(sol.t_events[0][0]), partial)
-        raise SloshDivergence(f"non-finite state ({sol.message})", float(partial.t[-1]) if len(partial) else 0.0,
-                              partial)
-    return _assemble(model, excitation, sol.t, states, engine="pendulum-reference")
+    return integrate(make_rhs(model, excitation), s0, duration, t_eval, rtol=rtol, atol=atol, method="DOP853",
+                     limit=model.max_displacement * (1.0 - WALL_MARGIN),
+                     assemble=lambda t, states: _assemble(model, excitation, t, states, engine="pendulum-reference"),
+                     wall="the bob reached the tank wall or the hinge's horizontal plane")
 
 
 # -- MuJoCo engine --------------------------------------------------------------------

@@ -150,21 +150,34 @@ def simulate(model: BauerModel, excitation=None, duration: float = None, *, init
     s0 = initial_state(model, initial)
     t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
 
-    def wall(t, s):
-        return 1.0 - (s[0] * s[0] + s[1] * s[1])
+    return integrate(make_rhs(model, excitation), s0, duration, t_eval, rtol=rtol, atol=atol, method=method,
+                     limit=1.0, assemble=lambda t, states: assemble(model, excitation, t, states),
+                     wall="the slosh mass reached the tank wall (|r| = a)")
 
-    wall.terminal = True
-    wall.direction = -1
-    sol = solve_ivp(make_rhs(model, excitation), (0.0, duration), s0, method=method, t_eval=t_eval,
-                    rtol=rtol, atol=atol, events=wall)
+
+def integrate(rhs, s0, duration: float, t_eval, *, rtol: float, atol: float, method: str, limit: float,
+              assemble, wall: str) -> Trajectory:
+    """``solve_ivp`` from 0 to ``duration`` with the wall |q| = ``limit`` as a terminal event.
+
+    ``assemble(t, states)`` turns the samples into a Trajectory.  A run that
+    reaches the wall (``wall`` says what that means) or turns non-finite raises
+    :class:`SloshDivergence` carrying the finite samples before it.
+    """
+    lim2 = limit * limit
+
+    def event(t, s):
+        return lim2 - (s[0] * s[0] + s[1] * s[1])
+
+    event.terminal = True
+    event.direction = -1
+    sol = solve_ivp(rhs, (0.0, duration), s0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, events=event)
     states = sol.y.T
     finite = np.all(np.isfinite(states), axis=1)
     if sol.status == 1 or not sol.success or not np.all(finite):
         good = np.cumprod(finite).astype(bool)
-        partial = assemble(model, excitation, sol.t[good], states[good])
+        partial = assemble(sol.t[good], states[good])
         if sol.status == 1:
-            t_hit = float(sol.t_events[0][0])
-            raise SloshDivergence("the slosh mass reached the tank wall (|r| = a)", t_hit, partial)
+            raise SloshDivergence(wall, float(sol.t_events[0][0]), partial)
         t_bad = float(sol.t[~good][0]) if np.any(~good) else float(partial.t[-1] if len(partial) else 0.0)
         raise SloshDivergence(f"non-finite state ({sol.message})", t_bad, partial)
-    return assemble(model, excitation, sol.t, states)
+    return assemble(sol.t, states)

@@ -212,3 +212,16 @@ def test_pendulum_model_runs_through_the_same_entry_point(model):
         reference.simulate(pend, exc, 1.0, method="RK45")
     with pytest.raises(ValueError, match="BauerModel or a PendulumModel"):
         reference.simulate("tank", exc, 1.0)
+
+
+def test_pendulum_divergence_at_its_domain_edge():
+    # A pendulum shorter than the tank radius leaves its domain at |q| = L/a < 1.
+    from sloshsim.pendulum import PendulumModel
+
+    pend = PendulumModel(radius=0.15, length=0.1)
+    with pytest.raises(SloshDivergence, match="bob reached") as info:
+        reference.simulate(pend, None, 5.0, initial=[0.6, 0.0, 0.0, 20.0])
+    err = info.value
+    assert 0 < err.time < 5.0
+    assert np.max(err.trajectory.r) < pend.max_displacement
+    assert np.max(err.trajectory.r) > 0.9 * pend.max_displacement

@@ -306,18 +306,24 @@ def to_unit(model: BauerModel, s) -> np.ndarray:
 # -- branches, events -----------------------------------------------------------
 
 class BranchKind(str, enum.Enum):
+    """Which family a branch of periodic orbits belongs to: planar (ζ ≡ 0) or a swirl direction."""
+
     PLANAR = "planar"
     ROTARY_POSITIVE = "rotary+"   # counter-clockwise swirl seen from above (η ζ̇ − ζ η̇ > 0)
     ROTARY_NEGATIVE = "rotary-"
 
 
 class BranchEnd(str, enum.Enum):
+    """Why the continuation of a branch stopped (its value says it in words)."""
+
     RANGE = "left the ν range"
     PLANAR = "returned to the planar branch"
     WALL = "amplitude reached the wall limit"
 
 
 class EventKind(str, enum.Enum):
+    """What happens at a point located on a branch: a fold or a change of stability."""
+
     FOLD = "fold"                      # dν/ds = 0: a jump point of a sweep
     PITCHFORK = "pitchfork"            # planar: out-of-plane multiplier through +1 (rotary branch born)
     PERIOD_DOUBLING = "period doubling"  # a multiplier through −1

@@ -48,6 +48,8 @@ MODULATION = 0.05
 
 
 class Motion(str, enum.Enum):
+    """The label :func:`classify` gives a simulation's last periods."""
+
     PLANAR = "planar"
     ROTARY = "rotary"
     ERRATIC = "erratic"

@@ -290,6 +290,8 @@ def mathieu_edges(model: BauerModel, forcing: float, nu_range=(0.8, 1.2), *, sam
 # -- the regime map ---------------------------------------------------------------
 
 class Regime(str, enum.Enum):
+    """Which steady motions are stable at a point of the map (the values of ``RegimeMap.labels``)."""
+
     PLANAR = "planar"
     ROTARY = "rotary"
     BOTH = "planar+rotary"

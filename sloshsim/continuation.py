@@ -612,10 +612,14 @@ class _Tracer:
                     continue
                 accepted = (new, it)
             new, it = accepted
-            # events between cur and new
-            evs = self._locate_events(cur, new, len(pts))
+            back_on_planar = stop_on_planar and np.sign(new.mv.mean_angular_momentum) != L0
+            if not back_on_planar:
+                # events between cur and new.  On the step that carries a rotary
+                # branch back through the planar branch there is nothing to locate:
+                # it ends at the pitchfork it bifurcates from (located on the planar
+                # branch), where its ν turns and the bordered Jacobian is singular.
+                events.extend(self._locate_events(cur, new, len(pts)))
             pts.append(new)
-            events.extend(evs)
             if it <= 2:
                 ds = min(ds * 1.5, self.ds_max)
             elif it >= 4:
@@ -627,7 +631,7 @@ class _Tracer:
             if new.mv.max_r > self.r_max:
                 end = BranchEnd.WALL
                 break
-            if stop_on_planar and np.sign(new.mv.mean_angular_momentum) != L0:
+            if back_on_planar:
                 end = BranchEnd.PLANAR
                 break
         return pts, events, end

@@ -296,3 +296,26 @@ def test_undamped_branches_complete_by_harmonic_balance_seeds():
     # the seeded swirl is the stable one above resonance
     seeded = [b for b in bs if b.kind == BranchKind.ROTARY_POSITIVE and b.stable.any()]
     assert seeded and any(lo < 1.0 < 1.05 < hi for b in seeded for lo, hi in b.stable_intervals())
+
+
+def test_rotary_branch_that_rejoins_the_planar_branch_ends_at_its_pitchfork():
+    # The default tank (C = ε1 tanh(2 ε1) = 1.84, γ = 0.01) at y0/a = 0.003: both swirl
+    # branches run from one planar pitchfork to the other.  On the step that crosses
+    # back through ζ = 0 the rotary branch's ν turns at the branch point, where the
+    # bordered Jacobian is singular: that step must end the branch, not be searched
+    # for a fold (which once raised "corrector failed while locating a special point").
+    from sloshsim.continuation import continue_branches
+
+    m = BauerModel.from_tank(CylindricalTank(0.15, 0.3), gamma=0.01)
+    bs = continue_branches(m, 0.003, (0.9, 1.1))
+    planar = [b for b in bs if b.kind == BranchKind.PLANAR]
+    rotary = [b for b in bs if b.kind != BranchKind.PLANAR]
+    assert len(planar) == 1 and len(rotary) == 2
+    forks = sorted(e.nu for e in planar[0].events if e.kind == EventKind.PITCHFORK)
+    assert len(forks) == 2
+    for b in rotary:
+        assert b.end == BranchEnd.PLANAR
+        assert abs(b.nu[0] - forks[0]) < 1e-6       # born at the first pitchfork
+        assert abs(b.nu[-1] - forks[1]) < 1e-3      # the step that crossed ζ = 0 ends near the second
+        assert not any(e.kind == EventKind.FOLD for e in b.events)
+        assert np.all(b.max_zeta[1:-1] > 0)

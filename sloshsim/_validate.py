@@ -19,6 +19,7 @@ __all__ = [
     "integer_at_least",
     "in_range",
     "choice",
+    "positive_array",
 ]
 
 
@@ -84,3 +85,15 @@ def choice(name: str, value, allowed) -> str:
     if value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))} (got {value!r})")
     return value
+
+
+def positive_array(name: str, value) -> np.ndarray:
+    """Return ``value`` as a 1-D float array (a scalar becomes one element); every entry finite and > 0."""
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name} must be a finite number > 0 or a 1-D array of them (got shape {np.shape(value)})")
+    bad = ~np.isfinite(arr) | (arr <= 0)
+    if np.any(bad):
+        got = f"{float(arr[bad][0])!r}" + (f" among {arr.size} values" if np.ndim(value) else "")
+        raise ValueError(f"{name} must be a finite number > 0 or a 1-D array of them (got {got})")
+    return arr

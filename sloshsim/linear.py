@@ -235,11 +235,4 @@ def spring_mass_response(model, nu, forcing, *, tank: CylindricalTank | None = N
 
 
 def _nu(nu) -> np.ndarray:
-    arr = np.atleast_1d(np.asarray(nu, dtype=float))
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"nu must be a finite number > 0 or a 1-D array of them (got shape {np.shape(nu)})")
-    bad = ~np.isfinite(arr) | (arr <= 0)
-    if np.any(bad):
-        got = f"{float(arr[bad][0])!r}" + (f" among {arr.size} values" if np.ndim(nu) else "")
-        raise ValueError(f"nu must be a finite number > 0 or a 1-D array of them (got {got})")
-    return arr
+    return v.positive_array("nu", nu)

@@ -41,6 +41,7 @@ import numpy as np  # noqa: E402
 from scipy import special  # noqa: E402
 
 from . import _validate as v  # noqa: E402
+from . import linear  # noqa: E402
 from ._io import atomic_path  # noqa: E402
 from ._progress import bar  # noqa: E402
 from .tank import CylindricalTank  # noqa: E402
@@ -124,16 +125,13 @@ def surface_elevation(tank: CylindricalTank, eta, zeta, X, Y):
     x̄ = (a/K) J1(ε1 r/a)/(J1(ε1) r/a) (Y η + X ζ)/a — linear in q, with no
     singularity at the centre or at q = 0.
     """
-    a = tank.radius
-    eps = tank.epsilon(1)
     X = np.asarray(X, dtype=float)
     Y = np.asarray(Y, dtype=float)
-    rho = np.hypot(X, Y) / a
-    # J1(ε ρ)/ρ → ε/2 at the centre.
-    with np.errstate(invalid="ignore", divide="ignore"):
-        shape = np.where(rho > 1e-12, special.j1(eps * rho) / np.where(rho > 1e-12, rho, 1.0), eps / 2.0)
-    scale = a / tank.wave_factor / special.j1(eps)
-    return scale * shape * (Y * eta + X * zeta) / a
+    r = np.hypot(X, Y)
+    # wall vertices may land an ulp outside r = a
+    r = np.where((r > tank.radius) & (r <= tank.radius * (1.0 + 1e-12)), tank.radius, r)
+    # the theory's surface (sloshsim.linear), with θ measured from Y toward X
+    return linear.slosh_surface(tank, eta, zeta, r, np.arctan2(X, Y))
 
 
 def frame_times(start: float, end: float, fps: float, speed: float = 1.0) -> np.ndarray:
@@ -192,14 +190,22 @@ def unavailable_reason() -> str | None:
     if _REASON is not None:
         return _REASON or None
     try:
-        with TankScene(CylindricalTank(0.1, 0.1), width=32, height=24) as scene:
-            scene.render(FrameState(0.0, 0.0))
-        _REASON = ""
+        import mujoco
+
+        blank = mujoco.MjModel.from_xml_string(
+            "<mujoco><visual><global offwidth='32' offheight='24'/></visual><worldbody/></mujoco>")
+        with _egl_context_patch():
+            mujoco.Renderer(blank, 24, 32).close()
     except Exception as exc:  # any failure to get a GL context means: cannot render here
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         _REASON = (f"no OpenGL/EGL rendering available ({type(exc).__name__}: {first}); on Debian/Ubuntu "
                    f"install libegl1 libegl-mesa0 libgl1-mesa-dri and set MUJOCO_GL=egl")
-    return _REASON or None
+        return _REASON
+    # GL works: a failure from here on is a defect of the scene, and it surfaces.
+    with TankScene(CylindricalTank(0.1, 0.1), width=32, height=24) as scene:
+        scene.render(FrameState(0.0, 0.0))
+    _REASON = ""
+    return None
 
 
 def _disc(n_radial: int, n_azimuth: int):

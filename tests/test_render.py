@@ -241,3 +241,19 @@ def test_movies_use_the_packaged_ffmpeg_not_the_system_one():
         pytest.skip("IMAGEIO_FFMPEG_EXE chooses the ffmpeg binary explicitly")
     exe = Path(imageio_ffmpeg.get_ffmpeg_exe()).resolve()
     assert exe.is_relative_to(Path(imageio_ffmpeg.__file__).resolve().parent), exe
+
+
+def _debian_egl_installed() -> bool:
+    import shutil
+
+    if not shutil.which("dpkg"):
+        return False
+    pkgs = ("libegl1", "libegl-mesa0", "libgl1-mesa-dri")
+    return all(subprocess.run(["dpkg", "-s", p], capture_output=True).returncode == 0 for p in pkgs)
+
+
+@pytest.mark.skipif(not _debian_egl_installed(), reason="the README's EGL packages are not installed here")
+def test_rendering_is_available_where_the_readme_packages_are_installed():
+    # With the packages the README names (and .ci/run installs), the render tests must run,
+    # not skip: a defect of the scene surfaces as an error instead of "no OpenGL".
+    assert render.unavailable_reason() is None

@@ -38,7 +38,6 @@ from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from scipy import special  # noqa: E402
 
 from . import _validate as v  # noqa: E402
 from . import linear  # noqa: E402
@@ -121,9 +120,8 @@ def surface_elevation(tank: CylindricalTank, eta, zeta, X, Y):
 
     First mode (MODEL.md §6): x̄ = x̄_w J1(ε1 r/a)/J1(ε1) cos(θ − θ_s) with
     x̄_w = (a |q|)/K (eq. 2.7), θ measured from the excitation axis Y toward X
-    and θ_s = atan2(ζ, η).  Because r cos(θ − θ_s) = (Y η + X ζ)/|q|, this is
-    x̄ = (a/K) J1(ε1 r/a)/(J1(ε1) r/a) (Y η + X ζ)/a — linear in q, with no
-    singularity at the centre or at q = 0.
+    and θ_s = atan2(ζ, η); evaluated by :func:`sloshsim.linear.slosh_surface`
+    (linear in q, no division by |q| at rest).
     """
     X = np.asarray(X, dtype=float)
     Y = np.asarray(Y, dtype=float)

@@ -34,7 +34,7 @@ def run():
 # -- data: the surface shape ------------------------------------------------------------------
 
 def test_surface_matches_the_linear_module_first_mode():
-    # Two independent implementations of MODEL.md §6 (render's is singularity-free).
+    # render takes tank-frame (X, Y); the theory takes (r, θ) with θ from the excitation axis Y toward X.
     rng = np.random.default_rng(1)
     r = rng.uniform(0, TANK.radius, 50)
     th = rng.uniform(-np.pi, np.pi, 50)

@@ -310,15 +310,9 @@ def _cmd_render(args) -> int:
                  "start_s": info.start, "end_s": info.end, "width": info.width, "height": info.height,
                  "regime": regime},
           f"wrote {info.path}: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height}, "
-          f"t = {info.start:g}..{info.end:g} s, " + _speed_text(info.speed)
+          f"t = {info.start:g}..{info.end:g} s, " + render.speed_text(info.speed)
           + (f"; run's regime {regime}" if regime else ""))
     return 0
-
-
-def _speed_text(speed: float) -> str:
-    if speed == 1.0:
-        return "real time"
-    return f"{1 / speed:g}x slow motion" if speed < 1.0 else f"{speed:g}x fast motion"
 
 
 # -- response / regimes / figures / demo (library: sloshsim.figures) -------------------

@@ -50,6 +50,7 @@ __all__ = [
     "FrameState",
     "TankScene",
     "MovieInfo",
+    "speed_text",
     "surface_elevation",
     "state_at",
     "frame_times",
@@ -567,12 +568,19 @@ def _tank_for(traj, tank, fill_height):
     return CylindricalTank(radius, fill_height)
 
 
+def speed_text(speed: float) -> str:
+    """How a movie's ``speed`` (simulated s per movie s) reads: "real time", "4x slow motion", …"""
+    if speed == 1.0:
+        return "real time"
+    return f"{1 / speed:g}x slow motion" if speed < 1.0 else f"{speed:g}x fast motion"
+
+
 def _overlay_text(traj, s: FrameState, regime: str | None, arrow_factor: float | None,
                   speed: float | None = None) -> str:
     """The frame's text: time (and, in a movie, its speed), ν and y0/a, regime, arrow scale."""
     lines = [f"t = {s.time:6.2f} s"]
     if speed is not None and speed != 1.0:
-        lines[0] += f"  ({1 / speed:g}x slow motion)" if speed < 1.0 else f"  ({speed:g}x fast motion)"
+        lines[0] += f"  ({speed_text(speed)})"
     ex, m = traj.excitation, traj.model
     if ex is not None and getattr(ex, "frequency", None) and m is not None:
         lines.append(f"nu = {ex.frequency / m.omega:.3f}, y0/a = {ex.amplitude / m.radius:.3g}")

@@ -24,12 +24,25 @@ azimuthal factor cos θ integrated out (every integral over θ gives π).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
+
+from ._typing import FloatArray
+
+if TYPE_CHECKING:
+    import skfem
+
+#: The wall, radius (m) at heights z (m), vectorized.
+RadiusFn: TypeAlias = Callable[[FloatArray], FloatArray]
+#: Integer index arrays (mesh connectivity, DOF numbers).
+IntArray: TypeAlias = npt.NDArray[np.integer[Any]]
 
 __all__ = ["Solution", "solve", "wall_grid", "grading_exponent"]
 
@@ -41,16 +54,16 @@ class Solution:
     Arrays are over the discrete sloshing modes, lowest first (shape ``(K,)``).
     """
 
-    kappa: np.ndarray  # κ_n = ω_n²/g, 1/m
-    norm: np.ndarray  # N_n = ∫_FS F_n² r dr (F_n scaled to N_n = 1 m², sign: F_n(a) >= 0)
-    moment: np.ndarray  # b_n = ∫_FS F_n r² dr / N_n
-    pitch: np.ndarray  # c_n = ∫_FS Ψ F_n r dr / N_n
-    wall: np.ndarray  # F_n(a), at the contact line
+    kappa: FloatArray  # κ_n = ω_n²/g, 1/m
+    norm: FloatArray  # N_n = ∫_FS F_n² r dr (F_n scaled to N_n = 1 m², sign: F_n(a) >= 0)
+    moment: FloatArray  # b_n = ∫_FS F_n r² dr / N_n
+    pitch: FloatArray  # c_n = ∫_FS Ψ F_n r dr / N_n
+    wall: FloatArray  # F_n(a), at the contact line
     lid: float  # ∫∫ (Ψ_r² + Ψ_z² + Ψ²/r²) r dr dz = I_lid / (ρπ), m⁵
     elements: int
     dofs: int
-    surface_r: np.ndarray  # surface nodes (axis excluded), m, ascending
-    surface_modes: np.ndarray  # (K, len(surface_r)): F_n at those nodes
+    surface_r: FloatArray  # surface nodes (axis excluded), m, ascending
+    surface_modes: FloatArray  # (K, len(surface_r)): F_n at those nodes
 
 
 def grading_exponent(contact_angle: float) -> float:
@@ -65,14 +78,16 @@ def grading_exponent(contact_angle: float) -> float:
     return max(1.5, 1.15 * 2.0 * contact_angle / np.pi)
 
 
-def _graded(n: int, beta: float) -> np.ndarray:
+def _graded(n: int, beta: float) -> FloatArray:
     xi = np.linspace(0.0, 1.0, n + 1)
     out = 1.0 - (1.0 - xi) ** beta
     out[-1] = 1.0
     return out
 
 
-def wall_grid(radius_fn, h: float, a: float, n: int, beta: float, breaks=()):
+def wall_grid(
+    radius_fn: RadiusFn, h: float, a: float, n: int, beta: float, breaks: Iterable[float] = ()
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Wall nodes: their arc-length parameter τ_j (0 at the bottom, 1 at the contact line),
     heights z_j and the heights of the edge midpoints, m.
 
@@ -95,12 +110,12 @@ def wall_grid(radius_fn, h: float, a: float, n: int, beta: float, breaks=()):
     top = min(a, length)
     # A wall shorter than a/2 (a shallow layer) gets proportionally fewer rows.
     k = max(12, min(n, int(np.ceil(2.0 * n * top / a))))
-    d = list(top * (np.arange(k + 1) / k) ** beta)
-    step, largest = d[-1] - d[-2], 2.0 * max(length, a) / n
-    while d[-1] < length * (1.0 - 1e-12):
+    rows = list(top * (np.arange(k + 1) / k) ** beta)
+    step, largest = rows[-1] - rows[-2], 2.0 * max(length, a) / n
+    while rows[-1] < length * (1.0 - 1e-12):
         step = min(step * 1.15, largest)
-        d.append(d[-1] + step)
-    d = np.array(d)
+        rows.append(rows[-1] + step)
+    d = np.array(rows)
     if len(d) > k + 1 and length - d[-2] < 0.5 * (d[-2] - d[-3] if len(d) > 2 else step):
         d = np.delete(d, -2)  # no sliver row at the bottom
     d[-1] = length
@@ -108,7 +123,7 @@ def wall_grid(radius_fn, h: float, a: float, n: int, beta: float, breaks=()):
     # A corner moves the nearest free node onto it if that is close, else becomes a node itself.
     snapped = np.zeros(tau.size, dtype=bool)
     snapped[[0, -1]] = True
-    extra = []
+    extra: list[float] = []
     for b in sorted(breaks):
         if not 0.0 < b < h:
             continue
@@ -127,7 +142,7 @@ def wall_grid(radius_fn, h: float, a: float, n: int, beta: float, breaks=()):
     return tau, z_nodes, z_mid
 
 
-def _mesh(radius_fn, h, n, beta, breaks):
+def _mesh(radius_fn: RadiusFn, h: float, n: int, beta: float, breaks: Iterable[float]) -> skfem.MeshTri2:
     from skfem import MeshTri1, MeshTri2
 
     a = float(radius_fn(np.array([h]))[0])
@@ -153,8 +168,8 @@ def _mesh(radius_fn, h, n, beta, breaks):
         i = np.arange(columns)
         tris.append(np.stack([np.full(columns, pole_id), index[i + 1, 1], index[i, 1]]))
     p = np.hstack(pts)
-    ii, jj = np.meshgrid(np.arange(columns), np.arange(j0, rows), indexing="ij")
-    ii, jj = ii.ravel(), jj.ravel()
+    ii_grid, jj_grid = np.meshgrid(np.arange(columns), np.arange(j0, rows), indexing="ij")
+    ii, jj = ii_grid.ravel(), jj_grid.ravel()
     # Quad corners counter-clockwise in (s, τ), which the map keeps counter-clockwise in (r, z).
     c0, c1, c2, c3 = index[ii, jj], index[ii + 1, jj], index[ii + 1, jj + 1], index[ii, jj + 1]
     # Split each quad along its shorter diagonal.
@@ -190,7 +205,7 @@ class _EdgeQuadrature:
     """Gauss quadrature on curved P2 boundary edges (the traces of the P2 basis are the edge's
     quadratic Lagrange functions, so no inverse element map is needed)."""
 
-    def __init__(self, mesh, facets, nv):
+    def __init__(self, mesh: skfem.MeshTri2, facets: IntArray, nv: int) -> None:
         f = mesh.facets[:, facets]
         self.dofs = np.stack([f[0], f[1], nv + facets])  # (3, nf)
         nodes = mesh.doflocs[:, self.dofs]  # (2, 3, nf)
@@ -205,13 +220,13 @@ class _EdgeQuadrature:
         self.n = -n * flip[None, :, None]
         self.w = length * _GAUSS_W  # (nf, nq)
 
-    def vector(self, g, ndofs):
+    def vector(self, g: FloatArray, ndofs: int) -> FloatArray:
         """∫ g φ_i dl for every global DOF i (``g`` of shape (nf, nq))."""
         out = np.zeros(ndofs)
         np.add.at(out, self.dofs, np.einsum("fq,kq->kf", g * self.w, _EDGE_N))
         return out
 
-    def matrix(self, g, ndofs):
+    def matrix(self, g: FloatArray, ndofs: int) -> scipy.sparse.csr_matrix:
         """∫ g φ_i φ_j dl as a sparse (ndofs, ndofs) matrix."""
         vals = np.einsum("fq,kq,lq->klf", g * self.w, _EDGE_N, _EDGE_N)
         rows = np.broadcast_to(self.dofs[:, None, :], vals.shape)
@@ -219,7 +234,7 @@ class _EdgeQuadrature:
         return scipy.sparse.coo_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(ndofs, ndofs)).tocsr()
 
 
-def solve(radius_fn, h: float, z_cg: float, *, n: int, beta: float, breaks=()) -> Solution:
+def solve(radius_fn: RadiusFn, h: float, z_cg: float, *, n: int, beta: float, breaks: Iterable[float] = ()) -> Solution:
     """Sloshing modes and the pitch potential of the liquid below z = h (z from the bottom), on P2 elements."""
     from skfem import Basis, BilinearForm, ElementTriP2, asm
 
@@ -237,10 +252,12 @@ def solve(radius_fn, h: float, z_cg: float, *, n: int, beta: float, breaks=()) -
     axis_f = bfac[np.all(fr == 0.0, axis=0)]
     wall_f = np.setdiff1d(bfac, np.union1d(top_f, axis_f))
 
-    @BilinearForm
-    def stiffness(u, v, w):
+    def weak_form(u: Any, v: Any, w: Any) -> Any:  # skfem's DiscreteFields and FormExtraParams
         r = w.x[0]
         return (u.grad[0] * v.grad[0] + u.grad[1] * v.grad[1]) * r + u * v / r
+
+    # BilinearForm is untyped (skfem has no annotations): applied as a call, not as a decorator.
+    stiffness = BilinearForm(weak_form)
 
     nv = int(mesh.t.max()) + 1
     K = asm(stiffness, basis).tocsr()

@@ -34,6 +34,8 @@ moment (a test compares them).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import sympy as sp
 
 __all__ = ["symbols", "kinematics", "energies", "equations", "generate_source", "paper_energies"]
@@ -46,12 +48,26 @@ is arithmetic only): tank radius a, paraboloid parameter C, vertex height H
 and pivot height zp above the quiescent c.g. (m), ω, α, γ, spring order p,
 gravity g; the state eta, zeta, etad, zetad (rates in 1/s); the drive ydd
 (m/s²), c = cos φ, s = sin φ, phid (rad/s), phidd (rad/s²).
+
+Each argument is a :data:`Value`; the results are of the kind the arguments
+broadcast to (a float for floats, an array for arrays, complex for a complex step).
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, TypeAlias
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
+#: An argument: a number (complex for complex-step derivatives) or a numpy array of them.
+Value: TypeAlias = "complex | npt.NDArray[np.inexact[Any]]"
 
 '''
 
 
-def symbols():
+def symbols() -> tuple[sp.Symbol, dict[str, sp.Symbol], dict[str, sp.Expr]]:
     """The sympy symbols and functions of time of one slosh mass in a moving tank."""
     t = sp.Symbol("t", real=True)
     par = dict(
@@ -61,7 +77,9 @@ def symbols():
     return t, par, fn
 
 
-def kinematics(t, par, fn):
+def kinematics(
+    t: sp.Symbol, par: dict[str, sp.Symbol], fn: dict[str, sp.Expr]
+) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """Inertial position r and tank-frame offset from the pivot ρ̃ of the mass, and R(φ)."""
     a, C, H, zp = par["a"], par["C"], par["H"], par["zp"]
     eta, zeta, y, phi = fn["eta"], fn["zeta"], fn["y"], fn["phi"]
@@ -72,7 +90,7 @@ def kinematics(t, par, fn):
     return r, rho_t, R
 
 
-def energies(t, par, fn):
+def energies(t: sp.Symbol, par: dict[str, sp.Symbol], fn: dict[str, sp.Expr]) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """T, V, D per unit mass of one slosh mass (exact in φ)."""
     a, C, w, al, ga, p, g = (par[k] for k in ("a", "C", "w", "al", "ga", "p", "g"))
     eta, zeta = fn["eta"], fn["zeta"]
@@ -86,7 +104,7 @@ def energies(t, par, fn):
     return T, V, D
 
 
-def paper_energies(t, par, fn):
+def paper_energies(t: sp.Symbol, par: dict[str, sp.Symbol], fn: dict[str, sp.Expr]) -> tuple[sp.Expr, sp.Expr]:
     """The paper's T (2.24) and V (2.26) for one slosh mass, per unit mass, as corrected.
 
     (2.24): ½[(ẏ_n + ẏ + (h_n + ᾱ r²) φ̇)² + ż_n² + (2ᾱ(y_n ẏ_n + z_n ż_n) − y_n φ̇)²], ᾱ = C/2a;
@@ -109,18 +127,18 @@ def paper_energies(t, par, fn):
     return T.doit(), V
 
 
-def _derivative_symbols():
+def _derivative_symbols() -> dict[str, sp.Symbol]:
     names = ("eta", "zeta", "etad", "zetad", "etadd", "zetadd", "yd", "ydd", "c", "s", "phid", "phidd")
     return dict(zip(names, sp.symbols(" ".join(names), real=True)))
 
 
-def _expand(expr):
+def _expand(expr: sp.Expr) -> sp.Expr:
     # The spring's derivative comes out as r²ᵖ/r² (0/0 at rest): powsimp makes it r²⁽ᵖ⁻¹⁾,
     # and power_exp=False keeps it whole through the expansion.
     return sp.powsimp(sp.expand(expr, power_exp=False), combine="exp")
 
 
-def _reduce_trig(expr, c, s):
+def _reduce_trig(expr: sp.Expr, c: sp.Symbol, s: sp.Symbol) -> sp.Expr:
     """``expr`` with every s² replaced by 1 − c² (cos² φ + sin² φ = 1), expanded."""
     poly = sp.Poly(_expand(expr), s)
     out = 0
@@ -129,7 +147,7 @@ def _reduce_trig(expr, c, s):
     return _expand(out)
 
 
-def _to_symbols(expr, t, fn, sym):
+def _to_symbols(expr: sp.Expr, t: sp.Symbol, fn: dict[str, sp.Expr], sym: dict[str, sp.Symbol]) -> sp.Expr:
     eta, zeta, y, phi = fn["eta"], fn["zeta"], fn["y"], fn["phi"]
     expr = expr.subs(
         {
@@ -147,7 +165,7 @@ def _to_symbols(expr, t, fn, sym):
     return _reduce_trig(expr, sym["c"], sym["s"])
 
 
-def equations():
+def equations() -> tuple[dict[str, sp.Matrix | list[sp.Expr]], dict[str, sp.Symbol], dict[str, sp.Symbol]]:
     """The per-mode expressions, in plain symbols (``_derivative_symbols``).
 
     Returns a dict: ``M`` (2×2 mass matrix of M q̈ = G), ``G`` (G1, G2, per
@@ -190,9 +208,10 @@ def equations():
     return out, par, sym
 
 
-def _function(name, args, outputs, doc):
+def _function(name: str, args: Sequence[str], outputs: Sequence[sp.Expr], doc: str) -> str:
     replacements, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"def {name}({', '.join(args)}):", f'    """{doc}"""']
+    results = ", ".join(["Any"] * len(outputs))
+    lines = [f"def {name}({', '.join(f'{a}: Value' for a in args)}) -> tuple[{results}]:", f'    """{doc}"""']
     for lhs, rhs in replacements:
         lines.append(f"    {lhs} = {sp.pycode(rhs, fully_qualified_modules=False)}")
     lines.append("    return (" + ", ".join(sp.pycode(e, fully_qualified_modules=False) for e in reduced) + ",)")
@@ -205,7 +224,7 @@ def generate_source() -> str:
     pnames = ("a", "C", "H", "zp", "w", "al", "ga", "p", "g")
     rename = {par[k]: sp.Symbol(k) for k in pnames}
 
-    def clean(es):
+    def clean(es: Sequence[sp.Expr]) -> list[sp.Expr]:
         return [sp.simplify_logic(e) if isinstance(e, bool) else e.subs(rename) for e in es]
 
     params = list(pnames)

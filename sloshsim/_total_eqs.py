@@ -6,12 +6,26 @@ is arithmetic only): tank radius a, paraboloid parameter C, vertex height H
 and pivot height zp above the quiescent c.g. (m), ω, α, γ, spring order p,
 gravity g; the state eta, zeta, etad, zetad (rates in 1/s); the drive ydd
 (m/s²), c = cos φ, s = sin φ, phid (rad/s), phidd (rad/s²).
+
+Each argument is a :data:`Value`; the results are of the kind the arguments
+broadcast to (a float for floats, an array for arrays, complex for a complex step).
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, TypeAlias
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
+#: An argument: a number (complex for complex-step derivatives) or a numpy array of them.
+Value: TypeAlias = "complex | npt.NDArray[np.inexact[Any]]"
 
 __all__ = ["slosh_rhs", "reactions", "generalized_forces"]
 
 
-def slosh_rhs(a, C, H, zp, w, al, ga, p, g, eta, zeta, etad, zetad, ydd, c, s, phid, phidd):
+def slosh_rhs(a: Value, C: Value, H: Value, zp: Value, w: Value, al: Value, ga: Value, p: Value, g: Value, eta: Value, zeta: Value, etad: Value, zetad: Value, ydd: Value, c: Value, s: Value, phid: Value, phidd: Value) -> tuple[Any, Any]:
     """(G1, G2) of M(q) q̈ = G per unit m a² (1/s²), M = I + C² q qᵀ."""
     x0 = w**2
     x1 = eta*x0
@@ -39,7 +53,7 @@ def slosh_rhs(a, C, H, zp, w, al, ga, p, g, eta, zeta, etad, zetad, ydd, c, s, p
     return (C*H*eta*x4*x5 + C*eta*g*x5 - C*eta*x16 - C*eta*x17*x4 - 1/2*C*phidd*x10 + (1/2)*C*phidd*x9 - H*phidd*x5 - c*eta*x15 - c*x6 + (1/2)*eta**3*x12*x4 + (1/2)*eta*x10*x12*x4 + eta*x4 + g*s*x5 - phid*x7*x8 + phidd*x5*zp - x1*x20 - x1 - x11*x13 - x12*x3*x9 - x13*x14 - x18*x19 - x3, C*H*x4*x5*zeta + C*eta*phidd*zeta + 2*C*etad*phid*zeta + C*g*x5*zeta - c*x15*zeta - x10*x12*x18 - x11*x22 + (1/2)*x12*x4*x9*zeta + (1/2)*x12*x4*zeta**3 - x14*x22 - x16*x8 - x17*x4*x8 - x18 - x19*x3 - x20*x21 - x21,)
 
 
-def reactions(a, C, H, zp, w, al, ga, p, g, eta, zeta, etad, zetad, ydd, c, s, phid, phidd, etadd, zetadd):
+def reactions(a: Value, C: Value, H: Value, zp: Value, w: Value, al: Value, ga: Value, p: Value, g: Value, eta: Value, zeta: Value, etad: Value, zetad: Value, ydd: Value, c: Value, s: Value, phid: Value, phidd: Value, etadd: Value, zetadd: Value) -> tuple[Any, Any, Any, Any, Any, Any]:
     """Force (y, z, up; m/s²) and moment about the pivot (pitch, yaw, roll; m²/s²) of the mass on the tank, tank frame, per unit mass."""
     x0 = H*phidd
     x1 = a*etadd
@@ -83,7 +97,7 @@ def reactions(a, C, H, zp, w, al, ga, p, g, eta, zeta, etad, zetad, ydd, c, s, p
     return (a*eta*x3 + g*s - phidd*x16 + phidd*zp - x0 - x1 - x10*zeta - x14 - x2 - x7, -x17, (1/2)*C*a*x11*x3 + (1/2)*C*a*x15*x3 + H*x3 + a*eta*phidd + 2*a*etad*phid - x1*x21 - x18 - x19 - x20 - x22*zeta - x24 - x26, 2*C*a*eta*etad*phid*zp + (1/2)*C*a*g*s*x11 + (1/2)*C*a*g*s*x15 + 2*C*a*phid*zeta*zetad*zp + C*a*phidd*x11*zp + C*a*phidd*x15*zp + C*eta*x23*x27 + C*eta*x25*x27 + C*eta*x27*zeta*zetadd + (1/2)*C*etadd*x11*x27 - C*etadd*x27*x31 - H**2*phidd + H*g*s + 2*H*phidd*zp - H*x1 - H*x2 - H*x7 - 2*H*x8*x9*zeta + a*c*eta*g + a*eta*s*ydd + a*etadd*zp + c*ydd*zp - eta**4*x34 - eta**3*x33*x5 - g*s*zp - phidd*zp**2 - x11*x13*x2 - x11*x30 - x11*x36*zeta - x15*x29*x32*x5 - x15*x30 - x16*x2 - x28*x31*x32 - x28 - x29*x6 - x34*zeta**4 - x35*x36, a*(-H*x3*zeta - H*zetadd - a*x6*zeta - phidd*x4*zeta - 1/2*x11*x22 - x11*x38*zeta + x18*zeta + x19*zeta + x20*zeta + x21*x37 + x22*x31 + x24*zeta + x26*zeta - x35*x38 + zetadd*zp), a*(a*eta*x3*zeta + a*eta*zetadd + g*s*zeta - phidd*x13*x35 + phidd*zeta*zp - x0*zeta - x10*x15 - x14*zeta - x2*zeta - x37 - x7*zeta),)
 
 
-def generalized_forces(a, C, H, zp, w, al, ga, p, g, eta, zeta, etad, zetad, yd, ydd, c, s, phid, phidd, etadd, zetadd):
+def generalized_forces(a: Value, C: Value, H: Value, zp: Value, w: Value, al: Value, ga: Value, p: Value, g: Value, eta: Value, zeta: Value, etad: Value, zetad: Value, yd: Value, ydd: Value, c: Value, s: Value, phid: Value, phidd: Value, etadd: Value, zetadd: Value) -> tuple[Any, Any]:
     """Lagrange's Q_y (inertial, m/s²) and Q_φ (m²/s²) per unit mass: −F_Y and −M_pitch."""
     x0 = c*phidd
     x1 = a*etadd

@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Iterable
+from typing import TypeVar
 
 import numpy as np
+
+from ._typing import ArrayLike, FloatArray
 
 __all__ = [
     "finite",
@@ -22,14 +26,16 @@ __all__ = [
     "positive_array",
 ]
 
+_S = TypeVar("_S", bound=str)
 
-def _as_float(name: str, value, range_text: str) -> float:
+
+def _as_float(name: str, value: object, range_text: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
         raise ValueError(f"{name} must be a real number {range_text} (got {value!r})")
     return float(value)
 
 
-def finite(name: str, value) -> float:
+def finite(name: str, value: object) -> float:
     """Return ``value`` as a float; it must be a finite real number."""
     v = _as_float(name, value, "(finite)")
     if not math.isfinite(v):
@@ -37,7 +43,7 @@ def finite(name: str, value) -> float:
     return v
 
 
-def positive(name: str, value) -> float:
+def positive(name: str, value: object) -> float:
     """Return ``value`` as a float; it must be finite and > 0."""
     v = _as_float(name, value, "> 0")
     if not (math.isfinite(v) and v > 0.0):
@@ -45,7 +51,7 @@ def positive(name: str, value) -> float:
     return v
 
 
-def nonnegative(name: str, value) -> float:
+def nonnegative(name: str, value: object) -> float:
     """Return ``value`` as a float; it must be finite and >= 0."""
     v = _as_float(name, value, ">= 0")
     if not (math.isfinite(v) and v >= 0.0):
@@ -53,7 +59,7 @@ def nonnegative(name: str, value) -> float:
     return v
 
 
-def in_range(name: str, value, low: float, high: float, *, closed: bool = True) -> float:
+def in_range(name: str, value: object, low: float, high: float, *, closed: bool = True) -> float:
     """Return ``value`` as a float; it must lie in [low, high] (or (low, high))."""
     br = ("[", "]") if closed else ("(", ")")
     text = f"in {br[0]}{low:g}, {high:g}{br[1]}"
@@ -64,14 +70,16 @@ def in_range(name: str, value, low: float, high: float, *, closed: bool = True) 
     return v
 
 
-def integer_at_least(name: str, value, low: int) -> int:
+def integer_at_least(name: str, value: object, low: int) -> int:
     """Return ``value`` as an int; it must be an integer >= ``low``."""
     if isinstance(value, bool):
         raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
     if isinstance(value, (numbers.Integral, np.integer)):
         v = int(value)
     elif isinstance(value, (numbers.Real, np.floating)) and math.isfinite(float(value)) and float(value).is_integer():
-        v = int(value)
+        # typeshed's numbers.Real declares no __int__ (its __trunc__ returns an Integral); float,
+        # the numpy floats and Fraction, the Reals that get here, all convert with int().
+        v = int(value)  # type: ignore[arg-type]
     else:
         raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
     if v < low:
@@ -79,15 +87,15 @@ def integer_at_least(name: str, value, low: int) -> int:
     return v
 
 
-def choice(name: str, value, allowed) -> str:
+def choice(name: str, value: _S, allowed: Iterable[str]) -> _S:
     """Return ``value``; it must be one of ``allowed``."""
-    allowed = tuple(allowed)
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))} (got {value!r})")
+    options = tuple(allowed)
+    if value not in options:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, options))} (got {value!r})")
     return value
 
 
-def positive_array(name: str, value) -> np.ndarray:
+def positive_array(name: str, value: ArrayLike) -> FloatArray:
     """Return ``value`` as a 1-D float array (a scalar becomes one element); every entry finite and > 0."""
     arr = np.atleast_1d(np.asarray(value, dtype=float))
     if arr.ndim != 1 or arr.size == 0:

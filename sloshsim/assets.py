@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import importlib.resources
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import mujoco
 
 __all__ = ["mjcf_path", "mjcf_text", "load_spec", "TANK_XML"]
 
@@ -63,7 +67,7 @@ def mjcf_text(name: str = TANK_XML) -> str:
     return mjcf_path(name).read_text(encoding="utf-8")
 
 
-def load_spec(name: str = TANK_XML):
+def load_spec(name: str = TANK_XML) -> mujoco.MjSpec:
     """A fresh :class:`mujoco.MjSpec` parsed from the MJCF file ``name`` (not compiled)."""
     import mujoco
 

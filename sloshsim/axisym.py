@@ -31,12 +31,23 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+from collections.abc import Callable, Sequence
 from dataclasses import KW_ONLY, dataclass, replace
 from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypedDict, Unpack, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _validate as v
+from ._typing import ArrayLike, FloatArray
+from .tank import ModeNumber, ModeNumbers, RealArray
+
+if TYPE_CHECKING:
+    from ._axisym_fem import Solution
+    from ._typing import Tank
 
 __all__ = ["AxisymmetricTank", "FillSweep", "fill_sweep", "DEFAULT_RESOLUTION", "MAX_MODES"]
 
@@ -50,8 +61,25 @@ MAX_MODES = 10
 # Gauss–Legendre nodes for the volume integrals of the wall (per sub-interval).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(48)
 
+#: A wall given as radius (m) versus height (m): (height, radius) pairs from the bottom up, or a
+#: callable ``radius(height)``, vectorized (called with an array) or not (called with a float).
+Profile: TypeAlias = (
+    Sequence[Sequence[float]]
+    | npt.NDArray[np.floating[Any]]
+    | Callable[[FloatArray], ArrayLike]
+    | Callable[[float], float]
+)
 
-def _scalar_or_array(out):
+
+class TankOptions(TypedDict, total=False):
+    """The keyword arguments of the shape constructors (:meth:`AxisymmetricTank.sphere`, ...)."""
+
+    density: float
+    gravity: float
+    resolution: int
+
+
+def _scalar_or_array(out: ArrayLike) -> float | FloatArray:
     out = np.asarray(out, dtype=float)
     return float(out) if out.ndim == 0 else out
 
@@ -64,12 +92,12 @@ class _Shape:
     """A wall known in closed form (the constructors'); callable as radius(height)."""
 
     kind: str
-    params: tuple  # ((name, value), ...)
+    params: tuple[tuple[str, float], ...]  # ((name, value), ...)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"{self.kind}({', '.join(f'{k}={val:g}' for k, val in self.params)})"
 
-    def __call__(self, z):
+    def __call__(self, z: ArrayLike) -> FloatArray:
         z = np.asarray(z, dtype=float)
         p = dict(self.params)
         if self.kind == "sphere":
@@ -94,7 +122,7 @@ class _Shape:
         return p["radius"] / math.tan(math.radians(p["half_angle_deg"]))
 
     @property
-    def breaks(self) -> tuple:
+    def breaks(self) -> tuple[float, ...]:
         p = dict(self.params)
         if self.kind == "capsule":
             d = p["dome_ratio"] * p["radius"]
@@ -105,18 +133,24 @@ class _Shape:
 class _Wall:
     """The validated wall: radius(z) vectorized, the tank's top (None: unknown) and corners."""
 
-    def __init__(self, profile):
-        self.top, self.breaks = None, ()
+    def __init__(self, profile: Profile) -> None:
+        self.top: float | None = None
+        self.breaks: tuple[float, ...] = ()
+        self.fn: Callable[[ArrayLike], FloatArray]
         if isinstance(profile, _Shape):
             self.fn, self.top, self.breaks = profile, profile.top, profile.breaks
         elif callable(profile):
             self.fn = _vectorized(profile)
         else:
             z, r = _pairs(profile)
-            self.fn = lambda h, z=z, r=r: np.interp(np.asarray(h, dtype=float), z, r)
+
+            def interpolated(h: ArrayLike) -> FloatArray:
+                return np.interp(np.asarray(h, dtype=float), z, r)
+
+            self.fn = interpolated
             self.top, self.breaks = float(z[-1]), tuple(float(b) for b in z[1:-1])
 
-    def __call__(self, z):
+    def __call__(self, z: ArrayLike) -> FloatArray:
         return self.fn(z)
 
     def slope_below(self, h: float) -> float:
@@ -127,8 +161,9 @@ class _Wall:
         return float((r[1] - r[0]) / dz)
 
 
-def _vectorized(fn):
-    def call(z):
+def _vectorized(fn: Callable[[Any], Any]) -> Callable[[ArrayLike], FloatArray]:
+    # fn is the user's radius(height): vectorized, or (if that fails) called point by point.
+    def call(z: ArrayLike) -> FloatArray:
         z = np.asarray(z, dtype=float)
         try:
             out = np.asarray(fn(z), dtype=float)
@@ -141,7 +176,7 @@ def _vectorized(fn):
     return call
 
 
-def _pairs(profile):
+def _pairs(profile: object) -> tuple[FloatArray, FloatArray]:
     try:
         arr = np.asarray(profile, dtype=float)
     except (TypeError, ValueError):
@@ -170,7 +205,7 @@ def _pairs(profile):
     return z, r
 
 
-def _check_wetted(wall: _Wall, h: float):
+def _check_wetted(wall: _Wall, h: float) -> None:
     """ValueError unless the radius is finite and > 0 over the wetted heights (0, h]."""
     if wall.top is not None and h > wall.top * (1.0 + 1e-12):
         raise ValueError(f"fill_height must be in (0, {wall.top:g}] m, inside the tank (got {h:g} m)")
@@ -234,14 +269,14 @@ class AxisymmetricTank:
     for the usual shapes and :func:`dataclasses.replace` for another fill level.
     """
 
-    profile: object
+    profile: Profile
     fill_height: float
     _: KW_ONLY
     density: float = 1000.0
     gravity: float = 9.81
     resolution: int = DEFAULT_RESOLUTION
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "fill_height", v.positive("fill_height", self.fill_height))
         set_(self, "density", v.positive("density", self.density))
@@ -250,13 +285,16 @@ class AxisymmetricTank:
         if not callable(self.profile):
             z, r = _pairs(self.profile)
             set_(self, "profile", tuple(zip(z.tolist(), r.tolist())))
-        wall = _Wall(self.profile)
-        _check_wetted(wall, self.fill_height)
-        set_(self, "_wall", wall)
+        _check_wetted(self._wall, self.fill_height)
+
+    @cached_property
+    def _wall(self) -> _Wall:
+        """The validated wall (made, and checked over the wetted heights, by ``__post_init__``)."""
+        return _Wall(self.profile)
 
     # -- constructors ---------------------------------------------------------------
     @classmethod
-    def sphere(cls, radius: float, fill_height: float, **kwargs) -> AxisymmetricTank:
+    def sphere(cls, radius: float, fill_height: float, **kwargs: Unpack[TankOptions]) -> AxisymmetricTank:
         """A sphere of ``radius`` R (m) filled to ``fill_height`` (m, in (0, 2R)).
 
         ``kwargs``: ``density``, ``gravity``, ``resolution``.
@@ -269,7 +307,12 @@ class AxisymmetricTank:
 
     @classmethod
     def capsule(
-        cls, radius: float, cylinder_length: float, dome_ratio: float, fill_height: float, **kwargs
+        cls,
+        radius: float,
+        cylinder_length: float,
+        dome_ratio: float,
+        fill_height: float,
+        **kwargs: Unpack[TankOptions],
     ) -> AxisymmetricTank:
         """A cylinder of ``radius`` R and ``cylinder_length`` L (m, >= 0) closed by two
         elliptical domes of height ``dome_ratio`` × R (dome_ratio > 0; 1 is
@@ -289,7 +332,13 @@ class AxisymmetricTank:
 
     @classmethod
     def cone(
-        cls, radius: float, half_angle_deg: float, fill_height: float, *, apex: str = "down", **kwargs
+        cls,
+        radius: float,
+        half_angle_deg: float,
+        fill_height: float,
+        *,
+        apex: Literal["down", "up"] = "down",
+        **kwargs: Unpack[TankOptions],
     ) -> AxisymmetricTank:
         """A right circular cone of base ``radius`` R (m) and half-angle ``half_angle_deg``
         (degrees, in (0, 90)), of height R / tan(half-angle), filled to ``fill_height``.
@@ -314,7 +363,7 @@ class AxisymmetricTank:
         )
 
     # -- geometry and the frozen liquid -----------------------------------------------
-    def _integral(self, f) -> float:
+    def _integral(self, f: Callable[[FloatArray, FloatArray], FloatArray]) -> float:
         """∫_0^h f(z, R(z)) dz by Gauss–Legendre on pieces split at the profile's corners."""
         h = self.fill_height
         edges = np.union1d(np.linspace(0.0, h, 9), [b for b in self._wall.breaks if 0.0 < b < h])
@@ -324,7 +373,7 @@ class AxisymmetricTank:
         return float(np.sum(w * f(z, self._wall(z))))
 
     @cached_property
-    def _moments(self):
+    def _moments(self) -> tuple[float, float, float, float]:
         vol = self._integral(lambda z, r: np.pi * r * r)
         zg = self._integral(lambda z, r: np.pi * z * r * r) / vol
         i_axis = self._integral(lambda z, r: 0.5 * np.pi * r**4)  # ∫ r² dV
@@ -368,7 +417,7 @@ class AxisymmetricTank:
 
     # -- the finite-element solution ---------------------------------------------------
     @cached_property
-    def _solution(self):
+    def _solution(self) -> Solution:
         from . import _axisym_fem as fem
 
         return fem.solve(
@@ -381,9 +430,10 @@ class AxisymmetricTank:
         )
 
     @staticmethod
-    def _modes(n) -> np.ndarray:
+    def _modes(n: ModeNumber | ModeNumbers) -> npt.NDArray[np.integer[Any]]:
         """0-based indices of the modes ``n`` (1-based, int or integer array, <= MAX_MODES)."""
         arr = np.asarray(n)
+        k: int | npt.NDArray[np.integer[Any]]
         if arr.ndim == 0:
             k = v.integer_at_least("n", arr.item(), 1)
         elif arr.size == 0 or not np.issubdtype(arr.dtype, np.integer) or np.any(arr < 1):
@@ -394,40 +444,68 @@ class AxisymmetricTank:
             raise ValueError(f"n must be <= {MAX_MODES}, the modes an AxisymmetricTank gives (got {n!r})")
         return np.asarray(k) - 1
 
-    def _upto(self, n_modes) -> np.ndarray:
+    def _upto(self, n_modes: int) -> npt.NDArray[np.integer[Any]]:
         k = v.integer_at_least("n_modes", n_modes, 1)
         if k > MAX_MODES:
             raise ValueError(f"n_modes must be an integer in [1, {MAX_MODES}] (got {n_modes!r})")
         return np.arange(1, k + 1)
 
     # -- modes ----------------------------------------------------------------------------
-    def omega(self, n=1):
+    @overload
+    def omega(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def omega(self, n: ModeNumbers) -> FloatArray: ...
+    def omega(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Natural circular frequency ω_n = sqrt(g κ_n), rad/s."""
         return _scalar_or_array(np.sqrt(self.gravity * self._solution.kappa[self._modes(n)]))
 
-    def frequency_hz(self, n=1):
+    @overload
+    def frequency_hz(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def frequency_hz(self, n: ModeNumbers) -> FloatArray: ...
+    def frequency_hz(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Natural frequency ω_n / 2π, Hz."""
         return self.omega(n) / (2.0 * np.pi)
 
-    def period(self, n=1):
+    @overload
+    def period(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def period(self, n: ModeNumbers) -> FloatArray: ...
+    def period(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Natural period 2π / ω_n, s."""
         return 2.0 * np.pi / self.omega(n)
 
-    def slosh_mass(self, n=1):
+    @overload
+    def slosh_mass(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def slosh_mass(self, n: ModeNumbers) -> FloatArray: ...
+    def slosh_mass(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """m_n = ρπ N_n κ_n b_n², kg."""
         s, i = self._solution, self._modes(n)
         return _scalar_or_array(self.density * np.pi * s.norm[i] * s.kappa[i] * s.moment[i] ** 2)
 
-    def mass_ratio(self, n=1):
+    @overload
+    def mass_ratio(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def mass_ratio(self, n: ModeNumbers) -> FloatArray: ...
+    def mass_ratio(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """m_n / m."""
         return self.slosh_mass(n) / self.liquid_mass
 
-    def slosh_height(self, n=1):
+    @overload
+    def slosh_height(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def slosh_height(self, n: ModeNumbers) -> FloatArray: ...
+    def slosh_height(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """H_n = c_n / b_n, m above the quiescent liquid's c.g. (positive up)."""
         s, i = self._solution, self._modes(n)
         return _scalar_or_array(s.pitch[i] / s.moment[i])
 
-    def pendulum_length(self, n=1):
+    @overload
+    def pendulum_length(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def pendulum_length(self, n: ModeNumbers) -> FloatArray: ...
+    def pendulum_length(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Pendulum-analog length L_n = g / ω_n², m."""
         return self.gravity / self.omega(n) ** 2
 
@@ -465,7 +543,11 @@ class AxisymmetricTank:
         """Default C_s = a ω1²/g of mode 1, for which g C_s / a = ω1²."""
         return float(self.mode_paraboloid_parameter(1))
 
-    def mode_paraboloid_parameter(self, n=1):
+    @overload
+    def mode_paraboloid_parameter(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def mode_paraboloid_parameter(self, n: ModeNumbers) -> FloatArray: ...
+    def mode_paraboloid_parameter(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """C_n = a κ_n = a ω_n²/g: the paraboloid of mode n whose rise (C_n/2a) x² carries
         the potential energy ½ρg∫δ_n² dA of the mode's free surface (docs/axisymmetric.md);
         for the cylinder ε_n tanh(ε_n h/a)."""
@@ -478,15 +560,29 @@ class AxisymmetricTank:
         s = self._solution
         return float(1.0 / (s.kappa[0] * s.moment[0] * s.wall[0]))
 
-    def wave_to_displacement(self, wave_height):
+    @overload
+    def wave_to_displacement(self, wave_height: float) -> float: ...
+    @overload
+    def wave_to_displacement(self, wave_height: RealArray) -> FloatArray: ...
+    def wave_to_displacement(self, wave_height: float | RealArray) -> float | FloatArray:
         """Slosh-mass radial displacement r_s (m) for a wall wave amplitude x̄_w (m)."""
         return _scalar_or_array(np.asarray(wave_height, dtype=float) * self.wave_factor)
 
-    def displacement_to_wave(self, displacement):
+    @overload
+    def displacement_to_wave(self, displacement: float) -> float: ...
+    @overload
+    def displacement_to_wave(self, displacement: RealArray) -> FloatArray: ...
+    def displacement_to_wave(self, displacement: float | RealArray) -> float | FloatArray:
         """Wall wave amplitude x̄_w (m) for a slosh-mass radial displacement r_s (m)."""
         return _scalar_or_array(np.asarray(displacement, dtype=float) / self.wave_factor)
 
-    def wall_wave_amplitude(self, amplitude, frequency, n_modes: int = 1):
+    @overload
+    def wall_wave_amplitude(self, amplitude: float, frequency: float, n_modes: int = 1) -> float: ...
+    @overload
+    def wall_wave_amplitude(self, amplitude: float, frequency: RealArray, n_modes: int = 1) -> FloatArray: ...
+    def wall_wave_amplitude(
+        self, amplitude: float, frequency: float | RealArray, n_modes: int = 1
+    ) -> float | FloatArray:
         """Linear-theory wall wave amplitude x̄_w at θ = 0 for y_T = y0 cos Ωt, m.
 
         Σ_n κ_n b_n F_n(a) Ω² y0 / (ω_n² − Ω²) over ``n_modes`` modes; ``frequency``
@@ -515,26 +611,26 @@ class FillSweep:
     ``n_modes`` modes.
     """
 
-    fill_height: np.ndarray  # m
-    radius: np.ndarray  # free-surface radius a, m
-    liquid_mass: np.ndarray  # kg
-    cg_height: np.ndarray  # m above the bottom
-    omega: np.ndarray  # (levels, n_modes), rad/s
-    slosh_mass: np.ndarray  # (levels, n_modes), kg
-    slosh_height: np.ndarray  # (levels, n_modes), m above the c.g.
-    paraboloid_parameter: np.ndarray  # C_1
-    wave_factor: np.ndarray  # r_s per wall wave amplitude
-    nonsloshing_mass: np.ndarray  # kg
-    nonsloshing_height: np.ndarray  # m above the c.g.
-    rigid_inertia: np.ndarray  # I0, kg m²
-    sphere_inertia: np.ndarray  # I_s, kg m²
-    tank: object  # the tank at the first level
+    fill_height: FloatArray  # m
+    radius: FloatArray  # free-surface radius a, m
+    liquid_mass: FloatArray  # kg
+    cg_height: FloatArray  # m above the bottom
+    omega: FloatArray  # (levels, n_modes), rad/s
+    slosh_mass: FloatArray  # (levels, n_modes), kg
+    slosh_height: FloatArray  # (levels, n_modes), m above the c.g.
+    paraboloid_parameter: FloatArray  # C_1
+    wave_factor: FloatArray  # r_s per wall wave amplitude
+    nonsloshing_mass: FloatArray  # kg
+    nonsloshing_height: FloatArray  # m above the c.g.
+    rigid_inertia: FloatArray  # I0, kg m²
+    sphere_inertia: FloatArray  # I_s, kg m²
+    tank: Tank  # the tank at the first level
 
     @property
     def n_modes(self) -> int:
         return self.omega.shape[1]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The sweep as plain lists (JSON-ready), one record per level."""
         rows = []
         for k in range(len(self.fill_height)):
@@ -558,14 +654,14 @@ class FillSweep:
             )
         return {"tank": repr(self.tank), "n_modes": self.n_modes, "levels": rows}
 
-    def plot(self, path):
+    def plot(self, path: str | os.PathLike[str]) -> Path:
         """Write a PNG of the parameters against the fill level; returns the path."""
         from ._sweep_plot import plot_sweep
 
         return plot_sweep(self, path)
 
 
-def fill_sweep(tank, levels=50, *, n_modes: int = 3, lowest: float | None = None) -> FillSweep:
+def fill_sweep(tank: Tank, levels: int | RealArray = 50, *, n_modes: int = 3, lowest: float | None = None) -> FillSweep:
     """The parameter set of ``tank`` as its fill level drops.
 
     Parameters
@@ -593,7 +689,7 @@ def fill_sweep(tank, levels=50, *, n_modes: int = 3, lowest: float | None = None
     else:
         heights = v.positive_array("levels", levels)
     n = np.arange(1, n_modes + 1)
-    cols = {
+    cols: dict[str, list[float | FloatArray]] = {
         k: []
         for k in (
             "radius",
@@ -610,7 +706,7 @@ def fill_sweep(tank, levels=50, *, n_modes: int = 3, lowest: float | None = None
             "sphere_inertia",
         )
     }
-    first = None
+    first: Tank | None = None
     for h in heights:
         t = replace(tank, fill_height=float(h))
         first = t if first is None else first
@@ -629,6 +725,8 @@ def fill_sweep(tank, levels=50, *, n_modes: int = 3, lowest: float | None = None
             ("sphere_inertia", t.sphere_inertia),
         ):
             cols[k].append(val)
+    if first is None:  # cannot happen: levels gives at least one height
+        raise ValueError("levels must give at least one fill height")
     arrays = {k: np.asarray(val, dtype=float) for k, val in cols.items()}
     for k in ("omega", "slosh_mass", "slosh_height"):
         arrays[k] = arrays[k].reshape(len(heights), n_modes)

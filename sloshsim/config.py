@@ -46,16 +46,26 @@ would run a different case than the user meant).
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 from . import _validate as v
-from .axisym import DEFAULT_RESOLUTION, AxisymmetricTank
+from .axisym import DEFAULT_RESOLUTION, AxisymmetricTank, TankOptions
 from .excitation import Harmonic
 from .model import BauerModel
 from .reference import PRESETS
 from .tank import CylindricalTank
+
+if TYPE_CHECKING:
+    from ._typing import ArrayLike
+    from .liquid import LiquidModel
+    from .motion import TankMotion
+    from .reference import Initial, Preset
+    from .trajectory import Trajectory
 
 __all__ = [
     "Settings",
@@ -72,9 +82,13 @@ __all__ = [
 ]
 
 ENGINES = ("mujoco", "reference")
+#: One of :data:`ENGINES`.
+Engine: TypeAlias = Literal["mujoco", "reference"]
 
 #: Tank shapes: the closed-form cylinder and the finite-element shapes of sloshsim.axisym.
 SHAPES = ("cylinder", "sphere", "capsule", "cone")
+#: One of :data:`SHAPES`.
+Shape: TypeAlias = Literal["cylinder", "sphere", "capsule", "cone"]
 
 #: y0/a used when no amplitude is given: small enough for Bauer's weakly
 #: nonlinear regime, large enough for the swirl to appear near resonance.
@@ -181,13 +195,13 @@ class Settings:
     frequency: float | None = None
     nu: float | None = None
     duration: float = 60.0
-    engine: str = "mujoco"
-    initial: str = "perturbed"
-    shape: str = "cylinder"
+    engine: Engine = "mujoco"
+    initial: Preset = "perturbed"
+    shape: Shape = "cylinder"
     cylinder_length: float | None = None
     dome_ratio: float = 1.0
     half_angle: float = 30.0
-    apex: str = "down"
+    apex: Literal["down", "up"] = "down"
     resolution: int = DEFAULT_RESOLUTION
     modes: int = 1
     sphere_damping: float = 0.0
@@ -195,7 +209,7 @@ class Settings:
     pitch_nu: float | None = None
     pivot: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         set_ = object.__setattr__
         for name in ("radius", "fill_height", "density", "gravity", "duration"):
             set_(self, name, v.positive(name, getattr(self, name)))
@@ -231,7 +245,7 @@ class Settings:
             set_(self, "pitch_nu", v.positive("pitch_nu", self.pitch_nu))
         set_(self, "pivot", v.finite("pivot", self.pivot))
 
-    def replace(self, **changes) -> Settings:
+    def replace(self, **changes: Any) -> Settings:
         """A copy with the changes that are not None (validated again).
 
         Giving ``frequency`` clears a ``nu`` from an earlier layer and vice
@@ -250,10 +264,9 @@ class Settings:
     # -- the library objects ------------------------------------------------------
     @property
     def tank(self) -> CylindricalTank | AxisymmetricTank:
-        kw = {"density": self.density, "gravity": self.gravity}
         if self.shape == "cylinder":
-            return CylindricalTank(self.radius, self.fill_height, **kw)
-        kw["resolution"] = self.resolution
+            return CylindricalTank(self.radius, self.fill_height, density=self.density, gravity=self.gravity)
+        kw: TankOptions = {"density": self.density, "gravity": self.gravity, "resolution": self.resolution}
         if self.shape == "sphere":
             return AxisymmetricTank.sphere(self.radius, self.fill_height, **kw)
         if self.shape == "capsule":
@@ -272,7 +285,7 @@ class Settings:
         return self.modes > 1 or self.pitch_amplitude > 0.0 or self.pivot != 0.0
 
     @property
-    def system(self):
+    def system(self) -> BauerModel | LiquidModel:
         """What a run simulates: :attr:`model`, or the total liquid system (:attr:`total`)."""
         if not self.total:
             return self.model
@@ -289,7 +302,7 @@ class Settings:
         )
 
     @property
-    def motion(self):
+    def motion(self) -> Harmonic | TankMotion:
         """What a run's tank does: :attr:`excitation`, and the pitch if any (a TankMotion)."""
         if not self.total:
             return self.excitation
@@ -323,7 +336,7 @@ class Settings:
         """y_T = y0 cos Ωt."""
         return Harmonic(self.y0, self.ratio * self.tank.omega(1))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The fields as given, plus the resolved excitation (y0 in m, y0/a, ν, Hz)."""
         d = {f.name: getattr(self, f.name) for f in fields(self)}
         d["resolved"] = {
@@ -335,7 +348,7 @@ class Settings:
         return d
 
 
-def load(path, base: Settings | None = None) -> Settings:
+def load(path: str | os.PathLike[str], base: Settings | None = None) -> Settings:
     """``base`` (default :class:`Settings`) overridden by the TOML file at ``path``.
 
     Raises
@@ -362,7 +375,7 @@ def load(path, base: Settings | None = None) -> Settings:
             f"config file {str(path)!r} is not valid TOML: TOML is UTF-8 text, but byte "
             f"{exc.start} is {exc.object[exc.start : exc.start + 1]!r}"
         ) from None
-    changes = {}
+    changes: dict[str, Any] = {}
     for table, body in data.items():
         if not isinstance(body, dict):
             home = [t for t, keys in TABLES.items() if table in keys]
@@ -399,7 +412,7 @@ class Unavailable(RuntimeError):
     """A part of sloshsim that a command needs is not in this installation."""
 
 
-def require(module: str, purpose: str):
+def require(module: str, purpose: str) -> ModuleType:
     """Import ``sloshsim.<module>`` or raise :class:`Unavailable` naming ``purpose``.
 
     Only the absence of that very module is turned into :class:`Unavailable`;
@@ -419,12 +432,12 @@ def require(module: str, purpose: str):
 def simulate(
     settings: Settings,
     *,
-    engine: str | None = None,
+    engine: Engine | None = None,
     duration: float | None = None,
-    t_eval=None,
-    initial=None,
-    progress=False,
-):
+    t_eval: ArrayLike | None = None,
+    initial: Initial = None,
+    progress: bool | None = False,
+) -> Trajectory:
     """One run of ``settings`` with ``engine`` (default ``settings.engine``).
 
     Parameters
@@ -463,7 +476,7 @@ def simulate(
     return traj
 
 
-def jsonable(x):
+def jsonable(x: object) -> object:
     """``x`` with numpy scalars and arrays, paths and enums made JSON-ready; NaN and ±inf become None."""
     import enum
     from pathlib import PurePath

@@ -17,21 +17,31 @@ The modules that implement engines register them when they are imported
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TypeAlias
+
+if TYPE_CHECKING:
+    from .excitation import Excitation
+    from .motion import TankMotion
+    from .trajectory import Trajectory
 
 __all__ = ["register", "lookup", "simulate", "registered", "ENGINES"]
 
 #: Engine names.
 ENGINES = ("reference", "mujoco")
 
-_registry: dict = {}
+#: An engine: ``simulate(model, motion, duration, *, initial=None, t_eval=None, **options)``.
+SimulateFn: TypeAlias = "Callable[..., Trajectory]"
+
+_registry: dict[tuple[str, str], SimulateFn | str] = {}
 
 
-def _kind(model) -> str | None:
+def _kind(model: object) -> str | None:
     kind = getattr(model, "kind", None)
     return kind if isinstance(kind, str) else None
 
 
-def register(engine: str, kind: str, simulate) -> None:
+def register(engine: str, kind: str, simulate: SimulateFn | str) -> None:
     """Make ``simulate`` the ``engine`` engine of models whose ``kind`` is ``kind``.
 
     ``simulate`` may be a callable or a string ``"module:function"`` imported on
@@ -47,16 +57,16 @@ def register(engine: str, kind: str, simulate) -> None:
     _registry[(engine, kind)] = simulate
 
 
-def registered(engine: str | None = None) -> list:
+def registered(engine: str | None = None) -> list[tuple[str, str]]:
     """(engine, kind) pairs registered, sorted."""
     return sorted(key for key in _registry if engine is None or key[0] == engine)
 
 
-def lookup(engine: str, model):
+def lookup(engine: str, model: object) -> SimulateFn:
     """The ``engine`` simulate function for ``model``; ValueError if none is registered."""
     kind = _kind(model)
-    fn = _registry.get((engine, kind))
-    if fn is None:
+    fn = None if kind is None else _registry.get((engine, kind))
+    if fn is None or kind is None:
         kinds = sorted(k for e, k in _registry if e == engine)
         raise ValueError(
             f"model must be one with a registered {engine} engine, of kind {', '.join(kinds)} "
@@ -64,12 +74,19 @@ def lookup(engine: str, model):
         )
     if isinstance(fn, str):
         module, name = fn.split(":")
-        fn = getattr(importlib.import_module(module), name)
-        _registry[(engine, kind)] = fn
+        found: SimulateFn = getattr(importlib.import_module(module), name)
+        _registry[(engine, kind)] = found
+        return found
     return fn
 
 
-def simulate(engine: str, model, motion=None, duration=None, **options):
+def simulate(
+    engine: str,
+    model: object,
+    motion: Excitation | TankMotion | None = None,
+    duration: float | None = None,
+    **options: Any,
+) -> Trajectory:
     """Run ``model`` under ``motion`` for ``duration`` s with the named engine."""
     return lookup(engine, model)(model, motion, duration, **options)
 

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .trajectory import Trajectory
+
 __all__ = ["SloshDivergence"]
 
 
@@ -16,9 +21,14 @@ class SloshDivergence(RuntimeError):
         The run up to that time (the finished part is never lost).
     reason : str
         What went wrong.
+    trajectories : dict of str to sloshsim.Trajectory
+        Set only by a run of several tanks at once (``sloshsim.analog``): every
+        tank's run up to that time, by the tank's prefix.
     """
 
-    def __init__(self, reason: str, time: float, trajectory=None):
+    trajectories: dict[str, Trajectory]
+
+    def __init__(self, reason: str, time: float, trajectory: Trajectory | None = None) -> None:
         self.reason = reason
         self.time = float(time)
         self.trajectory = trajectory

@@ -18,12 +18,18 @@ renderer needs to draw the liquid surface of a simulated state.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, overload
 
 import numpy as np
 from scipy import special
 
 from . import _validate as v
-from .tank import CylindricalTank, bessel_roots
+from ._typing import ArrayLike, FloatArray
+from .tank import CylindricalTank, RealArray, bessel_roots
+
+if TYPE_CHECKING:
+    from .model import BauerModel
+    from .pendulum import PendulumModel
 
 __all__ = [
     "wave_factor",
@@ -40,12 +46,12 @@ __all__ = [
 _EPS1 = float(bessel_roots(1)[0])
 
 
-def _out(x):
+def _out(x: ArrayLike) -> float | FloatArray:
     x = np.asarray(x, dtype=float)
     return float(x) if x.ndim == 0 else x
 
 
-def wave_factor(model, tank: CylindricalTank | None = None) -> float:
+def wave_factor(model: BauerModel | PendulumModel, tank: CylindricalTank | None = None) -> float:
     """K = r_s / x̄_w of eq. (2.7), nondimensional.
 
     With a ``tank`` this is ``tank.wave_factor``.  Without one, the depth
@@ -69,7 +75,7 @@ def wave_factor(model, tank: CylindricalTank | None = None) -> float:
     return float((_EPS1**2 - 1.0) / (2.0 * _EPS1 * th))
 
 
-def _rho(name, rho):
+def _rho(name: str, rho: ArrayLike) -> FloatArray:
     rho = np.asarray(rho, dtype=float)
     bad = ~np.isfinite(rho) | (rho < 0.0) | (rho > 1.0)
     if np.any(bad):
@@ -79,15 +85,23 @@ def _rho(name, rho):
     return rho
 
 
-def mode_shape(n, rho):
+@overload
+def mode_shape(n: int, rho: float) -> float: ...
+@overload
+def mode_shape(n: int, rho: RealArray) -> FloatArray: ...
+def mode_shape(n: int, rho: float | RealArray) -> float | FloatArray:
     """J1(ε_n ρ) / J1(ε_n): radial shape of mode n, 1 at the wall; ρ = r/a in [0, 1]."""
     n = v.integer_at_least("n", n, 1)
     eps = bessel_roots(n)[n - 1]
-    rho = _rho("rho", rho)
-    return _out(special.j1(eps * rho) / special.j1(eps))
+    arr = _rho("rho", rho)
+    return _out(special.j1(eps * arr) / special.j1(eps))
 
 
-def first_mode_shape(rho):
+@overload
+def first_mode_shape(rho: float) -> float: ...
+@overload
+def first_mode_shape(rho: RealArray) -> FloatArray: ...
+def first_mode_shape(rho: float | RealArray) -> float | FloatArray:
     """J1(ε1 ρ) / J1(ε1) (eq. 2.2): the first-mode surface shape, 0 on the axis, 1 at the wall.
 
     ``rho`` = r/a in [0, 1], any shape; multiply by x̄_w cos(θ − θ_s) for the elevation.
@@ -95,14 +109,23 @@ def first_mode_shape(rho):
     return mode_shape(1, rho)
 
 
-def _frequency(frequency):
+def _frequency(frequency: ArrayLike) -> FloatArray:
     Om = np.asarray(frequency, dtype=float)
     if np.any(~np.isfinite(Om)) or np.any(Om <= 0):
         raise ValueError(f"frequency must be finite and > 0 rad/s (got {frequency!r})")
     return Om
 
 
-def surface_elevation(tank: CylindricalTank, r, theta, *, amplitude: float, frequency, t=None, n_modes: int = 10):
+def surface_elevation(
+    tank: CylindricalTank,
+    r: ArrayLike,
+    theta: ArrayLike,
+    *,
+    amplitude: float,
+    frequency: ArrayLike,
+    t: ArrayLike | None = None,
+    n_modes: int = 10,
+) -> float | FloatArray:
     """Linear free-surface elevation x̄ of eq. (2.1), m (positive upward).
 
     Parameters
@@ -146,7 +169,15 @@ def surface_elevation(tank: CylindricalTank, r, theta, *, amplitude: float, freq
     return _out(out)
 
 
-def wall_wave_response(tank: CylindricalTank, amplitude: float, frequency, *, n_modes: int = 10):
+@overload
+def wall_wave_response(tank: CylindricalTank, amplitude: float, frequency: float, *, n_modes: int = 10) -> float: ...
+@overload
+def wall_wave_response(
+    tank: CylindricalTank, amplitude: float, frequency: RealArray, *, n_modes: int = 10
+) -> FloatArray: ...
+def wall_wave_response(
+    tank: CylindricalTank, amplitude: float, frequency: float | RealArray, *, n_modes: int = 10
+) -> float | FloatArray:
     """Wall wave amplitude x̄_w (m) at θ = 0 versus Ω (eq. 2.1 at r = a).
 
     Positive: in phase with the tank displacement.  This is
@@ -155,7 +186,9 @@ def wall_wave_response(tank: CylindricalTank, amplitude: float, frequency, *, n_
     return tank.wall_wave_amplitude(amplitude, frequency, n_modes=n_modes)
 
 
-def slosh_surface(tank: CylindricalTank, eta, zeta, r, theta):
+def slosh_surface(
+    tank: CylindricalTank, eta: ArrayLike, zeta: ArrayLike, r: ArrayLike, theta: ArrayLike
+) -> float | FloatArray:
     """First-mode free surface of a slosh-mass state, m (positive upward).
 
     The surface is x̄_w J1(ε1 r/a)/J1(ε1) cos(θ − θ_s), with the mass at
@@ -174,7 +207,7 @@ def slosh_surface(tank: CylindricalTank, eta, zeta, r, theta):
     return _out(tank.radius / tank.wave_factor * proj * first_mode_shape(np.asarray(r, dtype=float) / tank.radius))
 
 
-def modal_surface(tank: CylindricalTank, modes, r, theta):
+def modal_surface(tank: CylindricalTank, modes: ArrayLike, r: ArrayLike, theta: ArrayLike) -> float | FloatArray:
     """Free surface of N slosh modes, m (positive upward): the sum of each mode's shape.
 
     Mode n at (η_n, ζ_n) contributes (a |q_n| / K_n) J1(ε_n r/a)/J1(ε_n) cos(θ − θ_n),
@@ -193,7 +226,7 @@ def modal_surface(tank: CylindricalTank, modes, r, theta):
     amp = tank.radius / np.asarray(tank.mode_wave_factor(n)) / special.j1(eps)  # per unit |q_n|
     rho = _rho("r / a", np.asarray(r, dtype=float) / tank.radius)
     th = np.asarray(theta, dtype=float)
-    out = 0.0
+    out: float | FloatArray = 0.0
     for k in range(N):
         proj = q[..., k, 0] * np.cos(th) + q[..., k, 1] * np.sin(th)
         out = out + amp[k] * proj * special.j1(eps[k] * rho)
@@ -217,16 +250,18 @@ class LinearResponse:
         NaN when the model's frequency is not a tank frequency and no tank was given.
     """
 
-    nu: np.ndarray
+    nu: FloatArray
     forcing: float
-    A: np.ndarray
-    B: np.ndarray
-    amplitude: np.ndarray
-    phase: np.ndarray
-    wave_height: np.ndarray
+    A: FloatArray
+    B: FloatArray
+    amplitude: FloatArray
+    phase: FloatArray
+    wave_height: FloatArray
 
 
-def spring_mass_response(model, nu, forcing, *, tank: CylindricalTank | None = None) -> LinearResponse:
+def spring_mass_response(
+    model: BauerModel | PendulumModel, nu: ArrayLike, forcing: float, *, tank: CylindricalTank | None = None
+) -> LinearResponse:
     """Linear spring-mass analog (the linearized equations of MODEL.md §4).
 
     η̈ + 2ω_sγ η̇ + ω_s² η = Ω² f cos Ωt gives, with D = (1 − ν²)² + (2γν)²,
@@ -262,5 +297,5 @@ def spring_mass_response(model, nu, forcing, *, tank: CylindricalTank | None = N
     return LinearResponse(nu=nu, forcing=f, A=A, B=B, amplitude=amp, phase=np.arctan2(B, A), wave_height=amp / K)
 
 
-def _nu(nu) -> np.ndarray:
+def _nu(nu: ArrayLike) -> FloatArray:
     return v.positive_array("nu", nu)

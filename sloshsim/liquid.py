@@ -22,18 +22,33 @@ the one-mode case (:meth:`LiquidModel.from_bauer`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, TypeAlias, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _validate as v
+from ._typing import FloatArray
 from .model import BauerModel, check_tank
+
+if TYPE_CHECKING:
+    from ._typing import Tank
 
 __all__ = ["LiquidModel"]
 
+_N = TypeVar("_N", int, float)
+#: A per-mode parameter of :meth:`LiquidModel.from_tank`: one number for every mode, or
+#: one per mode (None in it: that mode's default).
+PerMode: TypeAlias = _N | Sequence[_N | None] | npt.NDArray[Any]
 
-def _per_mode(name: str, value, n_modes: int) -> list:
-    """A list of ``n_modes`` values from a scalar (every mode) or a sequence (None: the default)."""
+
+def _per_mode(name: str, value: PerMode[Any] | None, n_modes: int) -> list[Any]:
+    """A list of ``n_modes`` values from a scalar (every mode) or a sequence (None: the default).
+
+    The values are the user's, of any kind: :class:`BauerModel` checks them.
+    """
     if value is None or np.isscalar(value):
         return [value] * n_modes
     values = list(value)
@@ -77,16 +92,16 @@ class LiquidModel:
     Use :meth:`from_tank` for a tank's linear-theory parameters.
     """
 
-    modes: tuple
+    modes: tuple[BauerModel, ...]
     rigid_mass: float
     rigid_height: float = 0.0
     rigid_inertia: float = 0.0
     sphere_inertia: float = 0.0
     sphere_damping: float = 0.0
     polar_inertia: float = 0.0
-    tank: object = field(default=None, compare=False, repr=False)
+    tank: Tank | None = field(default=None, compare=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         set_ = object.__setattr__
         modes = tuple(self.modes) if not isinstance(self.modes, BauerModel) else (self.modes,)
         if len(modes) < 1:
@@ -113,7 +128,15 @@ class LiquidModel:
     # -- constructors ----------------------------------------------------------------------------
     @classmethod
     def from_tank(
-        cls, tank, *, n_modes: int = 3, alpha=2.0 / 3.0, gamma=0.0, order=2, C=None, sphere_damping: float = 0.0
+        cls,
+        tank: Tank,
+        *,
+        n_modes: int = 3,
+        alpha: PerMode[float] = 2.0 / 3.0,
+        gamma: PerMode[float] = 0.0,
+        order: PerMode[int] = 2,
+        C: PerMode[float] | None = None,
+        sphere_damping: float = 0.0,
     ) -> LiquidModel:
         """The linear-theory parameters of ``tank`` with ``n_modes`` slosh masses.
 
@@ -172,7 +195,7 @@ class LiquidModel:
 
     @classmethod
     def from_bauer(
-        cls, model: BauerModel, *, rigid_mass: float = 0.0, rigid_height: float | None = None, tank=None
+        cls, model: BauerModel, *, rigid_mass: float = 0.0, rigid_height: float | None = None, tank: Tank | None = None
     ) -> LiquidModel:
         """The one-mode system of a single slosh mass (no sphere).
 
@@ -186,11 +209,11 @@ class LiquidModel:
             rigid_height = -model.mass * model.height / rigid_mass if rigid_mass > 0 else 0.0
         return cls(modes=(model,), rigid_mass=rigid_mass, rigid_height=rigid_height, tank=tank)
 
-    def replace(self, **changes) -> LiquidModel:
+    def replace(self, **changes: Any) -> LiquidModel:
         """A copy with some parameters changed (validated again)."""
         return replace(self, **changes)
 
-    def with_modes(self, **changes) -> LiquidModel:
+    def with_modes(self, **changes: Any) -> LiquidModel:
         """A copy with the same changes made to every mode (e.g. ``gamma=0.01``)."""
         return replace(self, modes=tuple(m.replace(**changes) for m in self.modes))
 
@@ -233,17 +256,17 @@ class LiquidModel:
         return self.rigid_mass + sum(m.mass for m in self.modes)
 
     @property
-    def slosh_masses(self) -> np.ndarray:
+    def slosh_masses(self) -> FloatArray:
         """(N,) m_n, kg."""
         return np.array([m.mass for m in self.modes])
 
     @property
-    def heights(self) -> np.ndarray:
+    def heights(self) -> FloatArray:
         """(N,) H_n, m above the quiescent c.g."""
         return np.array([m.height for m in self.modes])
 
     @property
-    def frequencies(self) -> np.ndarray:
+    def frequencies(self) -> FloatArray:
         """(N,) ω_n, rad/s."""
         return np.array([m.omega for m in self.modes])
 
@@ -269,7 +292,7 @@ class LiquidModel:
         locked to the tank (for linear-theory parameters: the frozen liquid's)."""
         return self.carried_inertia() + self.sphere_inertia
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "LiquidModel",
             "modes": [m.to_dict() for m in self.modes],
@@ -282,7 +305,7 @@ class LiquidModel:
         }
 
     @classmethod
-    def from_dict(cls, d: dict) -> LiquidModel:
+    def from_dict(cls, d: Mapping[str, Any]) -> LiquidModel:
         modes = tuple(BauerModel(**{k: val for k, val in md.items() if k != "type"}) for md in d["modes"])
         return cls(
             modes=modes,

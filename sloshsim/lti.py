@@ -28,18 +28,35 @@ then ψ̇ (rad/s) of the sphere if it is coupled, then φ, φ̇ if pitch is an i
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _validate as v
+from ._typing import ArrayLike, FloatArray
 from .liquid import LiquidModel
 from .model import BauerModel
+from .tank import RealArray
+
+if TYPE_CHECKING:
+    import control
+    from matplotlib.figure import Figure
+    from scipy import signal
 
 __all__ = ["LinearLiquid", "linearize", "frequency_response", "bode_data", "bode_figure", "INPUTS", "OUTPUTS"]
 
-INPUTS = ("lateral", "pitch")
-OUTPUTS = ("force", "moment")
+#: One of :data:`INPUTS`: the tank's lateral or pitch acceleration.
+Input: TypeAlias = Literal["lateral", "pitch"]
+#: One of :data:`OUTPUTS`: the liquid's lateral force or pitch moment.
+Output: TypeAlias = Literal["force", "moment"]
+
+INPUTS: tuple[Input, Input] = ("lateral", "pitch")
+OUTPUTS: tuple[Output, Output] = ("force", "moment")
+
+_S = TypeVar("_S", bound=str)
 
 
 @dataclass(frozen=True)
@@ -53,27 +70,27 @@ class LinearLiquid:
     model : the LiquidModel linearized; pivot : z_P, m.
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    states: tuple
-    inputs: tuple
-    outputs: tuple
-    model: object
+    A: FloatArray
+    B: FloatArray
+    C: FloatArray
+    D: FloatArray
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    model: LiquidModel
     pivot: float
 
-    def poles(self) -> np.ndarray:
+    def poles(self) -> npt.NDArray[np.inexact[Any]]:
         """Eigenvalues of A (the augmented double integrator's zeros included)."""
         return np.linalg.eigvals(self.A)
 
-    def scipy(self):
+    def scipy(self) -> signal.StateSpace:
         """As :class:`scipy.signal.StateSpace`."""
         from scipy import signal
 
         return signal.StateSpace(self.A, self.B, self.C, self.D)
 
-    def control(self):
+    def control(self) -> control.StateSpace:
         """As a python-control ``StateSpace`` with named inputs, outputs and states (optional dependency)."""
         try:
             import control
@@ -90,7 +107,7 @@ class LinearLiquid:
             name="liquid",
         )
 
-    def evaluate(self, s) -> np.ndarray:
+    def evaluate(self, s: ArrayLike) -> npt.NDArray[np.complex128]:
         """H(s) = C (sI − A)⁻¹ B + D at complex ``s`` (k,): (k, ny, nu)."""
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         n = self.A.shape[0]
@@ -100,7 +117,7 @@ class LinearLiquid:
         return out
 
 
-def _liquid(model) -> LiquidModel:
+def _liquid(model: LiquidModel | BauerModel) -> LiquidModel:
     if isinstance(model, LiquidModel):
         return model
     if isinstance(model, BauerModel):
@@ -108,7 +125,7 @@ def _liquid(model) -> LiquidModel:
     raise ValueError(f"liquid_model must be a LiquidModel or a BauerModel (got {type(model).__name__})")
 
 
-def _names(kind: str, given, allowed) -> tuple:
+def _names(kind: str, given: _S | Iterable[_S], allowed: Sequence[str]) -> tuple[_S, ...]:
     if isinstance(given, str):
         given = (given,)
     given = tuple(given)
@@ -121,9 +138,45 @@ def _names(kind: str, given, allowed) -> tuple:
     return given
 
 
+@overload
 def linearize(
-    liquid_model, *, inputs=INPUTS, outputs=OUTPUTS, damping: bool = True, pivot: float = 0.0, format: str = "scipy"
-):
+    liquid_model: LiquidModel | BauerModel,
+    *,
+    inputs: Input | Sequence[Input] = ...,
+    outputs: Output | Sequence[Output] = ...,
+    damping: bool = ...,
+    pivot: float = ...,
+    format: Literal["scipy"] = ...,
+) -> signal.StateSpace: ...
+@overload
+def linearize(
+    liquid_model: LiquidModel | BauerModel,
+    *,
+    inputs: Input | Sequence[Input] = ...,
+    outputs: Output | Sequence[Output] = ...,
+    damping: bool = ...,
+    pivot: float = ...,
+    format: Literal["control"],
+) -> control.StateSpace: ...
+@overload
+def linearize(
+    liquid_model: LiquidModel | BauerModel,
+    *,
+    inputs: Input | Sequence[Input] = ...,
+    outputs: Output | Sequence[Output] = ...,
+    damping: bool = ...,
+    pivot: float = ...,
+    format: Literal["matrices"],
+) -> LinearLiquid: ...
+def linearize(
+    liquid_model: LiquidModel | BauerModel,
+    *,
+    inputs: Input | Sequence[Input] = INPUTS,
+    outputs: Output | Sequence[Output] = OUTPUTS,
+    damping: bool = True,
+    pivot: float = 0.0,
+    format: Literal["scipy", "control", "matrices"] = "scipy",
+) -> signal.StateSpace | control.StateSpace | LinearLiquid:
     """The total liquid system linearized about rest (module docstring).
 
     Parameters
@@ -231,9 +284,35 @@ def linearize(
     return lin.scipy() if format == "scipy" else lin.control()
 
 
+@overload
 def frequency_response(
-    liquid_model, omega, *, motion: str = "lateral", output: str = "force", damping: bool = True, pivot: float = 0.0
-) -> np.ndarray:
+    liquid_model: LiquidModel | BauerModel,
+    omega: float,
+    *,
+    motion: Input = ...,
+    output: Output = ...,
+    damping: bool = ...,
+    pivot: float = ...,
+) -> complex: ...
+@overload
+def frequency_response(
+    liquid_model: LiquidModel | BauerModel,
+    omega: RealArray,
+    *,
+    motion: Input = ...,
+    output: Output = ...,
+    damping: bool = ...,
+    pivot: float = ...,
+) -> npt.NDArray[np.complex128]: ...
+def frequency_response(
+    liquid_model: LiquidModel | BauerModel,
+    omega: float | RealArray,
+    *,
+    motion: Input = "lateral",
+    output: Output = "force",
+    damping: bool = True,
+    pivot: float = 0.0,
+) -> complex | npt.NDArray[np.complex128]:
     """Complex response per unit displacement amplitude at the angular frequencies ``omega``.
 
     For y = Re(Y e^{iΩt}) (``motion="lateral"``, per m) or φ = Re(Φ e^{iΩt})
@@ -262,7 +341,14 @@ def frequency_response(
     return complex(H[0]) if scalar else H
 
 
-def bode_data(liquid_model, frequency_hz, *, motion: str = "lateral", damping: bool = True, pivot: float = 0.0) -> dict:
+def bode_data(
+    liquid_model: LiquidModel | BauerModel,
+    frequency_hz: ArrayLike,
+    *,
+    motion: Input = "lateral",
+    damping: bool = True,
+    pivot: float = 0.0,
+) -> dict[str, Any]:
     """Force and moment per unit ``motion`` amplitude at ``frequency_hz`` (Hz): magnitude, phase, modes.
 
     Returns a dict of lists (JSON-able): ``frequency_hz``, ``force`` and ``moment``
@@ -273,7 +359,7 @@ def bode_data(liquid_model, frequency_hz, *, motion: str = "lateral", damping: b
     liq = _liquid(liquid_model)
     f = v.positive_array("frequency_hz", frequency_hz)
     Om = 2.0 * np.pi * f
-    out = {
+    out: dict[str, Any] = {
         "frequency_hz": f.tolist(),
         "motion": motion,
         "pivot_m": float(pivot),
@@ -294,7 +380,7 @@ def bode_data(liquid_model, frequency_hz, *, motion: str = "lateral", damping: b
     return out
 
 
-def bode_figure(data: dict, *, title: str | None = None):
+def bode_figure(data: Mapping[str, Any], *, title: str | None = None) -> Figure:
     """Bode plot (magnitude and phase of force and moment) of :func:`bode_data`'s result; a Figure."""
     import matplotlib
 

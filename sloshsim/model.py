@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from . import _validate as v
-from .tank import CylindricalTank
+
+if TYPE_CHECKING:
+    from ._typing import Tank
 
 __all__ = ["BauerModel", "kappa", "check_tank", "TANK_METHODS"]
 
@@ -36,8 +39,10 @@ TANK_METHODS = (
     "cg_height",
 )
 
+_T = TypeVar("_T")
 
-def check_tank(tank):
+
+def check_tank(tank: _T) -> _T:
     """``tank`` itself; ValueError unless it has every attribute of :data:`TANK_METHODS`."""
     missing = [name for name in TANK_METHODS if not hasattr(tank, name)]
     if missing:
@@ -101,7 +106,7 @@ class BauerModel:
     gravity: float = 9.81
     height: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "radius", v.positive("radius", self.radius))
         set_(self, "omega", v.positive("omega", self.omega))
@@ -116,7 +121,7 @@ class BauerModel:
     @classmethod
     def from_tank(
         cls,
-        tank: CylindricalTank,
+        tank: Tank,
         *,
         alpha: float = 2.0 / 3.0,
         gamma: float = 0.0,
@@ -144,7 +149,7 @@ class BauerModel:
             height=float(tank.slosh_height(n)),
         )
 
-    def replace(self, **changes) -> BauerModel:
+    def replace(self, **changes: Any) -> BauerModel:
         """A copy with some parameters changed (validated again)."""
         return replace(self, **changes)
 
@@ -193,7 +198,7 @@ class BauerModel:
         """κ_p for this spring order (see :func:`kappa`)."""
         return kappa(self.order)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "BauerModel",
             "radius": self.radius,

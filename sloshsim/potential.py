@@ -35,11 +35,14 @@ with that many slosh masses describes.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 from scipy import special
 
 from . import _validate as v
+from ._typing import ArrayLike, FloatArray
 from .tank import CylindricalTank, bessel_roots
 
 __all__ = ["PotentialResponse", "cylinder_response", "CONVERGED_MODES"]
@@ -66,20 +69,25 @@ class PotentialResponse:
     n_modes : free-surface modes kept.
     """
 
-    frequency: np.ndarray
-    motion: str
-    force: np.ndarray
-    moment: np.ndarray
+    frequency: FloatArray
+    motion: Literal["lateral", "pitch"]
+    force: npt.NDArray[np.complex128]
+    moment: npt.NDArray[np.complex128]
     n_modes: int
 
 
-def _gauss(lo, hi, n):
+def _gauss(lo: float, hi: float, n: int) -> tuple[FloatArray, FloatArray]:
     x, w = np.polynomial.legendre.leggauss(n)
     return 0.5 * (hi - lo) * x + 0.5 * (hi + lo), 0.5 * (hi - lo) * w
 
 
 def cylinder_response(
-    tank: CylindricalTank, frequency, *, motion: str = "lateral", pivot: float = 0.0, n_modes: int | None = None
+    tank: CylindricalTank,
+    frequency: ArrayLike,
+    *,
+    motion: Literal["lateral", "pitch"] = "lateral",
+    pivot: float = 0.0,
+    n_modes: int | None = None,
 ) -> PotentialResponse:
     """Linear potential-flow force and moment on ``tank`` for harmonic motion (module docstring).
 
@@ -113,7 +121,7 @@ def cylinder_response(
     # c_m cosh(ε_m h/2a); the cosh is divided out again below without overflowing.
     c_bar = -4.0 * a * a / (eps_psi * (eps_psi**2 - 1.0) * special.j1(eps_psi))
 
-    def psi(r, z):
+    def psi(r: ArrayLike, z: ArrayLike) -> FloatArray:
         r, z = np.broadcast_arrays(np.asarray(r, float), np.asarray(z, float))
         # sinh(k z) / cosh(k h/2) written with exponentials that cannot overflow.
         kz = k_psi * z[..., None]
@@ -134,7 +142,7 @@ def cylinder_response(
     ctil = (J * psi(rr, h / 2.0) * rr) @ wr / norm  # projection of Ψ(r, h/2)
     first = (J * rr * rr) @ wr  # ∫ r J1 r dr, for ∫∫ Y δ dA
 
-    def cosh_ratio(z):
+    def cosh_ratio(z: ArrayLike) -> FloatArray:
         # cosh(k(z + h/2)) / cosh(k h), overflow-free, shape (N, len(z)).
         z = np.atleast_1d(z)
         e1 = np.exp(k[:, None] * (z[None, :] + h / 2.0 - h))

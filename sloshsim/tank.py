@@ -13,33 +13,44 @@ sphere's inertia I_s.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any, TypeAlias, overload
 
 import numpy as np
+import numpy.typing as npt
 from scipy import special
 
 from . import _validate as v
+from ._typing import FloatArray
 
 __all__ = ["CylindricalTank", "bessel_roots", "SERIES_TERMS"]
+
+#: A mode number n (1-based) of the tanks' mode-dependent quantities: they return a float.
+ModeNumber: TypeAlias = int | np.integer[Any]
+#: Mode numbers (a sequence or an integer array): the quantities return an array of that shape.
+ModeNumbers: TypeAlias = Sequence[int] | npt.NDArray[np.integer[Any]]
+#: An array of real numbers (lengths, frequencies) that a tank method takes element-wise.
+RealArray: TypeAlias = Sequence[float] | npt.NDArray[np.floating[Any] | np.integer[Any]]
 
 #: Terms of the modal series summed for the pitch inertias (the terms fall as
 #: ε_n⁻⁵, the tail after SERIES_TERMS terms is below 1e-12 of the sum).
 SERIES_TERMS = 400
 
 
-def _scalar_or_array(out: np.ndarray):
+def _scalar_or_array(out: FloatArray) -> float | FloatArray:
     return float(out) if out.ndim == 0 else out
 
 
 @functools.lru_cache(maxsize=8)
-def _roots(n_modes: int) -> np.ndarray:
+def _roots(n_modes: int) -> FloatArray:
     out = special.jnp_zeros(1, n_modes)
     out.setflags(write=False)
     return out
 
 
-def bessel_roots(n_modes: int) -> np.ndarray:
+def bessel_roots(n_modes: int) -> FloatArray:
     """The first ``n_modes`` roots ε_n of J1'(ε) = 0 (1.841184, 5.331443, …)."""
     return _roots(v.integer_at_least("n_modes", n_modes, 1)).copy()
 
@@ -68,7 +79,7 @@ class CylindricalTank:
     density: float = 1000.0
     gravity: float = 9.81
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("radius", "fill_height", "density", "gravity"):
             object.__setattr__(self, name, v.positive(name, getattr(self, name)))
 
@@ -152,7 +163,7 @@ class CylindricalTank:
 
     # -- modes --------------------------------------------------------------------
     @staticmethod
-    def _mode_index(n) -> np.ndarray:
+    def _mode_index(n: ModeNumber | ModeNumbers) -> npt.NDArray[np.integer[Any]]:
         arr = np.asarray(n)
         if arr.ndim == 0:
             return np.asarray(v.integer_at_least("n", arr.item(), 1))
@@ -160,47 +171,79 @@ class CylindricalTank:
             raise ValueError(f"n must be integers >= 1 (got {n!r})")
         return arr
 
-    def epsilon(self, n=1):
+    @overload
+    def epsilon(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def epsilon(self, n: ModeNumbers) -> FloatArray: ...
+    def epsilon(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """ε_n, the n-th root of J1'(ε) = 0."""
         idx = self._mode_index(n)
         roots = bessel_roots(int(np.max(idx)))
         out = roots[idx - 1]
         return _scalar_or_array(out)
 
-    def _tanh(self, n):
+    def _tanh(self, n: ModeNumber | ModeNumbers) -> FloatArray:
         return np.tanh(np.asarray(self.epsilon(n)) * self.depth_ratio)
 
-    def omega(self, n=1):
+    @overload
+    def omega(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def omega(self, n: ModeNumbers) -> FloatArray: ...
+    def omega(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Natural circular frequency ω_n = sqrt((g/a) ε_n tanh(ε_n h/a)), rad/s."""
         eps = np.asarray(self.epsilon(n))
         out = np.sqrt(self.gravity / self.radius * eps * np.tanh(eps * self.depth_ratio))
         return _scalar_or_array(out)
 
-    def frequency_hz(self, n=1):
+    @overload
+    def frequency_hz(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def frequency_hz(self, n: ModeNumbers) -> FloatArray: ...
+    def frequency_hz(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Natural frequency ω_n / 2π, Hz."""
         return self.omega(n) / (2.0 * np.pi)
 
-    def period(self, n=1):
+    @overload
+    def period(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def period(self, n: ModeNumbers) -> FloatArray: ...
+    def period(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Natural period 2π / ω_n, s."""
         return 2.0 * np.pi / self.omega(n)
 
-    def mass_ratio(self, n=1):
+    @overload
+    def mass_ratio(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def mass_ratio(self, n: ModeNumbers) -> FloatArray: ...
+    def mass_ratio(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """m_n / m = 2 tanh(ε_n h/a) / (ε_n (h/a) (ε_n² − 1))   (eq. 2.6)."""
         eps = np.asarray(self.epsilon(n))
         out = 2.0 * np.tanh(eps * self.depth_ratio) / (eps * self.depth_ratio * (eps**2 - 1.0))
         return _scalar_or_array(out)
 
-    def slosh_mass(self, n=1):
+    @overload
+    def slosh_mass(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def slosh_mass(self, n: ModeNumbers) -> FloatArray: ...
+    def slosh_mass(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """m_n, kg."""
         return self.mass_ratio(n) * self.liquid_mass
 
-    def slosh_height(self, n=1):
+    @overload
+    def slosh_height(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def slosh_height(self, n: ModeNumbers) -> FloatArray: ...
+    def slosh_height(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """H_n = h/2 − (2a/ε_n) tanh(ε_n h/2a), m above the quiescent liquid's c.g."""
         eps = np.asarray(self.epsilon(n))
         out = self.fill_height / 2.0 - 2.0 * self.radius / eps * np.tanh(eps * self.depth_ratio / 2.0)
         return _scalar_or_array(out)
 
-    def pendulum_length(self, n=1):
+    @overload
+    def pendulum_length(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def pendulum_length(self, n: ModeNumbers) -> FloatArray: ...
+    def pendulum_length(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """Pendulum-analog length L_n = g / ω_n², m."""
         return self.gravity / self.omega(n) ** 2
 
@@ -222,7 +265,11 @@ class CylindricalTank:
         eps = self.epsilon(1)
         return float(eps * np.tanh(eps * self.depth_ratio))
 
-    def mode_paraboloid_parameter(self, n=1):
+    @overload
+    def mode_paraboloid_parameter(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def mode_paraboloid_parameter(self, n: ModeNumbers) -> FloatArray: ...
+    def mode_paraboloid_parameter(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """C_n = ε_n tanh(ε_n h/a), for which g C_n / a = ω_n²: the default
         paraboloid parameter of mode n (``paraboloid_parameter`` is mode 1's)."""
         eps = np.asarray(self.epsilon(n))
@@ -234,21 +281,39 @@ class CylindricalTank:
         eps = self.epsilon(1)
         return float((eps**2 - 1.0) / (2.0 * eps * np.tanh(eps * self.depth_ratio)))
 
-    def mode_wave_factor(self, n=1):
+    @overload
+    def mode_wave_factor(self, n: ModeNumber = 1) -> float: ...
+    @overload
+    def mode_wave_factor(self, n: ModeNumbers) -> FloatArray: ...
+    def mode_wave_factor(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
         """K_n = (ε_n² − 1) / (2 ε_n tanh(ε_n h/a)): slosh-mass displacement of mode n per
         wall wave amplitude of its surface (eq. 2.7 for any mode; K_1 = ``wave_factor``)."""
         eps = np.asarray(self.epsilon(n))
         return _scalar_or_array((eps**2 - 1.0) / (2.0 * eps * np.tanh(eps * self.depth_ratio)))
 
-    def wave_to_displacement(self, wave_height):
+    @overload
+    def wave_to_displacement(self, wave_height: float) -> float: ...
+    @overload
+    def wave_to_displacement(self, wave_height: RealArray) -> FloatArray: ...
+    def wave_to_displacement(self, wave_height: float | RealArray) -> float | FloatArray:
         """Slosh-mass radial displacement r_s (m) for a wall wave amplitude x̄_w (m)."""
         return _scalar_or_array(np.asarray(wave_height, dtype=float) * self.wave_factor)
 
-    def displacement_to_wave(self, displacement):
+    @overload
+    def displacement_to_wave(self, displacement: float) -> float: ...
+    @overload
+    def displacement_to_wave(self, displacement: RealArray) -> FloatArray: ...
+    def displacement_to_wave(self, displacement: float | RealArray) -> float | FloatArray:
         """Wall wave amplitude x̄_w (m) for a slosh-mass radial displacement r_s (m)."""
         return _scalar_or_array(np.asarray(displacement, dtype=float) / self.wave_factor)
 
-    def wall_wave_amplitude(self, amplitude, frequency, n_modes: int = 1):
+    @overload
+    def wall_wave_amplitude(self, amplitude: float, frequency: float, n_modes: int = 1) -> float: ...
+    @overload
+    def wall_wave_amplitude(self, amplitude: float, frequency: RealArray, n_modes: int = 1) -> FloatArray: ...
+    def wall_wave_amplitude(
+        self, amplitude: float, frequency: float | RealArray, n_modes: int = 1
+    ) -> float | FloatArray:
         """Linear-theory wall wave amplitude x̄_w at θ = 0 for y_T = y0 cos Ωt (eq. 2.1), m.
 
         ``frequency`` is Ω in rad/s (scalar or array); the series is summed over

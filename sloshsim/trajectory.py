@@ -3,13 +3,32 @@
 from __future__ import annotations
 
 import json
+import os
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
 from ._io import atomic_path
+from ._typing import FloatArray
 from .excitation import excitation_from_dict
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ._typing import ArrayLike
+    from .excitation import Excitation
+    from .liquid import LiquidModel
+    from .model import BauerModel
+    from .motion import TankMotion
+    from .pendulum import PendulumModel
+
+#: The models a run comes from (and a saved trajectory names, :data:`MODEL_TYPES`).
+TrajectoryModel: TypeAlias = "BauerModel | LiquidModel | PendulumModel"
 
 __all__ = ["Trajectory"]
 
@@ -35,7 +54,7 @@ _CSV_COLUMNS = (
 _MODE_COLUMNS = ("eta", "zeta", "eta_dot_per_s", "zeta_dot_per_s", "vertical_m")
 
 
-def _moment_of(rho, force):
+def _moment_of(rho: FloatArray, force: FloatArray) -> FloatArray:
     """(n, 3) moment (pitch, yaw, roll) of ``force`` (columns y, z, up) applied at ``rho``
     (columns X', Y', Z' of the tank frame, from the pivot): the conventions of Trajectory.moment."""
     X, Y, Z = rho[:, 0], rho[:, 1], rho[:, 2]
@@ -85,33 +104,67 @@ class Trajectory:
     engine : ``"reference"`` or ``"mujoco"`` (or a comparison model's engine).
     """
 
-    t: np.ndarray
-    eta: np.ndarray
-    zeta: np.ndarray
-    eta_dot: np.ndarray
-    zeta_dot: np.ndarray
-    vertical: np.ndarray
-    force: np.ndarray
-    energy: np.ndarray
-    tank: np.ndarray
-    model: object = None
-    excitation: object = None
+    t: FloatArray
+    eta: FloatArray
+    zeta: FloatArray
+    eta_dot: FloatArray
+    zeta_dot: FloatArray
+    vertical: FloatArray
+    force: FloatArray
+    energy: FloatArray
+    tank: FloatArray
+    model: TrajectoryModel | None = None
+    excitation: Excitation | TankMotion | None = None
     engine: str = "reference"
-    meta: dict = field(default_factory=dict)
-    moment: np.ndarray | None = None
-    pitch: np.ndarray | None = None
-    modes: np.ndarray | None = None
-    mode_vertical: np.ndarray | None = None
-    sphere_rate: np.ndarray | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    if TYPE_CHECKING:
+        # What the type checker sees.  The total liquid system's arrays are always arrays
+        # once constructed (None, their default, is filled in by __post_init__ from the
+        # arrays above), and the constructor -- the dataclass's generated __init__, whose
+        # signature is spelled out here -- takes anything np.asarray converts, and None.
+        moment: FloatArray = field(init=False)
+        pitch: FloatArray = field(init=False)
+        modes: FloatArray = field(init=False)
+        mode_vertical: FloatArray = field(init=False)
+        sphere_rate: FloatArray = field(init=False)
 
-    def __post_init__(self):
+        def __init__(
+            self,
+            t: ArrayLike,
+            eta: ArrayLike,
+            zeta: ArrayLike,
+            eta_dot: ArrayLike,
+            zeta_dot: ArrayLike,
+            vertical: ArrayLike,
+            force: ArrayLike,
+            energy: ArrayLike,
+            tank: ArrayLike,
+            model: TrajectoryModel | None = None,
+            excitation: Excitation | TankMotion | None = None,
+            engine: str = "reference",
+            meta: dict[str, Any] = ...,
+            moment: ArrayLike | None = None,
+            pitch: ArrayLike | None = None,
+            modes: ArrayLike | None = None,
+            mode_vertical: ArrayLike | None = None,
+            sphere_rate: ArrayLike | None = None,
+        ) -> None: ...
+
+    else:  # the fields of the run-time dataclass
+        moment: FloatArray | None = None
+        pitch: FloatArray | None = None
+        modes: FloatArray | None = None
+        mode_vertical: FloatArray | None = None
+        sphere_rate: FloatArray | None = None
+
+    def __post_init__(self) -> None:
         n = np.shape(self.t)[0] if np.ndim(self.t) == 1 else -1
         if n < 0:
             raise ValueError(f"t must be a 1-D array (got shape {np.shape(self.t)})")
         set_ = object.__setattr__
         for name in _ARRAYS:
             arr = np.asarray(getattr(self, name), dtype=float)
-            want = (n, 3) if name == "force" else (n,)
+            want: tuple[int, ...] = (n, 3) if name == "force" else (n,)
             if arr.shape != want:
                 raise ValueError(f"{name} must have shape {want} (got {arr.shape})")
             arr.setflags(write=False)
@@ -153,6 +206,8 @@ class Trajectory:
     # -- derived views -----------------------------------------------------------
     @property
     def radius(self) -> float:
+        if self.model is None:
+            raise AttributeError("radius: this trajectory has no model (the tank radius is the model's)")
         return float(self.model.radius)
 
     @property
@@ -197,11 +252,11 @@ class Trajectory:
         """The part of the run with t >= ``t_start``."""
         return self._take(self.t >= t_start)
 
-    def _take(self, mask) -> Trajectory:
+    def _take(self, mask: npt.NDArray[np.bool_]) -> Trajectory:
         kw = {name: getattr(self, name)[mask] for name in _ARRAYS + _EXTRA}
         return Trajectory(**kw, model=self.model, excitation=self.excitation, engine=self.engine, meta=dict(self.meta))
 
-    def compare(self, other: Trajectory) -> dict:
+    def compare(self, other: Trajectory) -> dict[str, float]:
         """Largest differences to ``other`` sampled at the same times.
 
         Returns a dict with ``eta`` and ``zeta`` (max |Δ|, nondimensional),
@@ -229,14 +284,14 @@ class Trajectory:
             "vertical": float(np.max(np.abs(self.vertical - other.vertical))),
         }
 
-    def plot(self, *, ax=None, title: str | None = None):
+    def plot(self, *, ax: Sequence[Axes] | None = None, title: str | None = None) -> Figure:
         """Time histories of η, ζ and the lateral force; returns the matplotlib Figure."""
         import matplotlib.pyplot as plt
 
         if ax is None:
             fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.5), constrained_layout=True)
         else:
-            axes = np.atleast_1d(ax)
+            axes = np.atleast_1d(np.asarray(ax, dtype=object))
             fig = axes[0].figure
         axes[0].plot(self.t, self.eta, lw=1, label="η = y/a (along excitation)")
         axes[0].plot(self.t, self.zeta, lw=1, label="ζ = z/a (perpendicular)")
@@ -253,7 +308,7 @@ class Trajectory:
         return fig
 
     # -- persistence ------------------------------------------------------------------
-    def _metadata(self) -> dict:
+    def _metadata(self) -> dict[str, Any]:
         to_dict = getattr(self.model, "to_dict", None)
         ex_dict = getattr(self.excitation, "to_dict", None)
         return {
@@ -264,7 +319,7 @@ class Trajectory:
             "meta": self.meta,
         }
 
-    def save(self, path) -> Path:
+    def save(self, path: str | os.PathLike[str]) -> Path:
         """Write to ``path`` (``.npz`` or ``.csv``), atomically; returns the path."""
         path = Path(path)
         fmt = path.suffix.lower()
@@ -276,10 +331,11 @@ class Trajectory:
                 with open(tmp, "wb") as fh:
                     np.savez(fh, metadata=np.array(meta), **{k: getattr(self, k) for k in _ARRAYS + _EXTRA})
             else:
-                cols, header = [], []
+                cols: list[FloatArray] = []
+                header: list[str] = []
                 for attr, label in _CSV_COLUMNS:
                     arr = getattr(self, attr)
-                    if arr.ndim == 2:
+                    if isinstance(label, tuple):  # a (n, k) array: one column per name
                         cols.extend(arr.T)
                         header.extend(label)
                     else:
@@ -300,10 +356,11 @@ class Trajectory:
         return path
 
     @classmethod
-    def load(cls, path) -> Trajectory:
+    def load(cls, path: str | os.PathLike[str]) -> Trajectory:
         """Read a trajectory written by :meth:`save`."""
         path = Path(path)
         fmt = path.suffix.lower()
+        arrays: dict[str, FloatArray]
         if fmt == ".npz":
             with np.load(path, allow_pickle=False) as z:
                 meta = json.loads(str(z["metadata"]))
@@ -326,14 +383,15 @@ class Trajectory:
                     continue  # written before the total liquid system existed
                 arrays[attr] = np.column_stack([col[lab] for lab in label]) if isinstance(label, tuple) else col[label]
             k = 2
-            extra_modes, extra_rise = [], []
+            extra_modes: list[FloatArray] = []
+            extra_rise: list[FloatArray] = []
             while f"mode{k}_eta" in col:
                 extra_modes.append(np.column_stack([col[f"mode{k}_{lab}"] for lab in _MODE_COLUMNS[:4]]))
                 extra_rise.append(col[f"mode{k}_vertical_m"])
                 k += 1
             if extra_modes:
-                first = np.column_stack([arrays[a] for a in ("eta", "zeta", "eta_dot", "zeta_dot")])
-                arrays["modes"] = np.stack([first] + extra_modes, axis=1)
+                first_mode = np.column_stack([arrays[a] for a in ("eta", "zeta", "eta_dot", "zeta_dot")])
+                arrays["modes"] = np.stack([first_mode] + extra_modes, axis=1)
                 arrays["mode_vertical"] = np.column_stack([arrays["vertical"]] + extra_rise)
         else:
             raise ValueError(f"path must end in .npz or .csv (got {str(path)!r})")
@@ -346,18 +404,18 @@ class Trajectory:
         )
 
 
-def model_from_dict(d: dict | None):
+def model_from_dict(d: Mapping[str, Any] | None) -> TrajectoryModel | None:
     """Rebuild a saved model by its ``type`` (models register in ``MODEL_TYPES``)."""
     if not d:
         return None
     kind = d.get("type")
-    factory = MODEL_TYPES.get(kind)
+    factory = None if kind is None else MODEL_TYPES.get(kind)
     if factory is None:
         return None
     return factory(**{k: v for k, v in d.items() if k != "type"})
 
 
-def _excitation_from_dict(d):
+def _excitation_from_dict(d: Mapping[str, Any] | None) -> Excitation | TankMotion | None:
     if d and d.get("type") == "TankMotion":
         from .motion import TankMotion
 
@@ -365,17 +423,17 @@ def _excitation_from_dict(d):
     return excitation_from_dict(d)
 
 
-def _bauer(**kw):
+def _bauer(**kw: Any) -> BauerModel:
     from .model import BauerModel
 
     return BauerModel(**kw)
 
 
-def _liquid(**kw):
+def _liquid(**kw: Any) -> LiquidModel:
     from .liquid import LiquidModel
 
     return LiquidModel.from_dict(kw)
 
 
 #: Model classes that a saved trajectory can name; comparison models add themselves.
-MODEL_TYPES = {"BauerModel": _bauer, "LiquidModel": _liquid}
+MODEL_TYPES: dict[str, Callable[..., TrajectoryModel]] = {"BauerModel": _bauer, "LiquidModel": _liquid}

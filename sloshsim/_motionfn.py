@@ -13,13 +13,18 @@ through its vectorized methods, so its formulas live in one place
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeAlias
 
 from .excitation import Excitation, Harmonic, Prescribed, Still
 
-__all__ = ["scalar_motion"]
+__all__ = ["MotionFn", "scalar_motion"]
+
+#: ``t -> (x, ẋ, ẍ)`` in plain floats.
+MotionFn: TypeAlias = Callable[[float], tuple[float, float, float]]
 
 
-def scalar_motion(excitation: Excitation):
+def scalar_motion(excitation: Excitation) -> MotionFn:
     """``t -> (x, ẋ, ẍ)`` in plain floats for ``excitation``.
 
     A component that the excitation does not know (a Prescribed without
@@ -31,7 +36,7 @@ def scalar_motion(excitation: Excitation):
         y0, Om = excitation.amplitude, excitation.frequency
         cos, sin = math.cos, math.sin
 
-        def harmonic(t):
+        def harmonic(t: float) -> tuple[float, float, float]:
             c, s = cos(Om * t), sin(Om * t)
             return y0 * c, -y0 * Om * s, -y0 * Om * Om * c
 
@@ -40,7 +45,7 @@ def scalar_motion(excitation: Excitation):
         acc, disp, vel = excitation.accel, excitation.disp, excitation.vel
         nan = math.nan
 
-        def prescribed(t):
+        def prescribed(t: float) -> tuple[float, float, float]:
             return (
                 float(disp(t)) if disp is not None else nan,
                 float(vel(t)) if vel is not None else nan,
@@ -53,7 +58,7 @@ def scalar_motion(excitation: Excitation):
     if callable(fast):
         return fast  # the excitation's own scalar form (Chirp's)
 
-    def generic(t):
+    def generic(t: float) -> tuple[float, float, float]:
         return (float(excitation.displacement(t)), float(excitation.velocity(t)), float(excitation.acceleration(t)))
 
     return generic

@@ -25,17 +25,22 @@ from __future__ import annotations
 
 import contextlib
 import weakref
+from collections.abc import Callable, Iterator
+from typing import TypeAlias
 
 import mujoco
 
 __all__ = ["register", "unregister", "is_registered", "installed", "is_installed", "compile_spec"]
 
-_handlers: dict[int, object] = {}
+#: A passive callback: ``handler(m, d)`` adds to ``d.qfrc_passive``.
+PassiveCallback: TypeAlias = Callable[[mujoco.MjModel, mujoco.MjData], None]
+
+_handlers: dict[int, PassiveCallback] = {}
 _depth = 0
-_saved = None  # the callback that was installed before ours
+_saved: PassiveCallback | None = None  # the callback that was installed before ours
 
 
-def _dispatch(m, d):
+def _dispatch(m: mujoco.MjModel, d: mujoco.MjData) -> None:
     handler = _handlers.get(m._address)
     if handler is not None:
         handler(m, d)
@@ -43,7 +48,7 @@ def _dispatch(m, d):
         _saved(m, d)
 
 
-def register(model, handler) -> None:
+def register(model: mujoco.MjModel, handler: PassiveCallback) -> None:
     """Call ``handler(m, d)`` from the passive stage of every step of ``model``.
 
     ``handler`` must *add* to ``d.qfrc_passive``.  It is dropped automatically
@@ -59,17 +64,17 @@ def register(model, handler) -> None:
     weakref.finalize(model, _forget, address, handler)
 
 
-def _forget(address, handler):
+def _forget(address: int, handler: PassiveCallback) -> None:
     if _handlers.get(address) is handler:
         del _handlers[address]
 
 
-def unregister(model) -> None:
+def unregister(model: mujoco.MjModel) -> None:
     """Stop serving ``model`` (no error if it was not registered)."""
     _handlers.pop(model._address, None)
 
 
-def is_registered(model) -> bool:
+def is_registered(model: mujoco.MjModel) -> bool:
     return model._address in _handlers
 
 
@@ -79,7 +84,7 @@ def is_installed() -> bool:
 
 
 @contextlib.contextmanager
-def installed():
+def installed() -> Iterator[None]:
     """Install the dispatcher for the duration of the block (re-entrant).
 
     On exit — normal or by an exception — the callback that was installed
@@ -100,7 +105,7 @@ def installed():
             mujoco.set_mjcb_passive(previous)
 
 
-def compile_spec(spec):
+def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
     """``spec.compile()`` with no Python passive callback installed (MuJoCo raises otherwise)."""
     current = mujoco.get_mjcb_passive()
     if current is None:

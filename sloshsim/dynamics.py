@@ -16,11 +16,17 @@ The Jacobian is analytic (derivation in ``docs/derivations.md``).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ._typing import ArrayLike, FloatArray
 from .excitation import Excitation, Harmonic
+
+if TYPE_CHECKING:
+    from .model import BauerModel
 
 __all__ = [
     "mass_matrix",
@@ -35,13 +41,13 @@ __all__ = [
 ]
 
 
-def mass_matrix(C: float, q) -> np.ndarray:
+def mass_matrix(C: float, q: ArrayLike) -> FloatArray:
     """M(q) = I + C² q qᵀ, shape (..., 2, 2)."""
     q = np.asarray(q, dtype=float)
     return np.eye(2) + C * C * q[..., :, None] * q[..., None, :]
 
 
-def mass_matrix_inverse(C: float, q) -> np.ndarray:
+def mass_matrix_inverse(C: float, q: ArrayLike) -> FloatArray:
     """M(q)⁻¹ = I − C² q qᵀ / (1 + C²|q|²), shape (..., 2, 2)."""
     q = np.asarray(q, dtype=float)
     c2 = C * C
@@ -49,14 +55,14 @@ def mass_matrix_inverse(C: float, q) -> np.ndarray:
     return np.eye(2) - c2 * q[..., :, None] * q[..., None, :] / denom[..., None, None]
 
 
-def _spring_factor(alpha: float, p: int, r2):
+def _spring_factor(alpha: float, p: int, r2: float | FloatArray) -> float | FloatArray:
     """σ = 1 + α |q|^(2p−2) (elementwise in r2 = |q|²)."""
     if p == 1:
         return 1.0 + alpha + 0.0 * r2
     return 1.0 + alpha * r2 ** (p - 1)
 
 
-def acceleration(model, state, forcing):
+def acceleration(model: BauerModel, state: ArrayLike, forcing: ArrayLike) -> FloatArray:
     """q̈ for ``state`` (..., 4) and nondimensional forcing F = −ÿ_T/a (1/s², broadcast).
 
     Vectorized over leading axes; returns shape (..., 2).
@@ -75,7 +81,7 @@ def acceleration(model, state, forcing):
     return np.stack([g1 - proj * eta - d * de, g2 - proj * zeta - d * dz], axis=-1)
 
 
-def make_rhs(model, excitation: Excitation):
+def make_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
     """``f(t, s)`` for :func:`scipy.integrate.solve_ivp` (scalar arithmetic: fast)."""
     c2 = model.C**2
     w2 = model.omega**2
@@ -84,7 +90,7 @@ def make_rhs(model, excitation: Excitation):
     pm1 = model.order - 1
     forcing = _forcing_function(model, excitation)
 
-    def rhs(t, s):
+    def rhs(t: float, s: Sequence[float] | FloatArray) -> list[float]:
         eta, zeta, de, dz = s
         r2 = eta * eta + zeta * zeta
         sig = 1.0 + alpha * r2**pm1
@@ -97,7 +103,7 @@ def make_rhs(model, excitation: Excitation):
     return rhs
 
 
-def jacobian(model, state, forcing: float) -> np.ndarray:
+def jacobian(model: BauerModel, state: ArrayLike, forcing: float) -> FloatArray:
     """∂ṡ/∂s (4×4) at one ``state`` with forcing F = −ÿ_T/a.
 
     With w = M⁻¹ g:  ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ and
@@ -130,7 +136,7 @@ def jacobian(model, state, forcing: float) -> np.ndarray:
     return J
 
 
-def energy(model, state) -> np.ndarray:
+def energy(model: BauerModel, state: ArrayLike) -> FloatArray:
     """E = ½ q̇ᵀ M q̇ + ½ ω² |q|² + (α ω² / 2p) |q|^(2p), per unit m_s a² (1/s²).
 
     Multiply by m_s a² for joules.  Vectorized over leading axes of ``state``.
@@ -148,7 +154,16 @@ def energy(model, state) -> np.ndarray:
 # -- flows for shooting and Floquet analysis ---------------------------------
 
 
-def flow(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e-11, atol=1e-13):
+def flow(
+    model: BauerModel,
+    excitation: Excitation,
+    state0: ArrayLike,
+    t0: float,
+    t1: float,
+    *,
+    rtol: float = 1e-11,
+    atol: float = 1e-13,
+) -> FloatArray:
     """State at ``t1`` starting from ``state0`` at ``t0`` (DOP853)."""
     sol = solve_ivp(
         make_rhs(model, excitation), (t0, t1), np.asarray(state0, float), method="DOP853", rtol=rtol, atol=atol
@@ -158,7 +173,7 @@ def flow(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e
     return sol.y[:, -1]
 
 
-def _forcing_function(model, excitation: Excitation):
+def _forcing_function(model: BauerModel, excitation: Excitation) -> Callable[[float], float]:
     """F(t) = −ÿ_T(t)/a as a scalar function (harmonic forcing inlined)."""
     inv_a = 1.0 / model.radius
     if isinstance(excitation, Harmonic):
@@ -169,7 +184,7 @@ def _forcing_function(model, excitation: Excitation):
     return lambda t: -acc(t) * inv_a
 
 
-def make_variational_rhs(model, excitation: Excitation):
+def make_variational_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, FloatArray], FloatArray]:
     """``f(t, y)`` for y = (s, Φ row-major) (20,): ṡ and Φ̇ = J(s, t) Φ.
 
     The Jacobian of :func:`jacobian` written in scalar arithmetic, using
@@ -186,7 +201,7 @@ def make_variational_rhs(model, excitation: Excitation):
     gs_coef = alpha * (2 * p - 2)
     forcing = _forcing_function(model, excitation)
 
-    def rhs(t, y):
+    def rhs(t: float, y: FloatArray) -> FloatArray:
         eta, zeta, de, dz = y[0], y[1], y[2], y[3]
         r2 = eta * eta + zeta * zeta
         sig = 1.0 + alpha * r2**pm1
@@ -233,7 +248,16 @@ def make_variational_rhs(model, excitation: Excitation):
     return rhs
 
 
-def flow_with_monodromy(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e-11, atol=1e-13):
+def flow_with_monodromy(
+    model: BauerModel,
+    excitation: Excitation,
+    state0: ArrayLike,
+    t0: float,
+    t1: float,
+    *,
+    rtol: float = 1e-11,
+    atol: float = 1e-13,
+) -> tuple[FloatArray, FloatArray]:
     """State at ``t1`` and the state-transition matrix Φ(t1, t0) = ∂s(t1)/∂s(t0).
 
     Integrates the variational equations Φ̇ = J(s, t) Φ with the analytic

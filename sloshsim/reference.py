@@ -6,17 +6,24 @@ Independent of MuJoCo: it is what every MuJoCo result is checked against.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Literal, Protocol, TypeAlias, TypedDict, Unpack
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
 from . import engines
+from ._typing import ArrayLike, FloatArray
 from .dynamics import acceleration, energy, make_rhs
 from .errors import SloshDivergence
-from .excitation import as_excitation
+from .excitation import Excitation, as_excitation
 from .model import BauerModel
 from .trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from .motion import TankMotion
+    from .pendulum import PendulumModel
 
 __all__ = [
     "simulate",
@@ -40,8 +47,34 @@ SWIRL_SEED = 1e-3
 
 PRESETS = ("perturbed", "rest", "swirl+", "swirl-")
 
+#: A start preset of :func:`initial_state` (one of :data:`PRESETS`).
+Preset: TypeAlias = Literal["perturbed", "rest", "swirl+", "swirl-"]
+#: What ``initial`` takes: a preset, the 4 numbers (η, ζ, η̇, ζ̇), or None (the default preset).
+Initial: TypeAlias = Preset | ArrayLike | None
+#: The integrators of :func:`scipy.integrate.solve_ivp`.
+IVPMethod: TypeAlias = Literal["RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA"]
+#: ``f(t, s)``: the state's rates, as :func:`scipy.integrate.solve_ivp` calls it.
+Rhs: TypeAlias = Callable[[float, FloatArray], Sequence[float] | FloatArray]
 
-def initial_state(model, initial=None) -> np.ndarray:
+
+class ReferenceOptions(TypedDict, total=False):
+    """The keywords :func:`simulate` passes on to every built-in reference engine."""
+
+    initial: Initial
+    t_eval: ArrayLike | None
+    rtol: float
+    atol: float
+    method: IVPMethod
+
+
+class EngineModel(Protocol):
+    """A model an engine can be registered for (:mod:`sloshsim.engines`): it names its kind."""
+
+    @property
+    def kind(self) -> str: ...
+
+
+def initial_state(model: BauerModel | PendulumModel, initial: Initial = None) -> FloatArray:
     """(η, ζ, η̇, ζ̇) from ``initial``: a preset name, a 4-sequence, or None.
 
     Presets: ``"perturbed"`` (default) rest plus ζ = PERTURBATION;
@@ -69,7 +102,13 @@ def initial_state(model, initial=None) -> np.ndarray:
     return s
 
 
-def default_t_eval(model, excitation, duration: float, t0: float = 0.0, per_period: int = 50) -> np.ndarray:
+def default_t_eval(
+    model: BauerModel | PendulumModel,
+    excitation: Excitation | TankMotion,
+    duration: float,
+    t0: float = 0.0,
+    per_period: int = 50,
+) -> FloatArray:
     """Samples at ``per_period`` points per shortest period (natural or forcing)."""
     fastest = max(model.omega, getattr(excitation, "max_frequency", 0.0) or 0.0)
     dt = 2.0 * math.pi / fastest / per_period
@@ -77,7 +116,7 @@ def default_t_eval(model, excitation, duration: float, t0: float = 0.0, per_peri
     return np.linspace(t0, t0 + duration, n)
 
 
-def check_t_eval(t_eval, t0: float, t1: float) -> np.ndarray:
+def check_t_eval(t_eval: ArrayLike, t0: float, t1: float) -> FloatArray:
     """``t_eval`` as a float array; ValueError unless 1-D, finite, strictly increasing, within [t0, t1]."""
     t_eval = np.asarray(t_eval, dtype=float)
     if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)):
@@ -95,7 +134,17 @@ def check_t_eval(t_eval, t0: float, t1: float) -> np.ndarray:
     return t_eval
 
 
-def assemble(model, excitation, t, states, *, engine="reference", vertical=None, force=None, meta=None) -> Trajectory:
+def assemble(
+    model: BauerModel,
+    excitation: Excitation,
+    t: ArrayLike,
+    states: ArrayLike,
+    *,
+    engine: str = "reference",
+    vertical: FloatArray | None = None,
+    force: FloatArray | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Trajectory:
     """A :class:`Trajectory` from states (n, 4); vertical and force from the equations unless given."""
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), 4)
@@ -126,7 +175,12 @@ def assemble(model, excitation, t, states, *, engine="reference", vertical=None,
     )
 
 
-def simulate(model, excitation=None, duration: float = None, **options) -> Trajectory:
+def simulate(
+    model: EngineModel,
+    excitation: Excitation | TankMotion | None = None,
+    duration: float | None = None,
+    **options: Unpack[ReferenceOptions],
+) -> Trajectory:
     """Integrate the reference equations of ``model`` from t = 0 to ``duration`` (s).
 
     The engine is the one registered for the model's kind (:mod:`sloshsim.engines`):
@@ -142,14 +196,14 @@ def simulate(model, excitation=None, duration: float = None, **options) -> Traje
 
 def simulate_bauer(
     model: BauerModel,
-    excitation=None,
-    duration: float = None,
+    excitation: Excitation | TankMotion | None = None,
+    duration: float | None = None,
     *,
-    initial=None,
-    t_eval=None,
+    initial: Initial = None,
+    t_eval: ArrayLike | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    method: str = "DOP853",
+    method: IVPMethod = "DOP853",
 ) -> Trajectory:
     """Integrate eqs. (2.12–2.13) of one slosh mass from t = 0 to ``duration`` (s).
 
@@ -224,17 +278,17 @@ def simulate_bauer(
 
 
 def integrate(
-    rhs,
-    s0,
+    rhs: Rhs,
+    s0: FloatArray,
     duration: float,
-    t_eval,
+    t_eval: FloatArray,
     *,
     rtol: float,
     atol: float,
-    method: str,
+    method: IVPMethod,
     limit: float | None = None,
-    event=None,
-    assemble,
+    event: Callable[[float, FloatArray], float] | None = None,
+    assemble: Callable[[FloatArray, FloatArray], Trajectory],
     wall: str,
 ) -> Trajectory:
     """``solve_ivp`` from 0 to ``duration`` with the wall as a terminal event.
@@ -246,13 +300,16 @@ def integrate(
     :class:`SloshDivergence` carrying the finite samples before it.
     """
     if event is None:
+        if limit is None:
+            raise ValueError("limit or event must be given (got neither)")
         lim2 = limit * limit
 
-        def event(t, s):
+        def event(t: float, s: FloatArray) -> float:
             return lim2 - (s[0] * s[0] + s[1] * s[1])
 
-    event.terminal = True
-    event.direction = -1
+    # solve_ivp reads these attributes of the event function; mypy does not model attributes set on a function.
+    event.terminal = True  # type: ignore[attr-defined]
+    event.direction = -1  # type: ignore[attr-defined]
     sol = solve_ivp(rhs, (0.0, duration), s0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, events=event)
     states = sol.y.T
     finite = np.all(np.isfinite(states), axis=1)
@@ -260,6 +317,7 @@ def integrate(
         good = np.cumprod(finite).astype(bool)
         partial = assemble(sol.t[good], states[good])
         if sol.status == 1:
+            assert sol.t_events is not None  # set whenever events are given (they always are)
             raise SloshDivergence(wall, float(sol.t_events[0][0]), partial)
         t_bad = float(sol.t[~good][0]) if np.any(~good) else float(partial.t[-1] if len(partial) else 0.0)
         raise SloshDivergence(f"non-finite state ({sol.message})", t_bad, partial)

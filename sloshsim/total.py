@@ -19,25 +19,38 @@ rotation of m0 and +c_s ψ̇ from the sphere's damper.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import Any, TypeAlias
 
 import numpy as np
 
 from . import _total_eqs as eqs
 from . import _validate as v
 from ._motionfn import scalar_motion
+from ._typing import ArrayLike, FloatArray
 from .dynamics import energy as mode_energy
 from .engines import register
+from .excitation import Excitation
 from .liquid import LiquidModel
 from .model import BauerModel
 from .motion import TankMotion, as_motion
-from .reference import check_t_eval, default_t_eval, integrate
+from .reference import Initial, IVPMethod, check_t_eval, default_t_eval, integrate
 from .reference import initial_state as mode_initial
 from .trajectory import Trajectory
 
 __all__ = ["initial_state", "make_rhs", "mode_accelerations", "reactions", "assemble", "simulate"]
 
+#: A mode's parameters in the argument order of :mod:`sloshsim._total_eqs`: (a, C, H, z_P, ω, α, γ, p, g).
+_Params: TypeAlias = tuple[float, float, float, float, float, float, float, int, float]
+#: The tank's motion at t as the equations take it: (ÿ, cos φ, sin φ, φ̇, φ̈).
+_Drive: TypeAlias = tuple[float, float, float, float, float]
+#: The same at sample times, and φ: (ÿ, cos φ, sin φ, φ̇, φ̈, φ).
+_DriveArrays: TypeAlias = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+#: A tank motion as the functions here take it (an excitation: lateral only; None: still).
+_Motion: TypeAlias = TankMotion | Excitation | None
 
-def _params(mode: BauerModel, pivot: float):
+
+def _params(mode: BauerModel, pivot: float) -> _Params:
     return (mode.radius, mode.C, mode.height, pivot, mode.omega, mode.alpha, mode.gamma, mode.order, mode.gravity)
 
 
@@ -50,7 +63,7 @@ def state_size(liquid: LiquidModel) -> int:
     return 4 * liquid.n_modes + (1 if _has_sphere(liquid) else 0)
 
 
-def initial_state(liquid: LiquidModel, initial=None) -> np.ndarray:
+def initial_state(liquid: LiquidModel, initial: Initial = None) -> FloatArray:
     """The start of every mode (and the sphere, at rest relative to the tank).
 
     ``initial``: a preset or (η, ζ, η̇, ζ̇) of :func:`sloshsim.reference.initial_state`
@@ -72,11 +85,11 @@ def initial_state(liquid: LiquidModel, initial=None) -> np.ndarray:
     return s
 
 
-def _drive(motion: TankMotion):
+def _drive(motion: TankMotion) -> Callable[[float], _Drive]:
     lat = scalar_motion(motion.lateral)
     pit = scalar_motion(motion.pitch)
 
-    def drive(t):
+    def drive(t: float) -> _Drive:
         ydd = lat(t)[2]
         ph, phd, phdd = pit(t)
         return ydd, math.cos(ph), math.sin(ph), phd, phdd
@@ -84,7 +97,7 @@ def _drive(motion: TankMotion):
     return drive
 
 
-def make_rhs(liquid: LiquidModel, motion: TankMotion):
+def make_rhs(liquid: LiquidModel, motion: _Motion) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
     """``f(t, s)`` for :func:`scipy.integrate.solve_ivp` (scalar arithmetic per mode)."""
     motion = as_motion(motion)
     params = [_params(m, motion.pivot) for m in liquid.modes]
@@ -94,7 +107,7 @@ def make_rhs(liquid: LiquidModel, motion: TankMotion):
     sphere = _has_sphere(liquid)
     cs_over_is = liquid.sphere_damping / liquid.sphere_inertia if sphere else 0.0
 
-    def rhs(t, s):
+    def rhs(t: float, s: Sequence[float] | FloatArray) -> list[float]:
         ydd, c, sn, phd, phdd = drive(t)
         out = [0.0] * (4 * N + (1 if sphere else 0))
         for n in range(N):
@@ -115,7 +128,7 @@ def make_rhs(liquid: LiquidModel, motion: TankMotion):
     return rhs
 
 
-def _drive_arrays(motion: TankMotion, t):
+def _drive_arrays(motion: TankMotion, t: ArrayLike) -> _DriveArrays:
     t = np.asarray(t, dtype=float)
     ones = np.ones_like(t)
     ydd = np.asarray(motion.lateral.acceleration(t), dtype=float) * ones
@@ -125,7 +138,7 @@ def _drive_arrays(motion: TankMotion, t):
     return ydd, np.cos(ph), np.sin(ph), phd, phdd, ph
 
 
-def mode_accelerations(liquid: LiquidModel, motion, t, states) -> np.ndarray:
+def mode_accelerations(liquid: LiquidModel, motion: _Motion, t: ArrayLike, states: ArrayLike) -> FloatArray:
     """(n, N, 2) q̈ of every mode at the samples ``t`` (n,) for ``states`` (n, 4N[+1])."""
     motion = as_motion(motion)
     states = np.asarray(states, dtype=float)
@@ -141,7 +154,9 @@ def mode_accelerations(liquid: LiquidModel, motion, t, states) -> np.ndarray:
     return out
 
 
-def reactions(liquid: LiquidModel, motion, t, states, qdd=None):
+def reactions(
+    liquid: LiquidModel, motion: _Motion, t: ArrayLike, states: ArrayLike, qdd: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
     """Force (n, 3) and moment (n, 3) of the liquid on the tank (columns as :class:`~sloshsim.Trajectory`).
 
     ``qdd``: the modes' accelerations if already known (else from the equations).
@@ -184,15 +199,15 @@ def reactions(liquid: LiquidModel, motion, t, states, qdd=None):
 
 def assemble(
     liquid: LiquidModel,
-    motion,
-    t,
-    states,
+    motion: _Motion,
+    t: ArrayLike,
+    states: ArrayLike,
     *,
-    engine="reference",
-    meta=None,
-    force=None,
-    moment=None,
-    mode_vertical=None,
+    engine: str = "reference",
+    meta: dict[str, Any] | None = None,
+    force: FloatArray | None = None,
+    moment: FloatArray | None = None,
+    mode_vertical: FloatArray | None = None,
 ) -> Trajectory:
     """A :class:`~sloshsim.Trajectory` from states (n, 4N[+1]); force, moment and rises from
     the equations unless given (an engine reports its own)."""
@@ -235,10 +250,10 @@ def assemble(
     )
 
 
-def _wall_event(liquid: LiquidModel):
+def _wall_event(liquid: LiquidModel) -> Callable[[float, FloatArray], float]:
     N = liquid.n_modes
 
-    def event(t, s):
+    def event(t: float, s: FloatArray) -> float:
         return 1.0 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(N))
 
     return event
@@ -246,14 +261,14 @@ def _wall_event(liquid: LiquidModel):
 
 def simulate(
     liquid: LiquidModel,
-    motion=None,
-    duration: float = None,
+    motion: _Motion = None,
+    duration: float | None = None,
     *,
-    initial=None,
-    t_eval=None,
+    initial: Initial = None,
+    t_eval: ArrayLike | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    method: str = "DOP853",
+    method: IVPMethod = "DOP853",
 ) -> Trajectory:
     """Integrate the total liquid system from t = 0 to ``duration`` (s).
 

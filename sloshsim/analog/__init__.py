@@ -33,10 +33,21 @@ site).  Both engines are registered with :mod:`sloshsim.engines`.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeAlias, TypedDict, Unpack, overload
+
+import mujoco
+
 from .. import _validate as v
 from .. import engines
+from .._typing import ArrayLike
+from ..excitation import Excitation
 from ..liquid import LiquidModel
 from ..model import BauerModel
+from ..motion import TankMotion
+from ..reference import EngineModel
+from ..trajectory import Trajectory
 from . import _native
 from ._batch import simulate_batch
 from ._sim import (
@@ -45,12 +56,18 @@ from ._sim import (
     INTEGRATORS,
     MAX_PERIOD_FRACTION,
     STEPS_PER_PERIOD,
+    Callback,
+    Integrator,
     MultiSimulation,
+    RunInitial,
     RunRecord,
     Simulation,
     default_timestep,
 )
 from ._spec import Mount
+
+if TYPE_CHECKING:
+    from .._typing import Tank
 
 __all__ = [
     "STEPS_PER_PERIOD",
@@ -71,7 +88,14 @@ __all__ = [
     "register_engine",
 ]
 
-_BUILDERS: dict = {}
+#: A comparison model's builder: ``builder(model, excitation, timestep=..., integrator=...)`` returns an
+#: object with ``model``, ``data`` and ``run(duration, *, t_eval=None, initial=None)`` like :class:`Simulation`.
+Builder: TypeAlias = Callable[..., Any]
+#: A comparison model's one-call engine: ``simulator(model, excitation, duration, t_eval=..., initial=...,
+#: timestep=...)`` returns a :class:`~sloshsim.Trajectory`.
+Simulator: TypeAlias = Callable[..., Trajectory]
+
+_BUILDERS: dict[str, Builder | None] = {}
 
 
 def load_plugin() -> str:
@@ -87,7 +111,7 @@ def load_plugin() -> str:
     return str(_native.find(build_if_missing=False))
 
 
-def register_engine(kind: str, *, builder=None, simulator=None) -> None:
+def register_engine(kind: str, *, builder: Builder | None = None, simulator: Simulator | None = None) -> None:
     """Let a comparison model (``model.kind == kind``) supply its own MuJoCo engine.
 
     :func:`build` hands a model of that kind to ``builder(model, excitation,
@@ -109,16 +133,58 @@ def register_engine(kind: str, *, builder=None, simulator=None) -> None:
             raise ValueError(f"{name} must be callable (got {fn!r})")
     _BUILDERS[kind] = builder
     if simulator is None:
+        assert builder is not None  # checked above: one of them is given
+        build_with = builder
 
-        def simulator(model, excitation, duration, *, t_eval=None, initial=None, timestep=None, integrator="RK4"):
-            return builder(model, excitation, timestep=timestep, integrator=integrator).run(
+        def simulator(
+            model: Any,
+            excitation: Excitation | TankMotion | None,
+            duration: float,
+            *,
+            t_eval: ArrayLike | None = None,
+            initial: Any = None,
+            timestep: float | None = None,
+            integrator: str = "RK4",
+        ) -> Trajectory:
+            return build_with(model, excitation, timestep=timestep, integrator=integrator).run(
                 duration, t_eval=t_eval, initial=initial
             )
 
     engines.register("mujoco", kind, simulator)
 
 
-def build(model, excitation=None, *, timestep=None, integrator="RK4", tank=None, tank_mass=None, callback=None):
+@overload
+def build(
+    model: BauerModel | LiquidModel,
+    excitation: Excitation | TankMotion | None = None,
+    *,
+    timestep: float | None = None,
+    integrator: Integrator = "RK4",
+    tank: Tank | None = None,
+    tank_mass: float | None = None,
+    callback: Callback | None = None,
+) -> Simulation: ...
+@overload
+def build(
+    model: EngineModel,
+    excitation: Excitation | TankMotion | None = None,
+    *,
+    timestep: float | None = None,
+    integrator: Integrator = "RK4",
+    tank: Tank | None = None,
+    tank_mass: float | None = None,
+    callback: Callback | None = None,
+) -> Any: ...
+def build(
+    model: BauerModel | LiquidModel | EngineModel,
+    excitation: Excitation | TankMotion | None = None,
+    *,
+    timestep: float | None = None,
+    integrator: Integrator = "RK4",
+    tank: Tank | None = None,
+    tank_mass: float | None = None,
+    callback: Callback | None = None,
+) -> Any:
     """Compile the MuJoCo analog of one tank moving by ``excitation``.
 
     Parameters
@@ -152,7 +218,7 @@ def build(model, excitation=None, *, timestep=None, integrator="RK4", tank=None,
     """
     if not isinstance(model, (BauerModel, LiquidModel)):
         kind = getattr(model, "kind", None)
-        builder = _BUILDERS.get(kind)
+        builder = _BUILDERS.get(kind) if isinstance(kind, str) else None
         if builder is None:
             engines.lookup("mujoco", model)  # the error naming what is registered
             raise ValueError(f"model of kind {kind!r} has a one-call MuJoCo engine only: use sloshsim.analog.simulate")
@@ -162,7 +228,14 @@ def build(model, excitation=None, *, timestep=None, integrator="RK4", tank=None,
     )
 
 
-def build_many(mounts, *, vehicle=None, timestep=None, integrator="RK4", callback=None) -> MultiSimulation:
+def build_many(
+    mounts: Iterable[Mount],
+    *,
+    vehicle: str | Path | mujoco.MjSpec | None = None,
+    timestep: float | None = None,
+    integrator: Integrator = "RK4",
+    callback: Callback | None = None,
+) -> MultiSimulation:
     """Several tanks in one MuJoCo model, prescribed or riding on a vehicle.
 
     Parameters
@@ -197,17 +270,17 @@ def build_many(mounts, *, vehicle=None, timestep=None, integrator="RK4", callbac
 
 
 def _simulate_slosh(
-    model,
-    excitation=None,
-    duration: float = None,
+    model: BauerModel | LiquidModel,
+    excitation: Excitation | TankMotion | None = None,
+    duration: float | None = None,
     *,
-    t_eval=None,
-    initial=None,
-    timestep=None,
-    integrator="RK4",
-    tank=None,
-    callback=None,
-):
+    t_eval: ArrayLike | None = None,
+    initial: RunInitial = None,
+    timestep: float | None = None,
+    integrator: Integrator = "RK4",
+    tank: Tank | None = None,
+    callback: Callback | None = None,
+) -> Trajectory:
     if duration is None:
         raise ValueError("duration must be given, a finite number > 0 (s)")
     duration = v.positive("duration", duration)
@@ -215,7 +288,25 @@ def _simulate_slosh(
     return sim.run(duration, t_eval=t_eval, initial=initial)
 
 
-def simulate(model, excitation=None, duration: float = None, **options):
+class AnalogOptions(TypedDict, total=False):
+    """The keywords :func:`simulate` passes on to the built-in MuJoCo engines (:func:`build`
+    and :meth:`Simulation.run`; ``steps_per_period`` is the pendulum's)."""
+
+    t_eval: ArrayLike | None
+    initial: RunInitial
+    timestep: float | None
+    integrator: Integrator
+    tank: Tank | None
+    callback: Callback | None
+    steps_per_period: int
+
+
+def simulate(
+    model: EngineModel,
+    excitation: Excitation | TankMotion | None = None,
+    duration: float | None = None,
+    **options: Unpack[AnalogOptions],
+) -> Trajectory:
     """One-call form: ``build(model, excitation, ...).run(duration, ...)`` for any model with a MuJoCo engine.
 
     ``options``: t_eval, initial, timestep, integrator, tank, callback (as

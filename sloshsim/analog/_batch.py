@@ -13,31 +13,47 @@ split into chunks run by the executor's workers (processes, or a Dask cluster).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from typing import TYPE_CHECKING, Any, TypeAlias, TypeGuard, cast
 
 import mujoco
 import mujoco.batch
 import numpy as np
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation, Harmonic
+from ..liquid import LiquidModel
+from ..model import BauerModel
 from ..motion import TankMotion, as_motion
-from ..reference import check_t_eval, default_t_eval
+from ..reference import Initial, check_t_eval, default_t_eval
+from ..trajectory import Trajectory
 from . import _native
-from ._sim import Simulation, default_timestep, fastest_frequency, native_motion, trajectory_of
+from ._sim import Simulation, _native_params, default_timestep, fastest_frequency, native_motion, trajectory_of
+
+if TYPE_CHECKING:
+    from .._typing import Tank
 
 __all__ = ["simulate_batch"]
 
+#: One member's motion: an excitation (lateral only), a TankMotion, or None (still).
+_Member: TypeAlias = Excitation | TankMotion | None
 
-def _is_member_list(x) -> bool:
+
+def _is_member_list(x: object) -> TypeGuard[list[Initial] | tuple[Initial, ...]]:
     if not isinstance(x, (list, tuple)) or not x:
         return False
     first = x[0]
     return isinstance(first, (str, list, tuple, np.ndarray)) or first is None
 
 
-def _members(excitations, initial):
-    exs = list(excitations) if isinstance(excitations, (list, tuple)) else [excitations]
-    inits = list(initial) if _is_member_list(initial) else [initial]
+def _members(
+    excitations: _Member | Sequence[_Member], initial: Initial | Sequence[Initial]
+) -> tuple[list[TankMotion], list[Initial]]:
+    exs: list[object] = list(excitations) if isinstance(excitations, (list, tuple)) else [excitations]
+    # Told apart by content (a 4-sequence of numbers is one start), which the types cannot express.
+    inits: list[Initial] = list(initial) if _is_member_list(initial) else [cast("Initial", initial)]
     n = max(len(exs), len(inits))
     if len(exs) not in (1, n) or len(inits) not in (1, n):
         raise ValueError(
@@ -65,18 +81,18 @@ def _members(excitations, initial):
 
 
 def simulate_batch(
-    model,
-    excitations=None,
-    duration: float = None,
+    model: BauerModel | LiquidModel,
+    excitations: _Member | Sequence[_Member] = None,
+    duration: float | None = None,
     *,
-    initial=None,
+    initial: Initial | Sequence[Initial] = None,
     threads: int | None = None,
-    t_eval=None,
-    tank=None,
+    t_eval: ArrayLike | None = None,
+    tank: Tank | None = None,
     timestep: float | None = None,
-    executor=None,
+    executor: Executor | None = None,
     chunks: int | None = None,
-):
+) -> list[Trajectory]:
     """Run many members of one model (a BauerModel or a LiquidModel) on MuJoCo's thread pool.
 
     Parameters
@@ -150,7 +166,9 @@ def simulate_batch(
     return _run(sim, motions, inits, t_eval, threads)
 
 
-def _start_rows(sim, motions, inits):
+def _start_rows(
+    sim: Simulation, motions: Sequence[TankMotion], inits: Sequence[Initial]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """qpos, qvel and plugin-state rows of every member at t = 0."""
     d = sim.data
     ix = sim.index[0]
@@ -160,11 +178,11 @@ def _start_rows(sim, motions, inits):
         for mo, init in zip(motions, inits):
             sim.motions = (mo,)
             sim.reset(init)
-            rows = []
+            rows: list[float] = []
             if ix.slide is not None:
-                rows += native_motion(mo.lateral)
+                rows += _native_params(mo.lateral)
             if ix.pitch is not None:
-                rows += native_motion(mo.pitch)
+                rows += _native_params(mo.pitch)
             state = d.plugin_state.copy()
             state[: len(rows)] = rows
             qpos.append(d.qpos.copy())
@@ -176,7 +194,13 @@ def _start_rows(sim, motions, inits):
     return np.array(qpos), np.array(qvel), np.array(pstate)
 
 
-def _run(sim, motions, inits, t_eval, threads):
+def _run(
+    sim: Simulation,
+    motions: Sequence[TankMotion],
+    inits: Sequence[Initial],
+    t_eval: FloatArray,
+    threads: int | None,
+) -> list[Trajectory]:
     m = sim.model
     n = len(motions)
     qpos0, qvel0, pstate0 = _start_rows(sim, motions, inits)
@@ -203,7 +227,7 @@ def _run(sim, motions, inits, t_eval, threads):
     k = len(sim._lam)
     alive = np.ones(n, bool)
     done = np.zeros(n, int)
-    why = [None] * n
+    why: list[tuple[float, str] | None] = [None] * n
     ix = sim.index[0]
     liq = sim.liquids[0]
     a2 = liq.radius**2
@@ -247,12 +271,13 @@ def _run(sim, motions, inits, t_eval, threads):
             raw["lam"][j, i] = user[j, out : out + k]
             done[j] = i + 1
     result = []
-    meta = {"timestep": dt_max, "integrator": sim.integrator, "batch": n, "callback": "compiled"}
+    meta: dict[str, Any] = {"timestep": dt_max, "integrator": sim.integrator, "batch": n, "callback": "compiled"}
     for j, mo in enumerate(motions):
         sl = slice(0, done[j])
         mj = dict(meta, member=j)
-        if why[j] is not None:
-            mj["diverged"] = {"time": why[j][0], "reason": why[j][1]}
+        stop = why[j]
+        if stop is not None:
+            mj["diverged"] = {"time": stop[0], "reason": stop[1]}
         tr, _record = trajectory_of(
             sim.mounts[0],
             ix,
@@ -269,13 +294,34 @@ def _run(sim, motions, inits, t_eval, threads):
     return result
 
 
-def _chunk_run(model, motions, inits, duration, threads, t_eval, tank, timestep):
+def _chunk_run(
+    model: BauerModel | LiquidModel,
+    motions: Sequence[TankMotion],
+    inits: Sequence[Initial],
+    duration: float,
+    threads: int | None,
+    t_eval: ArrayLike | None,
+    tank: Tank | None,
+    timestep: float | None,
+) -> list[Trajectory]:
     return simulate_batch(
         model, motions, duration, initial=inits, threads=threads, t_eval=t_eval, tank=tank, timestep=timestep
     )
 
 
-def _on_executor(model, motions, inits, duration, *, threads, t_eval, tank, timestep, executor, chunks):
+def _on_executor(
+    model: BauerModel | LiquidModel,
+    motions: Sequence[TankMotion],
+    inits: Sequence[Initial],
+    duration: float,
+    *,
+    threads: int | None,
+    t_eval: ArrayLike | None,
+    tank: Tank | None,
+    timestep: float | None,
+    executor: Executor,
+    chunks: int | None,
+) -> list[Trajectory]:
     n = len(motions)
     if chunks is None:
         chunks = getattr(executor, "_max_workers", None) or 4
@@ -284,8 +330,7 @@ def _on_executor(model, motions, inits, duration, *, threads, t_eval, tank, time
         timestep = min(default_timestep(model, mo) for mo in motions)
     if t_eval is None:
         fastest = max(range(n), key=lambda i: fastest_frequency(model, motions[i]))
-        liquid = getattr(model, "modes", None)
-        top = max(liquid, key=lambda m: m.omega) if liquid else model
+        top = max(model.modes, key=lambda m: m.omega) if isinstance(model, LiquidModel) else model
         t_eval = default_t_eval(top, motions[fastest], duration)
     bounds = np.linspace(0, n, chunks + 1).round().astype(int)
     futures = [

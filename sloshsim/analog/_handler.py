@@ -15,10 +15,21 @@ unit rows).  One ``mj_solveM`` on the rows of G, E and f gives every product.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TypeAlias
+
 import mujoco
 import numpy as np
 
+from .._motionfn import MotionFn
+from .._passive import PassiveCallback
+
 __all__ = ["Handler", "single_tank_handler", "block_pattern"]
+
+#: One slosh mass: (qpos_x, dof_x, row, κ, k_s, p − 1, k_c, c̄).
+MassRow: TypeAlias = tuple[int, int, int, float, float, int, float, float]
+#: One drive joint: (qpos, dof, row, motion), ``motion(t)`` = (x, ẋ, ẍ) of its coordinate.
+DriveRow: TypeAlias = tuple[int, int, int, MotionFn]
 
 
 class Handler:
@@ -38,7 +49,16 @@ class Handler:
     its registration dropped).  Buffers are allocated once.
     """
 
-    def __init__(self, nv: int, nu: int, masses: list, drives: list, beta: float, *, blocks=None):
+    def __init__(
+        self,
+        nv: int,
+        nu: int,
+        masses: Sequence[MassRow],
+        drives: Sequence[DriveRow],
+        beta: float,
+        *,
+        blocks: Sequence[Sequence[int]] | None = None,
+    ) -> None:
         n_p = len(masses)
         self.k = k = n_p + len(drives)
         R = np.zeros((k + n_p + 1, nv))  # rows: G (k), e_z of each mass (n_p), then f
@@ -52,21 +72,23 @@ class Handler:
             R[k + n, dx + 2] = 1.0
         for _q, dof, row, _m in drives:
             R[row, dof] = 1.0
-        self.lam = lam = [0.0] * k
+        self.lam: list[float] = [0.0] * k
+        lam = self.lam
         b = [0.0] * k
         stab = [0.0] * k
-        blocks = [sorted(blk) for blk in blocks] if blocks is not None else [list(range(k))]
+        row_blocks = [sorted(blk) for blk in blocks] if blocks is not None else [list(range(k))]
         # Per block: its rows, and the unknowns of the Baumgarte stage (e_z columns of its
         # paraboloid rows, drive rows), in the same order as the rows.
         plans = []
-        for blk in blocks:
+        for blk in row_blocks:
             cols = [k + r if r < n_p else r for r in blk]
             plans.append((blk, cols, np.ix_(blk, blk), np.ix_(blk, cols)))
         G = R[:k]
         f = R[k + n_p]
         YT = Y.T
         b2 = beta * beta
-        work = [None] * n_p
+        # Per mass, set by each call before it is read: (w0, w1, w2, gx, gy).
+        work: list[tuple[float, float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0, 0.0)] * n_p
         masses = tuple(masses)
         drives = tuple(drives)
         rne = mujoco.mj_rne
@@ -77,7 +99,7 @@ class Handler:
         solve, asarray, flatnonzero, np_any = np.linalg.solve, np.asarray, np.flatnonzero, np.any
         zeros_drive = [0.0] * k
 
-        def handler(m, d):
+        def handler(m: mujoco.MjModel, d: mujoco.MjData) -> None:
             qpos = d.qpos
             qvel = d.qvel
             qfrc = d.qfrc_passive
@@ -156,8 +178,8 @@ class Handler:
                     extra[i] = (s0 * a11 - a01 * s1) / det
                     extra[j] = (a00 * s1 - a10 * s0) / det
                 else:
-                    rhs = [b[i] - g[i][-1] for i in blk]
-                    for i, val in zip(blk, solve(GY[sub], asarray(rhs)).tolist()):
+                    rhs_blk = [b[i] - g[i][-1] for i in blk]
+                    for i, val in zip(blk, solve(GY[sub], asarray(rhs_blk)).tolist()):
                         lam[i] = val
                     for i, val in zip(blk, solve(GY[sub2], asarray([stab[i] for i in blk])).tolist()):
                         extra[i] = val
@@ -169,10 +191,12 @@ class Handler:
                 lam[row] += extra[row]
                 qfrc[dof] += lam[row]
 
-        self.call = handler
+        self.call: PassiveCallback = handler
 
 
-def single_tank_handler(mass: tuple, drive: tuple, beta: float, general: Handler):
+def single_tank_handler(
+    mass: MassRow, drive: DriveRow, beta: float, general: Handler
+) -> tuple[PassiveCallback, list[float]]:
     """The handler of :func:`~sloshsim.analog.build`'s translating one-mass model, dofs (T, x, y, z) = 0..3.
 
     Same equations as :class:`Handler`, specialised for speed (it is what the
@@ -203,7 +227,7 @@ def single_tank_handler(mass: tuple, drive: tuple, beta: float, general: Handler
     count_nonzero = np.count_nonzero
     general_call, general_lam = general.call, general.lam
 
-    def handler(m, d):
+    def handler(m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if count_nonzero(d.xfrc_applied):
             general_call(m, d)
             lam[0], lam[1] = general_lam  # the same rows: (paraboloid, drive)

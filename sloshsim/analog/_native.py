@@ -28,6 +28,7 @@ import sys
 import tempfile
 import warnings
 from pathlib import Path
+from typing import TypedDict
 
 __all__ = ["PLUGIN", "SOURCE", "library_name", "build", "find", "load", "available", "reason", "warn_once"]
 
@@ -36,10 +37,17 @@ PLUGIN = "sloshsim.passive"
 #: The C source.
 SOURCE = Path(__file__).with_name("sloshsim_passive.c")
 
-_state = {"loaded": None, "reason": None, "warned": False}
+
+class _State(TypedDict):
+    loaded: bool | None  # None until the first load()
+    reason: str | None
+    warned: bool
 
 
-def _mujoco_paths():
+_state: _State = {"loaded": None, "reason": None, "warned": False}
+
+
+def _mujoco_paths() -> tuple[Path, Path | None, int]:
     import mujoco
 
     root = Path(mujoco.__file__).resolve().parent
@@ -56,7 +64,15 @@ def library_name(version: int | None = None) -> str:
     return f"libsloshsim_passive-{version}-{digest}{ext}"
 
 
-def build(dest_dir, *, include_dir=None, libmujoco=None, version=None, cc=None, packaged: bool = False) -> Path:
+def build(
+    dest_dir: str | os.PathLike[str],
+    *,
+    include_dir: str | os.PathLike[str] | None = None,
+    libmujoco: str | os.PathLike[str] | None = None,
+    version: int | None = None,
+    cc: str | None = None,
+    packaged: bool = False,
+) -> Path:
     """Compile the plugin into ``dest_dir`` (atomically); returns the library's path.
 
     ``include_dir``, ``libmujoco`` and ``version`` default to the installed
@@ -135,8 +151,9 @@ def find(*, build_if_missing: bool = True) -> Path:
 
 def load() -> bool:
     """Register the plugin with MuJoCo (once per process); False if it cannot be had here."""
-    if _state["loaded"] is not None:
-        return _state["loaded"]
+    loaded = _state["loaded"]
+    if loaded is not None:
+        return loaded
     if os.environ.get("SLOSHSIM_NO_COMPILED"):
         _state["reason"] = "SLOSHSIM_NO_COMPILED is set"
         _state["loaded"] = False
@@ -152,7 +169,8 @@ def load() -> bool:
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         _state["reason"] = text
         _state["loaded"] = False
-    return _state["loaded"]
+        return False
+    return True
 
 
 def _check_registered() -> None:

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import mujoco
 import numpy as np
@@ -12,15 +16,21 @@ import numpy as np
 from .. import _passive, total
 from .. import _validate as v
 from .._motionfn import scalar_motion
+from .._passive import PassiveCallback
+from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
-from ..excitation import Chirp, Harmonic, Still
+from ..excitation import Chirp, Excitation, Harmonic, Still
 from ..liquid import LiquidModel
 from ..model import BauerModel
-from ..motion import as_motion
+from ..motion import TankMotion, as_motion
+from ..reference import Initial, check_t_eval, default_t_eval
 from ..reference import assemble as assemble_bauer
-from ..reference import check_t_eval, default_t_eval
+from ..trajectory import Trajectory
 from . import _native, _spec
-from ._handler import Handler, block_pattern, single_tank_handler
+from ._handler import DriveRow, Handler, MassRow, block_pattern, single_tank_handler
+
+if TYPE_CHECKING:
+    from .._typing import Tank
 
 __all__ = [
     "STEPS_PER_PERIOD",
@@ -58,8 +68,21 @@ CALLBACKS = ("auto", "compiled", "python")
 #: environment's SLOSHSIM_CALLBACK (e.g. to run a program on the Python callback).
 DEFAULT_CALLBACK = os.environ.get("SLOSHSIM_CALLBACK", "auto")
 
+#: A MuJoCo integrator of :data:`INTEGRATORS`.
+Integrator: TypeAlias = Literal["RK4", "Euler", "implicit", "implicitfast"]
+#: A choice of :data:`CALLBACKS`.
+Callback: TypeAlias = Literal["auto", "compiled", "python"]
+#: The start of a run: as :func:`sloshsim.total.initial_state` for every tank, or per tank prefix.
+RunInitial: TypeAlias = Initial | dict[str, Initial]
+#: ``f(model, data)``: a user's hook into a run (controller, prepare).
+ModelDataFn: TypeAlias = Callable[[mujoco.MjModel, mujoco.MjData], object]
+#: A drive row of the plan: (qpos, dof, row, prescribed excitation).
+_PlanDrive: TypeAlias = tuple[int, int, int, Excitation]
+#: (masses, drives, blocks, β) of the constraint rows (see :meth:`MultiSimulation._plan`).
+_Plan: TypeAlias = tuple[list[MassRow], list[_PlanDrive], list[list[int]], float]
 
-def native_motion(ex) -> list | None:
+
+def native_motion(ex: Excitation) -> list[float] | None:
     """The plugin's 6 numbers (kind, parameters) for excitation ``ex``, or None if it has none."""
     if isinstance(ex, Still):
         return [0.0] * 6
@@ -70,18 +93,29 @@ def native_motion(ex) -> list | None:
     return None
 
 
-def _native_motion(ex) -> bool:
+def _native_motion(ex: Excitation) -> bool:
     return native_motion(ex) is not None
 
 
-def _native_config(plan, userdata_start: int) -> dict:
+def _native_params(ex: Excitation) -> list[float]:
+    """:func:`native_motion` of a motion the compiled physics runs; ValueError for any other."""
+    params = native_motion(ex)
+    if params is None:
+        raise ValueError(f"the compiled physics runs Harmonic, Chirp and Still motions only (got {type(ex).__name__})")
+    return params
+
+
+def _native_config(plan: _Plan, userdata_start: int) -> dict[str, str]:
     """The plugin instance's attributes for the rows of ``plan``."""
     masses, drives, blocks, beta = plan
-    fmt = lambda xs: " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in xs)  # noqa: E731
+
+    def fmt(xs: Iterable[float]) -> str:
+        return " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in xs)
+
     return {
         "masses": fmt([x for m in masses for x in m]),
         "drives": fmt([x for q, dof, row, _ex in drives for x in (q, dof, row)]),
-        "motions": fmt([x for *_a, ex in drives for x in native_motion(ex)]),
+        "motions": fmt([x for *_a, ex in drives for x in _native_params(ex)]),
         "beta": repr(float(beta)),
         "blocks": fmt([x for blk in blocks for x in (len(blk), *blk)]),
         "output": str(int(userdata_start)),
@@ -89,7 +123,7 @@ def _native_config(plan, userdata_start: int) -> dict:
     }
 
 
-def _add_plugin(spec, config: dict) -> None:
+def _add_plugin(spec: mujoco.MjSpec, config: Mapping[str, str]) -> None:
     spec.activate_plugin(_native.PLUGIN)
     plugin = spec.add_plugin(name="sloshsim_passive", plugin_name=_native.PLUGIN, active=True)
     plugin.config = {k: val for k, val in config.items() if not k.startswith("_")}
@@ -99,15 +133,15 @@ def _add_plugin(spec, config: dict) -> None:
 class _UserdataView:
     """The plugin's multipliers in ``data.userdata``, indexed like the Python handler's list."""
 
-    def __init__(self, data, start: int, k: int):
+    def __init__(self, data: mujoco.MjData, start: int, k: int) -> None:
         self._data, self._start, self._k = data, start, k
 
-    def __getitem__(self, i):
+    def __getitem__(self, i: int) -> float:
         if not 0 <= i < self._k:
             raise IndexError(i)
         return float(self._data.userdata[self._start + i])
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self._k
 
 
@@ -119,7 +153,7 @@ _INTEGRATOR_ENUM = {
 }
 
 
-def _as_liquid(model) -> LiquidModel:
+def _as_liquid(model: BauerModel | LiquidModel) -> LiquidModel:
     if isinstance(model, LiquidModel):
         return model
     if isinstance(model, BauerModel):
@@ -127,7 +161,7 @@ def _as_liquid(model) -> LiquidModel:
     raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
 
 
-def fastest_frequency(model, excitation=None) -> float:
+def fastest_frequency(model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | None = None) -> float:
     """ω_max of the timestep rule, rad/s (see :func:`default_timestep`)."""
     liquid = _as_liquid(model)
     # The hardening spring raises the frequency of large motions: at r = a the rotary
@@ -141,7 +175,7 @@ def fastest_frequency(model, excitation=None) -> float:
     return max(w, float(as_motion(excitation).max_frequency))
 
 
-def default_timestep(model, excitation=None) -> float:
+def default_timestep(model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | None = None) -> float:
     """Default RK4 step, s: 2π / (STEPS_PER_PERIOD · ω_max).
 
     ω_max is the largest of ω_n √(1 + α_n) over the modes (the natural frequency
@@ -153,7 +187,7 @@ def default_timestep(model, excitation=None) -> float:
     return 2.0 * math.pi / (STEPS_PER_PERIOD * fastest_frequency(model, excitation))
 
 
-def _check_timestep(mounts, timestep) -> float:
+def _check_timestep(mounts: Sequence[_spec.Mount], timestep: float | None) -> float:
     if timestep is None:
         return min(default_timestep(mt.model, mt.excitation) for mt in mounts)
     timestep = v.positive("timestep", timestep)
@@ -183,15 +217,22 @@ class RunRecord:
     residuals : (n, N) every mode's residual, m.
     """
 
-    t: np.ndarray
-    drive_force: np.ndarray
-    drive_torque: np.ndarray
-    constraint_residual: np.ndarray
-    multiplier: np.ndarray
-    residuals: np.ndarray
+    t: FloatArray
+    drive_force: FloatArray
+    drive_torque: FloatArray
+    constraint_residual: FloatArray
+    multiplier: FloatArray
+    residuals: FloatArray
 
 
-def derive(ix, liq: LiquidModel, qpos, qvel, sens, lam) -> dict:
+def derive(
+    ix: _spec.TankIndex,
+    liq: LiquidModel,
+    qpos: FloatArray,
+    qvel: FloatArray,
+    sens: FloatArray,
+    lam: FloatArray,
+) -> dict[str, FloatArray]:
     """One tank's samples from raw MuJoCo arrays (a leading sample axis): states, rises, forces.
 
     ``qpos`` (n, nq), ``qvel`` (n, nv), ``sens`` (n, nsensordata), ``lam`` (n, k): what
@@ -239,7 +280,18 @@ def derive(ix, liq: LiquidModel, qpos, qvel, sens, lam) -> dict:
     }
 
 
-def trajectory_of(mount, ix, liq, motion, t, qpos, qvel, sens, lam, meta):
+def trajectory_of(
+    mount: _spec.Mount,
+    ix: _spec.TankIndex,
+    liq: LiquidModel,
+    motion: TankMotion,
+    t: FloatArray,
+    qpos: FloatArray,
+    qvel: FloatArray,
+    sens: FloatArray,
+    lam: FloatArray,
+    meta: dict[str, Any],
+) -> tuple[Trajectory, RunRecord]:
     """(Trajectory, RunRecord) of one tank from raw samples (see :func:`derive`)."""
     b = derive(ix, liq, qpos, qvel, sens, lam)
     if isinstance(mount.model, BauerModel):
@@ -292,7 +344,15 @@ class MultiSimulation:
         After :meth:`run_all` with ``observe``: its values at the samples.
     """
 
-    def __init__(self, mounts, *, vehicle=None, timestep=None, integrator="RK4", callback=None):
+    def __init__(
+        self,
+        mounts: Iterable[_spec.Mount],
+        *,
+        vehicle: str | Path | mujoco.MjSpec | None = None,
+        timestep: float | None = None,
+        integrator: Integrator = "RK4",
+        callback: Callback | None = None,
+    ) -> None:
         mounts = tuple(mounts)
         if not mounts:
             raise ValueError("mounts must hold at least one Mount (got none)")
@@ -310,7 +370,7 @@ class MultiSimulation:
         if vehicle is None and any(mt.free for mt in mounts):
             raise ValueError("vehicle must be given for a Mount with a target (got vehicle=None)")
         v.choice("integrator", integrator, INTEGRATORS)
-        callback = v.choice("callback", DEFAULT_CALLBACK if callback is None else callback, CALLBACKS)
+        chosen = v.choice("callback", DEFAULT_CALLBACK if callback is None else callback, CALLBACKS)
         self.mounts = mounts
         self.motions = tuple(mt.motion for mt in mounts)
         self.liquids = tuple(_spec.liquid_of(mt) for mt in mounts)
@@ -346,7 +406,9 @@ class MultiSimulation:
         self.model = _passive.compile_spec(parent)
         self.data = mujoco.MjData(self.model)
         self._spec = parent
-        self.callback = self._choose_callback(callback)
+        self.callback = self._choose_callback(chosen)
+        self._call: PassiveCallback | None
+        self._lam: list[float] | _UserdataView
         plan = self._plan(pitches)
         if self.callback == "compiled":
             # The addresses are known once compiled; the plugin adds no dofs, so a second
@@ -362,10 +424,10 @@ class MultiSimulation:
             self._lam = _UserdataView(self.data, out, k)
         else:
             self._python_handler(plan)
-        self.records = {}
-        self.observed = None
+        self.records: dict[str, RunRecord] = {}
+        self.observed: FloatArray | None = None
 
-    def _choose_callback(self, callback: str) -> str:
+    def _choose_callback(self, callback: str) -> Literal["python", "compiled"]:
         """ "python" or "compiled" for ``callback`` ("auto": compiled when it can be)."""
         if callback == "python":
             return "python"
@@ -391,17 +453,20 @@ class MultiSimulation:
         return "python"
 
     # -- set-up ---------------------------------------------------------------------------------
-    def _plan(self, pitches):
+    def _plan(self, pitches: Sequence[bool]) -> _Plan:
         """(masses, drives, blocks, beta) of the constraint rows, and self.index."""
         mjm = self.model
         n_rows = sum(liq.n_modes for liq in self.liquids)
-        masses, drives, index = [], [], []
+        masses: list[MassRow] = []
+        drives: list[_PlanDrive] = []
+        index: list[_spec.TankIndex] = []
         row = 0
         drive_row = n_rows
         for mt, liq, mo, pitch in zip(self.mounts, self.liquids, self.motions, pitches):
             rows = list(range(row, row + liq.n_modes))
             row += liq.n_modes
-            slide_row = pitch_row = None
+            slide_row: int | None = None
+            pitch_row: int | None = None
             if not mt.free:
                 slide_row, drive_row = drive_row, drive_row + 1
                 if pitch:
@@ -421,29 +486,29 @@ class MultiSimulation:
                         bm.damping_coefficient,
                     )
                 )
-            if slide_row is not None:
+            if ix.slide is not None and slide_row is not None:
                 drives.append((*ix.slide, slide_row, mo.lateral))
-            if pitch_row is not None:
+            if ix.pitch is not None and pitch_row is not None:
                 drives.append((*ix.pitch, pitch_row, mo.pitch))
         self.index = tuple(index)
         beta = BAUMGARTE * max(fastest_frequency(mt.model, mt.excitation) for mt in self.mounts)
         # Constraint rows grouped by kinematic tree: rows in different trees are
         # decoupled in G M⁻¹ Gᵀ (the mass matrix is block diagonal by tree).
-        row_tree = {}
+        row_tree: dict[int, int] = {}
         for _qx, dx, r, *_rest in masses:
             row_tree[r] = int(mjm.body_rootid[mjm.dof_bodyid[dx]])
         for _q, dof, r, _m in drives:
             row_tree[r] = int(mjm.body_rootid[mjm.dof_bodyid[dof]])
-        blocks = {}
+        blocks: dict[int, list[int]] = {}
         for r in sorted(row_tree):
             blocks.setdefault(row_tree[r], []).append(r)
         return masses, drives, list(blocks.values()), beta
 
-    def _python_handler(self, plan):
+    def _python_handler(self, plan: _Plan) -> None:
         """The readable reference: the passive physics as a Python mjcb_passive (sloshsim._passive)."""
         mjm = self.model
-        masses, drives, blocks, beta = plan
-        drives = [(q, dof, row, scalar_motion(ex)) for q, dof, row, ex in drives]
+        masses, plan_drives, blocks, beta = plan
+        drives: list[DriveRow] = [(q, dof, row, scalar_motion(ex)) for q, dof, row, ex in plan_drives]
         generic = Handler(mjm.nv, mjm.nu, masses, drives, beta, blocks=blocks)
         call, lam = generic.call, generic.lam
         if (
@@ -472,7 +537,7 @@ class MultiSimulation:
         """
         return self._spec.to_xml()
 
-    def installed(self):
+    def installed(self) -> AbstractContextManager[None]:
         """Install the passive callback for manual stepping (``mujoco.mj_step`` inside the block).
 
         (With the compiled physics the plugin runs without it; the block is harmless.)
@@ -490,7 +555,7 @@ class MultiSimulation:
             mujoco.mj_step(self.model, self.data, nstep)
 
     # -- state ----------------------------------------------------------------------------------
-    def reset(self, initial=None) -> None:
+    def reset(self, initial: RunInitial = None) -> None:
         """Reset MuJoCo's data and put every slosh mass at ``initial`` (one spec or a dict by prefix).
 
         ``initial`` takes the presets and 4-vectors of
@@ -524,7 +589,7 @@ class MultiSimulation:
                     d.qvel[joint[1]] = v0 if math.isfinite(v0) else 0.0
         self._start = {ix.prefix: self._pose(ix) for ix in self.index}
 
-    def _pose(self, ix):
+    def _pose(self, ix: _spec.TankIndex) -> tuple[float, float]:
         """(world Y of the pivot, tilt of the tank axis toward world +Y) of a tank now."""
         mujoco.mj_kinematics(self.model, self.data)
         R = self.data.xmat[ix.body_tank].reshape(3, 3)
@@ -532,10 +597,10 @@ class MultiSimulation:
         pivot = self.data.xpos[ix.body_rigid] + R @ np.array([0.0, 0.0, self._pivot(ix)])
         return float(pivot[1]), math.atan2(z_axis[1], z_axis[2])
 
-    def _pivot(self, ix) -> float:
+    def _pivot(self, ix: _spec.TankIndex) -> float:
         return self.mounts[self.index.index(ix)].moment_point
 
-    def _sample(self, raw, i):
+    def _sample(self, raw: dict[str, FloatArray], i: int) -> None:
         """Record the raw state at sample i (what :func:`derive` turns into trajectories)."""
         d = self.data
         raw["qpos"][i] = d.qpos
@@ -549,7 +614,7 @@ class MultiSimulation:
                 y1, p1 = self._pose(ix)
                 raw["pose"][i, n] = (y1 - y0, p1 - p0)
 
-    def _raw_buffers(self, n: int) -> dict:
+    def _raw_buffers(self, n: int) -> dict[str, FloatArray]:
         m = self.model
         return {
             "qpos": np.empty((n, m.nq)),
@@ -559,7 +624,9 @@ class MultiSimulation:
             "pose": np.zeros((n, len(self.mounts), 2)),
         }
 
-    def _trajectories(self, t, raw, n_done, meta):
+    def _trajectories(
+        self, t: FloatArray, raw: dict[str, FloatArray], n_done: int, meta: dict[str, Any]
+    ) -> dict[str, Trajectory]:
         out = {}
         sl = slice(0, n_done)
         tt = t[sl]
@@ -584,7 +651,7 @@ class MultiSimulation:
             self.records[mt.prefix] = record
         return out
 
-    def _divergence(self, i):
+    def _divergence(self, i: int) -> str | None:
         """Reason the state at sample i is outside the model's domain, or None."""
         d = self.data
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._badqacc:
@@ -600,8 +667,15 @@ class MultiSimulation:
         return None
 
     def run_all(
-        self, duration: float, *, t_eval=None, initial=None, controller=None, observe=None, prepare=None
-    ) -> dict:
+        self,
+        duration: float,
+        *,
+        t_eval: ArrayLike | None = None,
+        initial: RunInitial = None,
+        controller: ModelDataFn | None = None,
+        observe: Callable[[mujoco.MjModel, mujoco.MjData], ArrayLike] | None = None,
+        prepare: ModelDataFn | None = None,
+    ) -> dict[str, Trajectory]:
         """Run from t = 0 to ``duration``; returns prefix → :class:`~sloshsim.Trajectory`.
 
         Parameters
@@ -728,8 +802,16 @@ class Simulation(MultiSimulation):
     """
 
     def __init__(
-        self, model, excitation=None, *, timestep=None, integrator="RK4", tank=None, tank_mass=None, callback=None
-    ):
+        self,
+        model: BauerModel | LiquidModel,
+        excitation: Excitation | TankMotion | None = None,
+        *,
+        timestep: float | None = None,
+        integrator: Integrator = "RK4",
+        tank: Tank | None = None,
+        tank_mass: float | None = None,
+        callback: Callback | None = None,
+    ) -> None:
         _as_liquid(model)
         mount = _spec.Mount(model, "", excitation=excitation, tank=tank, tank_mass=tank_mass)
         super().__init__([mount], timestep=timestep, integrator=integrator, callback=callback)
@@ -740,7 +822,7 @@ class Simulation(MultiSimulation):
     def record(self) -> RunRecord | None:
         return self.records.get("")
 
-    def run(self, duration: float, *, t_eval=None, initial=None):
+    def run(self, duration: float, *, t_eval: ArrayLike | None = None, initial: RunInitial = None) -> Trajectory:
         """Run from t = 0 to ``duration`` (s); returns a :class:`~sloshsim.Trajectory` (engine "mujoco").
 
         Same arguments and output times as :func:`sloshsim.reference.simulate`

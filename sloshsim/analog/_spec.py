@@ -13,19 +13,25 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from .. import _validate as v
+from .._typing import FloatArray
 from ..assets import load_spec
 from ..excitation import Excitation
 from ..liquid import LiquidModel
 from ..model import BauerModel, check_tank
 from ..motion import TankMotion, as_motion
 from ..tank import bessel_roots
+
+if TYPE_CHECKING:
+    from .._typing import Tank
 
 __all__ = [
     "Mount",
@@ -89,16 +95,16 @@ class Mount:
         the motion's ``pivot`` (0 for a plain excitation or a free tank).
     """
 
-    model: object
+    model: BauerModel | LiquidModel
     prefix: str
-    excitation: object = None
+    excitation: Excitation | TankMotion | None = None
     target: str | None = None
-    pos: tuple = (0.0, 0.0, 0.0)
-    tank: object = None
+    pos: Sequence[float] | FloatArray = (0.0, 0.0, 0.0)
+    tank: Tank | None = None
     tank_mass: float | None = None
     pivot: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not isinstance(self.model, (BauerModel, LiquidModel)):
             raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(self.model).__name__})")
         if not isinstance(self.prefix, str):
@@ -159,7 +165,7 @@ def liquid_of(mount: Mount) -> LiquidModel:
     )
 
 
-def _geometry(liquid: LiquidModel, tank) -> tuple[float, float]:
+def _geometry(liquid: LiquidModel, tank: Tank | None) -> tuple[float, float]:
     """(drawn depth h, height of the quiescent c.g. above the bottom), m."""
     tank = tank if tank is not None else liquid.tank
     if tank is not None:
@@ -188,14 +194,14 @@ def container_mass(mount: Mount, liquid: LiquidModel) -> float:
     return TOKEN * liquid.mass if mount.free else liquid.mass
 
 
-def _inertial(body, mass: float, pos, diag) -> None:
+def _inertial(body: mujoco.MjsBody, mass: float, pos: Sequence[float], diag: Sequence[float]) -> None:
     body.explicitinertial = True
     body.mass = float(mass)
     body.ipos = [float(x) for x in pos]
     body.inertia = [float(x) for x in diag]
 
 
-def _add_mode(rigid, template, n: int, model: BauerModel, scale: float) -> None:
+def _add_mode(rigid: mujoco.MjsBody, template: mujoco.MjSpec, n: int, model: BauerModel, scale: float) -> None:
     """Body, joints, drawing and sensor site of mode ``n`` >= 2, as the template's first mode."""
     name = mode_name(n)
     body = rigid.add_body(name=name, pos=[0.0, 0.0, model.height])
@@ -303,7 +309,7 @@ def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpe
     return spec
 
 
-def copy_options(src, dst) -> None:
+def copy_options(src: mujoco.MjSpec, dst: mujoco.MjSpec) -> None:
     """The parent's <option> onto a child spec (attaching one that differs makes MuJoCo warn)."""
     for name in (
         "timestep",
@@ -340,7 +346,7 @@ def copy_options(src, dst) -> None:
             setattr(dst.option, name, getattr(src.option, name))
 
 
-def vehicle_spec(vehicle) -> mujoco.MjSpec:
+def vehicle_spec(vehicle: str | Path | mujoco.MjSpec | None) -> mujoco.MjSpec:
     """A spec of the user's vehicle: an MJCF file, an XML string or an MjSpec (copied)."""
     if vehicle is None:
         return mujoco.MjSpec()
@@ -356,7 +362,7 @@ def vehicle_spec(vehicle) -> mujoco.MjSpec:
     raise ValueError(f"vehicle must be an MJCF file, an XML string or a mujoco.MjSpec (got {type(vehicle).__name__})")
 
 
-def names(spec: mujoco.MjSpec) -> set:
+def names(spec: mujoco.MjSpec) -> set[str]:
     """Names of every body, joint, geom, site, sensor and actuator of ``spec``."""
     elements = (
         list(spec.bodies)
@@ -369,7 +375,7 @@ def names(spec: mujoco.MjSpec) -> set:
     return {el.name for el in elements if el.name}
 
 
-def find_target(spec: mujoco.MjSpec, name: str):
+def find_target(spec: mujoco.MjSpec, name: str) -> mujoco.MjsFrame | mujoco.MjsSite:
     """A frame of the vehicle's body ``name``, or its site ``name``, to attach a tank to."""
     body = spec.body(name)
     if body is not None:
@@ -394,23 +400,30 @@ class TankIndex:
     """
 
     prefix: str
-    modes: tuple
-    slide: tuple | None
-    pitch: tuple | None
-    sphere: tuple | None
-    liquid: tuple
+    modes: tuple[tuple[int, int, int], ...]
+    slide: tuple[int, int] | None
+    pitch: tuple[int, int] | None
+    sphere: tuple[int, int] | None
+    liquid: tuple[int, int]
     body_tank: int
     body_rigid: int
-    rows: tuple
+    rows: tuple[int, ...]
     slide_row: int | None
     pitch_row: int | None
 
 
-def index(mjm: mujoco.MjModel, mount: Mount, liquid: LiquidModel, rows, slide_row, pitch_row) -> TankIndex:
+def index(
+    mjm: mujoco.MjModel,
+    mount: Mount,
+    liquid: LiquidModel,
+    rows: Sequence[int],
+    slide_row: int | None,
+    pitch_row: int | None,
+) -> TankIndex:
     """Where the tank of ``mount`` sits in ``mjm``."""
     p = mount.prefix
 
-    def joint(name):
+    def joint(name: str) -> tuple[int, int]:
         j = mjm.joint(p + name)
         return int(j.qposadr[0]), int(j.dofadr[0])
 
@@ -443,5 +456,5 @@ def index(mjm: mujoco.MjModel, mount: Mount, liquid: LiquidModel, rows, slide_ro
     )
 
 
-def excitation_name(ex) -> str:
+def excitation_name(ex: object) -> str:
     return type(ex).__name__ if isinstance(ex, (Excitation, TankMotion)) else repr(ex)

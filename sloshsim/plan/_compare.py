@@ -13,8 +13,11 @@ ignoring the amplitude-dependent frequency costs.
 from __future__ import annotations
 
 import math
+import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -24,14 +27,24 @@ from ..model import BauerModel
 from ._optimize import MIN_JERK_PEAK_ACCELERATION, MIN_JERK_PEAK_VELOCITY
 from ._path import min_jerk
 from ._rest import rest_to_rest
-from ._result import ENGINES, Move, simulate
-from ._shaper import KINDS, shaper
-from ._wave import measure, modes_of, wave_height
+from ._result import ENGINES, Engine, Move, _path_of, simulate
+from ._shaper import KINDS, ShaperKind, shaper
+from ._wave import Model, measure, modes_of, wave_height
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .._typing import Tank
+    from ..trajectory import Trajectory
 
 __all__ = ["Comparison", "compare_moves", "linearized", "min_jerk_move"]
 
 
-def linearized(model):
+@overload
+def linearized(model: BauerModel) -> BauerModel: ...
+@overload
+def linearized(model: LiquidModel) -> LiquidModel: ...
+def linearized(model: Model) -> Model:
     """The model with its modes' nonlinearity removed (C = α = 0): linear theory's slosh masses."""
     if isinstance(model, BauerModel):
         return model.replace(C=0.0, alpha=0.0)
@@ -45,7 +58,9 @@ def min_jerk_move(distance: float, duration: float) -> Move:
     return Move.from_path(min_jerk(distance, duration), method="min-jerk")
 
 
-def shortest_min_jerk(distance: float, max_velocity=None, max_acceleration=None) -> float:
+def shortest_min_jerk(
+    distance: float, max_velocity: float | None = None, max_acceleration: float | None = None
+) -> float:
     """The duration of the shortest minimum-jerk move within the bounds, s."""
     T = 0.0
     if max_velocity is not None:
@@ -67,12 +82,12 @@ class Comparison:
     moves : dict method → Move; runs : dict (method, engine) → Trajectory.
     """
 
-    rows: list
-    moves: dict = field(repr=False)
-    runs: dict = field(repr=False)
-    engines: tuple = ENGINES
-    model: object = field(default=None, repr=False)
-    settings: dict = field(default_factory=dict)
+    rows: list[dict[str, Any]]
+    moves: dict[str, Move] = field(repr=False)
+    runs: dict[tuple[str, str], Trajectory] = field(repr=False)
+    engines: tuple[Engine, ...] = ENGINES
+    model: Model | None = field(default=None, repr=False)
+    settings: dict[str, Any] = field(default_factory=dict)
 
     def table(self) -> str:
         """The rows as a fixed-width text table (mm, s)."""
@@ -98,10 +113,10 @@ class Comparison:
             lines.append(f"{r['method']:<26}{r['duration_s']:11.4f}{peaks}{res}{rel:16.3g}")
         return "\n".join(lines)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"settings": dict(self.settings), "engines": list(self.engines), "rows": [dict(r) for r in self.rows]}
 
-    def plot(self, path=None):
+    def plot(self, path: str | os.PathLike[str] | None = None) -> Figure:
         """Acceleration profiles, wall wave heights (both engines), residuals; a Figure (written to ``path``)."""
         import matplotlib
 
@@ -116,7 +131,7 @@ class Comparison:
         t = np.linspace(0.0, end, 2000)
         for k, (name, mv) in enumerate(self.moves.items()):
             c = f"C{k}"
-            ax[0].plot(t, mv.path.acceleration(t), color=c, label=f"{name} ({mv.duration:.3f} s)")
+            ax[0].plot(t, _path_of(mv).acceleration(t), color=c, label=f"{name} ({mv.duration:.3f} s)")
             for e, ls in zip(self.engines, ("-", "--")):
                 run = self.runs.get((name, e))
                 if run is not None:
@@ -156,19 +171,19 @@ class Comparison:
 
 
 def compare_moves(
-    model,
+    model: Model,
     distance: float,
     *,
-    duration=None,
-    max_velocity=None,
-    max_acceleration=None,
-    max_wave=None,
-    residual=None,
-    shapers=("zv", "zvd"),
-    engines=ENGINES,
-    linear=True,
-    tank=None,
-):
+    duration: float | None = None,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    max_wave: float | None = None,
+    residual: float | None = None,
+    shapers: Sequence[ShaperKind] = ("zv", "zvd"),
+    engines: Sequence[Engine] = ENGINES,
+    linear: bool = True,
+    tank: Tank | None = None,
+) -> Comparison:
     """Plan and run the same straight move as minimum-jerk, shaped and optimised moves.
 
     Parameters
@@ -198,16 +213,32 @@ def compare_moves(
     for k in shapers:
         v.choice("shapers", k, KINDS)
     modes = modes_of(model)
-    bounds = dict(max_velocity=max_velocity, max_acceleration=max_acceleration)
     t0 = time.perf_counter()
     if duration is None:
         T = shortest_min_jerk(D, max_velocity, max_acceleration)
         if T == 0.0:
             raise ValueError("duration must be given, or max_velocity or max_acceleration (got none of them)")
-        opt = rest_to_rest(model, D, max_wave=max_wave, residual=residual, tank=tank, **bounds)
+        opt = rest_to_rest(
+            model,
+            D,
+            max_wave=max_wave,
+            residual=residual,
+            tank=tank,
+            max_velocity=max_velocity,
+            max_acceleration=max_acceleration,
+        )
     else:
         T = v.positive("duration", duration)
-        opt = rest_to_rest(model, D, duration=T, max_wave=max_wave, residual=residual, tank=tank, **bounds)
+        opt = rest_to_rest(
+            model,
+            D,
+            duration=T,
+            max_wave=max_wave,
+            residual=residual,
+            tank=tank,
+            max_velocity=max_velocity,
+            max_acceleration=max_acceleration,
+        )
     plan_time = time.perf_counter() - t0
     moves = {"min-jerk": min_jerk_move(D, T)}
     for k in shapers:
@@ -218,21 +249,30 @@ def compare_moves(
         moves[f"{k.upper()}-shaped"] = sh.apply(min_jerk(D, base_T))
     if linear:
         try:
-            kw = dict(bounds, tank=tank) if duration is None else dict(bounds, tank=tank, duration=T)
-            lin = rest_to_rest(linearized(model), D, **kw)
-            moves["optimized (linear model)"] = Move.from_path(lin.path, method="optimized (linear model)")
+            # The shortest linear move, or the linear move of the duration (None: rest_to_rest's default).
+            lin = rest_to_rest(
+                linearized(model),
+                D,
+                duration=None if duration is None else T,
+                tank=tank,
+                max_velocity=max_velocity,
+                max_acceleration=max_acceleration,
+            )
+            moves["optimized (linear model)"] = Move.from_path(_path_of(lin), method="optimized (linear model)")
         except ValueError:
             pass
     moves["optimized"] = opt
     settle = 3.0 * modes[0].natural_period
     horizon = max(mv.duration for mv in moves.values()) + settle
-    runs, rows = {}, []
+    runs: dict[tuple[str, str], Trajectory] = {}
+    rows: list[dict[str, Any]] = []
     for name, mv in moves.items():
-        row = {
+        path = _path_of(mv)
+        row: dict[str, Any] = {
             "method": name,
             "duration_s": mv.duration,
-            "peak_velocity_m_s": mv.path.peak_velocity,
-            "peak_acceleration_m_s2": mv.path.peak_acceleration,
+            "peak_velocity_m_s": path.peak_velocity,
+            "peak_acceleration_m_s2": path.peak_acceleration,
         }
         for e in engines:
             run = simulate(model, mv, horizon, engine=e)

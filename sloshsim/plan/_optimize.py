@@ -16,13 +16,21 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, TypedDict
 
 import numpy as np
 from scipy.interpolate import BSpline
 from scipy.optimize import minimize
 
-from ._shoot import N_INPUTS, ModeArrays, shoot
-from ._wave import free_amplitude, wave_factors
+from .._typing import ArrayLike, FloatArray
+from ._shoot import N_INPUTS, Kind, ModeArrays, shoot
+from ._wave import Model, free_amplitude, wave_factors
+
+if TYPE_CHECKING:
+    from .._typing import Tank
+    from ..model import BauerModel
 
 __all__ = ["Basis", "Problem", "Solution", "MIN_JERK_PEAK_ACCELERATION", "MIN_JERK_PEAK_VELOCITY"]
 
@@ -43,10 +51,18 @@ NODE_MARGIN = 0.005
 TILT_WEIGHT = 1e-3
 
 
+class Constraint(TypedDict):
+    """An SLSQP constraint as :func:`scipy.optimize.minimize` takes it: values and their Jacobian."""
+
+    type: Literal["eq", "ineq"]
+    fun: Callable[[FloatArray], FloatArray]
+    jac: Callable[[FloatArray], FloatArray]
+
+
 class Basis:
     """Cubic B-splines on M uniform intervals of [0, 1] (clamped knots), with the integrals the problem needs."""
 
-    def __init__(self, M: int):
+    def __init__(self, M: int) -> None:
         self.M = int(M)
         self.knots = np.concatenate([[0.0] * 3, np.linspace(0.0, 1.0, self.M + 1), [1.0] * 3])
         self.nb = self.M + 3
@@ -65,18 +81,29 @@ class Basis:
         # Coefficients of ∫0^τ B_j (degree 4), one column per j: the rate's convex hull.
         self.rate_hull = np.column_stack([self._splines[j].antiderivative().c[: self.nb + 1] for j in range(self.nb)])
 
-    def design(self, x, nu: int = 0) -> np.ndarray:
+    def design(self, x: ArrayLike, nu: int = 0) -> FloatArray:
         """(len(x), nb) values of the basis (or its ``nu``-th derivative) at ``x``."""
-        x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
-        cols = [(s if nu == 0 else s.derivative(nu))(x) for s in self._splines]
+        xc = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        cols = [(s if nu == 0 else s.derivative(nu))(xc) for s in self._splines]
         return np.nan_to_num(np.column_stack(cols))
 
 
+@dataclass(eq=False)
 class Solution:
-    """What the optimizer found: coefficients, duration, its own prediction, SLSQP's report."""
+    """What the optimizer found: coefficients, duration, its own prediction, SLSQP's report.
 
-    def __init__(self, **kw):
-        self.__dict__.update(kw)
+    ``residual`` (the free-swing bound of the end state, m) is given by
+    :meth:`Problem.minimize_residual` only (NaN from :meth:`Problem.solve`).
+    """
+
+    x: FloatArray
+    success: bool
+    message: str
+    nit: int
+    violation: float
+    T: float
+    fun: float
+    residual: float = math.nan
 
 
 class Problem:
@@ -88,22 +115,22 @@ class Problem:
 
     def __init__(
         self,
-        model,
-        modes,
-        kind: str,
-        target,
+        model: Model,
+        modes: Iterable[BauerModel],
+        kind: Kind,
+        target: ArrayLike,
         *,
         M: int,
         n: int,
-        tank=None,
+        tank: Tank | None = None,
         pivot: float = 0.0,
-        max_velocity=None,
-        max_acceleration=None,
-        max_wave=None,
-        residual=None,
-        max_tilt=None,
+        max_velocity: float | None = None,
+        max_acceleration: float | None = None,
+        max_wave: float | None = None,
+        residual: float | None = None,
+        max_tilt: float | None = None,
         linear: bool = False,
-    ):
+    ) -> None:
         self.kind = kind
         self.modes = tuple(modes)
         self.ma = ModeArrays(self.modes, pivot, linear=linear)
@@ -130,30 +157,31 @@ class Problem:
         self.vmax, self.amax, self.max_wave = max_velocity, max_acceleration, max_wave
         self.residual, self.max_tilt = residual, max_tilt
         self.wave_scale = 0.01 * self.ma.a
-        self._cache_key = None
+        self._cache_key: tuple[tuple[float, ...], float | None] | None = None
+        self._cache: tuple[FloatArray, FloatArray]
 
     # -- parameters ------------------------------------------------------------------------------
     def n_params(self, free_time: bool) -> int:
         return self.K * self.axes + self.Kt + (1 if free_time else 0)
 
-    def split(self, x, T_fixed):
+    def split(self, x: ArrayLike, T_fixed: float | None) -> tuple[list[FloatArray], FloatArray, float]:
         x = np.asarray(x, dtype=float)
         cs = [x[k * self.K : (k + 1) * self.K] for k in range(self.axes)]
         d = x[self.axes * self.K : self.axes * self.K + self.Kt]
         T = float(x[-1]) if T_fixed is None else float(T_fixed)
         return cs, d, T
 
-    def full(self, c) -> np.ndarray:
+    def full(self, c: ArrayLike) -> FloatArray:
         out = np.zeros(self.basis.nb)
         out[self.free] = c
         return out
 
-    def full_tilt(self, d) -> np.ndarray:
+    def full_tilt(self, d: ArrayLike) -> FloatArray:
         out = np.zeros(self.basis.nb)
         out[self.free_tilt] = d
         return out
 
-    def min_jerk_coefficients(self) -> list:
+    def min_jerk_coefficients(self) -> list[FloatArray]:
         """The minimum-jerk s'' = 60τ − 180τ² + 120τ³ in the basis (exactly representable), per axis."""
         tau = np.linspace(0.0, 1.0, 4 * self.basis.nb)
         B = self.basis.design(tau)[:, self.free]
@@ -162,7 +190,7 @@ class Problem:
         return [u * c for u in self.unit]
 
     # -- linear constraints ------------------------------------------------------------------------
-    def linear_equalities(self, free_time: bool):
+    def linear_equalities(self, free_time: bool) -> tuple[FloatArray, FloatArray]:
         """(A, b): s'(1) = 0 and s(1) = D_k/L per axis."""
         P = self.n_params(free_time)
         rows, rhs = [], []
@@ -175,7 +203,7 @@ class Problem:
         return np.array(rows), np.array(rhs)
 
     # -- inputs and shooting ---------------------------------------------------------------------
-    def inputs(self, x, T_fixed):
+    def inputs(self, x: ArrayLike, T_fixed: float | None) -> tuple[float, FloatArray, FloatArray]:
         """U (2n+1, nu) and dU (2n+1, nu, P) at the RK4 stages."""
         cs, d, T = self.split(x, T_fixed)
         free_time = T_fixed is None
@@ -210,7 +238,7 @@ class Problem:
                 dU[:, 3, -1] = -2.0 * U[:, 3] / T
         return T, U, dU
 
-    def evaluate(self, x, T_fixed):
+    def evaluate(self, x: ArrayLike, T_fixed: float | None) -> tuple[FloatArray, FloatArray]:
         """Shoot at ``x`` (cached): node states (n+1, N, nx) and sensitivities (n+1, N, nx, P)."""
         key = (tuple(np.asarray(x, dtype=float).tolist()), T_fixed)
         if key != self._cache_key:
@@ -221,7 +249,7 @@ class Problem:
         return self._cache
 
     # -- what is constrained ---------------------------------------------------------------------
-    def _wave_rows(self, X, S):
+    def _wave_rows(self, X: FloatArray, S: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Wall wave components at the nodes (n+1, c) and their gradients (n+1, c, P); c = 1 or 2."""
         w = self.wave_weight
         comps = 2 if self.kind == "planar" else 1
@@ -229,7 +257,7 @@ class Problem:
         dW = np.einsum("kncp,n->kcp", S[:, :, :comps, :], w)
         return W, dW
 
-    def terminal(self, x, T_fixed):
+    def terminal(self, x: ArrayLike, T_fixed: float | None) -> tuple[FloatArray, FloatArray]:
         """The end state of every mode, in units of 1 % of the radius (η) and of it per 1/ω_n (rates)."""
         X, S = self.evaluate(x, T_fixed)
         nx = X.shape[2]
@@ -240,7 +268,7 @@ class Problem:
         dz = (S[-1] * scale[:, :, None]).reshape(-1, S.shape[3])
         return z, dz
 
-    def mode_energy(self, xe):
+    def mode_energy(self, xe: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Energy per unit m a² (1/s²) of each mode's end state and its gradient in the state."""
         ma = self.ma
         nx = xe.shape[1]
@@ -256,7 +284,7 @@ class Problem:
         dE[:, half:] = dq + (ma.c2 * qv)[:, None] * q
         return pot + kin, dE
 
-    def residual_bound(self, x, T_fixed, delta):
+    def residual_bound(self, x: ArrayLike, T_fixed: float | None, delta: float) -> tuple[float, FloatArray]:
         """Σ_n sqrt(w_n² + δ²), w_n the free-swing wave bound of mode n (m), and its gradient."""
         X, S = self.evaluate(x, T_fixed)
         xe, Se = X[-1], S[-1]
@@ -275,7 +303,17 @@ class Problem:
         return total, grad
 
     # -- the optimization ----------------------------------------------------------------------------
-    def solve(self, x0, T_fixed, *, T_bounds=None, T_ref=1.0, mu=1e-3, maxiter=200, tilt_weight=TILT_WEIGHT):
+    def solve(
+        self,
+        x0: ArrayLike,
+        T_fixed: float | None,
+        *,
+        T_bounds: tuple[float, float] | None = None,
+        T_ref: float = 1.0,
+        mu: float = 1e-3,
+        maxiter: int = 200,
+        tilt_weight: float = TILT_WEIGHT,
+    ) -> Solution:
         """SLSQP from ``x0``; T free if ``T_fixed`` is None. Returns a :class:`Solution`."""
         free_time = T_fixed is None
         P = self.n_params(free_time)
@@ -286,20 +324,20 @@ class Problem:
         Pt2 = self.P2[:, self.free_tilt] if self.kind == "tilt" else None
         tilt_norm = (math.radians(1.0)) ** 2 * 100.0
 
-        def smooth(x):
+        def smooth(x: FloatArray) -> tuple[float, FloatArray]:
             cs, d, T = self.split(x, T_fixed)
-            val = sum(c @ gram @ c for c in cs) / J0
+            val = float(sum(c @ gram @ c for c in cs)) / J0
             g = np.zeros(P)
             for k, c in enumerate(cs):
                 g[k * self.K : (k + 1) * self.K] = 2.0 * (gram @ c) / J0
-            if self.kind == "tilt":
+            if Pt2 is not None:  # a tilted move
                 w = tilt_weight / tilt_norm
                 s2 = Pt2 @ d
-                val += w * np.mean(s2 * s2)
+                val += w * float(np.mean(s2 * s2))
                 g[self.K : self.K + self.Kt] += w * 2.0 * (Pt2.T @ s2) / len(s2)
             return val, g
 
-        def objective(x):
+        def objective(x: FloatArray) -> tuple[float, FloatArray]:
             val, g = smooth(x)
             if free_time:
                 val, g = mu * val, mu * g
@@ -309,7 +347,7 @@ class Problem:
                 g[-1] += 2.0 * float(x[-1]) / T_ref**2
             return val, g
 
-        cons = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
+        cons: list[Constraint] = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
         if self.residual is None:
             cons.append(
                 {
@@ -335,7 +373,7 @@ class Problem:
         W = self._whitening(gram, J0, Pt2, free_time, mu, T_ref, tilt_weight / tilt_norm)
         x_start = np.asarray(x0, dtype=float)
         y0 = np.linalg.solve(W, x_start)
-        wcons = []
+        wcons: list[Constraint] = []
         for con in cons:
             wcons.append(
                 {
@@ -345,17 +383,21 @@ class Problem:
                 }
             )
 
-        def wobjective(y):
+        def wobjective(y: FloatArray) -> tuple[float, FloatArray]:
             val, g = objective(W @ y)
             return val, W.T @ g
 
         bounds = None
         if free_time:
+            if T_bounds is None:
+                raise ValueError("T_bounds must be given when the duration is free (T_fixed None)")
             lo, hi = T_bounds
             bounds = [(None, None)] * (P - 1) + [(lo / W[-1, -1], hi / W[-1, -1])]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            res = minimize(
+            # scipy-stubs types a constraint dict's fun as scalar-valued and its jac as a vector;
+            # SLSQP takes (and scipy documents) vector-valued constraints with their Jacobian matrices.
+            res = minimize(  # type: ignore[call-overload]
                 wobjective,
                 y0,
                 jac=True,
@@ -380,8 +422,20 @@ class Problem:
             fun=float(res.fun),
         )
 
-    def _whitening(self, gram, J0, Pt2, free_time, mu, T_ref, tilt_w) -> np.ndarray:
-        """W with x = W y: y's objective Hessian is the identity (block by block)."""
+    def _whitening(
+        self,
+        gram: FloatArray,
+        J0: float,
+        Pt2: FloatArray | None,
+        free_time: bool,
+        mu: float,
+        T_ref: float,
+        tilt_w: float,
+    ) -> FloatArray:
+        """W with x = W y: y's objective Hessian is the identity (block by block).
+
+        ``Pt2``: the pitch's φ'' basis at the stages (a tilted move; else None).
+        """
         P = self.n_params(free_time)
         W = np.zeros((P, P))
         scale = mu if free_time else 1.0
@@ -393,7 +447,7 @@ class Problem:
         for k in range(self.axes):
             sl = slice(k * self.K, (k + 1) * self.K)
             W[sl, sl] = Rinv
-        if self.kind == "tilt":
+        if Pt2 is not None:  # a tilted move
             sl = slice(self.axes * self.K, self.axes * self.K + self.Kt)
             H = 2.0 * scale * tilt_w * (Pt2.T @ Pt2) / len(Pt2)
             W[sl, sl] = np.linalg.inv(np.linalg.cholesky(H + 1e-12 * np.trace(H) / len(H) * np.eye(len(H))).T)
@@ -401,18 +455,18 @@ class Problem:
             W[-1, -1] = T_ref / math.sqrt(2.0)
         return W
 
-    def minimize_residual(self, x0, T: float) -> Solution:
+    def minimize_residual(self, x0: ArrayLike, T: float) -> Solution:
         """The path of duration ``T`` with the smallest residual within the bounds, from ``x0``.
 
         Its ``residual`` is the free-swing bound Σ_n (a/K_n) r_n, m; ``violation`` that of the
         bounds (the residual is not constrained).
         """
         A, b = self.linear_equalities(False)
-        cons = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
+        cons: list[Constraint] = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
         cons.extend(self._path_constraints(T, T))
         scale = self.wave_scale
 
-        def objective(x):
+        def objective(x: FloatArray) -> tuple[float, FloatArray]:
             X, S = self.evaluate(x, T)
             E, dE = self.mode_energy(X[-1])
             val, g = 0.0, np.zeros(S.shape[3])
@@ -425,7 +479,8 @@ class Problem:
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            res = minimize(
+            # As in solve: scipy-stubs' constraint dicts are scalar-valued, SLSQP's vector-valued.
+            res = minimize(  # type: ignore[call-overload]
                 objective,
                 np.asarray(x0, dtype=float),
                 jac=True,
@@ -448,21 +503,21 @@ class Problem:
             residual=float(self.residual_bound(res.x, T, 0.0)[0]),
         )
 
-    def _path_constraints(self, T_fixed, T_ref) -> list:
+    def _path_constraints(self, T_fixed: float | None, T_ref: float) -> list[Constraint]:
         """The peak wave (if bounded), the tank wall and the convex-hull bounds, as SLSQP constraints."""
-        cons = []
+        cons: list[Constraint] = []
         if self.max_wave is not None:
             # At the nodes, with a margin for the wave between them (a quarter of (ωh)²/8).
             mw = float(self.max_wave) * (1.0 - NODE_MARGIN)
 
-            def wave_fun(x):
+            def wave_fun(x: FloatArray) -> FloatArray:
                 X, S = self.evaluate(x, T_fixed)
                 W, _ = self._wave_rows(X, S)
                 if W.shape[1] == 1:
                     return np.concatenate([1.0 - W[1:, 0] / mw, 1.0 + W[1:, 0] / mw])
                 return 1.0 - np.sum(W[1:] ** 2, axis=1) / mw**2
 
-            def wave_jac(x):
+            def wave_jac(x: FloatArray) -> FloatArray:
                 X, S = self.evaluate(x, T_fixed)
                 W, dW = self._wave_rows(X, S)
                 if W.shape[1] == 1:
@@ -482,7 +537,7 @@ class Problem:
             cons.append(hull)
         return cons
 
-    def _wall(self, x, T_fixed):
+    def _wall(self, x: ArrayLike, T_fixed: float | None) -> tuple[float, FloatArray]:
         """1 − KS(|q_n|²/WALL²) over nodes and modes (≥ 0: every mass inside the tank), and its gradient.
 
         The Kreisselmeier–Steinhauser function KS(v) = max v + log Σ exp(ρ(v − max v))/ρ is a
@@ -499,11 +554,11 @@ class Problem:
         dv = 2.0 * np.einsum("knc,kncp->knp", q, S[1:, :, :comps, :]) / WALL**2
         return 1.0 - ks, -np.einsum("kn,knp->p", wts, dv)
 
-    def _hull_constraints(self, T_fixed, T_ref):
+    def _hull_constraints(self, T_fixed: float | None, T_ref: float) -> Constraint | None:
         """Convex-hull bounds on acceleration, rate and tilt as one block of linear-in-c inequalities."""
         free_time = T_fixed is None
         P = self.n_params(free_time)
-        blocks = []
+        blocks: list[tuple[str, slice, FloatArray, float]] = []
         # Rate hull coefficients per unit c; the first (s'(0) = 0) and the last (s'(1), an equality)
         # are not inequalities: kept, they make the QP's constraints degenerate.
         Rv = self.basis.rate_hull[1:-1, self.free]
@@ -519,7 +574,7 @@ class Problem:
             return None
         L = self.L
 
-        def limit(kind, bound, T):
+        def limit(kind: str, bound: float, T: float) -> tuple[float, float]:
             # |c_j| ≤ amax T²/L, |d_j| ≤ vmax T/L, |φ_j| ≤ max_tilt; and d/dT of each.
             if kind == "acc":
                 return bound * T * T / L, 2.0 * bound * T / L
@@ -527,8 +582,8 @@ class Problem:
                 return bound * T / L, bound / L
             return bound, 0.0
 
-        def fun(x):
-            T = float(x[-1]) if free_time else float(T_fixed)
+        def fun(x: FloatArray) -> FloatArray:
+            T = float(x[-1]) if T_fixed is None else float(T_fixed)
             out = []
             for kind, sl, Mx, bound in blocks:
                 lim, _ = limit(kind, bound, T)
@@ -537,8 +592,8 @@ class Problem:
                 out.append((lim + y) / lim)
             return np.concatenate(out)
 
-        def jac(x):
-            T = float(x[-1]) if free_time else float(T_fixed)
+        def jac(x: FloatArray) -> FloatArray:
+            T = float(x[-1]) if T_fixed is None else float(T_fixed)
             rows = []
             for kind, sl, Mx, bound in blocks:
                 lim, dlim = limit(kind, bound, T)

@@ -12,17 +12,27 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, TypeAlias, overload
 
 import numpy as np
 from scipy.interpolate import BSpline, PPoly, make_interp_spline
 
 from .. import _validate as v
-from ..excitation import Excitation, Prescribed
+from .._typing import ArrayLike, FloatArray
+from ..excitation import ArrayTimes, Excitation, Prescribed
+from ..motion import TankMotion
+
+if TYPE_CHECKING:
+    #: What a shaper shapes: a Path, a planned Move or an excitation with its displacement, or
+    #: samples ``(t, y)`` (two arrays or an (n, 2) array).  (A planned TiltedMove, a TankMotion,
+    #: gives its lateral path too.)
+    PathSource: TypeAlias = "Path | Excitation | ArrayLike"
 
 __all__ = ["Path", "min_jerk", "spline_path", "sampled_path", "as_path", "REST_RATE", "REST_ACCELERATION"]
 
 
-def _taylor_shift(c: np.ndarray, dx: np.ndarray) -> np.ndarray:
+def _taylor_shift(c: FloatArray, dx: FloatArray) -> FloatArray:
     """PPoly coefficients (k+1, m) of pieces re-expanded about x + dx (highest power first)."""
     k = c.shape[0] - 1
     out = np.zeros_like(c)
@@ -51,7 +61,7 @@ class Path:
         t0, t1, s.
     """
 
-    def __init__(self, ppoly: PPoly):
+    def __init__(self, ppoly: PPoly) -> None:
         if not isinstance(ppoly, PPoly) or ppoly.c.ndim != 2:
             raise ValueError(f"ppoly must be a one-axis scipy PPoly (got {type(ppoly).__name__})")
         # Degree at least 2, so that the acceleration is a polynomial of its own.
@@ -85,7 +95,7 @@ class Path:
         """y(end) − y(start), m."""
         return self._y1 - self._y0
 
-    def _scalar(self, coeffs, t: float, outside_start: float, outside_end: float) -> float:
+    def _scalar(self, coeffs: Sequence[Sequence[float]], t: float, outside_start: float, outside_end: float) -> float:
         if t <= self.start:
             return outside_start
         if t >= self.end:
@@ -110,24 +120,42 @@ class Path:
         """ÿ(t) for one float time."""
         return self._scalar(self._ddc, t, 0.0, 0.0)
 
-    def _vector(self, pp, t, before, after):
+    def _vector(self, pp: PPoly, t: ArrayLike, before: float, after: float) -> float | FloatArray:
         t = np.asarray(t, dtype=float)
         out = np.where(t <= self.start, before, np.where(t >= self.end, after, pp(np.clip(t, self.start, self.end))))
         return float(out) if out.ndim == 0 else out
 
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         """y(t), m (arrays)."""
         return self._vector(self._pp, t, self._y0, self._y1)
 
-    def velocity(self, t):
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:
         """ẏ(t), m/s (arrays)."""
         return self._vector(self._dpp, t, 0.0, 0.0)
 
-    def acceleration(self, t):
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:
         """ÿ(t), m/s² (arrays)."""
         return self._vector(self._ddpp, t, 0.0, 0.0)
 
-    def _peak(self, pp) -> float:
+    def _peak(self, pp: PPoly) -> float:
         """max |pp| on [start, end], exactly: at the breakpoints and the roots of pp'."""
         cand = [self.start, self.end, *self._x]
         roots = pp.derivative().roots(extrapolate=False)
@@ -154,7 +182,7 @@ class Path:
         return Prescribed(self.yddot, disp=self.y, vel=self.ydot, name=name)
 
     @staticmethod
-    def weighted_sum(paths, weights) -> Path:
+    def weighted_sum(paths: Iterable[Path], weights: Iterable[float]) -> Path:
         """Σ w_i y_i(t) as one piecewise polynomial on the union of the breakpoints."""
         paths = list(paths)
         weights = [float(w) for w in weights]
@@ -193,7 +221,7 @@ def min_jerk(distance: float, duration: float, start: float = 0.0) -> Path:
     return Path(PPoly(c, np.array([start, start + T])))
 
 
-def spline_path(coefficients, duration: float, distance: float, *, knots: np.ndarray) -> Path:
+def spline_path(coefficients: ArrayLike, duration: float, distance: float, *, knots: FloatArray) -> Path:
     """y(t) = D s(t/T) with s'' the cubic B-spline of ``coefficients`` on ``knots`` over [0, 1].
 
     s(0) = s'(0) = 0; the caller's coefficients make s(1) = 1 and s'(1) = 0.
@@ -201,7 +229,7 @@ def spline_path(coefficients, duration: float, distance: float, *, knots: np.nda
     T = float(duration)
     s2 = BSpline(knots, np.asarray(coefficients, dtype=float), 3, extrapolate=False)
     s = s2.antiderivative(2)
-    pp = PPoly.from_spline(s)
+    pp = PPoly.from_spline(s.tck)
     # Keep [0, 1] only (the clamped knots repeat the ends).
     x = pp.x
     sel = (x[:-1] >= 0.0) & (x[1:] <= 1.0) & (np.diff(x) > 0)
@@ -219,7 +247,7 @@ def spline_path(coefficients, duration: float, distance: float, *, knots: np.nda
 REST_RATE, REST_ACCELERATION = 1e-2, 5e-2
 
 
-def sampled_path(t, y) -> Path:
+def sampled_path(t: ArrayLike, y: ArrayLike) -> Path:
     """A path through samples (t_i, y_i): a quintic interpolating spline with zero rate and
     acceleration at both ends (a rest-to-rest path given as points).
 
@@ -248,14 +276,17 @@ def sampled_path(t, y) -> Path:
                     f"the path must start and end at rest: its {what} at t = {end:g} s is {float(val):.4g}, "
                     f"{abs(float(val)) / peak:.0%} of its peak (shapers shape rest-to-rest moves)"
                 )
-    spl = make_interp_spline(t, y, k=5, bc_type=([(1, 0.0), (2, 0.0)], [(1, 0.0), (2, 0.0)]))
-    pp = PPoly.from_spline(spl)
+    # scipy-stubs types bc_type as two floats or a name; scipy documents (and takes) the two lists
+    # of (derivative order, value) pairs given here.
+    ends = ([(1, 0.0), (2, 0.0)], [(1, 0.0), (2, 0.0)])
+    spl = make_interp_spline(t, y, k=5, bc_type=ends)  # type: ignore[arg-type]
+    pp = PPoly.from_spline(spl.tck)
     x = pp.x
     sel = (x[:-1] >= t[0]) & (x[1:] <= t[-1]) & (np.diff(x) > 0)
     return Path(PPoly(pp.c[:, sel], np.append(x[:-1][sel], t[-1])))
 
 
-def as_path(source, *, duration: float | None = None) -> Path:
+def as_path(source: PathSource | TankMotion, *, duration: float | None = None) -> Path:
     """A :class:`Path` from a Path, a sampled path ``(t, y)`` (two arrays or an (n, 2) array), a
     planned move, or an excitation with displacement (sampled over ``duration``)."""
     if isinstance(source, Path):
@@ -278,12 +309,13 @@ def as_path(source, *, duration: float | None = None) -> Path:
                 f"got {getattr(source, 'name', type(source).__name__)!r} without it)"
             )
         return sampled_path(t, y)
-    arr = source
-    if isinstance(arr, (tuple, list)) and len(arr) == 2:
-        return sampled_path(arr[0], arr[1])
-    arr = np.asarray(arr, dtype=float) if not isinstance(arr, (str, bytes)) else None
-    if arr is not None and arr.ndim == 2 and arr.shape[1] == 2:
-        return sampled_path(arr[:, 0], arr[:, 1])
+    if isinstance(source, (tuple, list)) and len(source) == 2:
+        return sampled_path(source[0], source[1])
+    # A TankMotion without a planned path is not samples (numpy would raise a TypeError on it).
+    if not isinstance(source, (str, bytes, TankMotion)):
+        arr = np.asarray(source, dtype=float)
+        if arr.ndim == 2 and arr.shape[1] == 2:
+            return sampled_path(arr[:, 0], arr[:, 1])
     raise ValueError(
         f"the path must be a Path, a planned move, an Excitation or samples (t, y) (got {type(source).__name__})"
     )

@@ -17,15 +17,23 @@ the plane runs here:
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._typing import ArrayLike, FloatArray
 from ..dynamics import energy
 from ..errors import SloshDivergence
 from ..trajectory import Trajectory, _moment_of
+from ._result import _path_of
 from ._shoot import ModeArrays, _forward_planar
-from ._wave import modes_of
+from ._wave import Model, modes_of
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ._result import Engine, PlanarMove
 
 __all__ = ["simulate_planar", "CARRIAGE_MASS", "STEP_FRACTION"]
 
@@ -35,28 +43,31 @@ CARRIAGE_MASS = 1e6
 STEP_FRACTION = 0.25
 
 
-def _rigid(model):
+def _rigid(model: Model) -> tuple[float, float]:
     """(m0, H0) of the liquid that does not slosh (none for a lone BauerModel)."""
     return (float(getattr(model, "rigid_mass", 0.0)), float(getattr(model, "rigid_height", 0.0)))
 
 
-def _reference(model, move, duration, t_eval, rtol=1e-10, atol=1e-12):
+def _reference(
+    model: Model, move: PlanarMove, duration: float, t_eval: FloatArray, rtol: float = 1e-10, atol: float = 1e-12
+) -> Trajectory:
     modes = modes_of(model)
     ma = ModeArrays(modes)
     f = _forward_planar(ma)
     a = ma.a
-    ay, ax = move.lateral.path.yddot, move.cross.path.yddot
+    ay, ax = _path_of(move.lateral).yddot, _path_of(move.cross).yddot
     N = len(modes)
 
-    def rhs(t, s):
+    def rhs(t: float, s: FloatArray) -> list[float]:
         states = [tuple(s[4 * n : 4 * n + 4]) for n in range(N)]
         out = f(states, (-ay(t) / a, -ax(t) / a))
         return [v for row in out for v in row]
 
-    def wall(t, s):
+    def wall(t: float, s: FloatArray) -> float:
         return 1.0 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(N))
 
-    wall.terminal = True
+    # solve_ivp reads this attribute of the event function; mypy does not model attributes set on a function.
+    wall.terminal = True  # type: ignore[attr-defined]
     sol = solve_ivp(
         rhs, (0.0, duration), np.zeros(4 * N), method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol, events=wall
     )
@@ -71,13 +82,24 @@ def _reference(model, move, duration, t_eval, rtol=1e-10, atol=1e-12):
     return _assemble(model, move, t, states, "reference")
 
 
-def _assemble(model, move, t, states, engine, *, force=None, moment=None, rise=None):
+def _assemble(
+    model: Model,
+    move: PlanarMove,
+    t: FloatArray,
+    states: FloatArray,
+    engine: str,
+    *,
+    force: FloatArray | None = None,
+    moment: FloatArray | None = None,
+    rise: FloatArray | None = None,
+) -> Trajectory:
     """A Trajectory of a planar move from every mode's (η, ζ, η̇, ζ̇) (n, N, 4)."""
     modes = modes_of(model)
     ma = ModeArrays(modes)
     a = ma.a
-    ydd = np.asarray(move.lateral.path.acceleration(t), dtype=float)
-    xdd = np.asarray(move.cross.path.acceleration(t), dtype=float)
+    lateral, cross = _path_of(move.lateral), _path_of(move.cross)
+    ydd = np.asarray(lateral.acceleration(t), dtype=float)
+    xdd = np.asarray(cross.acceleration(t), dtype=float)
     f = _forward_planar(ma)
     acc = np.array(
         [[row[2:] for row in f([tuple(s) for s in st], (-yy / a, -xx / a))] for st, yy, xx in zip(states, ydd, xdd)]
@@ -103,7 +125,7 @@ def _assemble(model, move, t, states, engine, *, force=None, moment=None, rise=N
             Mo += _moment_of(np.column_stack([0 * t, 0 * t, H0 + 0 * t]), F0)
         force = F if force is None else force
         moment = Mo if moment is None else moment
-    E = sum(m.mass * a * a * energy(m, states[:, n]) for n, m in enumerate(modes))
+    E = sum((m.mass * a * a * energy(m, states[:, n]) for n, m in enumerate(modes)), np.zeros(len(t)))
     return Trajectory(
         t=t,
         eta=states[:, 0, 0],
@@ -113,11 +135,11 @@ def _assemble(model, move, t, states, engine, *, force=None, moment=None, rise=N
         vertical=rise[:, 0],
         force=force,
         energy=E,
-        tank=np.asarray(move.lateral.path.displacement(t), dtype=float),
+        tank=np.asarray(lateral.displacement(t), dtype=float),
         model=model,
         excitation=None,
         engine=engine,
-        meta={"cross": np.asarray(move.cross.path.displacement(t), float).tolist()},
+        meta={"cross": np.asarray(cross.displacement(t), float).tolist()},
         moment=moment,
         modes=states,
         mode_vertical=rise,
@@ -136,7 +158,9 @@ _CARRIAGE = """<mujoco model="sloshsim_carriage">
 </mujoco>"""
 
 
-def _mujoco(model, move, duration, t_eval, timestep=None):
+def _mujoco(
+    model: Model, move: PlanarMove, duration: float, t_eval: FloatArray, timestep: float | None = None
+) -> Trajectory:
     from .. import analog
 
     modes = modes_of(model)
@@ -151,9 +175,9 @@ def _mujoco(model, move, duration, t_eval, timestep=None):
     m = sim.model
     dof = [int(m.joint(n).dofadr[0]) for n in ("carriage_x", "carriage_y")]
     total = float(np.sum(m.body_subtreemass[m.body("carriage").id]))
-    ax, ay = move.cross.path.yddot, move.lateral.path.yddot
+    ax, ay = _path_of(move.cross).yddot, _path_of(move.lateral).yddot
 
-    def control(model_, data):
+    def control(model_: mujoco.MjModel, data: mujoco.MjData) -> None:
         tm = data.time + 0.5 * model_.opt.timestep
         data.qfrc_applied[dof[0]] = total * ax(tm)
         data.qfrc_applied[dof[1]] = total * ay(tm)
@@ -173,7 +197,15 @@ def _mujoco(model, move, duration, t_eval, timestep=None):
     )
 
 
-def simulate_planar(model, move, duration: float, *, engine: str = "reference", t_eval=None, **options):
+def simulate_planar(
+    model: Model,
+    move: PlanarMove,
+    duration: float,
+    *,
+    engine: Engine = "reference",
+    t_eval: ArrayLike | None = None,
+    **options: Any,
+) -> Trajectory:
     """A PlanarMove from rest in ``engine``; the Trajectory's ``modes`` hold both components.
 
     ``tank`` is the lateral displacement; ``meta["cross"]`` the one across.

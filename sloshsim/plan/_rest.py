@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import replace
+from typing import TYPE_CHECKING, Literal, TypedDict, overload
 
 import numpy as np
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
+from ..model import BauerModel
 from ..motion import PITCH_WARNING
 from ._optimize import (
     MIN_JERK_PEAK_ACCELERATION,
@@ -26,10 +30,15 @@ from ._optimize import (
     WALL,
     Basis,
     Problem,
+    Solution,
 )
 from ._path import Path, spline_path
-from ._result import ENGINES, Move, PlanarMove, TiltedMove, predict
-from ._wave import modes_of
+from ._result import ENGINES, Engine, Move, PlanarMove, PlannedMove, TiltedMove, predict
+from ._shoot import Kind
+from ._wave import Model, modes_of
+
+if TYPE_CHECKING:
+    from .._typing import Tank
 
 __all__ = ["rest_to_rest", "bound_limited_time", "family_time", "KNOTS_PER_PERIOD"]
 
@@ -54,7 +63,21 @@ REFINEMENTS = 2
 AT_REST = 1e-5
 
 
-def bound_limited_time(distance: float, max_velocity=None, max_acceleration=None) -> float:
+class _Options(TypedDict):
+    """The bounds and settings every :class:`Problem` of one planning gets (its keywords)."""
+
+    tank: Tank | None
+    pivot: float
+    max_velocity: float | None
+    max_acceleration: float | None
+    max_wave: float | None
+    residual: float | None
+    max_tilt: float | None
+
+
+def bound_limited_time(
+    distance: float, max_velocity: float | None = None, max_acceleration: float | None = None
+) -> float:
     """The shortest rest-to-rest time any path can have within the bounds, s (no slosh).
 
     Bang-bang 2√(D/a) or trapezoidal D/v + v/a acceleration; D/v with a rate bound
@@ -68,7 +91,14 @@ def bound_limited_time(distance: float, max_velocity=None, max_acceleration=None
     return D / max_velocity + max_velocity / max_acceleration
 
 
-def family_time(basis: Basis, target, max_velocity=None, max_acceleration=None, *, rtol: float = 1e-9) -> float:
+def family_time(
+    basis: Basis,
+    target: ArrayLike,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    *,
+    rtol: float = 1e-9,
+) -> float:
     """The shortest duration of a path of ``basis``'s family within the bounds (no slosh), s.
 
     For each axis, a duration T is feasible when some coefficients meet s'(1) = 0, s(1) = D/L
@@ -85,8 +115,8 @@ def family_time(basis: Basis, target, max_velocity=None, max_acceleration=None, 
     Rv = basis.rate_hull[1:-1, free]
     K = len(free)
 
-    def feasible(T, u):
-        bounds = [(None, None)] * K
+    def feasible(T: float, u: float) -> bool:
+        bounds: list[tuple[float | None, float | None]] = [(None, None)] * K
         A_ub, b_ub = None, None
         if max_acceleration is not None:
             lim = max_acceleration * T * T / L
@@ -112,14 +142,14 @@ def family_time(basis: Basis, target, max_velocity=None, max_acceleration=None, 
     return out
 
 
-def _optional_positive(name, value):
+def _optional_positive(name: str, value: float | None) -> float | None:
     return None if value is None else v.positive(name, value)
 
 
-def _distance(distance):
+def _distance(distance: ArrayLike) -> FloatArray:
     arr = np.asarray(distance, dtype=float) if not isinstance(distance, (str, bytes)) else None
     if arr is not None and arr.ndim == 0:
-        return np.array([v.positive("distance", float(distance))])
+        return np.array([v.positive("distance", float(arr))])
     if arr is None or arr.shape != (2,) or not np.all(np.isfinite(arr)) or not np.any(arr != 0):
         raise ValueError(
             f"distance must be a finite number > 0 (m) or a 2-vector (along y, across) with a "
@@ -128,7 +158,7 @@ def _distance(distance):
     return arr
 
 
-def _resolution(modes, T: float) -> tuple[int, int]:
+def _resolution(modes: Sequence[BauerModel], T: float) -> tuple[int, int]:
     """(spline intervals M, RK4 steps n) for a move of up to ``T`` s."""
     w_max = max(m.omega * math.sqrt(1.0 + m.alpha) for m in modes)
     periods = T * w_max / (2.0 * math.pi)
@@ -137,21 +167,85 @@ def _resolution(modes, T: float) -> tuple[int, int]:
     return M, int(math.ceil(n))
 
 
+@overload
 def rest_to_rest(
-    model,
-    distance,
+    model: Model,
+    distance: float,
     *,
-    duration=None,
-    max_velocity=None,
-    max_acceleration=None,
-    max_wave=None,
-    residual=None,
-    tilt=False,
-    engine="reference",
-    max_tilt=None,
-    pivot=0.0,
-    tank=None,
-):
+    duration: float | None = None,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    max_wave: float | None = None,
+    residual: float | None = None,
+    tilt: Literal[False] = False,
+    engine: Engine = "reference",
+    max_tilt: None = None,
+    pivot: float = 0.0,
+    tank: Tank | None = None,
+) -> Move: ...
+@overload
+def rest_to_rest(
+    model: Model,
+    distance: float,
+    *,
+    duration: float | None = None,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    max_wave: float | None = None,
+    residual: float | None = None,
+    tilt: Literal[True],
+    engine: Engine = "reference",
+    max_tilt: float | None = None,
+    pivot: float = 0.0,
+    tank: Tank | None = None,
+) -> TiltedMove: ...
+@overload
+def rest_to_rest(
+    model: Model,
+    distance: Sequence[float],
+    *,
+    duration: float | None = None,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    max_wave: float | None = None,
+    residual: float | None = None,
+    tilt: Literal[False] = False,
+    engine: Engine = "reference",
+    max_tilt: None = None,
+    pivot: float = 0.0,
+    tank: Tank | None = None,
+) -> PlanarMove: ...
+@overload
+def rest_to_rest(
+    model: Model,
+    distance: ArrayLike,
+    *,
+    duration: float | None = None,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    max_wave: float | None = None,
+    residual: float | None = None,
+    tilt: bool = False,
+    engine: Engine = "reference",
+    max_tilt: float | None = None,
+    pivot: float = 0.0,
+    tank: Tank | None = None,
+) -> Move | TiltedMove | PlanarMove: ...
+def rest_to_rest(
+    model: Model,
+    distance: ArrayLike,
+    *,
+    duration: float | None = None,
+    max_velocity: float | None = None,
+    max_acceleration: float | None = None,
+    max_wave: float | None = None,
+    residual: float | None = None,
+    tilt: bool = False,
+    engine: Engine = "reference",
+    max_tilt: float | None = None,
+    pivot: float = 0.0,
+    tank: Tank | None = None,
+) -> Move | TiltedMove | PlanarMove:
     """The shortest move over ``distance`` (or the move of ``duration``) that leaves the liquid still.
 
     Solved on the nonlinear model: a cubic-spline acceleration profile and, when
@@ -242,8 +336,8 @@ def rest_to_rest(
             "duration must be given, or a bound that makes the shortest move finite: max_velocity, "
             "max_acceleration or max_wave (got none of them)"
         )
-    kind = "planar" if planar else "tilt" if tilt else "lateral"
-    opts = dict(
+    kind: Kind = "planar" if planar else "tilt" if tilt else "lateral"
+    opts = _Options(
         tank=tank, pivot=pivot, max_velocity=vmax, max_acceleration=amax, max_wave=mwave, residual=resid, max_tilt=tmax
     )
 
@@ -270,12 +364,13 @@ def rest_to_rest(
         )
     T_bound = max(T_bound, T_family)
 
-    def build(linear, M=M, n=n):
+    def build(linear: bool, M: int = M, n: int = n) -> Problem:
         return Problem(model, modes, kind, target, M=M, n=n, linear=linear, **opts)
 
     lin, non = build(True), build(False)
     x0 = np.concatenate(lin.min_jerk_coefficients() + ([np.zeros(lin.Kt)] if kind == "tilt" else []))
     if kind == "tilt":
+        assert tmax is not None  # set whenever tilt is
         x0[lin.K : lin.K + lin.Kt] = _tilt_start(lin, x0[: lin.K], T_guess, tmax)
     free_time = duration is None
     T_lo = max(T_bound, 1e-3 * modes[0].natural_period)
@@ -289,7 +384,7 @@ def rest_to_rest(
     weights = TILT_WEIGHTS if kind == "tilt" else (TILT_WEIGHTS[-1],)
     T_fixed = None if free_time else duration
 
-    def solve(prob, x, w, maxiter=200):
+    def solve(prob: Problem, x: FloatArray, w: float, maxiter: int = 200) -> Solution:
         if not free_time:
             out = prob.solve(x, T_fixed, tilt_weight=w, maxiter=maxiter)
             iters.append(out.nit)
@@ -326,6 +421,7 @@ def rest_to_rest(
                 best, weight = trial, w
             break
         best, weight = trial, w
+    assert best is not None  # the first weight's solve gives one (or _rescue raises)
     sol = best
     # Warm refinements: the engine's run must confirm the optimizer's residual and peak.
     move = _predicted(model, _make_move(non, sol.x, T_fixed, kind, vmax, amax), engine, tank)
@@ -379,7 +475,7 @@ def rest_to_rest(
     return replace(move, info=info)
 
 
-def _predicted(model, move, engine, tank):
+def _predicted(model: Model, move: PlannedMove, engine: Engine, tank: Tank | None) -> PlannedMove:
     """``move`` predicted by ``engine``; a run that reaches the tank wall is a ValueError."""
     try:
         return predict(model, move, engine=engine, tank=tank)
@@ -390,7 +486,7 @@ def _predicted(model, move, engine, tank):
         ) from None
 
 
-def _confirmed(move, resid, mwave) -> bool:
+def _confirmed(move: Move | TiltedMove | PlanarMove, resid: float | None, mwave: float | None) -> bool:
     p = move.predicted
     ok = True
     if resid is not None:
@@ -403,7 +499,7 @@ def _confirmed(move, resid, mwave) -> bool:
     return bool(ok)
 
 
-def _tilt_start(prob: Problem, c, T, tmax):
+def _tilt_start(prob: Problem, c: FloatArray, T: float, tmax: float) -> FloatArray:
     """Pitch coefficients of φ ≈ ÿ/g (tilting into the acceleration), clipped to the tilt bound."""
     tau = np.linspace(0.0, 1.0, 8 * prob.basis.nb)
     ydd = prob.L / T**2 * (prob.basis.design(tau)[:, prob.free] @ c)
@@ -413,7 +509,16 @@ def _tilt_start(prob: Problem, c, T, tmax):
     return np.clip(d, -0.95 * tmax, 0.95 * tmax)
 
 
-def _shortest_min_jerk(modes, model, L, vmax, amax, mwave, kind, opts) -> float:
+def _shortest_min_jerk(
+    modes: Sequence[BauerModel],
+    model: Model,
+    L: float,
+    vmax: float | None,
+    amax: float | None,
+    mwave: float | None,
+    kind: Kind,
+    opts: _Options,
+) -> float:
     """The shortest minimum-jerk move within the bounds: the start of the search for the shortest move."""
     T = 0.0
     if vmax is not None:
@@ -435,7 +540,9 @@ def _shortest_min_jerk(modes, model, L, vmax, amax, mwave, kind, opts) -> float:
     return T
 
 
-def _make_move(prob: Problem, x, T_fixed, kind, vmax, amax):
+def _make_move(
+    prob: Problem, x: FloatArray, T_fixed: float | None, kind: Kind, vmax: float | None, amax: float | None
+) -> Move | TiltedMove | PlanarMove:
     """The Move (TiltedMove, PlanarMove) of the solution: end state exact, bounds exact."""
     cs, d, T = prob.split(x, T_fixed)
     A_rows = [prob.basis.integral[prob.free], prob.basis.moment[prob.free]]
@@ -486,11 +593,11 @@ def _retime(path: Path, stretch: float) -> Path:
     return Path(PPoly(pp.c / stretch ** powers[:, None], pp.x * stretch))
 
 
-def _tilt_path(prob: Problem, d, T) -> Path:
+def _tilt_path(prob: Problem, d: FloatArray, T: float) -> Path:
     from scipy.interpolate import BSpline, PPoly
 
     spl = BSpline(prob.basis.knots, prob.full_tilt(d), 3, extrapolate=False)
-    pp = PPoly.from_spline(spl)
+    pp = PPoly.from_spline(spl.tck)
     x = pp.x
     sel = (x[:-1] >= 0.0) & (x[1:] <= 1.0) & (np.diff(x) > 0)
     c = pp.c[:, sel]
@@ -499,7 +606,7 @@ def _tilt_path(prob: Problem, d, T) -> Path:
     return Path(PPoly(c / T ** powers[:, None], np.append(x[:-1][sel], 1.0) * T))
 
 
-def _rescue(prob: Problem, sol, duration, resid, mwave):
+def _rescue(prob: Problem, sol: Solution, duration: float | None, resid: float | None, mwave: float | None) -> Solution:
     """A failed solve: the path of least residual if it meets the bound, else the ValueError naming it.
 
     With a fixed duration the smallest reachable residual within the bounds is solved for

@@ -13,26 +13,42 @@ optimizer's own numbers.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar
 
 import numpy as np
 
 from .. import _validate as v
-from ..excitation import Prescribed
+from .._typing import ArrayLike, FloatArray
+from ..excitation import Excitation, Prescribed
 from ..motion import TankMotion
 from ._path import Path
-from ._wave import measure, modes_of, wave_height
+from ._wave import Model, measure, modes_of, wave_height
+
+if TYPE_CHECKING:
+    from typing import Self
+
+    from matplotlib.figure import Figure
+
+    from .._typing import Tank
+    from ..reference import Initial
+    from ..trajectory import Trajectory
+    from ._shaper import Shaper
+
+#: The engine a move is simulated in.
+Engine: TypeAlias = Literal["reference", "mujoco"]
 
 __all__ = ["Move", "TiltedMove", "PlanarMove", "simulate", "predict", "SETTLE_PERIODS", "ENGINES"]
 
-ENGINES = ("reference", "mujoco")
+ENGINES: tuple[Engine, ...] = ("reference", "mujoco")
 #: The residual is the largest wave in this many periods of the first mode after the move.
 SETTLE_PERIODS = 3.0
 #: Output samples per period of the fastest mode in predictions.
 SAMPLES_PER_PERIOD = 60
 
 
-def _path_dict(path: Path) -> dict:
+def _path_dict(path: Path) -> dict[str, float]:
     return {
         "duration_s": path.duration,
         "distance_m": path.distance,
@@ -49,8 +65,9 @@ class Move(Prescribed):
 
     Attributes
     ----------
-    path : Path
-        y(t), m, from rest at t = 0 to rest at ``duration``.
+    path : Path or None
+        y(t), m, from rest at t = 0 to rest at ``duration`` (:meth:`from_path` and the
+        planners set it; a Move made without one cannot be timed, sampled or predicted).
     method : str
         ``"optimized"``, ``"min-jerk"``, ``"zvd-shaped"``, …
     predicted : dict
@@ -58,55 +75,56 @@ class Move(Prescribed):
         (largest in the SETTLE_PERIODS first-mode periods after it), ``residual_bound_m``
         (the free-swing bound of the end state), ``engine``; empty until predicted
         (:meth:`predict`).
-    shaper, base : Shaper, Path
+    shaper, base : Shaper or None, Path or None
         The shaper and the unshaped path of a shaped move (else None).
     info : dict
         The planner's report (bounds, iterations, the optimizer's own residual, time).
     """
 
-    path: Path = None
+    path: Path | None = None
     method: str = "path"
-    predicted: dict = field(default_factory=dict)
-    shaper: object = None
-    base: Path = None
-    info: dict = field(default_factory=dict)
-    run: object = field(default=None, compare=False, repr=False)
+    predicted: dict[str, Any] = field(default_factory=dict)
+    shaper: Shaper | None = None
+    base: Path | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+    run: Trajectory | None = field(default=None, compare=False, repr=False)
 
     @classmethod
-    def from_path(cls, path: Path, *, method: str = "path", **kw) -> Move:
+    def from_path(cls, path: Path, *, method: str = "path", **kw: Any) -> Self:
         """The excitation of ``path`` (fast scalar evaluation for the engines)."""
         return cls(path.yddot, disp=path.y, vel=path.ydot, name=method, path=path, method=method, **kw)
 
     @property
     def duration(self) -> float:
         """End of the move, s (it starts at 0)."""
-        return self.path.end
+        return _path_of(self).end
 
     @property
     def distance(self) -> float:
-        return self.path.distance
+        return _path_of(self).distance
 
-    def sample(self, t) -> np.ndarray:
+    def sample(self, t: ArrayLike) -> FloatArray:
         """(len(t), 3): y (m), ẏ (m/s), ÿ (m/s²)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        return np.column_stack([self.path.displacement(t), self.path.velocity(t), self.path.acceleration(t)])
+        path = _path_of(self)
+        return np.column_stack([path.displacement(t), path.velocity(t), path.acceleration(t)])
 
-    def predict(self, model, *, engine: str = "reference", tank=None) -> Move:
+    def predict(self, model: Model, *, engine: Engine = "reference", tank: Tank | None = None) -> Move:
         """This move with ``predicted`` filled from a run of ``engine``."""
         return predict(model, self, engine=engine, tank=tank)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
-        d.update({"method": self.method, "path": _path_dict(self.path), "predicted": dict(self.predicted)})
+        d.update({"method": self.method, "path": _path_dict(_path_of(self)), "predicted": dict(self.predicted)})
         if self.shaper is not None:
             d["shaper"] = self.shaper.to_dict()
         return d
 
-    def columns(self, t) -> tuple[list, np.ndarray]:
+    def columns(self, t: ArrayLike) -> tuple[list[str], FloatArray]:
         """CSV header names and the (len(t), k) values at times ``t``."""
         return ["t_s", "y_m", "v_m_s", "a_m_s2"], np.column_stack([np.asarray(t, float), self.sample(t)])
 
-    def plot(self, path=None, *, title: str | None = None):
+    def plot(self, path: str | os.PathLike[str] | None = None, *, title: str | None = None) -> Figure:
         """Path (position, rate, acceleration) and, if predicted, the wall wave height; a Figure.
 
         ``path``: also write it there (PNG).
@@ -119,39 +137,52 @@ class TiltedMove(TankMotion):
     """A planned straight move with pitch: a TankMotion of two Moves (lateral y, pitch φ about ``pivot``)."""
 
     method: str = "optimized+tilt"
-    predicted: dict = field(default_factory=dict)
-    info: dict = field(default_factory=dict)
-    run: object = field(default=None, compare=False, repr=False)
+    predicted: dict[str, Any] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+    run: Trajectory | None = field(default=None, compare=False, repr=False)
+
+    def _moves(self) -> tuple[Move, Move]:
+        """The lateral and pitch Moves (a TiltedMove is made of two)."""
+        lateral, pitch = self.lateral, self.pitch
+        if not (isinstance(lateral, Move) and isinstance(pitch, Move)):
+            raise ValueError(
+                f"a TiltedMove's lateral and pitch must be Moves (got {type(lateral).__name__} and "
+                f"{type(pitch).__name__})"
+            )
+        return lateral, pitch
 
     @property
     def path(self) -> Path:
         """The lateral path."""
-        return self.lateral.path
+        return _path_of(self._moves()[0])
 
     @property
     def duration(self) -> float:
-        return max(self.lateral.path.end, self.pitch.path.end)
+        lateral, pitch = self._moves()
+        return max(_path_of(lateral).end, _path_of(pitch).end)
 
     @property
     def distance(self) -> float:
-        return self.lateral.path.distance
+        return _path_of(self._moves()[0]).distance
 
-    def sample(self, t) -> np.ndarray:
+    def sample(self, t: ArrayLike) -> FloatArray:
         """(len(t), 6): y, ẏ, ÿ, φ (rad), φ̇, φ̈."""
-        return np.column_stack([self.lateral.sample(t), self.pitch.sample(t)])
+        lateral, pitch = self._moves()
+        return np.column_stack([lateral.sample(t), pitch.sample(t)])
 
-    def predict(self, model, *, engine: str = "reference", tank=None) -> TiltedMove:
+    def predict(self, model: Model, *, engine: Engine = "reference", tank: Tank | None = None) -> TiltedMove:
         return predict(model, self, engine=engine, tank=tank)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        lateral, pitch = self._moves()
         d = super().to_dict()
         d.update(
             {
                 "method": self.method,
-                "path": _path_dict(self.lateral.path),
+                "path": _path_dict(_path_of(lateral)),
                 "pitch": {
                     "peak_rad": float(
-                        np.max(np.abs(self.pitch.path.displacement(np.linspace(0.0, self.duration, 2001))))
+                        np.max(np.abs(_path_of(pitch).displacement(np.linspace(0.0, self.duration, 2001))))
                     )
                 },
                 "predicted": dict(self.predicted),
@@ -159,14 +190,14 @@ class TiltedMove(TankMotion):
         )
         return d
 
-    def columns(self, t):
+    def columns(self, t: ArrayLike) -> tuple[list[str], FloatArray]:
         t = np.asarray(t, float)
         return (
             ["t_s", "y_m", "v_m_s", "a_m_s2", "pitch_rad", "pitch_rate_rad_s", "pitch_acc_rad_s2"],
             np.column_stack([t, self.sample(t)]),
         )
 
-    def plot(self, path=None, *, title: str | None = None):
+    def plot(self, path: str | os.PathLike[str] | None = None, *, title: str | None = None) -> Figure:
         """As :meth:`Move.plot`, with the pitch."""
         return _plot(self, path, title)
 
@@ -180,30 +211,30 @@ class PlanarMove:
     lateral: Move
     cross: Move
     method: str = "optimized"
-    predicted: dict = field(default_factory=dict)
-    info: dict = field(default_factory=dict)
-    run: object = field(default=None, compare=False, repr=False)
+    predicted: dict[str, Any] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+    run: Trajectory | None = field(default=None, compare=False, repr=False)
 
     @property
     def duration(self) -> float:
         return max(self.lateral.duration, self.cross.duration)
 
     @property
-    def distance(self) -> np.ndarray:
+    def distance(self) -> FloatArray:
         return np.array([self.lateral.distance, self.cross.distance])
 
     @property
     def max_frequency(self) -> float:
         return 0.0
 
-    def sample(self, t) -> np.ndarray:
+    def sample(self, t: ArrayLike) -> FloatArray:
         """(len(t), 6): y, ẏ, ÿ along the excitation axis, then the same across it."""
         return np.column_stack([self.lateral.sample(t), self.cross.sample(t)])
 
-    def predict(self, model, *, engine: str = "reference", tank=None) -> PlanarMove:
+    def predict(self, model: Model, *, engine: Engine = "reference", tank: Tank | None = None) -> PlanarMove:
         return predict(model, self, engine=engine, tank=tank)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "PlanarMove",
             "method": self.method,
@@ -212,11 +243,11 @@ class PlanarMove:
             "predicted": dict(self.predicted),
         }
 
-    def columns(self, t):
+    def columns(self, t: ArrayLike) -> tuple[list[str], FloatArray]:
         t = np.asarray(t, float)
         return (["t_s", "y_m", "v_m_s", "a_m_s2", "x_m", "vx_m_s", "ax_m_s2"], np.column_stack([t, self.sample(t)]))
 
-    def plot(self, path=None, *, title: str | None = None):
+    def plot(self, path: str | os.PathLike[str] | None = None, *, title: str | None = None) -> Figure:
         """Both axes' paths and, if predicted, the wall wave height."""
         return _plot(self, path, title)
 
@@ -224,15 +255,33 @@ class PlanarMove:
 # -- simulation ---------------------------------------------------------------------------------
 
 
-def _t_eval(model, duration: float) -> np.ndarray:
+#: A planned move (what :func:`predict` fills in).
+PlannedMove = TypeVar("PlannedMove", bound="Move | TiltedMove | PlanarMove")
+
+
+def _path_of(move: Move) -> Path:
+    """A Move's path (one made without it has none: it cannot be sampled, timed or predicted)."""
+    if move.path is None:
+        raise ValueError(f"the move must have its path (got a {type(move).__name__} without one: use Move.from_path)")
+    return move.path
+
+
+def _t_eval(model: Model, duration: float) -> FloatArray:
     fastest = max(m.omega for m in modes_of(model))
     n = int(math.ceil(duration * fastest / (2 * math.pi) * SAMPLES_PER_PERIOD)) + 1
     return np.linspace(0.0, duration, max(n, 2))
 
 
 def simulate(
-    model, move, duration: float | None = None, *, engine: str = "reference", t_eval=None, initial="rest", **options
-):
+    model: Model,
+    move: Excitation | TankMotion | PlanarMove,
+    duration: float | None = None,
+    *,
+    engine: Engine = "reference",
+    t_eval: ArrayLike | None = None,
+    initial: Initial = "rest",
+    **options: Any,
+) -> Trajectory:
     """Run ``move`` (any excitation, or a PlanarMove) from rest in ``engine``; a Trajectory.
 
     ``duration`` defaults to the move plus SETTLE_PERIODS periods of the first mode; the
@@ -242,7 +291,10 @@ def simulate(
     engine = v.choice("engine", engine, ENGINES)
     modes = modes_of(model)
     if duration is None:
-        duration = float(getattr(move, "duration", 0.0)) + SETTLE_PERIODS * modes[0].natural_period
+        # A Move given only its acceleration (no path) cannot be timed: it settles from t = 0.
+        untimed = isinstance(move, Move) and move.path is None
+        end = 0.0 if untimed else float(getattr(move, "duration", 0.0))
+        duration = end + SETTLE_PERIODS * modes[0].natural_period
     duration = v.positive("duration", duration)
     t_eval = _t_eval(model, duration) if t_eval is None else t_eval
     if isinstance(move, PlanarMove):
@@ -258,22 +310,23 @@ def simulate(
     return analog.simulate(model, move, duration, initial=initial, t_eval=t_eval, **options)
 
 
-def predict(model, move, *, engine: str = "reference", tank=None):
+def predict(model: Model, move: PlannedMove, *, engine: Engine = "reference", tank: Tank | None = None) -> PlannedMove:
     """``move`` with ``predicted`` from a run of ``engine``: peak and residual wall wave heights."""
     run = simulate(model, move, engine=engine)
-    m = measure(run, move.duration, model, tank=tank)
-    m["engine"] = engine
+    m: dict[str, Any] = {**measure(run, move.duration, model, tank=tank), "engine": engine}
     return replace(move, predicted=m, run=run)
 
 
-def wave_of(move, model, tank=None):
+def wave_of(
+    move: Move | TiltedMove | PlanarMove, model: Model, tank: Tank | None = None
+) -> tuple[FloatArray, FloatArray] | None:
     """(t, wall wave height) of a predicted move's run."""
     if move.run is None:
         return None
     return move.run.t, wave_height(move.run, model, tank=tank)
 
 
-def _plot(move, path, title):
+def _plot(move: Move | TiltedMove | PlanarMove, path: str | os.PathLike[str] | None, title: str | None) -> Figure:
     import matplotlib
 
     if path is not None:
@@ -303,7 +356,7 @@ def _plot(move, path, title):
         ax[3].set_ylabel("pitch, deg")
     wa = ax[-1]
     if move.run is not None:
-        wa.plot(move.run.t, wave_height(move.run, move.run.model) * 1000.0, color="C3")
+        wa.plot(move.run.t, wave_height(move.run) * 1000.0, color="C3")
         p = move.predicted
         wa.axhline(p["residual_wave_m"] * 1000.0, color="0.5", lw=0.8, ls="--")
         wa.set_title(

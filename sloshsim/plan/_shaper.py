@@ -17,25 +17,40 @@ of frequencies where V ≤ V_tol.  Several modes: one shaper per mode, convolved
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, overload
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import fsolve
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
+from ..excitation import ArrayTimes
 from ..liquid import LiquidModel
 from ..model import BauerModel
 from ..motion import TankMotion
 from ._path import Path, as_path
+from ._wave import Model
+
+if TYPE_CHECKING:
+    from ._path import PathSource
+    from ._result import Move
+
+#: A shaper's kind: zero vibration, zero vibration and derivative, extra-insensitive.
+ShaperKind: TypeAlias = Literal["zv", "zvd", "ei"]
 
 __all__ = ["Shaper", "shaper", "KINDS", "EI_TOLERANCE"]
 
-KINDS = ("zv", "zvd", "ei")
+KINDS: tuple[ShaperKind, ...] = ("zv", "zvd", "ei")
 #: Default tolerable vibration V_tol of the EI shaper (5 %, Singhose's usual choice).
 EI_TOLERANCE = 0.05
 
 
-def _impulse_sum(amplitudes, times, omega, gamma):
+def _impulse_sum(
+    amplitudes: FloatArray, times: FloatArray, omega: ArrayLike, gamma: float
+) -> tuple[npt.NDArray[np.complex128], FloatArray]:
     """S(ω) = Σ A_i e^(γω t_i) e^(i ω_d t_i) and V = e^(−γω t_n)|S| for arrays ω."""
     om = np.asarray(omega, dtype=float)[..., None]
     wd = om * math.sqrt(1.0 - gamma * gamma)
@@ -43,7 +58,7 @@ def _impulse_sum(amplitudes, times, omega, gamma):
     return S, np.exp(-gamma * om[..., 0] * times[-1]) * np.abs(S)
 
 
-def _ei(gamma: float, V: float) -> tuple[np.ndarray, np.ndarray]:
+def _ei(gamma: float, V: float) -> tuple[FloatArray, FloatArray]:
     """EI impulses for ω = 1: V(1) = V_tol, ∂V/∂ω(1) = 0, exact zeros below and above.
 
     Undamped, the solution is Singhose's closed form A = ((1+V)/4, (1−V)/2, (1+V)/4)
@@ -56,10 +71,10 @@ def _ei(gamma: float, V: float) -> tuple[np.ndarray, np.ndarray]:
     if gamma == 0.0:
         return np.array([a1, a2, a1]), np.array([0.0, period / 2.0, period])
 
-    def amps(x):
+    def amps(x: FloatArray) -> FloatArray:
         return np.array([x[0], x[1], 1.0 - x[0] - x[1]])
 
-    def eqs(x, g):
+    def eqs(x: FloatArray, g: float) -> list[float]:
         A, times = amps(x), np.array([0.0, x[2], x[3]])
         lam = complex(g, math.sqrt(1.0 - g * g))
         e = A * np.exp(lam * times)
@@ -98,13 +113,13 @@ class Shaper:
         V_tol of an EI shaper.
     """
 
-    amplitudes: np.ndarray
-    times: np.ndarray
+    amplitudes: FloatArray
+    times: FloatArray
     kind: str
-    design: tuple = ()
+    design: tuple[tuple[float, float], ...] = ()
     tolerance: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         A = np.asarray(self.amplitudes, dtype=float)
         t = np.asarray(self.times, dtype=float)
         if A.ndim != 1 or A.shape != t.shape or A.size == 0:
@@ -114,7 +129,9 @@ class Shaper:
         object.__setattr__(self, "times", t[order])
 
     @classmethod
-    def design_for(cls, kind: str, omega: float, gamma: float = 0.0, *, insensitivity: float | None = None) -> Shaper:
+    def design_for(
+        cls, kind: ShaperKind, omega: float, gamma: float = 0.0, *, insensitivity: float | None = None
+    ) -> Shaper:
         """The ``kind`` shaper of one mode of circular frequency ``omega`` (rad/s) and damping ratio ``gamma``.
 
         ZV: A = (1, K)/(1 + K) at (0, T_d/2); ZVD: A = (1, 2K, K²)/(1 + K)² at (0, T_d/2, T_d),
@@ -154,7 +171,13 @@ class Shaper:
         """t_n, s: how much later the shaped command ends."""
         return float(self.times[-1])
 
-    def vibration(self, omega, gamma: float = 0.0):
+    @overload
+    def vibration(self, omega: float, gamma: float = 0.0) -> float: ...
+    @overload
+    def vibration(self, omega: ArrayTimes, gamma: float = 0.0) -> FloatArray: ...
+    @overload
+    def vibration(self, omega: ArrayLike, gamma: float = 0.0) -> float | FloatArray: ...
+    def vibration(self, omega: ArrayLike, gamma: float = 0.0) -> float | FloatArray:
         """Singer & Seering's V(ω, γ): residual of the shaped over the unshaped command (arrays ω, rad/s)."""
         _, V = _impulse_sum(self.amplitudes, self.times, np.asarray(omega, dtype=float), float(gamma))
         return float(V) if np.ndim(omega) == 0 else V
@@ -175,7 +198,7 @@ class Shaper:
         if Vr[centre] > limit:
             return (1.0, 1.0)
 
-        def edge(step):
+        def edge(step: int) -> float:
             i = centre
             while 0 < i + step < len(r) and Vr[i + step] <= limit:
                 i += step
@@ -205,7 +228,7 @@ class Shaper:
         tol = self.tolerance if self.tolerance is not None else other.tolerance
         return Shaper(np.array(AA), np.array(tt), f"{self.kind}*{other.kind}", self.design + other.design, tol)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "kind": self.kind,
             "amplitudes": self.amplitudes.tolist(),
@@ -220,7 +243,11 @@ class Shaper:
         """Σ A_i y(t − t_i) of a :class:`Path`."""
         return Path.weighted_sum([path.shifted(t) for t in self.times], self.amplitudes)
 
-    def apply(self, command, *, duration: float | None = None):
+    @overload
+    def apply(self, command: TankMotion, *, duration: float | None = None) -> TankMotion: ...
+    @overload
+    def apply(self, command: PathSource, *, duration: float | None = None) -> Move: ...
+    def apply(self, command: PathSource | TankMotion, *, duration: float | None = None) -> Move | TankMotion:
         """The shaped command, as an excitation.
 
         Parameters
@@ -247,7 +274,13 @@ class Shaper:
         return Move.from_path(self.shape_path(base), method=f"{self.kind}-shaped", shaper=self, base=base)
 
 
-def shaper(model, kind: str = "zvd", *, modes=None, insensitivity: float | None = None) -> Shaper:
+def shaper(
+    model: Model,
+    kind: ShaperKind = "zvd",
+    *,
+    modes: int | Sequence[int] | npt.NDArray[np.integer] | None = None,
+    insensitivity: float | None = None,
+) -> Shaper:
     """An input shaper for the slosh modes of ``model`` (one per mode, convolved).
 
     Parameters
@@ -268,6 +301,7 @@ def shaper(model, kind: str = "zvd", *, modes=None, insensitivity: float | None 
     Shaper
     """
     kind = v.choice("kind", kind, KINDS)
+    all_modes: tuple[BauerModel, ...]
     if isinstance(model, BauerModel):
         all_modes = (model,)
     elif isinstance(model, LiquidModel):
@@ -280,9 +314,12 @@ def shaper(model, kind: str = "zvd", *, modes=None, insensitivity: float | None 
         picked = [v.integer_at_least("modes", n, 1) for n in np.atleast_1d(modes).tolist()]
         if not picked or max(picked) > len(all_modes) or len(set(picked)) != len(picked):
             raise ValueError(f"modes must be distinct mode numbers in 1..{len(all_modes)} (got {modes!r})")
-    out = None
-    for n in picked:
-        m = all_modes[n - 1]
-        s = Shaper.design_for(kind, m.omega, m.gamma, insensitivity=insensitivity)
-        out = s if out is None else out.convolve(s)
+    # One shaper per picked mode (there is at least one), convolved in order.
+    shapers = [
+        Shaper.design_for(kind, all_modes[n - 1].omega, all_modes[n - 1].gamma, insensitivity=insensitivity)
+        for n in picked
+    ]
+    out = shapers[0]
+    for s in shapers[1:]:
+        out = out.convolve(s)
     return out

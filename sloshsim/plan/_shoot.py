@@ -20,23 +20,38 @@ round-off.  Three sets of equations, all the reference engine's:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Literal, TypeAlias
 
 import numpy as np
 
 from .. import _total_eqs as eqs
+from .._typing import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from ..model import BauerModel
 
 __all__ = ["ModeArrays", "KINDS", "N_INPUTS", "N_STATES", "rhs", "shoot"]
 
-KINDS = ("lateral", "planar", "tilt")
-N_STATES = {"lateral": 2, "planar": 4, "tilt": 2}
+#: The three sets of equations.
+Kind: TypeAlias = Literal["lateral", "planar", "tilt"]
+#: Every mode's state, as the forward pass holds it: one tuple of nx floats per mode.
+ModeStates: TypeAlias = Sequence[Sequence[float]]
+#: The forward pass's right-hand side: every mode's state rates at the inputs u.
+Forward: TypeAlias = Callable[[ModeStates, Sequence[float]], Sequence[tuple[float, ...]]]
+#: (f, f_x, f_u) of :func:`rhs`.
+Derivatives: TypeAlias = tuple[FloatArray, FloatArray, FloatArray]
+
+KINDS: tuple[Kind, ...] = ("lateral", "planar", "tilt")
+N_STATES: dict[Kind, int] = {"lateral": 2, "planar": 4, "tilt": 2}
 #: Inputs u: lateral F = −ÿ/a; planar (F_η, F_ζ); tilt (ÿ m/s², φ, φ̇, φ̈).
-N_INPUTS = {"lateral": 1, "planar": 2, "tilt": 4}
+N_INPUTS: dict[Kind, int] = {"lateral": 1, "planar": 2, "tilt": 4}
 
 
 class ModeArrays:
     """Per-mode parameters as arrays (N,): the model's modes, the pivot for pitch."""
 
-    def __init__(self, modes, pivot: float = 0.0, linear: bool = False):
+    def __init__(self, modes: Iterable[BauerModel], pivot: float = 0.0, linear: bool = False) -> None:
         self.modes = tuple(modes)
         self.n = len(self.modes)
         self.a = float(self.modes[0].radius)
@@ -55,7 +70,7 @@ class ModeArrays:
         self.damp = 2.0 * self.w * self.gamma
 
 
-def _lateral(ma: ModeArrays, x, u):
+def _lateral(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
     """Broadcast over leading axes: x (..., N, 2), u (..., 1)."""
     eta, de = x[..., 0], x[..., 1]
     F = u[..., 0:1]
@@ -79,7 +94,7 @@ def _lateral(ma: ModeArrays, x, u):
     return f, fx, fu
 
 
-def _planar(ma: ModeArrays, x, u):
+def _planar(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
     """(2.12–2.13) with forcing (F_η, F_ζ); the Jacobian of sloshsim.dynamics.jacobian, broadcast over
     leading axes: x (..., N, 4), u (..., 2)."""
     q = x[..., :2]
@@ -118,7 +133,7 @@ def _planar(ma: ModeArrays, x, u):
 _CS = 1e-30  # complex step: exact derivatives to round-off
 
 
-def _tilt(ma: ModeArrays, x, u):
+def _tilt(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
     """Exact pitch kinematics (sloshsim._total_eqs) in the excitation plane, derivatives by complex step;
     broadcast over leading axes: x (..., N, 2), u (..., 4) = (ÿ, φ, φ̇, φ̈)."""
     eta, de = x[..., 0], x[..., 1]
@@ -164,10 +179,14 @@ def _tilt(ma: ModeArrays, x, u):
     return f, fx, fu
 
 
-_RHS = {"lateral": _lateral, "planar": _planar, "tilt": _tilt}
+_RHS: dict[Kind, Callable[[ModeArrays, FloatArray, FloatArray], Derivatives]] = {
+    "lateral": _lateral,
+    "planar": _planar,
+    "tilt": _tilt,
+}
 
 
-def rhs(kind: str, ma: ModeArrays, x, u):
+def rhs(kind: Kind, ma: ModeArrays, x: ArrayLike, u: ArrayLike) -> Derivatives:
     """(f (..., N, nx), f_x (..., N, nx, nx), f_u (..., N, nx, nu)) at states ``x`` (..., N, nx), inputs ``u`` (..., nu)."""
     return _RHS[kind](ma, np.asarray(x, dtype=float), np.atleast_1d(np.asarray(u, dtype=float)))
 
@@ -175,13 +194,13 @@ def rhs(kind: str, ma: ModeArrays, x, u):
 # -- the forward pass: plain floats, one mode at a time ---------------------------------------------
 
 
-def _forward_lateral(ma: ModeArrays):
+def _forward_lateral(ma: ModeArrays) -> Forward:
     params = [
         (float(c2), float(w2), float(al), int(p) - 1, float(d))
         for c2, w2, al, p, d in zip(ma.c2, ma.w2, ma.alpha, ma.p, ma.damp)
     ]
 
-    def f(states, u):
+    def f(states: ModeStates, u: Sequence[float]) -> Sequence[tuple[float, ...]]:
         F = u[0]
         out = []
         for (eta, de), (c2, w2, al, pm1, d) in zip(states, params):
@@ -193,13 +212,13 @@ def _forward_lateral(ma: ModeArrays):
     return f
 
 
-def _forward_planar(ma: ModeArrays):
+def _forward_planar(ma: ModeArrays) -> Forward:
     params = [
         (float(c2), float(w2), float(al), int(p) - 1, float(d))
         for c2, w2, al, p, d in zip(ma.c2, ma.w2, ma.alpha, ma.p, ma.damp)
     ]
 
-    def f(states, u):
+    def f(states: ModeStates, u: Sequence[float]) -> Sequence[tuple[float, ...]]:
         F1, F2 = u[0], u[1]
         out = []
         for (eta, zeta, de, dz), (c2, w2, al, pm1, d) in zip(states, params):
@@ -214,7 +233,7 @@ def _forward_planar(ma: ModeArrays):
     return f
 
 
-def _forward_tilt(ma: ModeArrays):
+def _forward_tilt(ma: ModeArrays) -> Forward:
     params = [
         (ma.a, float(C), float(H), ma.pivot, float(w), float(al), float(ga), int(p), ma.g)
         for C, H, w, al, ga, p in zip(ma.C, ma.H, ma.w, ma.alpha, ma.gamma, ma.p)
@@ -222,7 +241,7 @@ def _forward_tilt(ma: ModeArrays):
     slosh = eqs.slosh_rhs
     cos, sin = math.cos, math.sin
 
-    def f(states, u):
+    def f(states: ModeStates, u: Sequence[float]) -> Sequence[tuple[float, ...]]:
         ydd, ph, phd, phdd = u[0], u[1], u[2], u[3]
         c, s_ = cos(ph), sin(ph)
         out = []
@@ -234,19 +253,23 @@ def _forward_tilt(ma: ModeArrays):
     return f
 
 
-_FORWARD = {"lateral": _forward_lateral, "planar": _forward_planar, "tilt": _forward_tilt}
+_FORWARD: dict[Kind, Callable[[ModeArrays], Forward]] = {
+    "lateral": _forward_lateral,
+    "planar": _forward_planar,
+    "tilt": _forward_tilt,
+}
 
 
 def shoot(
-    kind: str,
+    kind: Kind,
     ma: ModeArrays,
     T: float,
-    U: np.ndarray,
-    dU: np.ndarray,
+    U: FloatArray,
+    dU: FloatArray,
     n: int,
     t_column: int | None,
-    x0: np.ndarray | None = None,
-):
+    x0: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
     """RK4 over τ ∈ [0, 1] in ``n`` steps, with sensitivities.
 
     The state is integrated in plain floats; then the Jacobians at all 4n stages are

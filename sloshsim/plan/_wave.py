@@ -12,17 +12,27 @@ largest excursion r_n solves V_n(r_n) = E_n (its energy, eq. of MODEL.md §4), s
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, TypeAlias, overload
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
+from ..excitation import ArrayTimes
 from ..liquid import LiquidModel
 from ..model import BauerModel
 from ..tank import bessel_roots
 
+if TYPE_CHECKING:
+    from .._typing import Tank
+    from ..trajectory import Trajectory
+
+#: What the planner plans for: one slosh mode or a model of several.
+Model: TypeAlias = BauerModel | LiquidModel
+
 __all__ = ["modes_of", "wave_factors", "wave_height", "free_amplitude", "measure"]
 
 
-def modes_of(model) -> tuple:
+def modes_of(model: Model) -> tuple[BauerModel, ...]:
     """The slosh modes (BauerModel objects) of a BauerModel or a LiquidModel."""
     if isinstance(model, BauerModel):
         return (model,)
@@ -31,7 +41,15 @@ def modes_of(model) -> tuple:
     raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
 
 
-def wave_factors(model, tank=None) -> np.ndarray:
+def _run_model(run: Trajectory, model: Model | None) -> Model:
+    """``model``, or else the run's own model (a ValueError if it is neither model kind)."""
+    m = run.model if model is None else model
+    if not isinstance(m, (BauerModel, LiquidModel)):
+        raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(m).__name__})")
+    return m
+
+
+def wave_factors(model: Model, tank: Tank | None = None) -> FloatArray:
     """(N,) K_n: slosh-mass displacement per wall wave amplitude of each mode.
 
     From ``tank`` (or a LiquidModel's own tank) if given: ``tank.mode_wave_factor(n)``.
@@ -47,9 +65,9 @@ def wave_factors(model, tank=None) -> np.ndarray:
     return np.array([(e * e - 1.0) * m.gravity / (2.0 * m.omega**2 * m.radius) for e, m in zip(eps, modes)])
 
 
-def wave_height(run, model=None, *, tank=None) -> np.ndarray:
+def wave_height(run: Trajectory, model: Model | None = None, *, tank: Tank | None = None) -> FloatArray:
     """(n,) wall wave height of a :class:`~sloshsim.Trajectory`, m: |Σ_n (a/K_n) q_n| at each sample."""
-    model = run.model if model is None else model
+    model = _run_model(run, model)
     K = wave_factors(model, tank)
     a = modes_of(model)[0].radius
     q = np.asarray(run.modes)[:, :, :2]
@@ -57,7 +75,13 @@ def wave_height(run, model=None, *, tank=None) -> np.ndarray:
     return np.hypot(w[:, 0], w[:, 1])
 
 
-def free_amplitude(mode: BauerModel, energy):
+@overload
+def free_amplitude(mode: BauerModel, energy: float) -> float: ...
+@overload
+def free_amplitude(mode: BauerModel, energy: ArrayTimes) -> FloatArray: ...
+@overload
+def free_amplitude(mode: BauerModel, energy: ArrayLike) -> float | FloatArray: ...
+def free_amplitude(mode: BauerModel, energy: ArrayLike) -> float | FloatArray:
     """r/a reached by a free swing of ``energy`` (per unit m a², 1/s²): V(r) = E.
 
     V = ½ω²u + αω² u^p/(2p), u = (r/a)²; Newton's method in u (convex, increasing).
@@ -76,13 +100,13 @@ def free_amplitude(mode: BauerModel, energy):
     return np.sqrt(u)
 
 
-def measure(run, end: float, model=None, *, tank=None) -> dict:
+def measure(run: Trajectory, end: float, model: Model | None = None, *, tank: Tank | None = None) -> dict[str, float]:
     """Peak wave height up to ``end`` (s) and the largest after it, m, from a run's samples.
 
     Returns ``{"peak_wave_m", "residual_wave_m", "residual_bound_m"}``; the bound is the
     free-swing bound Σ_n (a/K_n) r_n of the state at the first sample at or after ``end``.
     """
-    model = run.model if model is None else model
+    model = _run_model(run, model)
     w = wave_height(run, model, tank=tank)
     t = np.asarray(run.t)
     during = t <= end + 1e-12

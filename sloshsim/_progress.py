@@ -9,11 +9,37 @@ at a shell sees one and a script, a pipe, CI or a test sees nothing.
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterable, Iterator
+from types import TracebackType
+from typing import IO, Generic, Literal, Never, Protocol, Self, TypeVar, overload
 
-__all__ = ["bar", "enabled"]
+__all__ = ["bar", "enabled", "ProgressBar"]
+
+_T = TypeVar("_T")
+_T_co = TypeVar("_T_co", covariant=True)
 
 
-def enabled(progress=None, stream=None) -> bool:
+class ProgressBar(Protocol[_T_co]):
+    """What :func:`bar` returns, a tqdm bar or its silent stand-in: the calls sloshsim makes of it."""
+
+    def __iter__(self) -> Iterator[_T_co]: ...
+
+    def update(self, n: float = 1) -> object: ...
+
+    def set_postfix_str(self, s: str = "", refresh: bool = True) -> None: ...
+
+    def set_description(self, desc: str | None = None, refresh: bool = True) -> None: ...
+
+    def close(self) -> None: ...
+
+    def __enter__(self) -> Self: ...
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc_value: BaseException | None, traceback: TracebackType | None, /
+    ) -> Literal[False] | None: ...
+
+
+def enabled(progress: bool | None = None, stream: IO[str] | None = None) -> bool:
     """Whether to show a bar: ``progress`` if it is a bool, else ``stream`` is a TTY."""
     if progress is not None:
         return bool(progress)
@@ -25,7 +51,35 @@ def enabled(progress=None, stream=None) -> bool:
         return False
 
 
-def bar(iterable=None, *, total=None, desc: str = "", unit: str = "it", progress=None, leave: bool = False):
+@overload
+def bar(
+    iterable: Iterable[_T],
+    *,
+    total: float | None = None,
+    desc: str = "",
+    unit: str = "it",
+    progress: bool | None = None,
+    leave: bool = False,
+) -> ProgressBar[_T]: ...
+@overload
+def bar(
+    iterable: None = None,
+    *,
+    total: float | None = None,
+    desc: str = "",
+    unit: str = "it",
+    progress: bool | None = None,
+    leave: bool = False,
+) -> ProgressBar[Never]: ...
+def bar(
+    iterable: Iterable[_T] | None = None,
+    *,
+    total: float | None = None,
+    desc: str = "",
+    unit: str = "it",
+    progress: bool | None = None,
+    leave: bool = False,
+) -> ProgressBar[_T] | ProgressBar[Never]:
     """A tqdm bar over ``iterable`` (or a manual one with ``total``), or a silent stand-in.
 
     The silent stand-in supports the same calls used in sloshsim (iteration,
@@ -39,27 +93,27 @@ def bar(iterable=None, *, total=None, desc: str = "", unit: str = "it", progress
     return tqdm(iterable, total=total, desc=desc, unit=unit, leave=leave, file=sys.stderr, dynamic_ncols=True)
 
 
-class _Silent:
-    def __init__(self, iterable=None):
+class _Silent(Generic[_T]):
+    def __init__(self, iterable: Iterable[_T] | None = None) -> None:
         self._it = iterable
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[_T]:
         return iter(self._it if self._it is not None else ())
 
-    def update(self, n=1):
+    def update(self, n: float = 1) -> None:
         pass
 
-    def set_postfix_str(self, s="", refresh=True):
+    def set_postfix_str(self, s: str = "", refresh: bool = True) -> None:
         pass
 
-    def set_description(self, desc=None, refresh=True):
+    def set_description(self, desc: str | None = None, refresh: bool = True) -> None:
         pass
 
-    def close(self):
+    def close(self) -> None:
         pass
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> Literal[False]:
         return False

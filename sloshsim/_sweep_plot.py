@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._io import atomic_path
 
+if TYPE_CHECKING:
+    from .axisym import FillSweep
+
 __all__ = ["plot_sweep"]
 
 
-def plot_sweep(sweep, path) -> Path:
+def plot_sweep(sweep: FillSweep, path: str | os.PathLike[str]) -> Path:
     """Four panels against the fill height: f_n, m_n/m with m0/m, H_n and H0, C_1 with I0 and I_s."""
     from matplotlib.figure import Figure
+
+    from .axisym import AxisymmetricTank
 
     h = sweep.fill_height
     fig = Figure(figsize=(10, 7), dpi=100, layout="constrained")
@@ -40,7 +47,8 @@ def plot_sweep(sweep, path) -> Path:
     for a in ax[1]:
         a.set_xlabel("fill height h, m")
     tank = sweep.tank
-    name = repr(tank.profile) if hasattr(tank, "profile") else f"cylinder of radius {tank.radius:g} m"
+    # Only the axisymmetric tank has a profile (the sweep's tank is one of the two kinds).
+    name = repr(tank.profile) if isinstance(tank, AxisymmetricTank) else f"cylinder of radius {tank.radius:g} m"
     name = name if len(name) <= 60 else name[:57] + "..."
     fig.suptitle(f"{name}: linear parameters as the fill level drops ({sweep.n_modes}-mode model)", fontsize=10)
     path = Path(path)

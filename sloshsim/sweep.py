@@ -22,18 +22,33 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
+from functools import partial
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _validate as v
+from ._typing import ArrayLike, FloatArray
 from .excitation import Harmonic
 from .regimes import classify
+
+if TYPE_CHECKING:
+    from .liquid import LiquidModel
+    from .model import BauerModel
+    from .pendulum import PendulumModel
+    from .reference import Initial
+    from .trajectory import Trajectory
 
 __all__ = ["SweepResult", "frequency_sweep", "ENGINES"]
 
 ENGINES = ("reference", "mujoco")
+
+#: The summary of one run: (eta amplitude, zeta amplitude, regime, swirl sense).
+_Row: TypeAlias = tuple[float, float, str, int]
 
 
 @dataclass(frozen=True)
@@ -53,15 +68,15 @@ class SweepResult:
     engine : the engine that ran them.
     """
 
-    nu: np.ndarray
+    nu: FloatArray
     forcing: float
-    eta: np.ndarray
-    zeta: np.ndarray
-    regime: np.ndarray
-    swirl: np.ndarray
+    eta: FloatArray
+    zeta: FloatArray
+    regime: npt.NDArray[np.object_]
+    swirl: npt.NDArray[np.int_]
     engine: str
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "nu": self.nu.tolist(),
             "forcing": self.forcing,
@@ -73,12 +88,10 @@ class SweepResult:
         }
 
 
-def _summary(tr, periods: int, end: float | None = None):
+def _summary(tr: Trajectory | None, T: float, periods: int, end: float | None = None) -> _Row:
+    """The row of a run ``tr`` (None: it diverged) under a forcing of period ``T`` (s)."""
     if tr is None or "diverged" in tr.meta or len(tr) < 2:
         return np.nan, np.nan, "diverged", 0
-    ex = tr.excitation
-    lateral = getattr(ex, "lateral", ex)
-    T = lateral.period
     end = float(tr.t[-1]) if end is None else min(end, float(tr.t[-1]))
     w = (tr.t >= end - periods * T) & (tr.t <= end)
     c = classify(tr, periods=periods, period=T, end=end)
@@ -86,7 +99,7 @@ def _summary(tr, periods: int, end: float | None = None):
     return _first_harmonic(tr.t[w], tr.eta[w], T), _first_harmonic(tr.t[w], tr.zeta[w], T), c.motion.value, swirl
 
 
-def _first_harmonic(t, x, T) -> float:
+def _first_harmonic(t: FloatArray, x: FloatArray, T: float) -> float:
     """Amplitude of the forcing-frequency component of x(t) (least squares over whole periods).
 
     Independent of where the samples fall in a period, unlike a sampled maximum;
@@ -97,11 +110,19 @@ def _first_harmonic(t, x, T) -> float:
     return float(np.hypot(a, b))
 
 
-def _reference_chunk(model, nus, forcing, duration_periods, initial, periods, rtol):
+def _reference_chunk(
+    model: BauerModel | LiquidModel | PendulumModel,
+    nus: FloatArray,
+    forcing: float,
+    duration_periods: int,
+    initial: Initial,
+    periods: int,
+    rtol: float,
+) -> list[_Row]:
     from . import reference
     from .errors import SloshDivergence
 
-    out = []
+    out: list[_Row] = []
     for nu in nus:
         ex = Harmonic.from_ratio(model, float(nu), forcing)
         try:
@@ -110,11 +131,19 @@ def _reference_chunk(model, nus, forcing, duration_periods, initial, periods, rt
             )
         except SloshDivergence:
             tr = None
-        out.append(_summary(tr, periods))
+        out.append(_summary(tr, ex.period, periods))
     return out
 
 
-def _mujoco_chunk(model, nus, forcing, duration_periods, initial, periods, threads):
+def _mujoco_chunk(
+    model: BauerModel | LiquidModel,
+    nus: FloatArray,
+    forcing: float,
+    duration_periods: int,
+    initial: Initial,
+    periods: int,
+    threads: int | None,
+) -> list[_Row]:
     from . import analog
 
     exs = [Harmonic.from_ratio(model, float(nu), forcing) for nu in nus]
@@ -122,21 +151,21 @@ def _mujoco_chunk(model, nus, forcing, duration_periods, initial, periods, threa
     duration = duration_periods * max(ex.period for ex in exs)
     runs = analog.simulate_batch(model, exs, duration, initial=initial, threads=threads)
     # Each member counts its own last periods of its own duration_periods, as a run of its own would.
-    return [_summary(tr, periods, end=duration_periods * ex.period) for tr, ex in zip(runs, exs)]
+    return [_summary(tr, ex.period, periods, end=duration_periods * ex.period) for tr, ex in zip(runs, exs)]
 
 
 def frequency_sweep(
-    model,
-    nu,
+    model: BauerModel | LiquidModel | PendulumModel,
+    nu: ArrayLike,
     forcing: float,
     *,
-    engine: str = "reference",
+    engine: Literal["reference", "mujoco"] = "reference",
     periods: int = 20,
     duration_periods: int = 200,
-    initial="perturbed",
+    initial: Initial = "perturbed",
     workers: int | None = None,
     threads: int | None = None,
-    executor=None,
+    executor: Executor | None = None,
     chunks: int | None = None,
     rtol: float = 1e-9,
 ) -> SweepResult:
@@ -176,31 +205,55 @@ def frequency_sweep(
     periods = v.integer_at_least("periods", periods, 3)
     duration_periods = v.integer_at_least("duration_periods", duration_periods, periods + 1)
     rtol = v.positive("rtol", rtol)
+    # A task runs a chunk of frequencies: run(nus), a partial of a module-level function, so that
+    # a process pool can pickle it.
+    run: Callable[[FloatArray], list[_Row]]
     if engine == "mujoco":
         if threads is not None:
             threads = v.integer_at_least("threads", threads, 1)
-        task, extra = _mujoco_chunk, (threads,)
+        from .pendulum import PendulumModel
+
+        if isinstance(model, PendulumModel):
+            # What the MuJoCo analog says of a model it has no engine for, before any run starts.
+            raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
+        run = partial(
+            _mujoco_chunk,
+            model,
+            forcing=forcing,
+            duration_periods=duration_periods,
+            initial=initial,
+            periods=periods,
+            threads=threads,
+        )
     else:
-        task, extra = _reference_chunk, (rtol,)
-    args = (forcing, duration_periods, initial, periods, *extra)
+        run = partial(
+            _reference_chunk,
+            model,
+            forcing=forcing,
+            duration_periods=duration_periods,
+            initial=initial,
+            periods=periods,
+            rtol=rtol,
+        )
+    rows: list[_Row]
     if executor is not None:
         if chunks is None:
             chunks = 4 * (getattr(executor, "_max_workers", None) or 2)
         parts = [p for p in np.array_split(nu, max(1, min(v.integer_at_least("chunks", chunks, 1), len(nu)))) if len(p)]
-        futures = [executor.submit(task, model, p, *args) for p in parts]
+        futures = [executor.submit(run, p) for p in parts]
         rows = [row for fut in futures for row in fut.result()]
     elif engine == "mujoco":
-        rows = task(model, nu, *args)
+        rows = run(nu)
     else:
         workers = (os.cpu_count() or 1) if workers is None else v.integer_at_least("workers", workers, 1)
         workers = min(workers, len(nu))
         if workers == 1:
-            rows = task(model, nu, *args)
+            rows = run(nu)
         else:
             parts = [p for p in np.array_split(nu, workers * 4) if len(p)]
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                futures = [pool.submit(task, model, p, *args) for p in parts]
+                futures = [pool.submit(run, p) for p in parts]
                 rows = [row for fut in futures for row in fut.result()]
     eta, zeta, regime, swirl = zip(*rows)
     return SweepResult(

@@ -4,17 +4,25 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
 
 from .. import _validate as v
 from .. import dynamics, response
+from .._typing import ArrayLike, FloatArray
 from ..excitation import Still
-from ._common import FitResult, start_from
-from ._data import read_record
+from ..model import BauerModel
+from ..tank import CylindricalTank
+from ._common import FitResult, StartFrom, start_from
+from ._data import Record, RecordSource, read_record
 from ._lsq import PARAMETERS, check_fit, interval_stats, model_with, solve
-from ._record import tank_acceleration
+from ._record import MeasuredMotion, tank_acceleration
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "fit_backbone",
@@ -28,6 +36,8 @@ __all__ = [
 
 #: Parameters :func:`fit_backbone` may free.
 FIT_BACKBONE = ("omega", "alpha", "C")
+#: One of :data:`FIT_BACKBONE`.
+BackboneParameter: TypeAlias = Literal["omega", "alpha", "C"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,13 +56,13 @@ class MeasuredBackbone:
     method : str, how (for reports).
     """
 
-    time: np.ndarray
-    amplitude: np.ndarray
-    amplitude_se: np.ndarray
-    omega: np.ndarray
-    omega_se: np.ndarray
-    decay: np.ndarray
-    decay_se: np.ndarray
+    time: FloatArray
+    amplitude: FloatArray
+    amplitude_se: FloatArray
+    omega: FloatArray
+    omega_se: FloatArray
+    decay: FloatArray
+    decay_se: FloatArray
     signal: str
     method: str
 
@@ -73,7 +83,9 @@ _METHOD = (
 _HARMONICS = (1, 3, 5)
 
 
-def _segment_fit(t, y, tc, w0, s0):
+def _segment_fit(
+    t: FloatArray, y: FloatArray, tc: float, w0: float, s0: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Damped-sine fit of one segment with its odd harmonics; (params, standard errors, covariance) or None.
 
     Model: c + Σ_k e^(−kστ)(a_k cos kωτ + b_k sin kωτ), k = 1, 3, 5, τ = t − t_c.
@@ -87,13 +99,13 @@ def _segment_fit(t, y, tc, w0, s0):
     tt = t - tc
     ks = np.array(_HARMONICS, dtype=float)
 
-    def parts(w, s):
+    def parts(w: float, s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         e = np.exp(-np.outer(tt, ks) * s)
         c = np.cos(np.outer(tt, ks) * w)
         sn = np.sin(np.outer(tt, ks) * w)
         return e, c, sn
 
-    def basis(w, s):
+    def basis(w: float, s: float) -> FloatArray:
         e, c, sn = parts(w, s)
         cols = []
         for j in range(len(ks)):
@@ -102,10 +114,10 @@ def _segment_fit(t, y, tc, w0, s0):
 
     coef, *_ = np.linalg.lstsq(basis(w0, s0), y, rcond=None)
 
-    def fun(p):
+    def fun(p: FloatArray) -> FloatArray:
         return basis(p[0], p[1]) @ p[2:] - y
 
-    def jac(p):
+    def jac(p: FloatArray) -> FloatArray:
         w, s = p[0], p[1]
         e, c, sn = parts(w, s)
         a, b = p[2:-1:2], p[3:-1:2]
@@ -122,19 +134,22 @@ def _segment_fit(t, y, tc, w0, s0):
     if dof <= 0:
         return None
     s2 = float(r @ r) / dof
+    J = res.jac
+    if not isinstance(J, np.ndarray):  # "lm" with a Jacobian function returns it as an array
+        raise TypeError(f"least_squares returned a {type(J).__name__} Jacobian, not an array")
     try:
-        cov = s2 * np.linalg.inv(res.jac.T @ res.jac)
+        cov = s2 * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
         return None
     return res.x, np.sqrt(np.maximum(np.diag(cov), 0.0)), cov
 
 
 def measure_backbone(
-    t,
-    signal,
+    t: ArrayLike,
+    signal: ArrayLike,
     *,
     omega: float,
-    kind: str,
+    kind: Literal["wave", "force"],
     periods: float = 3.0,
     eta_per_unit: float = 1.0,
     mass: float | None = None,
@@ -156,8 +171,8 @@ def measure_backbone(
         Segment length in natural periods (>= 1.5).
     eta_per_unit : float
         For a wave: K/a, η per metre of wall wave.
-    mass, radius : float
-        For a force: m_s (kg) and a (m).
+    mass, radius : float, optional
+        For a force (required then): m_s (kg) and a (m).
     min_snr : float
         A segment counts only if its amplitude is at least this many standard errors.
     decay_guess : float
@@ -180,10 +195,15 @@ def measure_backbone(
     v.choice("kind", kind, ("wave", "force"))
     omega = v.positive("omega", omega)
     periods = v.in_range("periods", periods, 1.5, 100.0)
+    force_per_eta = math.nan  # m_s a, N per unit η̈ (a force F = −m_s a η̈)
+    if kind == "force":
+        if mass is None or radius is None:
+            raise ValueError("kind 'force' needs mass and radius (m_s in kg, a in m) to read η off the force")
+        force_per_eta = mass * radius
     t = np.asarray(t, dtype=float)
     y = np.asarray(signal, dtype=float)
     L = periods * 2 * math.pi / omega
-    out = {k: [] for k in ("time", "A", "A_se", "w", "w_se", "s", "s_se")}
+    out: dict[str, list[float]] = {k: [] for k in ("time", "A", "A_se", "w", "w_se", "s", "s_se")}
     w, s = omega, decay_guess
     t0 = t[0]
     while t0 + L <= t[-1] + 1e-12:
@@ -208,7 +228,7 @@ def measure_backbone(
             A, A_se = R * eta_per_unit, R_se * eta_per_unit
         else:
             # F = −m_s a η̈ and η̈ of A e^(−σt) cos ωt has amplitude A (ω² + σ²).
-            f = mass * radius * (wk * wk + sk * sk)
+            f = force_per_eta * (wk * wk + sk * sk)
             A, A_se = R / f, R_se / f
         for key, val in (
             ("time", tc),
@@ -233,6 +253,16 @@ def measure_backbone(
         signal=kind,
         method=_METHOD.format(periods=periods),
     )
+
+
+class _Turn:
+    """The event of :class:`FreeOrbits`: η̇ = 0 from below, which ends the integration."""
+
+    direction = 1.0
+    terminal = True
+
+    def __call__(self, t: float, s: FloatArray) -> float:
+        return s[2]
 
 
 class FreeOrbits:
@@ -260,7 +290,7 @@ class FreeOrbits:
     points : int, grid size (>= 12).
     """
 
-    def __init__(self, model, max_amplitude: float, points: int = 24):
+    def __init__(self, model: BauerModel, max_amplitude: float, points: int = 24) -> None:
         from numpy.polynomial import Polynomial
         from scipy.integrate import solve_ivp
 
@@ -269,11 +299,7 @@ class FreeOrbits:
         rhs = dynamics.make_rhs(unit, Still())
         C2 = unit.C**2
 
-        def turn(t, s):
-            return s[2]
-
-        turn.direction = 1.0
-        turn.terminal = True
+        turn = _Turn()
         top = min(1.15 * float(max_amplitude), 0.95)
         eta0 = np.linspace(0.01 * top, top, max(int(points), 12))
         A1, W, Tk = [], [], []
@@ -289,6 +315,8 @@ class FreeOrbits:
                 events=turn,
                 dense_output=True,
             )
+            if sol.t_events is None or sol.sol is None:  # given events and dense_output, solve_ivp sets both
+                raise RuntimeError("solve_ivp returned no events or no dense output")
             if not sol.t_events[0].size:
                 raise RuntimeError(f"no free orbit from η0 = {e0:g} (the undamped model does not return)")
             half = float(sol.t_events[0][0])
@@ -305,7 +333,7 @@ class FreeOrbits:
         self._PT = Polynomial.fit(u, np.array(Tk) / u, 8)
         self.top = top
 
-    def _eta0(self, A):
+    def _eta0(self, A: ArrayLike) -> FloatArray:
         """η0 of the orbit with first harmonic A (Newton on A1(η0) = A, monotonic)."""
         A = np.asarray(A, dtype=float)
         e = A.copy()
@@ -320,12 +348,12 @@ class FreeOrbits:
                 break
         return e
 
-    def ratio(self, A):
+    def ratio(self, A: ArrayLike) -> FloatArray:
         """ω/ω_s at first-harmonic amplitudes A."""
         e = self._eta0(A)
         return self._PW(e * e)
 
-    def damping_factor(self, A):
+    def damping_factor(self, A: ArrayLike) -> FloatArray:
         """σ / (γ_s ω_s) of the first harmonic at amplitudes A (to first order in γ_s)."""
         e = self._eta0(A)
         u = e * e
@@ -335,7 +363,7 @@ class FreeOrbits:
         dE = e * (1.0 + m.alpha * u ** (p - 1))  # dV/dη0 with ω_s = 1
         return 4 * u * self._PT(u) * (dA1 / dE) / (e * self._PA(u))
 
-    def log_slope(self, A):
+    def log_slope(self, A: ArrayLike) -> FloatArray:
         """d ln(ω/ω_s) / d ln A."""
         e = self._eta0(A)
         u = e * e
@@ -344,7 +372,7 @@ class FreeOrbits:
         return (dW / self._PW(u)) * (e * self._PA(u) / dA1)
 
 
-def exact_backbone(model, amplitude) -> np.ndarray:
+def exact_backbone(model: BauerModel, amplitude: ArrayLike) -> FloatArray:
     """Circular frequency (rad/s) of the exact free planar orbits of ``model`` with first-harmonic ``amplitude``.
 
     See :class:`FreeOrbits`; ``amplitude`` (array, each in (0, 0.95)).
@@ -386,21 +414,21 @@ class BackboneFit(FitResult):
 
     method: str
     measured: MeasuredBackbone
-    window: tuple
-    omega_model: np.ndarray
-    omega_hb: np.ndarray
-    omega_exact: np.ndarray
+    window: tuple[float, float]
+    omega_model: FloatArray
+    omega_hb: FloatArray
+    omega_exact: FloatArray
     hb_error: float
-    hb_params: dict
-    hb_intervals: dict
-    damping: np.ndarray
-    damping_se: np.ndarray
+    hb_params: dict[str, float]
+    hb_intervals: dict[str, tuple[float, float]]
+    damping: FloatArray
+    damping_se: FloatArray
     damping_slope: float
-    damping_slope_interval: tuple
+    damping_slope_interval: tuple[float, float]
     constant_damping: bool
-    start_model: object
+    start_model: BauerModel
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         out = {"kind": "backbone", **self._base_dict()}
         m = self.measured
         out.update(
@@ -450,7 +478,7 @@ class BackboneFit(FitResult):
         ]
         return "\n".join(lines)
 
-    def plot(self, *, fig=None):
+    def plot(self, *, fig: Figure | None = None) -> Figure:
         """Measured and model backbones side by side, and damping against amplitude; returns the Figure."""
         from matplotlib.figure import Figure
 
@@ -520,7 +548,7 @@ class BackboneFit(FitResult):
         return fig
 
 
-def _free_window(rec, motion, model) -> tuple[float, float]:
+def _free_window(rec: Record, motion: MeasuredMotion, model: BauerModel) -> tuple[float, float]:
     """From half a natural period after the tank's last motion to the end of the record."""
     acc = np.abs(motion.acceleration(rec.t))
     moved = float(np.ptp(motion.displacement(rec.t))) > 10 * motion.noise
@@ -533,11 +561,11 @@ def _free_window(rec, motion, model) -> tuple[float, float]:
 class _Families:
     """FreeOrbits per (α_s, C_s): ω_s only scales time, so changing it needs no new orbits."""
 
-    def __init__(self, top: float):
+    def __init__(self, top: float) -> None:
         self.top = top
-        self.cache = {}
+        self.cache: dict[tuple[float, float, int], FreeOrbits] = {}
 
-    def __call__(self, model) -> FreeOrbits:
+    def __call__(self, model: BauerModel) -> FreeOrbits:
         key = (model.alpha, model.C, model.order)
         fam = self.cache.get(key)
         if fam is None:
@@ -548,15 +576,15 @@ class _Families:
 
 
 def fit_backbone(
-    record,
-    tank_or_model,
+    record: RecordSource,
+    tank_or_model: StartFrom,
     *,
-    window=None,
-    fit=("omega", "alpha"),
-    start=None,
-    tank=None,
-    signal: str = "auto",
-    method: str = "exact",
+    window: Sequence[float] | None = None,
+    fit: BackboneParameter | Sequence[BackboneParameter] = ("omega", "alpha"),
+    start: dict[str, float] | None = None,
+    tank: CylindricalTank | None = None,
+    signal: Literal["auto", "wave", "force"] = "auto",
+    method: Literal["exact", "harmonic-balance"] = "exact",
     periods: float = 3.0,
     min_snr: float = 20.0,
 ) -> BackboneFit:
@@ -615,6 +643,7 @@ def fit_backbone(
     if kind == "wave" and not math.isfinite(st.wave_factor):
         raise ValueError(f"{rec.source}: wall wave heights need the tank's depth (eq. 2.7); pass a CylindricalTank")
     motion = tank_acceleration(rec.t, rec.y)
+    win: tuple[float, ...]
     if window is None:
         win = _free_window(rec, motion, st.model)
     else:
@@ -651,13 +680,13 @@ def fit_backbone(
             f"what the backbone fit handles"
         )
 
-    def hb_fun(x):
+    def hb_fun(x: FloatArray) -> FloatArray:
         model = model_with(model0, dict(zip(names, x)))
         return (model.omega * response.backbone(model, A) - w) / w_se
 
     families = _Families(float(np.max(A)))
 
-    def exact_fun(x):
+    def exact_fun(x: FloatArray) -> FloatArray:
         model = model_with(model0, dict(zip(names, x)))
         return (model.omega * families(model).ratio(A) - w) / se_eff
 
@@ -703,7 +732,8 @@ def fit_backbone(
     intervals, corr = interval_stats(all_names, x_all, np.where(np.isfinite(cov), cov, 0.0), sol.dof, undetermined)
     q1 = float(student.ppf(0.975, max(len(g) - 1, 1)))
     intervals["gamma"] = (gamma - q1 * math.sqrt(gamma_var), gamma + q1 * math.sqrt(gamma_var))
-    w_hb = w_s * response.backbone(fitted, A)
+    # A is 1-D, so is its backbone (backbone's overloads give a float for a 0-d array, hence the union).
+    w_hb = w_s * np.asarray(response.backbone(fitted, A))
     w_exact = w_s * fam.ratio(A)
     w_model = w_exact if method == "exact" else w_hb
     shift = _rms(w - w_s)
@@ -740,7 +770,7 @@ def fit_backbone(
     )
 
 
-def _damping_trend(A, g, g_se):
+def _damping_trend(A: FloatArray, g: FloatArray, g_se: FloatArray) -> tuple[float, float, float, float]:
     """Weighted mean of γ_k (variance scaled by the reduced χ² when above 1) and the slope of γ_k on A²."""
     from scipy.stats import t as student
 
@@ -758,6 +788,6 @@ def _damping_trend(A, g, g_se):
     return gamma, gamma_var, float(coef[1]), q * math.sqrt(cov[1, 1])
 
 
-def _rms(x) -> float:
+def _rms(x: ArrayLike) -> float:
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan

@@ -4,15 +4,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import linear
+from .._typing import FloatArray
 from ..model import BauerModel
 from ..tank import CylindricalTank
 from ._lsq import PARAMETERS, correlation_dict
 
-__all__ = ["Start", "start_from", "FitResult"]
+__all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray"]
+
+#: What a fit starts from: a tank, a model, or a previous fit's result (it starts where that ended).
+StartFrom: TypeAlias = "CylindricalTank | BauerModel | FitResult"
+#: Boolean masks, index arrays and object arrays (labels) of the fits' data and results.
+BoolArray: TypeAlias = npt.NDArray[np.bool_]
+IntArray: TypeAlias = npt.NDArray[np.intp]
+ObjectArray: TypeAlias = npt.NDArray[np.object_]
 
 
 @dataclass(frozen=True)
@@ -33,7 +43,9 @@ class Start:
     rigid_mass: float
 
 
-def start_from(tank_or_model, *, start=None, tank=None) -> Start:
+def start_from(
+    tank_or_model: StartFrom, *, start: dict[str, float] | None = None, tank: CylindricalTank | None = None
+) -> Start:
     """Resolve ``tank_or_model`` (and the ``start`` values of parameters) to a :class:`Start`.
 
     A tank gives ``BauerModel.from_tank(tank)`` (α_s = 2/3, C_s = ε1 tanh(ε1 h/a),
@@ -92,7 +104,7 @@ def start_from(tank_or_model, *, start=None, tank=None) -> Start:
     return Start(model=model, tank=tank, wave_factor=K, rigid_mass=m0)
 
 
-def _wave_factor_or_nan(model) -> float:
+def _wave_factor_or_nan(model: BauerModel) -> float:
     try:
         return linear.wave_factor(model)
     except ValueError:
@@ -136,12 +148,12 @@ class FitResult:
     """
 
     model: BauerModel
-    params: dict
-    intervals: dict
-    names: tuple
-    correlation: np.ndarray
-    covariance: np.ndarray
-    residuals: np.ndarray
+    params: dict[str, float]
+    intervals: dict[str, tuple[float, float]]
+    names: tuple[str, ...]
+    correlation: FloatArray
+    covariance: FloatArray
+    residuals: FloatArray
     relative_rms: float
     dof: int
     nfev: int
@@ -159,7 +171,7 @@ class FitResult:
         lo, hi = self.intervals[name]
         return 0.5 * (hi - lo)
 
-    def _base_dict(self) -> dict:
+    def _base_dict(self) -> dict[str, Any]:
         units = {k: PARAMETERS[k].unit for k in self.names}
         return {
             "params": {k: float(self.params[k]) for k in self.names},

@@ -29,13 +29,27 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Mapping
+import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
-__all__ = ["Points", "Record", "read_points", "read_record", "REGIMES"]
+from .._typing import ArrayLike, FloatArray
+
+__all__ = ["Points", "Record", "read_points", "read_record", "REGIMES", "PointsSource", "RecordSource"]
+
+#: A column of a mapping: a 1-D array or sequence (None or NaN marks an empty cell).
+_Column: TypeAlias = ArrayLike | Sequence[object]
+#: Where a table comes from: the path of a CSV file, or a mapping of column name to column.
+_TableSource: TypeAlias = str | Path | Mapping[str, _Column]
+#: What :func:`read_points` reads (a :class:`Points` is returned as it is).
+PointsSource: TypeAlias = "_TableSource | Points"
+#: What :func:`read_record` reads (a :class:`Record` is returned as it is).
+RecordSource: TypeAlias = "_TableSource | Record"
 
 #: Regime labels a point may carry (the values of :class:`sloshsim.stability.Regime`
 #: that an experiment can observe: "planar+rotary" is a property of a model, an
@@ -66,14 +80,14 @@ class Points:
     source : str, what the points came from (for messages).
     """
 
-    excitation: np.ndarray
+    excitation: FloatArray
     excitation_kind: str
-    frequency: np.ndarray
+    frequency: FloatArray
     frequency_kind: str
-    amplitude: np.ndarray
+    amplitude: FloatArray
     amplitude_kind: str
-    cross: np.ndarray | None
-    regime: np.ndarray
+    cross: FloatArray | None
+    regime: npt.NDArray[np.object_]
     source: str
 
     def __len__(self) -> int:
@@ -93,10 +107,10 @@ class Record:
     source : str, for messages.
     """
 
-    t: np.ndarray
-    y: np.ndarray
-    force: np.ndarray | None
-    wave: np.ndarray | None
+    t: FloatArray
+    y: FloatArray
+    force: FloatArray | None
+    wave: FloatArray | None
     source: str
 
     def __len__(self) -> int:
@@ -112,16 +126,20 @@ class Record:
 
 
 class _Table:
-    """Columns of strings with, per row, its line number in the file (None for a mapping)."""
+    """Columns of strings with, per row, its line number in the file (None for a mapping).
+
+    A file's cells are strings; a mapping's are whatever its arrays hold (numbers,
+    strings, None), which is why a cell is typed ``Any``.
+    """
 
     def __init__(
         self,
         source: str,
         header: list[str],
-        rows: list[list[str]],
+        rows: list[list[Any]],
         lines: list[int] | None,
         header_line: int | None = None,
-    ):
+    ) -> None:
         self.source = source
         # "header (line k)" in a file, "columns" for a mapping: where a missing column is missing.
         self.head = f"header (line {header_line})" if header_line is not None else "columns"
@@ -136,13 +154,13 @@ class _Table:
     def has(self, name: str) -> bool:
         return name in self.header
 
-    def strings(self, name: str) -> list[str]:
+    def strings(self, name: str) -> list[Any]:
         j = self.header.index(name)
         return [row[j] for row in self.rows]
 
     def numbers(
         self, name: str, *, allow_empty: bool = False, low: float | None = None, strict: bool = False, unit: str = ""
-    ) -> np.ndarray:
+    ) -> FloatArray:
         """Column ``name`` as floats; empty cells → NaN when allowed; each checked against ``low``."""
         out = np.empty(len(self.rows))
         u = f" {unit}" if unit else ""
@@ -172,11 +190,11 @@ class _Table:
         return out
 
 
-def _source_name(data) -> str:
+def _source_name(data: object) -> str:
     return repr(str(data)) if isinstance(data, (str, Path)) else "the mapping"
 
 
-def _read_table(data, known: tuple[str, ...], what: str) -> _Table:
+def _read_table(data: _TableSource, known: tuple[str, ...], what: str) -> _Table:
     if isinstance(data, Mapping):
         return _mapping_table(data, known, what)
     if not isinstance(data, (str, Path)):
@@ -195,7 +213,9 @@ def _read_table(data, known: tuple[str, ...], what: str) -> _Table:
         raise ValueError(f"{what} file {name} is a directory, not a CSV file") from None
     except UnicodeDecodeError as exc:
         raise ValueError(f"{what} file {name} is not UTF-8 text (byte {exc.start})") from None
-    header, rows, numbers = None, [], []
+    header: list[str] | None = None
+    rows: list[list[Any]] = []
+    numbers: list[int] = []
     for k, raw in enumerate(lines, start=1):
         if not raw.strip() or raw.lstrip().startswith("#"):
             continue
@@ -226,13 +246,13 @@ def _read_table(data, known: tuple[str, ...], what: str) -> _Table:
     return _Table(name, header, rows, numbers, header_line)
 
 
-def _mapping_table(data: Mapping, known: tuple[str, ...], what: str) -> _Table:
+def _mapping_table(data: Mapping[str, _Column], known: tuple[str, ...], what: str) -> _Table:
     unknown = [str(c) for c in data if c not in known]
     if unknown:
         raise ValueError(f"{what} mapping has unknown column {unknown[0]!r}; known columns: {', '.join(known)}")
     header = list(data)
-    cols = []
-    n = None
+    cols: list[list[Any]] = []
+    n: int | None = None
     for name in header:
         col = data[name]
         arr = np.asarray(col, dtype=object)
@@ -264,7 +284,7 @@ def _one_of(table: _Table, pair: tuple[str, str], what: str) -> str:
 # -- points -------------------------------------------------------------------------------
 
 
-def read_points(points) -> Points:
+def read_points(points: PointsSource) -> Points:
     """Read and check response points from a CSV path or a mapping of arrays.
 
     Parameters
@@ -333,7 +353,7 @@ def read_points(points) -> Points:
 # -- records ------------------------------------------------------------------------------
 
 
-def read_record(record) -> Record:
+def read_record(record: RecordSource) -> Record:
     """Read and check a time record from a CSV path or a mapping of arrays.
 
     Parameters
@@ -380,7 +400,9 @@ def read_record(record) -> Record:
     return Record(t=t, y=y, force=force, wave=wave, source=table.source)
 
 
-def write_csv(path, columns: dict, comments: list[str]) -> Path:
+def write_csv(
+    path: str | os.PathLike[str], columns: Mapping[str, Sequence[Any] | np.ndarray], comments: Sequence[str]
+) -> Path:
     """Write ``columns`` (name → array) as CSV after ``# `` comment lines, atomically."""
     from .._io import atomic_path
 
@@ -394,7 +416,7 @@ def write_csv(path, columns: dict, comments: list[str]) -> Path:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(names)
             for i in range(n):
-                row = []
+                row: list[str] = []
                 for name in names:
                     x = columns[name][i]
                     if isinstance(x, str):

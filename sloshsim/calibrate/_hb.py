@@ -23,9 +23,17 @@ regime map (C = 1.8, α = 2/3, γ = 0.005) the edges agree within 4e-4 in ν
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Literal, overload
+
 import numpy as np
 
 from .. import response
+from .._typing import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from ..model import BauerModel
+    from ._common import BoolArray
 
 __all__ = [
     "slow_flow_matrix",
@@ -48,7 +56,7 @@ _TAU = 2.0 * np.pi * np.arange(_N) / _N
 _COS, _SIN = np.cos(_TAU), np.sin(_TAU)
 
 
-def _averaged(model, nu, f, X):
+def _averaged(model: BauerModel, nu: ArrayLike, f: float, X: ArrayLike) -> FloatArray:
     """(⟨cos (M⁻¹ρ)_η⟩, ⟨sin (M⁻¹ρ)_η⟩, ⟨cos (M⁻¹ρ)_ζ⟩, ⟨sin (M⁻¹ρ)_ζ⟩), shape (..., 4)."""
     C2, al, ga, p = model.C**2, model.alpha, model.gamma, model.order
     X = np.asarray(X, dtype=float)
@@ -71,7 +79,7 @@ def _averaged(model, nu, f, X):
     )
 
 
-def slow_flow_matrix(model, nu, f, X) -> np.ndarray:
+def slow_flow_matrix(model: BauerModel, nu: ArrayLike, f: float, X: ArrayLike) -> FloatArray:
     """Jacobian of the slow flow (a′, b′, d′, e′) at harmonic-balance solutions X, shape (..., 4, 4).
 
     Parameters
@@ -104,13 +112,20 @@ def slow_flow_matrix(model, nu, f, X) -> np.ndarray:
     return np.einsum("ij,...jk->...ik", S, J) / (nu * nu)[..., None, None]
 
 
-def _growth(mat) -> np.ndarray:
+def _growth(mat: FloatArray) -> FloatArray:
     if mat.shape[0] == 0:
         return np.zeros(0)
     return np.max(np.linalg.eigvals(mat).real, axis=-1)
 
 
-def slow_flow_growth(model, nu, f, X, *, block: str = "all") -> np.ndarray:
+def slow_flow_growth(
+    model: BauerModel,
+    nu: ArrayLike,
+    f: float,
+    X: ArrayLike,
+    *,
+    block: Literal["all", "in-plane", "out-of-plane"] = "all",
+) -> FloatArray:
     """Largest real part of the slow flow's eigenvalues at X (..., 4): negative when stable.
 
     ``block`` "all" (default), "in-plane" ((A, B) block) or "out-of-plane" ((D, E) block,
@@ -138,7 +153,15 @@ class Solutions:
     nonplanar_growth : list of (m_i,) arrays.
     """
 
-    def __init__(self, nu, planar, planar_growth, planar_in_plane, nonplanar, nonplanar_growth):
+    def __init__(
+        self,
+        nu: FloatArray,
+        planar: list[FloatArray],
+        planar_growth: list[FloatArray],
+        planar_in_plane: list[FloatArray],
+        nonplanar: list[FloatArray],
+        nonplanar_growth: list[FloatArray],
+    ) -> None:
         self.nu = nu
         self.planar = planar
         self.planar_growth = planar_growth
@@ -147,11 +170,21 @@ class Solutions:
         self.nonplanar_growth = nonplanar_growth
 
 
-def _rows(arr4):
+def _rows(arr4: FloatArray) -> list[FloatArray]:
     return [row[np.all(np.isfinite(row), axis=1)] for row in arr4]
 
 
-def _row_growths(model, f, nu, rows, *, in_plane: bool = False):
+@overload
+def _row_growths(
+    model: BauerModel, f: float, nu: ArrayLike, rows: Sequence[FloatArray], *, in_plane: Literal[False] = False
+) -> list[FloatArray]: ...
+@overload
+def _row_growths(
+    model: BauerModel, f: float, nu: ArrayLike, rows: Sequence[FloatArray], *, in_plane: Literal[True]
+) -> tuple[list[FloatArray], list[FloatArray]]: ...
+def _row_growths(
+    model: BauerModel, f: float, nu: ArrayLike, rows: Sequence[FloatArray], *, in_plane: bool = False
+) -> list[FloatArray] | tuple[list[FloatArray], list[FloatArray]]:
     """max Re λ of every solution of every row in one vectorized call, split back per row.
 
     Returns the list of (k_i,) arrays of the full slow flow and, with ``in_plane``,
@@ -171,12 +204,12 @@ def _row_growths(model, f, nu, rows, *, in_plane: bool = False):
     return full, np.split(np.max(np.linalg.eigvals(mat[:, :2, :2]).real, axis=-1), cuts)
 
 
-def growths(model, f: float, nu, rows) -> list:
+def growths(model: BauerModel, f: float, nu: ArrayLike, rows: Sequence[FloatArray]) -> list[FloatArray]:
     """max Re λ of the slow flow for every solution of ``rows`` (a list over ``nu`` of (k_i, 4) arrays)."""
     return _row_growths(model, f, nu, rows)
 
 
-def solutions(model, f: float, nu, *, nonplanar: bool = True) -> Solutions:
+def solutions(model: BauerModel, f: float, nu: ArrayLike, *, nonplanar: bool = True) -> Solutions:
     """Planar (closed form) and, if asked, nonplanar (damped Ritz, solved numerically) solutions."""
     nu = np.asarray(nu, dtype=float)
     pr = response.planar(model, nu, f)
@@ -193,7 +226,9 @@ def solutions(model, f: float, nu, *, nonplanar: bool = True) -> Solutions:
     return Solutions(nu, planar, pg, pin, nonpl, ng)
 
 
-def polish_nonplanar(model, nu, f, X0, *, iters: int = 12, tol: float = 1e-12):
+def polish_nonplanar(
+    model: BauerModel, nu: ArrayLike, f: float, X0: ArrayLike, *, iters: int = 12, tol: float = 1e-12
+) -> tuple[FloatArray, BoolArray]:
     """Newton on the Ritz conditions from nearby solutions X0 (m, 4) at ν (m,); (X, converged (m,)).
 
     Used for small parameter changes (finite differences), where a full
@@ -238,7 +273,7 @@ def label(planar_margin: float, rotary_margin: float) -> str:
     return (Regime.PLANAR if planar else Regime.ROTARY if rotary else Regime.ERRATIC).value
 
 
-def margins(sol: Solutions) -> tuple[np.ndarray, np.ndarray]:
+def margins(sol: Solutions) -> tuple[FloatArray, FloatArray]:
     """(planar, rotary) stability margins at each ν: −(growth rate) of the most stable solution.
 
     Positive where a stable planar / rotary solution exists; −_ABSENT where none exists at all.

@@ -18,11 +18,17 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from ..model import BauerModel
 
 __all__ = [
     "Parameter",
@@ -65,7 +71,7 @@ PARAMETERS = {
 MODEL_FIELDS = ("alpha", "C", "gamma", "omega")
 
 
-def check_fit(fit, allowed: tuple[str, ...], what: str) -> tuple[str, ...]:
+def check_fit(fit: str | Iterable[str], allowed: tuple[str, ...], what: str) -> tuple[str, ...]:
     """``fit`` as a tuple of distinct names, each one of ``allowed``."""
     if isinstance(fit, str):
         fit = (fit,)
@@ -82,7 +88,7 @@ def check_fit(fit, allowed: tuple[str, ...], what: str) -> tuple[str, ...]:
     return names
 
 
-def model_with(model, values: dict):
+def model_with(model: BauerModel, values: Mapping[str, float]) -> BauerModel:
     """``model`` with the model fields among ``values`` replaced."""
     changes = {k: float(values[k]) for k in MODEL_FIELDS if k in values}
     return model.replace(**changes) if changes else model
@@ -108,13 +114,13 @@ class Solution:
     message : the optimizer's status message.
     """
 
-    names: tuple
-    x: np.ndarray
-    residuals: np.ndarray
-    jacobian: np.ndarray
-    covariance: np.ndarray
-    intervals: dict
-    correlation: np.ndarray
+    names: tuple[str, ...]
+    x: FloatArray
+    residuals: FloatArray
+    jacobian: FloatArray
+    covariance: FloatArray
+    intervals: dict[str, tuple[float, float]]
+    correlation: FloatArray
     dof: int
     sigma: float
     nfev: int
@@ -122,11 +128,20 @@ class Solution:
     message: str
 
 
-def _steps(x, typical, rel):
+def _steps(x: FloatArray, typical: ArrayLike, rel: float) -> FloatArray:
     return rel * np.maximum(np.abs(x), typical)
 
 
-def fd_jacobian(fun, x, typical, *, rel=1e-6, central=True, r0=None, lower=None):
+def fd_jacobian(
+    fun: Callable[[FloatArray], FloatArray],
+    x: ArrayLike,
+    typical: ArrayLike,
+    *,
+    rel: float = 1e-6,
+    central: bool = True,
+    r0: FloatArray | None = None,
+    lower: FloatArray | None = None,
+) -> FloatArray:
     """∂fun/∂x by finite differences (central, or forward from ``r0``), columns of (n, p).
 
     Steps are ``rel`` × max(|x_i|, typical_i).  A central step that would cross
@@ -148,17 +163,17 @@ def fd_jacobian(fun, x, typical, *, rel=1e-6, central=True, r0=None, lower=None)
 
 
 def solve(
-    fun,
-    names,
-    x0,
+    fun: Callable[[FloatArray], ArrayLike],
+    names: Iterable[str],
+    x0: ArrayLike,
     *,
-    typical,
-    lower,
-    jac=None,
+    typical: ArrayLike,
+    lower: ArrayLike,
+    jac: Callable[[FloatArray], FloatArray] | None = None,
     max_nfev: int = 200,
     rel_step: float = 1e-6,
     n_data: int | None = None,
-    stat_jac=None,
+    stat_jac: Callable[[FloatArray], ArrayLike] | None = None,
 ) -> Solution:
     """Minimize ½‖fun(x)‖² from ``x0`` with x >= ``lower``; statistics at the optimum.
 
@@ -189,13 +204,14 @@ def solve(
     lower = np.asarray(lower, dtype=float)
     count = [0]
 
-    def counted(x):
+    def counted(x: FloatArray) -> FloatArray:
         count[0] += 1
         return np.asarray(fun(x), dtype=float)
 
+    jac_used: Callable[[FloatArray], FloatArray]
     if jac is None:
 
-        def jac_fd(x):
+        def jac_fd(x: FloatArray) -> FloatArray:
             return fd_jacobian(counted, x, typical, rel=rel_step, central=False, lower=lower)
 
         jac_used = jac_fd
@@ -209,11 +225,11 @@ def solve(
             f"a fit needs more data than parameters"
         )
     # x0 strictly inside the bounds (trf requires it).
-    x0 = np.maximum(x0, lower + 1e-9 * typical)
+    x_inside = np.maximum(x0, lower + 1e-9 * typical)
     res = least_squares(
         counted,
-        x0,
-        jac=lambda x: jac_used(x),
+        x_inside,
+        jac=jac_used,
         bounds=(lower, np.full(p, np.inf)),
         method="trf",
         x_scale=typical,
@@ -255,7 +271,9 @@ def solve(
     )
 
 
-def interval_stats(names, x, cov, dof, undetermined=None):
+def interval_stats(
+    names: Sequence[str], x: ArrayLike, cov: FloatArray, dof: int, undetermined: ArrayLike | None = None
+) -> tuple[dict[str, tuple[float, float]], FloatArray]:
     """95 % intervals (Student's t with ``dof``) and the correlation matrix from a covariance.
 
     ``undetermined`` (p,) bool marks parameters of infinite variance (intervals ±inf,
@@ -280,7 +298,7 @@ def interval_stats(names, x, cov, dof, undetermined=None):
     return intervals, corr
 
 
-def correlation_dict(names, corr) -> dict:
+def correlation_dict(names: Sequence[str], corr: FloatArray) -> dict[str, dict[str, float | None]]:
     """The correlation matrix as {name: {name: r}} (None where undetermined), for JSON."""
     return {
         a: {b: (None if not np.isfinite(corr[i, j]) else float(corr[i, j])) for j, b in enumerate(names)}

@@ -5,22 +5,35 @@ from __future__ import annotations
 import bisect
 import math
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
 
 from .. import _validate as v
 from .. import reference
+from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
 from ..excitation import Prescribed
-from ._common import FitResult, start_from
-from ._data import read_record
-from ._lsq import PARAMETERS, check_fit, interval_stats, model_with, solve
+from ..model import BauerModel
+from ..tank import CylindricalTank
+from ._common import BoolArray, FitResult, Start, StartFrom, start_from
+from ._data import Record, RecordSource, read_record
+from ._lsq import PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+    from scipy.interpolate import PPoly, UnivariateSpline
+
+    from ..trajectory import Trajectory
 
 __all__ = ["fit_record", "RecordFit", "MeasuredMotion", "tank_acceleration", "FIT_RECORD"]
 
 #: Parameters :func:`fit_record` may free (the sensor offsets are always fitted).
 FIT_RECORD = ("gamma", "omega", "alpha", "C", "delay", "rigid_mass")
+#: One of :data:`FIT_RECORD`.
+RecordParameter: TypeAlias = Literal["gamma", "omega", "alpha", "C", "delay", "rigid_mass"]
 
 
 class _Piecewise:
@@ -32,7 +45,7 @@ class _Piecewise:
     it nothing is known and nothing is needed.
     """
 
-    def __init__(self, ppoly):
+    def __init__(self, ppoly: PPoly) -> None:
         self.x = [float(b) for b in ppoly.x]
         self.c = [tuple(float(c) for c in ppoly.c[:, i]) for i in range(ppoly.c.shape[1])]
         self.start, self.end = self.x[0], self.x[-1]
@@ -67,15 +80,15 @@ class MeasuredMotion:
     """
 
     t0: float
-    spline: object
+    spline: UnivariateSpline
     noise: float
     knots: int
 
-    def displacement(self, t):
+    def displacement(self, t: ArrayLike) -> FloatArray:
         """y_T at record times ``t`` (s), m."""
         return self.spline(np.asarray(t, dtype=float) - self.t0)
 
-    def acceleration(self, t):
+    def acceleration(self, t: ArrayLike) -> FloatArray:
         """ÿ_T at record times ``t`` (s), m/s²."""
         return self.spline.derivative(2)(np.asarray(t, dtype=float) - self.t0)
 
@@ -83,8 +96,11 @@ class MeasuredMotion:
         """The motion as a :class:`sloshsim.Prescribed` excitation in engine time (0 at the first sample)."""
         from scipy.interpolate import BSpline, PPoly
 
-        def fast(spl):
-            return _Piecewise(PPoly.from_spline(BSpline(*spl._eval_args)))
+        def fast(spl: UnivariateSpline) -> _Piecewise:
+            # FITPACK's full knot vector, coefficients and degree (a private attribute the stubs omit).
+            t, c, k = spl._eval_args  # type: ignore[attr-defined]
+            # from_spline takes a BSpline (scipy's documentation); the stubs admit only a (t, c, k) tuple.
+            return _Piecewise(PPoly.from_spline(BSpline(t, c, k)))  # type: ignore[arg-type]
 
         return Prescribed(
             fast(self.spline.derivative(2)),
@@ -95,7 +111,7 @@ class MeasuredMotion:
         )
 
 
-def _noise_estimate(y) -> float:
+def _noise_estimate(y: ArrayLike) -> float:
     """σ of white noise on a smooth signal from its 4th differences: 1.4826 · median|Δ⁴y| / √70.
 
     Δ⁴ of a signal sampled many times per period of its content is ~0, while
@@ -112,7 +128,9 @@ def _noise_estimate(y) -> float:
 _PAD_PERIODS = 3.0
 
 
-def tank_acceleration(t, y, *, noise: float | None = None, rest_before: float = 0.0) -> MeasuredMotion:
+def tank_acceleration(
+    t: ArrayLike, y: ArrayLike, *, noise: float | None = None, rest_before: float = 0.0
+) -> MeasuredMotion:
     """Smooth measured tank displacements y (m) at times t (s) into a path with an acceleration.
 
     Parameters
@@ -164,7 +182,15 @@ def tank_acceleration(t, y, *, noise: float | None = None, rest_before: float = 
 class _Problem:
     """Residuals of a record fit: simulate the whole record, compare the window."""
 
-    def __init__(self, rec, start, names, window_mask, motion: MeasuredMotion, rtol: float):
+    def __init__(
+        self,
+        rec: Record,
+        start: Start,
+        names: tuple[str, ...],
+        window_mask: BoolArray,
+        motion: MeasuredMotion,
+        rtol: float,
+    ) -> None:
         self.rec = rec
         self.start = start
         self.names = names  # the freed physical parameters (offsets follow in x)
@@ -177,24 +203,24 @@ class _Problem:
         self.acc = motion.acceleration(rec.t)
         fastest = max(start.model.omega, 2 * math.pi / max(np.median(np.diff(rec.t)), 1e-12) / 10)
         self.excitation = motion.excitation(fastest)
-        self.scale = {}
+        self.scale: dict[str, float] = {}
         for s in self.streams:
             dat = getattr(rec, s)[window_mask]
             self.scale[s] = float(np.sqrt(np.mean((dat - dat.mean()) ** 2))) or 1.0
         self.offsets = [f"{s}_offset" for s in self.streams]
         self.all_names = tuple(names) + tuple(self.offsets)
         self.evaluations = 0
-        self._cache = None
+        self._cache: tuple[FloatArray, dict[str, FloatArray]] | None = None
         # Step and scale of each parameter; fit_record sets it once the stream scales are known.
-        self.typical = None
+        self.typical: FloatArray | None = None
 
-    def values(self, x) -> dict:
+    def values(self, x: FloatArray) -> dict[str, float]:
         return dict(zip(self.all_names, x))
 
-    def model(self, x):
+    def model(self, x: FloatArray) -> BauerModel:
         return model_with(self.start.model, self.values(x))
 
-    def simulate(self, x):
+    def simulate(self, x: FloatArray) -> tuple[dict[str, FloatArray], Trajectory] | tuple[None, None]:
         """Model streams (without offsets) at every record time, and the Trajectory (None if it diverged)."""
         self.evaluations += 1
         p = self.values(x)
@@ -223,7 +249,7 @@ class _Problem:
             out["wave"][inside] = model.radius * run.eta / self.start.wave_factor
         return out, run
 
-    def residuals_from(self, sim, x) -> np.ndarray:
+    def residuals_from(self, sim: Mapping[str, FloatArray], x: FloatArray) -> FloatArray:
         p = self.values(x)
         parts = []
         for s in self.streams:
@@ -231,7 +257,7 @@ class _Problem:
             parts.append((sim[s][self.mask] + p[f"{s}_offset"] - dat) / self.scale[s])
         return np.concatenate(parts)
 
-    def fun(self, x):
+    def fun(self, x: ArrayLike) -> FloatArray:
         x = np.asarray(x, dtype=float)
         sim, _ = self.simulate(x)
         if sim is None:
@@ -240,7 +266,7 @@ class _Problem:
         self._cache = (x.copy(), sim)
         return self.residuals_from(sim, x)
 
-    def jac(self, x):
+    def jac(self, x: ArrayLike) -> FloatArray:
         """Forward differences for the physical parameters (one simulation each), exact columns for the rest."""
         x = np.asarray(x, dtype=float)
         if self._cache is None or not np.array_equal(self._cache[0], x):
@@ -265,6 +291,8 @@ class _Problem:
                     acc = np.array([self.excitation.accel(float(tt)) for tt in tau[self.mask]])
                     col[j * n_win : (j + 1) * n_win] = -acc / self.scale["force"]
             else:
+                if self.typical is None:
+                    raise RuntimeError("set the parameters' typical sizes (_Problem.typical) before the Jacobian")
                 h = 1e-6 * max(abs(x[k]), self.typical[k])
                 xp = x.copy()
                 xp[k] += h
@@ -300,19 +328,19 @@ class RecordFit(FitResult):
         shifted by any fitted delay).
     """
 
-    t: np.ndarray
-    window: tuple
-    mask: np.ndarray
-    streams: tuple
-    data: dict
-    prediction: dict
-    relative_rms_by_stream: dict
-    displacement: np.ndarray
-    acceleration: np.ndarray
+    t: FloatArray
+    window: tuple[float, float]
+    mask: BoolArray
+    streams: tuple[str, ...]
+    data: dict[str, FloatArray]
+    prediction: dict[str, FloatArray]
+    relative_rms_by_stream: dict[str, float]
+    displacement: FloatArray
+    acceleration: FloatArray
     displacement_noise: float
-    trajectory: object
+    trajectory: Trajectory
 
-    def evaluate(self, window) -> dict:
+    def evaluate(self, window: Sequence[float] | None) -> dict[str, float]:
         """RMS(model − data) / RMS(data − offset) per stream over another ``window`` (t0, t1), s.
 
         The fitted model predicts the whole record; this measures how well it
@@ -323,7 +351,7 @@ class RecordFit(FitResult):
             s: _relative(self.prediction[s][mask], self.data[s][mask], self.params[f"{s}_offset"]) for s in self.streams
         }
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         out = {"kind": "record", **self._base_dict()}
         out.update(
             {
@@ -346,7 +374,7 @@ class RecordFit(FitResult):
             lines.append(f"  {s}: relative RMS {r:.4g} in the window")
         return "\n".join(lines)
 
-    def plot(self, *, fig=None):
+    def plot(self, *, fig: Figure | None = None) -> Figure:
         """Tank motion, each stream's data against the fitted model, and the residuals; returns the Figure."""
         from matplotlib.figure import Figure
 
@@ -386,16 +414,16 @@ class RecordFit(FitResult):
         return fig
 
 
-def _rms(x) -> float:
+def _rms(x: ArrayLike) -> float:
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
-def _relative(pred, data, offset) -> float:
+def _relative(pred: FloatArray, data: FloatArray, offset: float) -> float:
     return _rms(pred - data) / _rms(data - offset)
 
 
-def _window_mask(t, window) -> np.ndarray:
+def _window_mask(t: FloatArray, window: Sequence[float] | None) -> BoolArray:
     if window is None:
         return np.ones(len(t), bool)
     try:
@@ -411,13 +439,13 @@ def _window_mask(t, window) -> np.ndarray:
 
 
 def fit_record(
-    record,
-    tank_or_model,
+    record: RecordSource,
+    tank_or_model: StartFrom,
     *,
-    fit=("gamma",),
-    window=None,
-    start=None,
-    tank=None,
+    fit: RecordParameter | Sequence[RecordParameter] = ("gamma",),
+    window: Sequence[float] | None = None,
+    start: dict[str, float] | None = None,
+    tank: CylindricalTank | None = None,
     noise: float | None = None,
     input_samples: int = 24,
     seed: int = 0,
@@ -504,17 +532,17 @@ def fit_record(
     motion = tank_acceleration(rec.t, rec.y, noise=noise, rest_before=rest)
     problem = _Problem(rec, st, names, mask, motion, rtol)
     extra = dict(start or {})
-    x0 = []
+    starts: list[float] = []
     for k in problem.all_names:
         if k in ("alpha", "C", "gamma", "omega"):
-            x0.append(getattr(st.model, k))
+            starts.append(getattr(st.model, k))
         elif k == "delay":
-            x0.append(float(extra.get("delay", 0.0)))
+            starts.append(float(extra.get("delay", 0.0)))
         elif k == "rigid_mass":
-            x0.append(float(extra.get("rigid_mass", st.rigid_mass)))
+            starts.append(float(extra.get("rigid_mass", st.rigid_mass)))
         else:
-            x0.append(0.0)  # offsets: solved exactly below before the iterations
-    x0 = np.array(x0, dtype=float)
+            starts.append(0.0)  # offsets: solved exactly below before the iterations
+    x0 = np.array(starts, dtype=float)
     # The offsets are linear: start them at the mean misfit of the start model.
     sim, _ = problem.simulate(x0)
     if sim is None:
@@ -525,7 +553,7 @@ def fit_record(
     for s in rec.streams:
         j = problem.all_names.index(f"{s}_offset")
         x0[j] = float(np.mean(getattr(rec, s)[mask] - sim[s][mask]))
-    typical = []
+    typical: list[float] = []
     for k in problem.all_names:
         if k == "omega":
             typical.append(st.model.omega)
@@ -550,6 +578,11 @@ def fit_record(
         stat_jac=lambda x: problem.jac(x),
     )
     sim, run = problem.simulate(sol.x)
+    if sim is None or run is None:
+        raise ValueError(
+            "the fitted model diverges (the slosh mass reaches the wall) under this record's motion; "
+            "start from a model with more damping or fit a shorter window"
+        )
     cov, intervals, corr = sol.covariance, sol.intervals, sol.correlation
     if input_samples and motion.noise > 0:
         cov_in = _input_covariance(problem, sol, rec, motion, rest, input_samples, seed)
@@ -588,7 +621,9 @@ def fit_record(
     )
 
 
-def _input_covariance(problem: _Problem, sol, rec, motion: MeasuredMotion, rest: float, samples: int, seed: int):
+def _input_covariance(
+    problem: _Problem, sol: Solution, rec: Record, motion: MeasuredMotion, rest: float, samples: int, seed: int
+) -> FloatArray:
     """Covariance of the parameters from the displacement noise (linearized parametric bootstrap)."""
     rng = np.random.default_rng(seed)
     pinv = np.linalg.pinv(sol.jacobian)

@@ -4,23 +4,34 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import _validate as v
 from .. import periodic, response, stability
+from .._typing import ArrayLike, FloatArray
 from ..continuation import ContinuationError
+from ..model import BauerModel
 from ..periodic import ShootingError
+from ..tank import CylindricalTank
 from . import _hb
-from ._common import FitResult, start_from
-from ._data import read_points
+from ._common import BoolArray, FitResult, IntArray, ObjectArray, Start, StartFrom, start_from
+from ._data import PointsSource, read_points
 from ._lsq import PARAMETERS, check_fit, model_with, solve
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["fit_response", "ResponseFit", "ExactCheck", "FIT_RESPONSE"]
 
 #: Parameters :func:`fit_response` may free.
 FIT_RESPONSE = ("alpha", "C", "gamma", "omega")
+#: One of :data:`FIT_RESPONSE`.
+ResponseParameter: TypeAlias = Literal["alpha", "C", "gamma", "omega"]
 
 #: Half-width (in ν) of the band searched around regime observations for the model's band edges,
 #: and its step: margins are interpolated linearly between steps (docs/calibration.md §3).
@@ -30,18 +41,18 @@ _REGIME_STEP = 0.001
 
 @dataclass(frozen=True, eq=False)
 class _Data:
-    f: np.ndarray  # (n,) y0/a
-    Omega: np.ndarray  # (n,) rad/s
-    amp: np.ndarray  # (n,) in-plane amplitude, units of a (NaN: none)
-    cross: np.ndarray  # (n,) out-of-plane amplitude, units of a (NaN: none)
-    regime: np.ndarray  # (n,) observed label or ""
-    kind: np.ndarray  # (n,) "planar", "rotary" or "" (amplitude not fitted)
+    f: FloatArray  # (n,) y0/a
+    Omega: FloatArray  # (n,) rad/s
+    amp: FloatArray  # (n,) in-plane amplitude, units of a (NaN: none)
+    cross: FloatArray  # (n,) out-of-plane amplitude, units of a (NaN: none)
+    regime: ObjectArray  # (n,) observed label or ""
+    kind: ObjectArray  # (n,) "planar", "rotary" or "" (amplitude not fitted)
     to_m: float  # data unit (m) per unit of a
     unit: str  # "wave_m" or "mass_m"
     source: str
 
 
-def _resolve(points, start) -> _Data:
+def _resolve(points: PointsSource, start: Start) -> _Data:
     pts = read_points(points)
     model = start.model
     a = model.radius
@@ -80,17 +91,21 @@ def _resolve(points, start) -> _Data:
     )
 
 
+#: Per y0/a with regime observations: (grid ν, nonplanar solutions at each observation, at each grid ν).
+_RegimeSolutions: TypeAlias = tuple[FloatArray, list[FloatArray], list[FloatArray]]
+
+
 @dataclass
 class _Evaluation:
-    amp: np.ndarray  # (n,) model in-plane amplitude at each point (NaN where not fitted)
-    cross: np.ndarray  # (n,) model out-of-plane amplitude
-    X: list  # per point the chosen (A, B, D, E) or None
-    distance: np.ndarray  # (n,) ν-distance to the nearest band of the observed regime (NaN: no obs)
-    margin: np.ndarray  # (n,) stability margin of the observed regime at the point
-    hb_label: np.ndarray  # (n,) the harmonic-balance regime at the point ("" where not evaluated)
+    amp: FloatArray  # (n,) model in-plane amplitude at each point (NaN where not fitted)
+    cross: FloatArray  # (n,) model out-of-plane amplitude
+    X: list[FloatArray | None]  # per point the chosen (A, B, D, E) or None
+    distance: FloatArray  # (n,) ν-distance to the nearest band of the observed regime (NaN: no obs)
+    margin: FloatArray  # (n,) stability margin of the observed regime at the point
+    hb_label: ObjectArray  # (n,) the harmonic-balance regime at the point ("" where not evaluated)
     # per y0/a with regime observations: (grid ν, nonplanar solutions at each observation, at each grid ν),
     # for following the band edges by Newton under small parameter changes
-    regime_np: dict = None
+    regime_np: dict[float, _RegimeSolutions] = field(default_factory=dict)
 
 
 _label = _hb.label
@@ -99,7 +114,9 @@ _label = _hb.label
 class _Problem:
     """The residual vector of a response fit and its cheap finite-difference Jacobian."""
 
-    def __init__(self, data: _Data, start, names, regime_scale: float, floor: float, typical):
+    def __init__(
+        self, data: _Data, start: Start, names: tuple[str, ...], regime_scale: float, floor: float, typical: ArrayLike
+    ) -> None:
         self.data = data
         self.typical = np.asarray(typical, dtype=float)
         self.start = start
@@ -107,7 +124,8 @@ class _Problem:
         self.regime_scale = regime_scale
         self.floor = floor
         d = data
-        self.groups = []
+        # Per y0/a: the points whose amplitudes are fitted and those with an observed regime.
+        self.groups: list[tuple[float, IntArray, IntArray]] = []
         for fv in np.unique(d.f):
             idx = np.flatnonzero(d.f == fv)
             amp_idx = idx[d.kind[idx] != ""]
@@ -116,14 +134,14 @@ class _Problem:
         self.amp_rows = np.flatnonzero(d.kind != "")
         self.cross_rows = np.flatnonzero((d.kind == "rotary") & np.isfinite(d.cross))
         self.obs_rows = np.flatnonzero(d.regime != "")
-        self._cache = None
+        self._cache: tuple[FloatArray, _Evaluation] | None = None
         self.evaluations = 0
 
-    def model(self, x):
+    def model(self, x: FloatArray) -> BauerModel:
         return model_with(self.start.model, dict(zip(self.names, x)))
 
     # -- model predictions -------------------------------------------------------------
-    def evaluate(self, model, base: _Evaluation | None = None) -> _Evaluation:
+    def evaluate(self, model: BauerModel, base: _Evaluation | None = None) -> _Evaluation:
         self.evaluations += 1
         d = self.data
         n = len(d.f)
@@ -141,7 +159,7 @@ class _Problem:
                 self._fresh(model, f, amp_idx, obs_idx, ev)
         return ev
 
-    def _fresh(self, model, f, amp_idx, obs_idx, ev):
+    def _fresh(self, model: BauerModel, f: float, amp_idx: IntArray, obs_idx: IntArray, ev: _Evaluation) -> None:
         d = self.data
         w = model.omega
         nu_pts = d.Omega[amp_idx] / w
@@ -163,7 +181,9 @@ class _Problem:
             pm, rm = _hb.margins(sol)
             self._regimes(obs_idx, nu_obs, grid, pm[m0:], rm[m0:], ev)
 
-    def _regimes(self, obs_idx, nu_obs, grid, pm, rm, ev):
+    def _regimes(
+        self, obs_idx: IntArray, nu_obs: FloatArray, grid: FloatArray, pm: FloatArray, rm: FloatArray, ev: _Evaluation
+    ) -> None:
         """Labels, margins and band distances of the observations from the margins at (ν_obs…, grid…)."""
         d = self.data
         k = len(obs_idx)
@@ -178,7 +198,7 @@ class _Problem:
             mg = self._regime_margin(d.regime[i], pg, rg)
             ev.distance[i] = _distance_to_band(nu_obs[j], here, grid, mg)
 
-    def _warm_regimes(self, model, f, obs_idx, base, ev) -> bool:
+    def _warm_regimes(self, model: BauerModel, f: float, obs_idx: IntArray, base: _Evaluation, ev: _Evaluation) -> bool:
         """The band edges under a small parameter change: the base nonplanar solutions followed by Newton."""
         grid, at_obs, at_grid = base.regime_np[f]
         nu_obs = self.data.Omega[obs_idx] / model.omega
@@ -200,15 +220,21 @@ class _Problem:
         self._regimes(obs_idx, nu_obs, grid, pm, rm, ev)
         return True
 
+    @overload
     @staticmethod
-    def _regime_margin(label, pm, rm):
+    def _regime_margin(label: str, pm: float, rm: float) -> float: ...
+    @overload
+    @staticmethod
+    def _regime_margin(label: str, pm: FloatArray, rm: FloatArray) -> FloatArray: ...
+    @staticmethod
+    def _regime_margin(label: str, pm: float | FloatArray, rm: float | FloatArray) -> float | FloatArray:
         if label == "planar":
             return pm
         if label == "rotary":
             return rm
         return np.minimum(-pm, -rm)  # erratic: neither stable
 
-    def _choose(self, sol, k, kind, amp, cross):
+    def _choose(self, sol: _hb.Solutions, k: int, kind: str, amp: float, cross: float) -> FloatArray:
         """The solution at row k that the measured point belongs to (the nearest stable one)."""
         scale = max(amp, self.floor)
         if kind == "rotary" and len(sol.nonplanar[k]):
@@ -230,12 +256,14 @@ class _Problem:
         return cands[int(np.argmin(dist))]
 
     @staticmethod
-    def _store(ev, i, X):
+    def _store(ev: _Evaluation, i: int, X: FloatArray) -> None:
         ev.X[i] = np.asarray(X, dtype=float)
         ev.amp[i] = math.hypot(X[0], X[1])
         ev.cross[i] = math.hypot(X[2], X[3])
 
-    def _warm(self, model, f, amp_idx, obs_idx, base, ev) -> bool:
+    def _warm(
+        self, model: BauerModel, f: float, amp_idx: IntArray, obs_idx: IntArray, base: _Evaluation, ev: _Evaluation
+    ) -> bool:
         """Small parameter change: follow the base solutions instead of searching (False: cannot)."""
         d = self.data
         w = model.omega
@@ -270,7 +298,7 @@ class _Problem:
         return True
 
     # -- residuals -----------------------------------------------------------------------
-    def residuals(self, ev: _Evaluation) -> np.ndarray:
+    def residuals(self, ev: _Evaluation) -> FloatArray:
         d = self.data
         r_amp = (ev.amp[self.amp_rows] - d.amp[self.amp_rows]) / np.maximum(d.amp[self.amp_rows], self.floor)
         r_cross = (ev.cross[self.cross_rows] - d.cross[self.cross_rows]) / np.maximum(
@@ -279,17 +307,22 @@ class _Problem:
         r_reg = ev.distance[self.obs_rows] / self.regime_scale
         return np.concatenate([r_amp, r_cross, r_reg])
 
-    def fun(self, x):
+    def fun(self, x: ArrayLike) -> FloatArray:
         x = np.asarray(x, dtype=float)
+        return self.residuals(self._evaluate_at(x))
+
+    def _evaluate_at(self, x: FloatArray) -> _Evaluation:
+        """The evaluation at ``x``, kept for the Jacobian at the same point."""
         ev = self.evaluate(self.model(x))
         self._cache = (x.copy(), ev)
-        return self.residuals(ev)
+        return ev
 
-    def jac(self, x):
+    def jac(self, x: ArrayLike) -> FloatArray:
         x = np.asarray(x, dtype=float)
-        if self._cache is None or not np.array_equal(self._cache[0], x):
-            self.fun(x)
-        base = self._cache[1]
+        if self._cache is not None and np.array_equal(self._cache[0], x):
+            base = self._cache[1]
+        else:
+            base = self._evaluate_at(x)
         r0 = self.residuals(base)
         typical = self.typical
         h = 1e-6 * np.maximum(np.abs(x), typical)
@@ -301,7 +334,7 @@ class _Problem:
         return np.column_stack(cols)
 
 
-def _distance_to_band(nu0, m0, grid, mg) -> float:
+def _distance_to_band(nu0: float, m0: float, grid: FloatArray, mg: FloatArray) -> float:
     """ν-distance from nu0 (margin m0 <= 0) to the nearest zero crossing of the margin into > 0."""
     best = math.inf
     for side in (-1, 1):
@@ -342,22 +375,22 @@ class ExactCheck:
     elapsed : float, s.
     """
 
-    rows: np.ndarray
-    amplitude_hb: np.ndarray
-    amplitude_exact: np.ndarray
-    cross_hb: np.ndarray
-    cross_exact: np.ndarray
-    stable: np.ndarray
-    hb_error: np.ndarray
+    rows: IntArray
+    amplitude_hb: FloatArray
+    amplitude_exact: FloatArray
+    cross_hb: FloatArray
+    cross_exact: FloatArray
+    stable: ObjectArray
+    hb_error: FloatArray
     relative_rms: float
-    regime_rows: np.ndarray
-    regime_observed: np.ndarray
-    regime_exact: np.ndarray
-    regime_hb: np.ndarray
-    regime_agrees: np.ndarray
+    regime_rows: IntArray
+    regime_observed: npt.NDArray[np.str_]
+    regime_exact: ObjectArray
+    regime_hb: ObjectArray
+    regime_agrees: BoolArray
     elapsed: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "amplitude_hb_m": self.amplitude_hb,
             "amplitude_exact_m": self.amplitude_exact,
@@ -378,7 +411,7 @@ class ExactCheck:
 _CONSISTENT = {"planar": ("planar", "planar+rotary"), "rotary": ("rotary", "planar+rotary"), "erratic": ("erratic",)}
 
 
-def _exact_check(model, problem: _Problem, ev: _Evaluation) -> ExactCheck:
+def _exact_check(model: BauerModel, problem: _Problem, ev: _Evaluation) -> ExactCheck:
     t0 = time.perf_counter()
     d = problem.data
     rows = problem.amp_rows
@@ -387,6 +420,8 @@ def _exact_check(model, problem: _Problem, ev: _Evaluation) -> ExactCheck:
     stable = np.full(k, None, dtype=object)
     for j, i in enumerate(rows):
         X = ev.X[i]
+        if X is None:  # evaluate() chooses a solution for every point whose amplitude is fitted
+            raise RuntimeError(f"point {i} has no harmonic-balance solution to start the exact orbit from")
         nu = d.Omega[i] / model.omega
         planar = X[2] == 0.0 and X[3] == 0.0
         try:
@@ -478,21 +513,21 @@ class ResponseFit(FitResult):
         The check by exact periodic orbits (None with ``check=False``).
     """
 
-    forcing: np.ndarray
-    nu: np.ndarray
-    amplitude: np.ndarray
-    amplitude_model: np.ndarray
-    cross: np.ndarray
-    cross_model: np.ndarray
-    kind: np.ndarray
-    regime: np.ndarray
-    regime_model: np.ndarray
-    regime_distance: np.ndarray
+    forcing: FloatArray
+    nu: FloatArray
+    amplitude: FloatArray
+    amplitude_model: FloatArray
+    cross: FloatArray
+    cross_model: FloatArray
+    kind: npt.NDArray[np.str_]
+    regime: npt.NDArray[np.str_]
+    regime_model: npt.NDArray[np.str_]
+    regime_distance: FloatArray
     amplitude_kind: str
     unit_scale: float
     exact: ExactCheck | None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Everything as JSON-ready Python values (arrays as lists, NaN as None by the writer)."""
         out = {"kind": "response", **self._base_dict()}
         out["points"] = {
@@ -526,7 +561,7 @@ class ResponseFit(FitResult):
                 )
         return "\n".join(lines)
 
-    def plot(self, *, fig=None):
+    def plot(self, *, fig: Figure | None = None) -> Figure:
         """Amplitude against ν per excitation level: data, fitted harmonic balance, exact orbits, regimes.
 
         Returns the matplotlib Figure.
@@ -569,13 +604,13 @@ class ResponseFit(FitResult):
                 ("planar", sol.planar, sol.planar_growth, "C0"),
                 ("rotary", sol.nonplanar, sol.nonplanar_growth, "C3"),
             ):
-                xs, ys, st = [], [], []
+                x_list, y_list, st_list = [], [], []
                 for g, X, gr in zip(grid, rows, growth):
                     for x, s in zip(X, gr):
-                        xs.append(g)
-                        ys.append(math.hypot(x[0], x[1]))
-                        st.append(s <= _hb.STABLE_TOL)
-                xs, ys, st = map(np.asarray, (xs, ys, st))
+                        x_list.append(g)
+                        y_list.append(math.hypot(x[0], x[1]))
+                        st_list.append(s <= _hb.STABLE_TOL)
+                xs, ys, st = np.asarray(x_list), np.asarray(y_list), np.asarray(st_list)
                 if xs.size:
                     ax.plot(xs[st], 1e3 * to_m * ys[st], ".", ms=2, color=col, label=f"harmonic balance, stable {kind}")
                     ax.plot(xs[~st], 1e3 * to_m * ys[~st], ".", ms=1, color="0.65")
@@ -604,11 +639,11 @@ class ResponseFit(FitResult):
             if np.any(m):
                 ax.plot(self.nu[m], 1e3 * self.cross[m], "v", mfc="none", color="C1", label="measured, out-of-plane")
             if self.exact is not None:
-                rows = self.exact.rows[sel[self.exact.rows]]
-                k = np.isin(self.exact.rows, rows)
+                exact_rows = self.exact.rows[sel[self.exact.rows]]
+                in_level = np.isin(self.exact.rows, exact_rows)
                 ax.plot(
-                    self.nu[rows],
-                    1e3 * self.exact.amplitude_exact[k],
+                    self.nu[exact_rows],
+                    1e3 * self.exact.amplitude_exact[in_level],
                     "x",
                     color="k",
                     ms=4,
@@ -643,12 +678,12 @@ class ResponseFit(FitResult):
 
 
 def fit_response(
-    points,
-    tank_or_model,
+    points: PointsSource,
+    tank_or_model: StartFrom,
     *,
-    fit=("alpha", "C", "gamma"),
-    start=None,
-    tank=None,
+    fit: ResponseParameter | Sequence[ResponseParameter] = ("alpha", "C", "gamma"),
+    start: dict[str, float] | None = None,
+    tank: CylindricalTank | None = None,
     regime_scale: float = 0.1,
     amplitude_floor: float = 0.02,
     check: bool = True,

@@ -8,23 +8,30 @@ from the MuJoCo analog.  The sample files in ``examples/`` and the tests use the
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 
 from .. import _validate as v
 from .. import periodic, response
+from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation
 from ..model import BauerModel
 from ..periodic import ShootingError
 from ..tank import CylindricalTank
 
+if TYPE_CHECKING:
+    from ..excitation import ArrayTimes
+    from ..periodic import PeriodicOrbit
+
 __all__ = ["synthetic_points", "synthetic_record", "ResonantMove"]
 
 
-def _exact_candidates(model, nu, f):
+def _exact_candidates(model: BauerModel, nu: float, f: float) -> list[tuple[str, PeriodicOrbit, bool]]:
     """Exact orbits started from every planar and nonplanar harmonic-balance solution: (kind, orbit, stable)."""
-    out = []
+    out: list[tuple[str, PeriodicOrbit, bool]] = []
     pr = response.planar(model, nu, f)
     for A, B in zip(pr.A[0], pr.B[0]):
         if not np.isfinite(A):
@@ -50,14 +57,14 @@ def _exact_candidates(model, nu, f):
 
 def synthetic_points(
     model: BauerModel,
-    forcing,
-    nu,
+    forcing: ArrayLike,
+    nu: ArrayLike,
     *,
     tank: CylindricalTank | None = None,
     noise: float = 0.03,
     seed: int = 0,
     wave: bool = True,
-) -> dict:
+) -> dict[str, np.ndarray]:
     """Steady responses a test rig would measure, as the columns of a points file.
 
     At every (y0/a, ν) of the grid ``forcing`` × ``nu`` the exact periodic
@@ -100,7 +107,7 @@ def synthetic_points(
 
     a = model.radius
     scale = a / linear.wave_factor(model, tank) if wave else a
-    cols = {"y0_m": [], "frequency_hz": [], "amp": [], "cross": [], "regime": []}
+    cols: dict[str, list[Any]] = {"y0_m": [], "frequency_hz": [], "amp": [], "cross": [], "regime": []}
     for f in forcing:
         for n in nu:
             cands = _exact_candidates(model, float(n), float(f))
@@ -161,7 +168,7 @@ class ResonantMove(Excitation):
     cycles: int = 6
     start: float = 1.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "amplitude", v.nonnegative("amplitude", self.amplitude))
         object.__setattr__(self, "frequency", v.positive("frequency", self.frequency))
         object.__setattr__(self, "cycles", v.integer_at_least("cycles", self.cycles, 1))
@@ -181,7 +188,9 @@ class ResonantMove(Excitation):
     def max_frequency(self) -> float:
         return self.frequency + 2 * math.pi / self.duration
 
-    def _terms(self, t):
+    def _terms(
+        self, t: ArrayLike
+    ) -> tuple[np.ndarray, float, float, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         t = np.asarray(t, dtype=float)
         T, Om, Y = self.duration, self.frequency, self.amplitude
         inside = (t > self.start) & (t < self.end)
@@ -193,22 +202,40 @@ class ResonantMove(Excitation):
         return inside, Y, Om, w, w1, w2, np.sin(ph), np.cos(ph)
 
     @staticmethod
-    def _out(x):
+    def _out(x: FloatArray) -> float | FloatArray:
         return float(x) if np.ndim(x) == 0 else x
 
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         inside, Y, Om, w, w1, w2, sn, cs = self._terms(t)
         return self._out(np.where(inside, Y * w * sn, 0.0))
 
-    def velocity(self, t):
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:
         inside, Y, Om, w, w1, w2, sn, cs = self._terms(t)
         return self._out(np.where(inside, Y * (w1 * sn + w * Om * cs), 0.0))
 
-    def acceleration(self, t):
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:
         inside, Y, Om, w, w1, w2, sn, cs = self._terms(t)
         return self._out(np.where(inside, Y * (w2 * sn + 2 * w1 * Om * cs - w * Om * Om * sn), 0.0))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "ResonantMove",
             "amplitude": self.amplitude,
@@ -233,9 +260,9 @@ def synthetic_record(
     rigid_mass: float | None = None,
     delay: float = 0.0,
     seed: int = 0,
-    streams=("force", "wave"),
-    engine: str = "mujoco",
-) -> dict:
+    streams: Sequence[Literal["force", "wave"]] = ("force", "wave"),
+    engine: Literal["mujoco", "reference"] = "mujoco",
+) -> dict[str, FloatArray]:
     """A record a test rig would take, simulated by the MuJoCo analog, as the columns of a record file.
 
     Parameters
@@ -294,7 +321,7 @@ def synthetic_record(
     else:
         run = reference.simulate(model, motion, float(ts[-1]), t_eval=ts, initial="rest")
 
-    def at(values, times):
+    def at(values: FloatArray, times: FloatArray) -> FloatArray:
         out = np.interp(times, run.t, values)
         return np.where(times < 0, 0.0, out)
 

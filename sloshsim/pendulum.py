@@ -26,17 +26,28 @@ field as for Bauer's model: :func:`simulate_reference` (scipy) and
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
 from . import engines
+from ._typing import ArrayLike, FloatArray
 from .errors import SloshDivergence
 from .excitation import Excitation, Harmonic, Still, as_excitation
 from .reference import check_t_eval, default_t_eval, initial_state, integrate
 from .trajectory import MODEL_TYPES, Trajectory
+
+if TYPE_CHECKING:
+    from .model import BauerModel
+    from .reference import Initial
+
+#: What :func:`_accel` computes on: floats (the right-hand side), complex numbers
+#: (complex-step derivatives) or arrays (vectorized over states).
+_Num = TypeVar("_Num", float, complex, FloatArray)
 
 __all__ = [
     "PendulumModel",
@@ -75,14 +86,14 @@ class PendulumModel:
     gravity: float = 9.81
     gamma: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         set_ = object.__setattr__
         for name in ("radius", "length", "mass", "gravity"):
             set_(self, name, v.positive(name, getattr(self, name)))
         set_(self, "gamma", v.nonnegative("gamma", self.gamma))
 
     @classmethod
-    def from_bauer(cls, model) -> PendulumModel:
+    def from_bauer(cls, model: BauerModel) -> PendulumModel:
         """The pendulum the paper compares with: L = g/ω_s², same a, m_s, g, γ."""
         if getattr(model, "kind", None) != "bauer":
             raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
@@ -94,7 +105,7 @@ class PendulumModel:
             gamma=model.gamma,
         )
 
-    def replace(self, **changes) -> PendulumModel:
+    def replace(self, **changes: float) -> PendulumModel:
         return replace(self, **changes)
 
     @property
@@ -120,7 +131,7 @@ class PendulumModel:
         """Largest |q| in the domain: min(1, L/a)."""
         return min(1.0, 1.0 / self.ratio)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, str | float]:
         return {
             "type": "PendulumModel",
             "radius": self.radius,
@@ -134,7 +145,7 @@ class PendulumModel:
 MODEL_TYPES["PendulumModel"] = PendulumModel
 
 
-def _check_model(model):
+def _check_model(model: PendulumModel) -> None:
     if not isinstance(model, PendulumModel):
         raise ValueError(f"model must be a PendulumModel (got {type(model).__name__})")
 
@@ -142,7 +153,7 @@ def _check_model(model):
 # -- equations ----------------------------------------------------------------
 
 
-def _accel(lam2, w2, d, F, e, z, de, dz):
+def _accel(lam2: float, w2: float, d: float, F: _Num, e: _Num, z: _Num, de: _Num, dz: _Num) -> tuple[_Num, _Num]:
     """q̈ from scalar (real or complex) arithmetic, so that complex steps differentiate it."""
     r2 = e * e + z * z
     s2 = 1.0 - lam2 * r2
@@ -155,11 +166,11 @@ def _accel(lam2, w2, d, F, e, z, de, dz):
     return g1 - proj * e - d * de, g2 - proj * z - d * dz
 
 
-def _consts(model):
+def _consts(model: PendulumModel) -> tuple[float, float, float]:
     return model.ratio**2, model.omega**2, 2.0 * model.omega * model.gamma
 
 
-def _forcing_fn(model, excitation):
+def _forcing_fn(model: PendulumModel, excitation: Excitation) -> Callable[[float], float]:
     inv_a = 1.0 / model.radius
     if isinstance(excitation, Harmonic):
         amp = excitation.frequency**2 * excitation.amplitude * inv_a
@@ -175,12 +186,14 @@ def _forcing_fn(model, excitation):
 WALL_MARGIN = 1e-6
 
 
-def make_rhs(model, excitation: Excitation):
+def make_rhs(
+    model: PendulumModel, excitation: Excitation
+) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
     """``f(t, s)`` for solve_ivp, s = (η, ζ, η̇, ζ̇)."""
     lam2, w2, d = _consts(model)
     forcing = _forcing_fn(model, excitation)
 
-    def rhs(t, s):
+    def rhs(t: float, s: Sequence[float] | FloatArray) -> list[float]:
         e, z, de, dz = s
         if lam2 * (e * e + z * z) >= 1.0:
             # A trial stage at or beyond the hinge's horizontal plane, where the
@@ -193,7 +206,7 @@ def make_rhs(model, excitation: Excitation):
     return rhs
 
 
-def acceleration(model, state, forcing):
+def acceleration(model: PendulumModel, state: ArrayLike, forcing: ArrayLike) -> FloatArray:
     """q̈ (..., 2) for states (..., 4) and F = −ÿ_T/a (broadcast)."""
     lam2, w2, d = _consts(model)
     s = np.asarray(state, dtype=float)
@@ -201,7 +214,7 @@ def acceleration(model, state, forcing):
     return np.stack(np.broadcast_arrays(a1, a2), axis=-1)
 
 
-def jacobian(model, state, forcing: float) -> np.ndarray:
+def jacobian(model: PendulumModel, state: ArrayLike, forcing: float) -> FloatArray:
     """∂ṡ/∂s (4×4) by complex-step differentiation: exact to rounding (no subtraction)."""
     lam2, w2, d = _consts(model)
     s = np.asarray(state, dtype=float)
@@ -217,12 +230,21 @@ def jacobian(model, state, forcing: float) -> np.ndarray:
     return J
 
 
-def flow_with_monodromy(model, excitation: Excitation, state0, t0: float, t1: float, *, rtol=1e-11, atol=1e-13):
+def flow_with_monodromy(
+    model: PendulumModel,
+    excitation: Excitation,
+    state0: ArrayLike,
+    t0: float,
+    t1: float,
+    *,
+    rtol: float = 1e-11,
+    atol: float = 1e-13,
+) -> tuple[FloatArray, FloatArray]:
     """State at ``t1`` and Φ(t1, t0), integrating the variational equations (DOP853)."""
     rhs = make_rhs(model, excitation)
     forcing = _forcing_fn(model, excitation)
 
-    def var(t, y):
+    def var(t: float, y: FloatArray) -> FloatArray:
         s = y[:4]
         Phi = y[4:].reshape(4, 4)
         return np.concatenate([rhs(t, s), (jacobian(model, s, forcing(t)) @ Phi).ravel()])
@@ -234,7 +256,7 @@ def flow_with_monodromy(model, excitation: Excitation, state0, t0: float, t1: fl
     return sol.y[:4, -1], sol.y[4:, -1].reshape(4, 4)
 
 
-def energy(model, state):
+def energy(model: PendulumModel, state: ArrayLike) -> FloatArray:
     """E = T + V per unit m_s a² (1/s²), vectorized; multiply by m_s a² for joules."""
     lam2, w2, _ = _consts(model)
     s = np.asarray(state, dtype=float)
@@ -244,7 +266,16 @@ def energy(model, state):
     return 0.5 * (de * de + dz * dz + lam2 / s2 * qqd * qqd) + w2 * (1.0 - np.sqrt(s2)) / lam2
 
 
-def _assemble(model, excitation, t, states, *, engine, vertical=None, meta=None) -> Trajectory:
+def _assemble(
+    model: PendulumModel,
+    excitation: Excitation,
+    t: ArrayLike,
+    states: ArrayLike,
+    *,
+    engine: str,
+    vertical: FloatArray | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Trajectory:
     """A Trajectory; force on the tank from the equations at the engine's states."""
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), 4)
@@ -277,7 +308,7 @@ def _assemble(model, excitation, t, states, *, engine, vertical=None, meta=None)
     )
 
 
-def _check_initial(model, initial):
+def _check_initial(model: PendulumModel, initial: Initial) -> FloatArray:
     s0 = initial_state(model, initial)
     if math.hypot(s0[0], s0[1]) >= model.max_displacement:
         raise ValueError(
@@ -289,14 +320,14 @@ def _check_initial(model, initial):
 
 def simulate_reference(
     model: PendulumModel,
-    excitation=None,
-    duration: float = None,
+    excitation: Excitation | None = None,
+    duration: float | None = None,
     *,
-    initial=None,
-    t_eval=None,
+    initial: Initial = None,
+    t_eval: ArrayLike | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    method: str = "DOP853",
+    method: Literal["DOP853"] = "DOP853",
 ) -> Trajectory:
     """Integrate the pendulum's equations (module docstring) with DOP853.
 
@@ -404,7 +435,7 @@ def mjcf(model: PendulumModel, *, stiffness: float = 0.0, timestep: float = 1e-3
 """
 
 
-def _quat_from_to(d0, d1):
+def _quat_from_to(d0: FloatArray, d1: FloatArray) -> FloatArray:
     """Unit quaternion (w, x, y, z) of the smallest rotation taking unit d0 to unit d1."""
     c = float(np.dot(d0, d1))
     axis = np.cross(d0, d1)
@@ -415,7 +446,7 @@ def _quat_from_to(d0, d1):
     return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * axis / sn])
 
 
-def _quat_to_mat(qt):
+def _quat_to_mat(qt: FloatArray) -> FloatArray:
     w, x, y, z = qt
     return np.array(
         [
@@ -428,11 +459,11 @@ def _quat_to_mat(qt):
 
 def simulate_mujoco(
     model: PendulumModel,
-    excitation=None,
-    duration: float = None,
+    excitation: Harmonic | Still | None = None,
+    duration: float | None = None,
     *,
-    initial=None,
-    t_eval=None,
+    initial: Initial = None,
+    t_eval: ArrayLike | None = None,
     steps_per_period: int = 400,
     timestep: float | None = None,
 ) -> Trajectory:
@@ -476,11 +507,12 @@ def simulate_mujoco(
     import mujoco
 
     _check_model(model)
-    excitation = as_excitation(excitation)
-    if not isinstance(excitation, (Harmonic, Still)):
+    given = as_excitation(excitation)
+    if not isinstance(given, (Harmonic, Still)):
         raise ValueError(
-            f"excitation must be Harmonic, Still or None for the MuJoCo pendulum (got {type(excitation).__name__})"
+            f"excitation must be Harmonic, Still or None for the MuJoCo pendulum (got {type(given).__name__})"
         )
+    excitation = given
     if duration is None:
         raise ValueError("duration must be given, a finite number > 0 (s)")
     duration = v.positive("duration", duration)
@@ -490,8 +522,10 @@ def simulate_mujoco(
     steps_per_period = v.integer_at_least("steps_per_period", steps_per_period, 20)
     s0 = _check_initial(model, initial)
     t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
-    harmonic = isinstance(excitation, Harmonic) and excitation.amplitude > 0
-    Om = excitation.frequency if harmonic else 0.0
+    if isinstance(excitation, Harmonic) and excitation.amplitude > 0:
+        Om, y0 = excitation.frequency, excitation.amplitude
+    else:
+        Om, y0 = 0.0, 0.0
     m_total = TANK_MASS_RATIO * model.mass + model.mass * 1e-6 + model.mass / (1.0 - BOB_INERTIA_RATIO)
     from . import _passive
 
@@ -510,7 +544,7 @@ def simulate_mujoco(
     vel = np.array([a * s0[3], a * s0[2], -(X * a * s0[3] + Y * a * s0[2]) / Zp])
     quat = _quat_from_to(np.array([0.0, 0.0, -1.0]), p / L)
     omega_world = np.cross(p, vel) / (L * L)
-    d.qpos[jt.qposadr[0]] = excitation.amplitude if harmonic else 0.0
+    d.qpos[jt.qposadr[0]] = y0
     d.qvel[jt.dofadr[0]] = 0.0
     d.qpos[js.qposadr[0] : js.qposadr[0] + 4] = quat
     # Ball-joint velocity is the angular velocity in the bob's own frame.

@@ -18,14 +18,29 @@ and :class:`sloshsim.pendulum.PendulumModel` (its own equations).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
 from . import dynamics
-from .excitation import Harmonic
+from ._typing import ArrayLike, FloatArray
+from .excitation import Excitation, Harmonic
+
+if TYPE_CHECKING:
+    from .model import BauerModel
+    from .pendulum import PendulumModel
+
+    #: The models with their own equations here: Bauer's and the pendulum.
+    OrbitModel: TypeAlias = BauerModel | PendulumModel
+
+#: A model's ``make_rhs(model, excitation)`` and ``flow_with_monodromy(model, excitation, s0, t0, t1, *, rtol, atol)``.
+_MakeRhs: TypeAlias = Callable[..., Callable[[float, FloatArray], Sequence[float]]]
+_FlowWithMonodromy: TypeAlias = Callable[..., tuple[FloatArray, FloatArray]]
 
 __all__ = ["PeriodicOrbit", "ShootingError", "shoot", "fourier_amplitudes", "state_from_amplitudes"]
 
@@ -49,7 +64,7 @@ class ShootingError(RuntimeError):
     iterations : int
     """
 
-    def __init__(self, message: str, residual: float, state, iterations: int):
+    def __init__(self, message: str, residual: float, state: ArrayLike, iterations: int) -> None:
         self.residual = float(residual)
         self.state = np.asarray(state, dtype=float)
         self.iterations = int(iterations)
@@ -92,15 +107,15 @@ class PeriodicOrbit:
         Newton iterations used.
     """
 
-    model: object
+    model: OrbitModel
     nu: float
     forcing: float
-    state0: np.ndarray
+    state0: FloatArray
     period: float
-    monodromy: np.ndarray
-    amplitudes: dict
-    kind: str
-    harmonic_balance: dict | None
+    monodromy: FloatArray
+    amplitudes: dict[str, float]
+    kind: Literal["planar", "nonplanar"]
+    harmonic_balance: dict[str, float] | None
     hb_error: float | None
     residual: float
     iterations: int
@@ -115,17 +130,17 @@ class PeriodicOrbit:
         return Harmonic.from_ratio(self.model, self.nu, self.forcing)
 
     @property
-    def multipliers(self) -> np.ndarray:
-        """Eigenvalues of the monodromy matrix, shape (4,)."""
+    def multipliers(self) -> npt.NDArray[np.inexact[Any]]:
+        """Eigenvalues of the monodromy matrix, shape (4,) (a real array when all of them are real)."""
         return np.linalg.eigvals(self.monodromy)
 
-    def sample(self, n: int = N_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, n: int = N_SAMPLES) -> tuple[FloatArray, FloatArray]:
         """Times (n,) over one period and states (n, 4) there."""
         n = v.integer_at_least("n", n, 2)
         return _sample(self.model, self.excitation, self.state0, self.period, n)
 
 
-def _engine(model):
+def _engine(model: OrbitModel) -> tuple[_MakeRhs, _FlowWithMonodromy]:
     """(make_rhs, flow_with_monodromy) of the model's own equations."""
     if getattr(model, "kind", None) == "pendulum":
         from . import pendulum
@@ -136,9 +151,17 @@ def _engine(model):
     raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
 
 
-def _sample(model, excitation, state0, period, n, rtol=1e-12, atol=1e-14):
+def _sample(
+    model: OrbitModel,
+    excitation: Excitation,
+    state0: ArrayLike,
+    period: float,
+    n: int,
+    rtol: float = 1e-12,
+    atol: float = 1e-14,
+) -> tuple[FloatArray, FloatArray]:
     make_rhs, _ = _engine(model)
-    t = np.arange(n) * (period / n)
+    t = np.arange(n, dtype=float) * (period / n)
     sol = solve_ivp(
         make_rhs(model, excitation),
         (0.0, period),
@@ -153,7 +176,7 @@ def _sample(model, excitation, state0, period, n, rtol=1e-12, atol=1e-14):
     return t, sol.y.T
 
 
-def fourier_amplitudes(states, n_per_period: int | None = None) -> dict:
+def fourier_amplitudes(states: ArrayLike, n_per_period: int | None = None) -> dict[str, float]:
     """First-harmonic coefficients and maxima of one period sampled uniformly.
 
     Parameters
@@ -182,7 +205,9 @@ def fourier_amplitudes(states, n_per_period: int | None = None) -> dict:
     }
 
 
-def state_from_amplitudes(model, nu: float, amplitudes) -> np.ndarray:
+def state_from_amplitudes(
+    model: OrbitModel, nu: float, amplitudes: Mapping[str, float | None] | Sequence[float] | FloatArray
+) -> FloatArray:
     """The state at t = 0 of η = A cos Ωt + B sin Ωt, ζ = D cos Ωt + E sin Ωt.
 
     ``amplitudes`` is a dict with keys A, B, D, E (missing keys are 0) or a
@@ -196,7 +221,7 @@ def state_from_amplitudes(model, nu: float, amplitudes) -> np.ndarray:
     return np.array([A, D, Om * B, Om * E])
 
 
-def _hb_error(hb, amps):
+def _hb_error(hb: Mapping[str, float | None] | None, amps: Mapping[str, float]) -> float | None:
     if hb is None:
         return None
     x_hb = np.array([float(hb.get(k) or 0.0) for k in "ABDE"])
@@ -206,17 +231,17 @@ def _hb_error(hb, amps):
 
 
 def shoot(
-    model,
-    nu,
-    forcing,
-    state0_guess,
+    model: OrbitModel,
+    nu: float,
+    forcing: float,
+    state0_guess: ArrayLike,
     *,
-    planar=None,
-    tol=1e-11,
-    max_iter=30,
-    harmonic_balance=None,
-    rtol=1e-12,
-    atol=1e-14,
+    planar: bool | None = None,
+    tol: float = 1e-11,
+    max_iter: int = 30,
+    harmonic_balance: Mapping[str, float] | None = None,
+    rtol: float = 1e-12,
+    atol: float = 1e-14,
 ) -> PeriodicOrbit:
     """Newton shooting for the T-periodic orbit near ``state0_guess``.
 
@@ -270,7 +295,7 @@ def shoot(
     scale = np.array([1.0, 1.0, 1.0 / Om, 1.0 / Om])
     idx = _IN_PLANE if planar else np.arange(4)
 
-    def evaluate(state):
+    def evaluate(state: FloatArray) -> tuple[FloatArray, FloatArray, float] | None:
         if state[0] ** 2 + state[1] ** 2 >= 1.0:
             return None
         try:
@@ -313,7 +338,7 @@ def shoot(
         r, Phi, res = ev
     _, states = _sample(model, exc, s, T, N_SAMPLES, rtol=rtol, atol=atol)
     amps = fourier_amplitudes(states)
-    kind = "planar" if planar or amps["max_zeta"] < 1e-9 else "nonplanar"
+    kind: Literal["planar", "nonplanar"] = "planar" if planar or amps["max_zeta"] < 1e-9 else "nonplanar"
     return PeriodicOrbit(
         model=model,
         nu=nu,

@@ -21,15 +21,26 @@ import math
 import multiprocessing
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Iterable
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, TypeAlias, Unpack, overload
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import brentq
 
 from . import _validate as v
-from .continuation import STABILITY_TOL, BranchKind, PeriodMap, continue_branches, to_unit
+from ._typing import ArrayLike, FloatArray
+from .continuation import STABILITY_TOL, Branch, BranchKind, PeriodMap, continue_branches, to_unit
+from .continuation._branch import ComplexArray
+from .continuation._continue import ContinuationOptions
+from .continuation._periodmap import _derivatives
 from .model import BauerModel
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
 
 __all__ = [
     "Floquet",
@@ -43,6 +54,23 @@ __all__ = [
     "RegimeMap",
     "regime_map",
 ]
+
+#: Merged ν-intervals (lo, hi), ascending.
+_Intervals: TypeAlias = tuple[tuple[float, float], ...]
+
+
+class _HasState0(Protocol):
+    """An orbit given by its state at t = 0 (a PeriodicOrbit, an Event)."""
+
+    @property
+    def state0(self) -> FloatArray: ...
+
+
+class RegimeOptions(ContinuationOptions, total=False):
+    """What :func:`regime_map` passes on to :func:`sloshsim.continuation.continue_branches`."""
+
+    seed: bool
+
 
 #: A state counts as planar when |ζ| and |ζ̇|/ω_s are below this.
 PLANAR_TOL = 1e-12
@@ -68,11 +96,11 @@ class Floquet:
         |P(s0) − s0|∞ of the given orbit (nondimensional), a check of its periodicity.
     """
 
-    multipliers: np.ndarray
-    monodromy: np.ndarray
+    multipliers: ComplexArray
+    monodromy: FloatArray
     planar: bool
-    in_plane: np.ndarray | None
-    out_of_plane: np.ndarray | None
+    in_plane: ComplexArray | None
+    out_of_plane: ComplexArray | None
     defect: float
 
     @property
@@ -87,22 +115,22 @@ class Floquet:
         return bool(np.all(np.abs(self.out_of_plane) <= 1.0 + STABILITY_TOL))
 
     @property
-    def exponents(self) -> np.ndarray:
+    def exponents(self) -> ComplexArray:
         """Floquet exponents ln(μ)/T per forcing period (log of the multipliers), complex."""
         return np.log(self.multipliers.astype(complex))
 
 
-def _sorted(mu):
+def _sorted(mu: ArrayLike) -> ComplexArray:
     mu = np.asarray(mu, dtype=complex)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
-def _check_model(model):
+def _check_model(model: BauerModel) -> None:
     if not isinstance(model, BauerModel):
         raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
 
 
-def floquet(model: BauerModel, nu: float, forcing: float, orbit, *, steps: int = 64) -> Floquet:
+def floquet(model: BauerModel, nu: float, forcing: float, orbit: _HasState0 | ArrayLike, *, steps: int = 64) -> Floquet:
     """Floquet multipliers of the periodic orbit ``orbit`` of ``model`` at (ν, f).
 
     Parameters
@@ -136,6 +164,7 @@ def floquet(model: BauerModel, nu: float, forcing: float, orbit, *, steps: int =
         raise ValueError(f"orbit must have a state0 of 4 finite numbers (got {s0!r})")
     u0 = to_unit(model, s0)
     mv = PeriodMap(model, forcing, steps=steps)(u0, nu)
+    monodromy, _ = _derivatives(mv)
     defect = float(np.max(np.abs(mv.end - u0)))
     if not defect <= PERIODICITY_TOL * max(1.0, float(np.max(np.abs(u0)))):
         raise ValueError(
@@ -143,8 +172,10 @@ def floquet(model: BauerModel, nu: float, forcing: float, orbit, *, steps: int =
             f"|P(s0) - s0| = {defect:.3g} > {PERIODICITY_TOL:g}"
         )
     D = np.diag([1.0, 1.0, model.omega, model.omega])
-    Phi = D @ mv.monodromy @ np.linalg.inv(D)
+    Phi = D @ monodromy @ np.linalg.inv(D)
     planar = bool(abs(u0[1]) <= PLANAR_TOL and abs(u0[3]) <= PLANAR_TOL)
+    ip: ComplexArray | None
+    op: ComplexArray | None
     if planar:
         # ζ ≡ 0 is invariant (the equations are odd in (ζ, ζ̇) under the
         # reflection ζ → −ζ), and on it the Jacobian is block-diagonal: the ζ
@@ -164,7 +195,7 @@ def floquet(model: BauerModel, nu: float, forcing: float, orbit, *, steps: int =
 # -- Miles–Hutton / Mathieu criterion ---------------------------------------------
 
 
-def planar_harmonic_balance(model: BauerModel, nu: float, forcing: float) -> np.ndarray:
+def planar_harmonic_balance(model: BauerModel, nu: float, forcing: float) -> FloatArray:
     """Amplitudes R >= 0 of the damped one-harmonic planar solutions η = R cos(Ωt − φ).
 
     The Ritz conditions (docs/stability.md) give
@@ -213,7 +244,7 @@ class MathieuPoint:
     unstable: bool
 
 
-def _mathieu_params(model, nu, R):
+def _mathieu_params(model: BauerModel, nu: float, R: float) -> tuple[float, float, float, float]:
     C2, al, g = model.C**2, model.alpha, model.gamma
     a = (1.0 + 0.5 * al * R * R) / (nu * nu)
     q = R * R * math.hypot(C2 * nu * nu - 0.5 * al, g * C2 * nu) / (2.0 * nu * nu)
@@ -222,16 +253,18 @@ def _mathieu_params(model, nu, R):
     return a, q, c, margin
 
 
-def mathieu(model: BauerModel, nu: float, forcing: float) -> list:
+def mathieu(model: BauerModel, nu: float, forcing: float) -> list[MathieuPoint]:
     """The Miles–Hutton criterion at one ν: a :class:`MathieuPoint` per planar HB solution."""
-    out = []
+    out: list[MathieuPoint] = []
     for R in planar_harmonic_balance(model, nu, forcing):
         a, q, c, m = _mathieu_params(model, nu, float(R))
         out.append(MathieuPoint(float(nu), float(R), a, q, c, m, m > 0))
     return out
 
 
-def mathieu_edges(model: BauerModel, forcing: float, nu_range=(0.8, 1.2), *, samples: int = 4001) -> np.ndarray:
+def mathieu_edges(
+    model: BauerModel, forcing: float, nu_range: tuple[float, float] = (0.8, 1.2), *, samples: int = 4001
+) -> FloatArray:
     """ν where the first Mathieu tongue boundary crosses the planar HB branch.
 
     The HB branch is parameterized by R: for each R, P² + Q² = ν⁴f² is a
@@ -244,7 +277,7 @@ def mathieu_edges(model: BauerModel, forcing: float, nu_range=(0.8, 1.2), *, sam
     lo, hi = (v.positive("nu_range[0]", nu_range[0]), v.positive("nu_range[1]", nu_range[1]))
     C2, al, g = model.C**2, model.alpha, model.gamma
 
-    def nus(R):
+    def nus(R: float) -> list[float]:
         # P = R + 0.75αR³ − x(R + 0.5C²R³), Q² = x·4γ²R²(1 + C²R²/4)²
         P0, P1 = R + 0.75 * al * R**3, -(R + 0.5 * C2 * R**3)
         Q1 = 4 * g * g * R * R * (1 + 0.25 * C2 * R * R) ** 2
@@ -256,7 +289,7 @@ def mathieu_edges(model: BauerModel, forcing: float, nu_range=(0.8, 1.2), *, sam
         r = [(-A1 - math.sqrt(disc)) / (2 * A2), (-A1 + math.sqrt(disc)) / (2 * A2)]
         return [math.sqrt(x) if x > 0 else np.nan for x in sorted(r)]
 
-    def disc(R):
+    def disc(R: float) -> float:
         P0, P1 = R + 0.75 * al * R**3, -(R + 0.5 * C2 * R**3)
         Q1 = 4 * g * g * R * R * (1 + 0.25 * C2 * R * R) ** 2
         A2, A1, A0 = P1 * P1 - f * f, 2 * P0 * P1 + Q1, P0 * P0
@@ -267,16 +300,16 @@ def mathieu_edges(model: BauerModel, forcing: float, nu_range=(0.8, 1.2), *, sam
     # of the discriminant) the branches turn sharply: resolve it geometrically,
     # or a tongue edge close to the top falls between samples.
     d = np.array([disc(R) for R in Rs])
-    extra = []
-    for i in np.flatnonzero(np.sign(d[1:]) != np.sign(d[:-1])):
-        Rp = brentq(disc, Rs[i], Rs[i + 1], xtol=1e-16, rtol=1e-15)
-        side = -1.0 if d[i] >= 0 else 1.0
+    extra: list[FloatArray] = []
+    for j in np.flatnonzero(np.sign(d[1:]) != np.sign(d[:-1])):
+        Rp = brentq(disc, Rs[j], Rs[j + 1], xtol=1e-16, rtol=1e-15)
+        side = -1.0 if d[j] >= 0 else 1.0
         extra.append(Rp * (1.0 + side * np.geomspace(1e-13, 1e-1, 400)))
     Rs = np.unique(np.concatenate([Rs, *extra])) if extra else Rs
-    edges = []
+    edges: list[float] = []
     for k in range(2):
 
-        def margin(R, k=k):
+        def margin(R: float, k: int = k) -> float:
             n = nus(R)[k]
             return np.nan if not np.isfinite(n) else _mathieu_params(model, n, R)[3]
 
@@ -345,26 +378,30 @@ class RegimeMap:
     """
 
     model: BauerModel
-    forcing: np.ndarray
-    nu: np.ndarray
-    labels: np.ndarray
-    planar_stable: tuple
-    rotary_stable: tuple
-    edges: tuple
-    branches: tuple
+    forcing: FloatArray
+    nu: FloatArray
+    labels: npt.NDArray[np.str_]
+    planar_stable: tuple[_Intervals, ...]
+    rotary_stable: tuple[_Intervals, ...]
+    edges: tuple[tuple[BandEdge, ...], ...]
+    branches: tuple[tuple[Branch, ...], ...]
     elapsed: float
 
     def label_at(self, i: int, nu: float) -> str:
         """The regime of forcing row ``i`` at any ν in the continued range (not only grid points)."""
         return _label(_inside(nu, self.planar_stable[i]), _inside(nu, self.rotary_stable[i]))
 
-    def bands(self, i: int) -> list:
+    def bands(self, i: int) -> list[tuple[float, float, str]]:
         """[(lo, hi, label), …] for forcing row ``i`` across the grid's ν range."""
         lo, hi = float(self.nu.min()), float(self.nu.max())
         cuts = [lo] + [e.nu for e in self.edges[i]] + [hi]
         return [(a, b, self.label_at(i, 0.5 * (a + b))) for a, b in zip(cuts[:-1], cuts[1:])]
 
-    def plot(self, *, ax=None):
+    @overload
+    def plot(self, *, ax: None = None) -> Figure: ...
+    @overload
+    def plot(self, *, ax: tuple[Axes, Axes]) -> Figure | SubFigure: ...
+    def plot(self, *, ax: tuple[Axes, Axes] | None = None) -> Figure | SubFigure:
         """Fig. 7-style figure: the regime map in (ν, y0/a) and the response curves.
 
         Left: the regime of every grid point, band edges as markers.  Right:
@@ -375,6 +412,7 @@ class RegimeMap:
         from matplotlib.colors import ListedColormap
         from matplotlib.patches import Patch
 
+        fig: Figure | SubFigure
         if ax is None:
             fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
         else:
@@ -434,12 +472,12 @@ class RegimeMap:
         return fig
 
 
-def _inside(x, intervals) -> bool:
+def _inside(x: float, intervals: Iterable[tuple[float, float]]) -> bool:
     return any(lo <= x <= hi for lo, hi in intervals)
 
 
-def _merge(intervals):
-    out = []
+def _merge(intervals: Iterable[tuple[float, float]]) -> _Intervals:
+    out: list[tuple[float, float]] = []
     for lo, hi in sorted(intervals):
         if out and lo <= out[-1][1]:
             out[-1] = (out[-1][0], max(out[-1][1], hi))
@@ -448,12 +486,19 @@ def _merge(intervals):
     return tuple(out)
 
 
-def _row(model, f, nu_range, options):
+def _row(model: BauerModel, f: float, nu_range: tuple[float, float], options: RegimeOptions) -> list[Branch]:
     return continue_branches(model, f, nu_range, **options)
 
 
 def regime_map(
-    model: BauerModel, forcing, nu, *, workers: int | None = None, executor=None, margin: float = 0.01, **options
+    model: BauerModel,
+    forcing: ArrayLike,
+    nu: ArrayLike,
+    *,
+    workers: int | None = None,
+    executor: Executor | None = None,
+    margin: float = 0.01,
+    **options: Unpack[RegimeOptions],
 ) -> RegimeMap:
     """The regime map: stable planar / rotary / both / neither, per (y0/a, ν).
 
@@ -549,7 +594,7 @@ def regime_map(
     )
 
 
-def _inside_open(c, intervals, side):
+def _inside_open(c: float, intervals: Iterable[tuple[float, float]], side: int) -> bool:
     """Is ν just beside c (side −1: below, +1: above) inside one of the intervals?"""
     for lo, hi in intervals:
         if side < 0 and lo < c <= hi:
@@ -559,7 +604,7 @@ def _inside_open(c, intervals, side):
     return False
 
 
-def _grid(name, values) -> np.ndarray:
+def _grid(name: str, values: ArrayLike) -> FloatArray:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
         raise ValueError(f"{name} must be a non-empty 1-D sequence of numbers > 0 (got {values!r})")

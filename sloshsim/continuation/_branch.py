@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import TypeAlias
 
 import numpy as np
+import numpy.typing as npt
+
+from .._typing import ArrayLike, FloatArray
+
+#: Complex float arrays (Floquet multipliers) and boolean masks, beside the shared FloatArray.
+ComplexArray: TypeAlias = npt.NDArray[np.complex128]
+BoolArray: TypeAlias = npt.NDArray[np.bool_]
 
 #: A multiplier counts as unstable when |μ| > 1 + STABILITY_TOL.  The margin
 #: keeps the neutral multipliers of an undamped orbit (|μ| = 1 up to the
@@ -24,14 +32,14 @@ class ContinuationError(RuntimeError):
         Physical state of that point.
     """
 
-    def __init__(self, message: str, last_nu=None, last_state=None):
+    def __init__(self, message: str, last_nu: float | None = None, last_state: ArrayLike | None = None) -> None:
         self.last_nu = last_nu
-        self.last_state = None if last_state is None else np.array(last_state, dtype=float)
+        self.last_state: FloatArray | None = None if last_state is None else np.array(last_state, dtype=float)
         self._message = message
         where = "no point reached" if last_nu is None else f"last point reached ν = {last_nu:.10g}"
         super().__init__(f"{message} ({where})")
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[ContinuationError], tuple[str, float | None, FloatArray | None]]:
         # regime_map(workers > 1) raises it in a worker process: rebuild it from
         # the original arguments, not from the formatted message.
         return (type(self), (self._message, self.last_nu, self.last_state))
@@ -85,9 +93,9 @@ class Event:
 
     kind: EventKind
     nu: float
-    state0: np.ndarray
+    state0: FloatArray
     index: int
-    multipliers: np.ndarray
+    multipliers: ComplexArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,21 +128,21 @@ class Branch:
 
     kind: BranchKind
     forcing: float
-    nu: np.ndarray
-    states: np.ndarray
-    multipliers: np.ndarray
-    stable: np.ndarray
-    max_r: np.ndarray
-    max_eta: np.ndarray
-    max_zeta: np.ndarray
-    events: tuple
+    nu: FloatArray
+    states: FloatArray
+    multipliers: ComplexArray
+    stable: BoolArray
+    max_r: FloatArray
+    max_eta: FloatArray
+    max_zeta: FloatArray
+    events: tuple[Event, ...]
     end: BranchEnd
     evaluations: int = 0
 
     def __len__(self) -> int:
         return len(self.nu)
 
-    def stable_intervals(self) -> list:
+    def stable_intervals(self) -> list[tuple[float, float]]:
         """ν-intervals [(lo, hi), …] covered by stable orbits of this branch.
 
         Each maximal run of stable points, closed by the located events that
@@ -142,9 +150,9 @@ class Branch:
         branch, and inside a run its extrema are at the ends or at folds, which
         are events).
         """
-        out = []
+        out: list[tuple[float, float]] = []
         n = len(self.nu)
-        ev_by_index = {}
+        ev_by_index: dict[int, list[float]] = {}
         for ev in self.events:
             ev_by_index.setdefault(ev.index, []).append(ev.nu)
         k = 0

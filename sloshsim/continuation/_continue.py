@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
+from typing import Literal, TypedDict, Unpack
+
 import numpy as np
 
 from .. import _validate as v
+from .._typing import FloatArray
 from ..model import BauerModel
 from ._branch import Branch, BranchEnd, BranchKind, ContinuationError, Event, EventKind
-from ._periodmap import to_unit
+from ._periodmap import _derivatives, to_unit
 from ._tracer import _correct, _Point, _solve_fixed_nu, _Tracer
 
 # -- public API ------------------------------------------------------------------
 
 
-def _check_common(model, forcing, nu_range):
+def _check_common(model: BauerModel, forcing: float, nu_range: tuple[float, float]) -> tuple[float, float, float]:
     if not isinstance(model, BauerModel):
         raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
     forcing = v.positive("forcing", forcing)
@@ -26,12 +30,47 @@ def _check_common(model, forcing, nu_range):
     return forcing, lo, hi
 
 
-_DEFAULTS = dict(
+class ContinuationOptions(TypedDict, total=False):
+    """The continuation options a caller may give (:func:`planar_branch`), each optional."""
+
+    tol: float
+    max_iter: int
+    ds: float
+    ds_min: float
+    ds_max: float
+    dnu_max: float
+    r_max: float
+    max_points: int
+    steps: int
+
+
+class _Options(TypedDict):
+    """The continuation options completed by the defaults and checked: the keywords of ``_Tracer``."""
+
+    tol: float
+    max_iter: int
+    ds: float
+    ds_min: float
+    ds_max: float
+    dnu_max: float
+    r_max: float
+    max_points: int
+    steps: int
+
+
+_DEFAULTS: dict[str, float] = dict(
     tol=1e-11, max_iter=8, ds=0.01, ds_min=1e-6, ds_max=0.03, dnu_max=0.004, r_max=0.9, max_points=2000, steps=64
 )
 
 
-def planar_branch(model: BauerModel, forcing: float, nu_range=(0.7, 1.3), *, start: str = "low", **options) -> Branch:
+def planar_branch(
+    model: BauerModel,
+    forcing: float,
+    nu_range: tuple[float, float] = (0.7, 1.3),
+    *,
+    start: Literal["low", "high"] = "low",
+    **options: Unpack[ContinuationOptions],
+) -> Branch:
     """Continue the planar (ζ ≡ 0) periodic branch across ``nu_range``.
 
     Parameters
@@ -86,20 +125,34 @@ def planar_branch(model: BauerModel, forcing: float, nu_range=(0.7, 1.3), *, sta
     return tr.trace(first, BranchKind.PLANAR, far="high" if start == "low" else "low")
 
 
-def _options(options):
+def _options(options: ContinuationOptions) -> _Options:
     unknown = set(options) - set(_DEFAULTS)
     if unknown:
         raise ValueError(f"unknown continuation options {sorted(unknown)} (valid: {sorted(_DEFAULTS)})")
-    opts = dict(_DEFAULTS)
+    opts: dict[str, object] = dict(_DEFAULTS)
     opts.update(options)
-    for k in ("tol", "ds", "ds_min", "ds_max", "dnu_max", "r_max"):
-        opts[k] = v.positive(k, opts[k])
-    for k in ("max_iter", "max_points", "steps"):
-        opts[k] = v.integer_at_least(k, opts[k], 1)
-    return opts
+    # checked in this order (the first bad one is reported): the positive reals, then the integers
+    positive = {k: v.positive(k, opts[k]) for k in ("tol", "ds", "ds_min", "ds_max", "dnu_max", "r_max")}
+    integer = {k: v.integer_at_least(k, opts[k], 1) for k in ("max_iter", "max_points", "steps")}
+    return _Options(
+        tol=positive["tol"],
+        max_iter=integer["max_iter"],
+        ds=positive["ds"],
+        ds_min=positive["ds_min"],
+        ds_max=positive["ds_max"],
+        dnu_max=positive["dnu_max"],
+        r_max=positive["r_max"],
+        max_points=integer["max_points"],
+        steps=integer["steps"],
+    )
 
 
-def rotary_branches(model: BauerModel, planar, nu_range=None, **options) -> list:
+def rotary_branches(
+    model: BauerModel,
+    planar: Branch | Sequence[Branch],
+    nu_range: tuple[float, float] | None = None,
+    **options: Unpack[ContinuationOptions],
+) -> list[Branch]:
     """Continue both swirl directions of every rotary branch born on ``planar``.
 
     Each pitchfork of the planar branch is the birth of a rotary branch; the
@@ -125,11 +178,12 @@ def rotary_branches(model: BauerModel, planar, nu_range=None, **options) -> list
         Kinds ROTARY_POSITIVE / ROTARY_NEGATIVE, by the sign of the orbit-mean
         angular momentum η ζ̇ − ζ η̇.
     """
-    planars = (
+    given: list[object] = (
         [planar] if isinstance(planar, Branch) else list(planar) if isinstance(planar, (list, tuple)) else [planar]
     )
-    if not planars or any(not isinstance(b, Branch) or b.kind != BranchKind.PLANAR for b in planars):
+    if not given or any(not isinstance(b, Branch) or b.kind != BranchKind.PLANAR for b in given):
         raise ValueError("planar must be a planar Branch from planar_branch() (or a list of them)")
+    planars = [b for b in given if isinstance(b, Branch)]  # all of them (checked above)
     if len({b.forcing for b in planars}) != 1:
         raise ValueError("planar branches must share one forcing")
     if nu_range is None:
@@ -137,8 +191,8 @@ def rotary_branches(model: BauerModel, planar, nu_range=None, **options) -> list
     forcing, lo, hi = _check_common(model, planars[0].forcing, nu_range)
     opts = _options(options)
     pitch = [e for b in planars for e in b.events if e.kind == EventKind.PITCHFORK]
-    traced = set()
-    out = []
+    traced: set[int] = set()
+    out: list[Branch] = []
     for k, ev in enumerate(pitch):
         if k in traced:
             continue
@@ -154,7 +208,8 @@ def rotary_branches(model: BauerModel, planar, nu_range=None, **options) -> list
             )
             u_star = to_unit(model, ev.state0)
             mv = tr.pmap(u_star, ev.nu)
-            Bo = mv.monodromy[np.ix_([1, 3], [1, 3])]
+            monodromy, _ = _derivatives(mv)
+            Bo = monodromy[np.ix_([1, 3], [1, 3])]
             w, V = np.linalg.eig(Bo)
             vnull = np.real(V[:, np.argmin(np.abs(w - 1.0))])
             d = np.zeros(5)
@@ -203,6 +258,10 @@ def _open_at(br: Branch, ev: Event) -> Branch:
     stable = np.concatenate([[br.stable[0]], br.stable])
     if br.end == BranchEnd.PLANAR and len(stable) > 2:
         stable[-1] = stable[-2]
+    max_r, max_eta, max_zeta = (
+        np.concatenate([[x0], x])
+        for x, x0 in ((br.max_r, br.max_r[0]), (br.max_eta, br.max_eta[0]), (br.max_zeta, 0.0))
+    )
     return Branch(
         br.kind,
         br.forcing,
@@ -210,10 +269,9 @@ def _open_at(br: Branch, ev: Event) -> Branch:
         np.vstack([ev.state0, br.states]),
         np.vstack([ev.multipliers, br.multipliers]),
         stable,
-        *[
-            np.concatenate([[x0], x])
-            for x, x0 in ((br.max_r, br.max_r[0]), (br.max_eta, br.max_eta[0]), (br.max_zeta, 0.0))
-        ],
+        max_r,
+        max_eta,
+        max_zeta,
         events,
         br.end,
         br.evaluations,
@@ -229,14 +287,27 @@ def _close_at(br: Branch, ev: Event) -> Branch:
     # τ_ν and det(Φ − I) both vanish at the crossing itself (ν is even in the
     # out-of-plane amplitude there): those zeros are the pitchfork, not events.
     events = tuple(e for e in br.events if e.index < len(nu) - 1 or abs(e.nu - ev.nu) > 1e-7)
-    ends = [
+    max_r, max_eta, max_zeta = (
         np.concatenate([x[:-1], [x0]])
         for x, x0 in ((br.max_r, abs(ev.state0[0])), (br.max_eta, abs(ev.state0[0])), (br.max_zeta, 0.0))
-    ]
-    return Branch(br.kind, br.forcing, nu, states, mus, stable, *ends, events, BranchEnd.PLANAR, br.evaluations)
+    )
+    return Branch(
+        br.kind,
+        br.forcing,
+        nu,
+        states,
+        mus,
+        stable,
+        max_r,
+        max_eta,
+        max_zeta,
+        events,
+        BranchEnd.PLANAR,
+        br.evaluations,
+    )
 
 
-def _on_branches(model, nu, u, branches, rtol=0.02) -> bool:
+def _on_branches(model: BauerModel, nu: float, u: FloatArray, branches: Iterable[Branch], rtol: float = 0.02) -> bool:
     """Does the orbit (ν, u) lie on one of ``branches`` (to ``rtol`` of its size)?"""
     scale = max(float(np.max(np.abs(u))), 1e-6)
     for b in branches:
@@ -249,7 +320,15 @@ def _on_branches(model, nu, u, branches, rtol=0.02) -> bool:
     return False
 
 
-def seeded_rotary_branches(model: BauerModel, forcing: float, known, nu_range, *, samples: int = 17, **options) -> list:
+def seeded_rotary_branches(
+    model: BauerModel,
+    forcing: float,
+    known: Iterable[Branch],
+    nu_range: tuple[float, float],
+    *,
+    samples: int = 17,
+    **options: Unpack[ContinuationOptions],
+) -> list[Branch]:
     """Rotary branches found from harmonic balance that ``known`` branches miss.
 
     Not every rotary branch is born at a pitchfork of the planar branch:
@@ -267,8 +346,8 @@ def seeded_rotary_branches(model: BauerModel, forcing: float, known, nu_range, *
 
     forcing, lo, hi = _check_common(model, forcing, nu_range)
     opts = _options(options)
-    known = list(known)
-    found = []
+    known_list = list(known)
+    found: list[Branch] = []
     nus = np.linspace(lo, hi, samples)
     hb = response.nonplanar(model, nus, forcing)
     for i, nu in enumerate(nus):
@@ -297,7 +376,7 @@ def seeded_rotary_branches(model: BauerModel, forcing: float, known, nu_range, *
                     _, Jx, mv, _ = res
                 if abs(x[1]) + abs(x[3]) < 1e-6 or mv.max_r > opts["r_max"]:
                     continue  # planar after all, or beyond the wall limit the branches stop at
-                if _on_branches(model, nu, x[:4], known + found):
+                if _on_branches(model, float(nu), x[:4], known_list + found):
                     continue
                 t0 = np.zeros(5)
                 t0[-1] = 1.0
@@ -316,7 +395,14 @@ def seeded_rotary_branches(model: BauerModel, forcing: float, known, nu_range, *
     return found
 
 
-def continue_branches(model: BauerModel, forcing: float, nu_range=(0.7, 1.3), *, seed: bool = True, **options) -> list:
+def continue_branches(
+    model: BauerModel,
+    forcing: float,
+    nu_range: tuple[float, float] = (0.7, 1.3),
+    *,
+    seed: bool = True,
+    **options: Unpack[ContinuationOptions],
+) -> list[Branch]:
     """The planar branch(es) and all rotary branches born on them, for one forcing.
 
     Returns a list of Branch, planar first.  When the planar branch started at

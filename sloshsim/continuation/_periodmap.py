@@ -9,11 +9,13 @@ conversion between physical and nondimensional states.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import _dop853 as _dop
+from .._typing import ArrayLike, FloatArray
 from ..dynamics import acceleration, make_rhs
 from ..excitation import Harmonic
 from ..model import BauerModel
@@ -35,7 +37,7 @@ _B_SPARSE = [(j, float(_B[j])) for j in range(_S) if _B[j] != 0.0]
 # -- vectorized analytic Jacobian ----------------------------------------------
 
 
-def jacobian_batch(model: BauerModel, states, forcing) -> np.ndarray:
+def jacobian_batch(model: BauerModel, states: ArrayLike, forcing: ArrayLike) -> FloatArray:
     """∂ṡ/∂s at many states at once: shape (n, 4, 4) for ``states`` (n, 4).
 
     The same formula as :func:`sloshsim.dynamics.jacobian` (docs/derivations.md),
@@ -90,7 +92,7 @@ def jacobian_batch(model: BauerModel, states, forcing) -> np.ndarray:
     return J
 
 
-def _forcing_response(model: BauerModel, states) -> np.ndarray:
+def _forcing_response(model: BauerModel, states: ArrayLike) -> FloatArray:
     """∂q̈/∂F = M⁻¹ e_η, shape (n, 2)."""
     s = np.asarray(states, dtype=float)
     e, z = s[:, 0], s[:, 1]
@@ -104,11 +106,11 @@ def _forcing_response(model: BauerModel, states) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MapValue:
-    """P(u0; ν) and its derivatives (nondimensional state u)."""
+    """P(u0; ν) and its derivatives (nondimensional state u; no derivatives: None)."""
 
-    end: np.ndarray  # (4,) u(2π)
-    monodromy: np.ndarray  # (4, 4) ∂u(2π)/∂u0
-    dnu: np.ndarray  # (4,) ∂u(2π)/∂ν
+    end: FloatArray  # (4,) u(2π)
+    monodromy: FloatArray | None  # (4, 4) ∂u(2π)/∂u0 (None when evaluated with derivatives=False)
+    dnu: FloatArray | None  # (4,) ∂u(2π)/∂ν (None when evaluated with derivatives=False)
     mean_angular_momentum: float  # orbit average of η ζ' − ζ η' (units of ω_s)
     max_r: float  # max |q| over the RK stages
     max_eta: float  # max |η|
@@ -128,14 +130,14 @@ class PeriodMap:
         ~1e-12 of an adaptive DOP853 at rtol 1e-12 for |q| up to ~0.5).
     """
 
-    def __init__(self, model: BauerModel, forcing: float, *, steps: int = 64):
+    def __init__(self, model: BauerModel, forcing: float, *, steps: int = 64) -> None:
         self.model = model
         self.unit = model.replace(omega=1.0)
         self.forcing = float(forcing)
         self.steps = int(steps)
         self.evaluations = 0
 
-    def __call__(self, u0, nu: float, *, derivatives: bool = True) -> MapValue:
+    def __call__(self, u0: Sequence[float] | FloatArray, nu: float, *, derivatives: bool = True) -> MapValue:
         self.evaluations += 1
         unit = self.unit
         f0 = self.forcing
@@ -148,8 +150,9 @@ class PeriodMap:
         ha = [[(j, H * a) for j, a in cols] for cols in _A_SPARSE]
         hb = [(j, H * b) for j, b in _B_SPARSE]
         hc = [H * c for c in _C]
-        stages = []
-        K = [None] * _S
+        stages: list[list[float]] = []
+        # stage derivatives; every K[i] is set before it is read (the placeholders never are)
+        K: list[Sequence[float]] = [()] * _S
         y0, y1, y2, y3 = (float(x) for x in u0)
         for step in range(n):
             t = step * H
@@ -193,7 +196,7 @@ class PeriodMap:
         gval[:, :2] = flat[:, 2:]
         gval[:, 2:] = acceleration(unit, flat, F)
         gval /= nu
-        P = np.zeros((flat.shape[0], 4))
+        P: FloatArray = np.zeros((flat.shape[0], 4))
         P[:, 2:] = 2.0 * f0 * np.cos(theta)[:, None] * _forcing_response(unit, flat)
         P -= gval / nu
         # Augmented 5×5 local propagators, vectorized over steps.
@@ -203,6 +206,7 @@ class PeriodMap:
         E = np.zeros((4, 5))
         E[:, :4] = np.eye(4)
         Ls = np.empty((_S, n, 4, 5))
+        Z: FloatArray
         for i in range(_S):
             if i == 0:
                 Z = np.broadcast_to(E, (n, 4, 5))
@@ -225,15 +229,22 @@ class PeriodMap:
         return MapValue(y, M[:4, :4].copy(), M[:4, 4].copy(), mean_L, *ext)
 
 
-def to_physical(model: BauerModel, u) -> np.ndarray:
+def to_physical(model: BauerModel, u: ArrayLike) -> FloatArray:
     """Nondimensional u = (η, ζ, η̇/ω, ζ̇/ω) → physical (η, ζ, η̇, ζ̇)."""
     s = np.array(u, dtype=float)
     s[..., 2:] *= model.omega
     return s
 
 
-def to_unit(model: BauerModel, s) -> np.ndarray:
+def to_unit(model: BauerModel, s: ArrayLike) -> FloatArray:
     """Physical state → nondimensional u."""
     u = np.array(s, dtype=float)
     u[..., 2:] /= model.omega
     return u
+
+
+def _derivatives(mv: MapValue) -> tuple[FloatArray, FloatArray]:
+    """(monodromy, ∂P/∂ν) of a map value; the continuation always evaluates the map with them."""
+    if mv.monodromy is None or mv.dnu is None:
+        raise ValueError("the period map was evaluated without derivatives (derivatives=False)")
+    return mv.monodromy, mv.dnu

@@ -4,13 +4,29 @@ control, and the location of folds, pitchforks and stability changes along it.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from typing import Literal, NoReturn, TypeAlias, overload
 
 import numpy as np
 from scipy.optimize import brentq
 
-from ._branch import STABILITY_TOL, Branch, BranchEnd, BranchKind, ContinuationError, Event, EventKind
-from ._periodmap import MapValue, PeriodMap, to_physical
+from .._typing import ArrayLike, FloatArray
+from ..model import BauerModel
+from ._branch import (
+    STABILITY_TOL,
+    Branch,
+    BranchEnd,
+    BranchKind,
+    ComplexArray,
+    ContinuationError,
+    Event,
+    EventKind,
+)
+from ._periodmap import MapValue, PeriodMap, _derivatives, to_physical
+
+#: What the corrector returns: (x, the bordered Jacobian's top rows Jx, the map value, iterations).
+_Corrected: TypeAlias = tuple[FloatArray, FloatArray, MapValue, int]
 
 # -- Newton and continuation ------------------------------------------------------
 
@@ -18,28 +34,29 @@ from ._periodmap import MapValue, PeriodMap, to_physical
 class _System:
     """Residual of the fixed-point problem in the unknowns x = (u_free, ν)."""
 
-    def __init__(self, pmap: PeriodMap, planar: bool):
+    def __init__(self, pmap: PeriodMap, planar: bool) -> None:
         self.pmap = pmap
         self.planar = planar
         self.idx = np.array([0, 2]) if planar else np.arange(4)
 
-    def full(self, x) -> np.ndarray:
+    def full(self, x: FloatArray) -> FloatArray:
         if self.planar:
             return np.array([x[0], 0.0, x[1], 0.0])
         return np.asarray(x[:4], dtype=float)
 
-    def evaluate(self, x):
+    def evaluate(self, x: FloatArray) -> tuple[FloatArray, FloatArray, MapValue]:
         u0 = self.full(x)
         mv = self.pmap(u0, float(x[-1]))
+        monodromy, dnu = _derivatives(mv)
         idx = self.idx
         R = mv.end[idx] - u0[idx]
         Jx = np.empty((len(idx), len(idx) + 1))
-        Jx[:, :-1] = mv.monodromy[np.ix_(idx, idx)] - np.eye(len(idx))
-        Jx[:, -1] = mv.dnu[idx]
+        Jx[:, :-1] = monodromy[np.ix_(idx, idx)] - np.eye(len(idx))
+        Jx[:, -1] = dnu[idx]
         return R, Jx, mv
 
 
-def _tangent(Jx, t_prev):
+def _tangent(Jx: FloatArray, t_prev: FloatArray) -> FloatArray:
     A = np.vstack([Jx, t_prev])
     rhs = np.zeros(A.shape[0])
     rhs[-1] = 1.0
@@ -47,7 +64,9 @@ def _tangent(Jx, t_prev):
     return t / np.linalg.norm(t)
 
 
-def _correct(system, x_pred, t, anchor, s, *, tol, max_iter):
+def _correct(
+    system: _System, x_pred: ArrayLike, t: FloatArray, anchor: FloatArray, s: float, *, tol: float, max_iter: int
+) -> _Corrected | None:
     """Newton on R(x) = 0, t·(x − anchor) = s.  Returns (x, Jx, mv, iterations) or None."""
     x = np.array(x_pred, dtype=float)
     for it in range(max_iter + 1):
@@ -73,15 +92,15 @@ def _correct(system, x_pred, t, anchor, s, *, tol, max_iter):
     return None
 
 
-def _solve_fixed_nu(system, x0, *, tol, max_iter):
+def _solve_fixed_nu(system: _System, x0: FloatArray, *, tol: float, max_iter: int) -> _Corrected | None:
     """Newton at fixed ν (the last unknown held)."""
     t = np.zeros(len(x0))
     t[-1] = 1.0
     return _correct(system, x0, t, x0, 0.0, tol=tol, max_iter=max_iter)
 
 
-def _multipliers(mv, planar: bool) -> np.ndarray:
-    Phi = mv.monodromy
+def _multipliers(mv: MapValue, planar: bool) -> ComplexArray:
+    Phi, _ = _derivatives(mv)
     if planar:
         # On ζ ≡ 0 the Jacobian is block-diagonal (see stability.floquet), so the
         # monodromy is too: in-plane block (η, η̇), out-of-plane block (ζ, ζ̇).
@@ -91,43 +110,46 @@ def _multipliers(mv, planar: bool) -> np.ndarray:
     return _sort(np.linalg.eigvals(Phi))
 
 
-def _sort(mu):
+def _sort(mu: ArrayLike) -> ComplexArray:
     mu = np.asarray(mu, dtype=complex)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
-def _unstable_count(mu) -> int:
+def _unstable_count(mu: ComplexArray) -> int:
     return int(np.sum(np.abs(mu) > 1.0 + STABILITY_TOL))
 
 
 @dataclass
 class _Point:
-    x: np.ndarray
-    t: np.ndarray
+    x: FloatArray
+    t: FloatArray
     mv: MapValue
-    mu: np.ndarray
-    Jx: np.ndarray
+    mu: ComplexArray
+    Jx: FloatArray
 
 
 class _Tracer:
+    #: Which end of the ν range is final (set by :meth:`run`; see :meth:`_outside`).
+    far: str | None
+
     def __init__(
         self,
-        model,
-        forcing,
+        model: BauerModel,
+        forcing: float,
         *,
-        planar,
-        nu_range,
-        tol,
-        max_iter,
-        ds,
-        ds_min,
-        ds_max,
-        dnu_max,
-        r_max,
-        max_points,
-        steps,
-        label,
-    ):
+        planar: bool,
+        nu_range: tuple[float, float],
+        tol: float,
+        max_iter: int,
+        ds: float,
+        ds_min: float,
+        ds_max: float,
+        dnu_max: float,
+        r_max: float,
+        max_points: int,
+        steps: int,
+        label: str,
+    ) -> None:
         self.pmap = PeriodMap(model, forcing, steps=steps)
         self.system = _System(self.pmap, planar)
         self.model = model
@@ -143,17 +165,17 @@ class _Tracer:
         self.label = label
 
     # test functions (smooth along the branch) -------------------------------
-    def _blocks(self, mv):
-        Phi = mv.monodromy
+    def _blocks(self, mv: MapValue) -> list[FloatArray]:
+        Phi, _ = _derivatives(mv)
         if self.planar:
             return [Phi[np.ix_([0, 2], [0, 2])], Phi[np.ix_([1, 3], [1, 3])]]
         return [Phi]
 
-    def _point(self, x, Jx, mv, t_prev):
+    def _point(self, x: FloatArray, Jx: FloatArray, mv: MapValue, t_prev: FloatArray) -> _Point:
         t = _tangent(Jx, t_prev)
         return _Point(x, t, mv, _multipliers(mv, self.planar), Jx)
 
-    def _fail(self, msg, last):
+    def _fail(self, msg: str, last: _Point | None) -> NoReturn:
         last_nu = None if last is None else float(last.x[-1])
         last_state = None if last is None else to_physical(self.model, self.system.full(last.x))
         raise ContinuationError(f"{self.label}: {msg}", last_nu, last_state)
@@ -174,23 +196,25 @@ class _Tracer:
             return True
         return nu < lo - ext or nu > hi + ext
 
-    def trace(self, first: _Point, kind: BranchKind, stop_on_planar: bool = False, far: str | None = None):
+    def trace(self, first: _Point, kind: BranchKind, stop_on_planar: bool = False, far: str | None = None) -> Branch:
         pts, events, end = self.run(first, stop_on_planar, far)
         return self._branch(pts, events, kind, end)
 
-    def run(self, first: _Point, stop_on_planar: bool = False, far: str | None = None):
+    def run(
+        self, first: _Point, stop_on_planar: bool = False, far: str | None = None
+    ) -> tuple[list[_Point], list[Event], BranchEnd]:
         """Points, events and end reason of the branch from ``first`` along its tangent."""
         self.far = far
         pts = [first]
-        events = []
+        events: list[Event] = []
         ds = self.ds
-        end = None
+        end: BranchEnd
         L0 = np.sign(first.mv.mean_angular_momentum)
         while True:
             cur = pts[-1]
             if len(pts) >= self.max_points:
                 self._fail(f"no end of the branch within {self.max_points} points", cur)
-            accepted = None
+            accepted: tuple[_Point, int] | None = None
             while accepted is None:
                 if ds < self.ds_min:
                     self._fail(f"corrector did not converge with step {ds:.3g} (< ds_min)", cur)
@@ -232,7 +256,7 @@ class _Tracer:
                 break
         return pts, events, end
 
-    def _branch(self, pts, events, kind, end):
+    def _branch(self, pts: Sequence[_Point], events: Iterable[Event], kind: BranchKind, end: BranchEnd) -> Branch:
         states = np.array([to_physical(self.model, self.system.full(p.x)) for p in pts])
         mus = np.array([p.mu for p in pts])
         stable = np.array([_unstable_count(p.mu) == 0 for p in pts])
@@ -259,11 +283,11 @@ class _Tracer:
         x, Jx, mv, _ = res
         return self._point(x, Jx, mv, a.t)
 
-    def _locate(self, a, b, fun):
+    def _locate(self, a: _Point, b: _Point, fun: Callable[[_Point], float]) -> _Point | None:
         sb = float(a.t @ (b.x - a.x))
-        cache = {}
+        cache: dict[float, _Point] = {}
 
-        def g(s):
+        def g(s: float) -> float:
             if s not in cache:
                 cache[s] = self._at(a, s) if s != 0.0 else a
             return fun(cache[s])
@@ -276,15 +300,22 @@ class _Tracer:
         s = brentq(g, 0.0, sb, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=60) if fa * fb < 0 else None
         return cache.get(s) if s is not None and s in cache else (self._at(a, s) if s is not None else None)
 
-    def _event(self, kind, p, index):
+    def _locate_bracketed(self, a: _Point, b: _Point, fun: Callable[[_Point], float]) -> _Point:
+        """:meth:`_locate` where the caller has seen ``fun`` change sign between a and b (so it finds a point)."""
+        p = self._locate(a, b, fun)
+        if p is None:  # not reached: the caller's sign test is on the same values as _locate's
+            self._fail("a bracketed special point was not located", a)
+        return p
+
+    def _event(self, kind: EventKind, p: _Point, index: int) -> Event:
         return Event(kind, float(p.x[-1]), to_physical(self.model, self.system.full(p.x)), index, p.mu)
 
-    def _locate_events(self, a, b, index):
-        out = []
+    def _locate_events(self, a: _Point, b: _Point, index: int) -> list[Event]:
+        out: list[Event] = []
         # folds: the ν-component of the tangent changes sign
         if a.t[-1] * b.t[-1] < 0:
-            p = self._locate(a, b, lambda q: q.t[-1])
-            out.append(self._event(EventKind.FOLD, p, index))
+            fold = self._locate_bracketed(a, b, lambda q: q.t[-1])
+            out.append(self._event(EventKind.FOLD, fold, index))
         blocks_a = self._blocks(a.mv)
         blocks_b = self._blocks(b.mv)
         for k, (Ba, Bb) in enumerate(zip(blocks_a, blocks_b)):
@@ -298,19 +329,19 @@ class _Tracer:
             has_fold = any(e.kind == EventKind.FOLD for e in out)
             if fa * fb < 0 and not (is_fold_block and has_fold):
 
-                def f1(q, blk=k, eye=eye):
+                def f1(q: _Point, blk: int = k, eye: FloatArray = eye) -> float:
                     return np.linalg.det(self._blocks(q.mv)[blk] - eye)
 
                 kind = EventKind.PITCHFORK if (self.planar and k == 1) else EventKind.STABILITY
-                out.append(self._event(kind, self._locate(a, b, f1), index))
+                out.append(self._event(kind, self._locate_bracketed(a, b, f1), index))
             ga = np.linalg.det(Ba + eye)
             gb = np.linalg.det(Bb + eye)
             if ga * gb < 0:
 
-                def f2(q, blk=k, eye=eye):
+                def f2(q: _Point, blk: int = k, eye: FloatArray = eye) -> float:
                     return np.linalg.det(self._blocks(q.mv)[blk] + eye)
 
-                out.append(self._event(EventKind.PERIOD_DOUBLING, self._locate(a, b, f2), index))
+                out.append(self._event(EventKind.PERIOD_DOUBLING, self._locate_bracketed(a, b, f2), index))
             if dim == 4:
                 # complex pair through the unit circle: the bialternate test
                 # Π_{i<j} (μ_i μ_j − 1) vanishes there; track it only when a
@@ -328,7 +359,7 @@ class _Tracer:
             # the multiplier whose rank changes side
             rank = min(na, nb)
 
-            def h(q, rank=rank):
+            def h(q: _Point, rank: int = rank) -> float:
                 return float(np.sort(np.abs(q.mu))[::-1][rank]) - 1.0
 
             p = self._locate(a, b, h)
@@ -339,7 +370,11 @@ class _Tracer:
         return out
 
 
-def _ns_test(mu, force=False):
+@overload
+def _ns_test(mu: ArrayLike, force: Literal[True]) -> float: ...
+@overload
+def _ns_test(mu: ArrayLike, force: bool = False) -> float | None: ...
+def _ns_test(mu: ArrayLike, force: bool = False) -> float | None:
     """|μ| − 1 of the largest complex pair, or None when there is none."""
     mu = np.asarray(mu)
     cpx = mu[np.abs(mu.imag) > 1e-9 * np.maximum(1.0, np.abs(mu))]

@@ -2,19 +2,52 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Literal, overload
+
 import numpy as np
 
 from .. import _validate as v
-from ..linear import spring_mass_response
-from ..model import kappa
+from .._typing import ArrayLike, FloatArray
+from ..linear import LinearResponse, spring_mass_response
+from ..model import BauerModel, kappa
 from ._ritz import _order, _wave, hb_equivalent
+
+if TYPE_CHECKING:
+    from ..tank import CylindricalTank
+    from ._ritz import HBModel
 
 # -- backbones and the linear limit ---------------------------------------------------------
 
 
+@overload
 def backbone(
-    model, amplitude, kind: str = "planar", *, wave_height: bool = False, exact: bool = False, tank=None
-) -> np.ndarray:
+    model: HBModel,
+    amplitude: float,
+    kind: Literal["planar", "rotary"] = "planar",
+    *,
+    wave_height: bool = False,
+    exact: bool = False,
+    tank: CylindricalTank | None = None,
+) -> float: ...
+@overload
+def backbone(
+    model: HBModel,
+    amplitude: ArrayLike,
+    kind: Literal["planar", "rotary"] = "planar",
+    *,
+    wave_height: bool = False,
+    exact: bool = False,
+    tank: CylindricalTank | None = None,
+) -> float | FloatArray: ...
+def backbone(
+    model: HBModel,
+    amplitude: ArrayLike,
+    kind: Literal["planar", "rotary"] = "planar",
+    *,
+    wave_height: bool = False,
+    exact: bool = False,
+    tank: CylindricalTank | None = None,
+) -> float | FloatArray:
     """Free-vibration frequency ν = Ω/ω_s versus amplitude (y0 = 0, undamped).
 
     Parameters
@@ -43,7 +76,8 @@ def backbone(
         raise ValueError(f"amplitude must be finite and >= 0 (got {amplitude!r})")
     A = amp / _wave(model, tank) if wave_height else amp
     if exact:
-        if getattr(model, "kind", None) != "pendulum" or kind != "rotary":
+        # (a BauerModel's kind is "bauer": the isinstance test only tells the type checker so)
+        if getattr(model, "kind", None) != "pendulum" or kind != "rotary" or isinstance(model, BauerModel):
             raise ValueError("exact=True is for the rotary backbone of a PendulumModel")
         lam2 = (model.radius / model.length) ** 2
         with np.errstate(invalid="ignore"):
@@ -55,6 +89,6 @@ def backbone(
     return float(out) if out.ndim == 0 else out
 
 
-def linear(model, nu, forcing, *, tank=None):
+def linear(model: HBModel, nu: ArrayLike, forcing: float, *, tank: CylindricalTank | None = None) -> LinearResponse:
     """The linear spring-mass response (:func:`sloshsim.linear.spring_mass_response`)."""
     return spring_mass_response(model, nu, forcing, tank=tank)

@@ -11,12 +11,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
+from .._typing import ArrayLike, FloatArray
+from ..model import BauerModel
 from ._ritz import ritz_residual
 from ._undamped import _nonplanar_p2_or_general
 
 
-def _homotopy_gamma(bm, nu, f, X0):
+def _homotopy_gamma(bm: BauerModel, nu: float, f: float, X0: ArrayLike) -> FloatArray | None:
     """Follow a solution from γ = 0 to bm.gamma at fixed ν (adaptive steps); None if it folds.
 
     Each step starts Newton from the secant predictor through the last two
@@ -27,7 +30,8 @@ def _homotopy_gamma(bm, nu, f, X0):
     """
     g_target = bm.gamma
     g, X, dg = 0.0, np.array(X0, dtype=float), g_target / 4.0
-    g_prev, X_prev = None, None
+    g_prev: float | None = None
+    X_prev = X  # read only once g_prev is set
     while g < g_target:
         g_next = min(g_target, g + dg)
         guess = X if g_prev is None else X + (X - X_prev) * ((g_next - g) / (g - g_prev))
@@ -48,7 +52,9 @@ _HOMOTOPY_NEWTON = 10
 _HOMOTOPY_STEPS = 16
 
 
-def _homotopy_gamma_batch(bm, nus, f, X0, steps=_HOMOTOPY_STEPS):
+def _homotopy_gamma_batch(
+    bm: BauerModel, nus: ArrayLike, f: float, X0: ArrayLike, steps: int = _HOMOTOPY_STEPS
+) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     """Many solutions at once from γ = 0 to bm.gamma at fixed ν, in ``steps`` equal steps.
 
     Each step starts a batched Newton from the secant predictor 2X_k − X_(k−1).
@@ -73,7 +79,9 @@ def _homotopy_gamma_batch(bm, nus, f, X0, steps=_HOMOTOPY_STEPS):
     return X, ok
 
 
-def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=8):
+def _nonplanar_damped(
+    bm: BauerModel, nus: FloatArray, f: float, *, max_steps: int = 3000, max_branches: int = 6, max_starts: int = 8
+) -> list[list[FloatArray]]:
     """Damped nonplanar solutions (A, B, D, E) by continuation from the undamped ones.
 
     Starting points: every undamped nonplanar solution on a probe grid of ν,
@@ -94,7 +102,7 @@ def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=
     und = _nonplanar_p2_or_general(undamped, probe, f)
     cands = [(nu, A, w) for nu, sols in zip(probe, und) for A, w in sols]
     cands.sort(key=lambda c: c[1] ** 2 + c[2])  # small amplitudes first
-    starts = []
+    starts: list[tuple[float, FloatArray | None]] = []
     if cands:
         nu0s = np.array([c[0] for c in cands])
         X0s = np.array([[A, 0.0, 0.0, math.sqrt(w)] for _, A, w in cands])
@@ -104,7 +112,7 @@ def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=
             starts = [
                 (nu0, _homotopy_gamma(bm, nu0, f, [A, 0.0, 0.0, math.sqrt(w)])) for nu0, A, w in cands[:max_starts]
             ]
-    branches = []
+    branches: list[FloatArray] = []
     for nu0, X0 in starts:
         if len(branches) >= max_branches:
             break
@@ -115,7 +123,8 @@ def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=
         branches.append(_trace(bm, f, nu0, X0, max_steps=max_steps))
     # Cut every branch at every requested ν, then refine all cuts at once
     # (ritz_residual is vectorized, so one batched Newton serves them all).
-    idx, guesses = [], []
+    idx: list[int] = []
+    guesses: list[FloatArray] = []
     for b in branches:
         for i_nu, nu in enumerate(nus):
             d = b[:, 4] - nu
@@ -123,12 +132,12 @@ def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=
                 t = d[i] / (d[i] - d[i + 1]) if d[i] != d[i + 1] else 0.5
                 idx.append(i_nu)
                 guesses.append(b[i, :4] + t * (b[i + 1, :4] - b[i, :4]))
-    out = [[] for _ in nus]
+    out: list[list[FloatArray]] = [[] for _ in nus]
     if not idx:
         return out
-    idx = np.array(idx)
-    Xs, ok = _newton_batch(bm, nus[idx], f, np.array(guesses))
-    for i_nu, X, good in zip(idx, Xs, ok):
+    at = np.array(idx)
+    Xs, ok = _newton_batch(bm, nus[at], f, np.array(guesses))
+    for i_nu, X, good in zip(at, Xs, ok):
         if not good or abs(X[2]) + abs(X[3]) < 1e-6:
             continue
         if X[3] < 0:
@@ -138,7 +147,9 @@ def _nonplanar_damped(bm, nus, f, *, max_steps=3000, max_branches=6, max_starts=
     return out
 
 
-def _newton_batch(bm, nus, f, X0, iters=30, tol=1e-13):
+def _newton_batch(
+    bm: BauerModel, nus: FloatArray, f: float, X0: ArrayLike, iters: int = 30, tol: float = 1e-13
+) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     """Newton on the Ritz conditions at many (ν, X) at once; returns (X (m, 4), converged (m,))."""
     X = np.array(X0, dtype=float)
     done = np.zeros(len(X), dtype=bool)
@@ -160,7 +171,7 @@ def _newton_batch(bm, nus, f, X0, iters=30, tol=1e-13):
     return X, ok
 
 
-def _on_branch(branch, nu0, X0, tol=5e-3):
+def _on_branch(branch: FloatArray, nu0: float, X0: FloatArray, tol: float = 5e-3) -> bool:
     """Whether (X0, ν0) or its mirror (ζ → −ζ) lies within ``tol`` of the traced polyline."""
     pts = np.concatenate([branch[:, :4], branch[:, 4:5]], axis=1)
     y = np.concatenate([X0, [nu0]])
@@ -174,7 +185,9 @@ def _on_branch(branch, nu0, X0, tol=5e-3):
     return d < tol
 
 
-def _newton_fixed(bm, nu, f, X0, iters=40, tol=1e-13):
+def _newton_fixed(
+    bm: BauerModel, nu: float, f: float, X0: ArrayLike, iters: int = 40, tol: float = 1e-13
+) -> FloatArray | None:
     X = np.array(X0, dtype=float)
     for _ in range(iters):
         R, J, _ = ritz_residual(bm, nu, f, X, jacobian=True)
@@ -191,11 +204,21 @@ def _newton_fixed(bm, nu, f, X0, iters=40, tol=1e-13):
     return None
 
 
-def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=4e-2):
+def _trace(
+    bm: BauerModel,
+    f: float,
+    nu0: float,
+    X0: FloatArray,
+    *,
+    max_steps: int,
+    h0: float = 1e-2,
+    hmin: float = 1e-7,
+    hmax: float = 4e-2,
+) -> FloatArray:
     """Pseudo-arclength continuation of the Ritz conditions in Y = (A, B, D, E, ν)."""
     Y0 = np.concatenate([X0, [nu0]])
 
-    def tangent(Y, prev=None):
+    def tangent(Y: FloatArray, prev: FloatArray | None = None) -> FloatArray:
         _, Jx, Jn = ritz_residual(bm, Y[4], f, Y[:4], jacobian=True)
         Jf = np.concatenate([Jx, Jn[:, None]], axis=1)
         # Null vector of the 4×5 Jacobian.
@@ -205,7 +228,7 @@ def _trace(bm, f, nu0, X0, *, max_steps, h0=1e-2, hmin=1e-7, hmax=4e-2):
             t = -t
         return t
 
-    pieces = []
+    pieces: list[FloatArray] = []
     closed = False
     for direction in (1.0, -1.0):
         if closed:

@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ._damped import _nonplanar_damped
 from ._ritz import _forcing, _nu, _order, _wave, hb_equivalent
 from ._undamped import _nonplanar_general, _nonplanar_p2_or_general
+
+if TYPE_CHECKING:
+    from ..tank import CylindricalTank
+    from ._ritz import HBModel
 
 # -- nonplanar response --------------------------------------------------------------------
 
@@ -33,26 +40,34 @@ class NonplanarResponse:
         signed by A and E.
     """
 
-    model: object
-    nu: np.ndarray
+    model: HBModel
+    nu: FloatArray
     forcing: float
-    A: np.ndarray
-    B: np.ndarray
-    D: np.ndarray
-    E: np.ndarray
-    wave_height_eta: np.ndarray
-    wave_height_zeta: np.ndarray
+    A: FloatArray
+    B: FloatArray
+    D: FloatArray
+    E: FloatArray
+    wave_height_eta: FloatArray
+    wave_height_zeta: FloatArray
 
     @property
-    def count(self) -> np.ndarray:
+    def count(self) -> npt.NDArray[np.intp]:
         return np.sum(np.isfinite(self.A), axis=1)
 
-    def solution(self, i: int, j: int) -> dict:
+    def solution(self, i: int, j: int) -> dict[str, float]:
         """The (A, B, D, E) of solution j at frequency index i."""
         return {k: float(getattr(self, k)[i, j]) for k in "ABDE"}
 
 
-def nonplanar(model, nu, forcing, *, method: str = "auto", tank=None, max_amplitude: float = 1.0) -> NonplanarResponse:
+def nonplanar(
+    model: HBModel,
+    nu: ArrayLike,
+    forcing: float,
+    *,
+    method: Literal["auto", "closed", "numeric"] = "auto",
+    tank: CylindricalTank | None = None,
+    max_amplitude: float = 1.0,
+) -> NonplanarResponse:
     """Every nonplanar harmonic-balance solution at each ν.
 
     Parameters

@@ -2,20 +2,35 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Literal
+
 import numpy as np
 
 from .. import _validate as v
+from .._typing import FloatArray
 from ..periodic import PeriodicOrbit, shoot, state_from_amplitudes
 from ._nonplanar import nonplanar
 from ._planar import planar
 from ._ritz import _forcing
+
+if TYPE_CHECKING:
+    from ._ritz import HBModel
 
 # -- exact periodic orbits ---------------------------------------------------------------------
 
 _GUESSES = ("in-phase", "out-of-phase", "middle", "rotary")
 
 
-def periodic_orbit(model, nu, forcing, *, guess=None, tol: float = 1e-11, max_iter: int = 30) -> PeriodicOrbit:
+def periodic_orbit(
+    model: HBModel,
+    nu: float,
+    forcing: float,
+    *,
+    guess: Literal["in-phase", "out-of-phase", "middle", "rotary"] | Sequence[float] | FloatArray | None = None,
+    tol: float = 1e-11,
+    max_iter: int = 30,
+) -> PeriodicOrbit:
     """The exact T-periodic orbit near a harmonic-balance solution (by shooting).
 
     Parameters

@@ -9,18 +9,29 @@ polynomial (:func:`planar`); :func:`planar_folds` locates the jump points.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 from numpy.polynomial import polynomial as P
 from scipy.optimize import brentq
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ..model import BauerModel, kappa
 from ._ritz import _forcing, _nu, _order, _roots_rows, _wave, hb_equivalent
 
+if TYPE_CHECKING:
+    from ..tank import CylindricalTank
+    from ._ritz import HBModel
 
-def _labels(signed):
+#: An amplitude² (or ν²) or an array of them: the closed forms work on either.
+_U = TypeVar("_U", float, FloatArray)
+
+
+def _labels(signed: Sequence[float]) -> list[str]:
     """Branch labels by sign and size: the smallest of each sign is the main branch."""
     out = []
     pos = sorted(a for a in signed if a > 0)
@@ -58,22 +69,22 @@ class PlanarResponse:
         solution of the same sign: the branch between two folds), "rest".
     """
 
-    model: object
-    nu: np.ndarray
+    model: HBModel
+    nu: FloatArray
     forcing: float
-    amplitude: np.ndarray
-    phase: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    wave_height: np.ndarray
-    branch: np.ndarray
+    amplitude: FloatArray
+    phase: FloatArray
+    A: FloatArray
+    B: FloatArray
+    wave_height: FloatArray
+    branch: npt.NDArray[np.object_]
 
     @property
-    def count(self) -> np.ndarray:
+    def count(self) -> npt.NDArray[np.intp]:
         """(n,) number of solutions at each ν."""
         return np.sum(np.isfinite(self.amplitude), axis=1)
 
-    def select(self, label: str) -> np.ndarray:
+    def select(self, label: str) -> FloatArray:
         """(n,) signed amplitude of the branch ``label`` (first match; NaN where absent)."""
         out = np.full(len(self.nu), np.nan)
         for i in range(len(self.nu)):
@@ -83,7 +94,7 @@ class PlanarResponse:
         return out
 
 
-def _planar_solutions(bm: BauerModel, nus, f: float):
+def _planar_solutions(bm: BauerModel, nus: ArrayLike, f: float) -> list[list[tuple[float, float]]]:
     """For each ν: list of (R, ψ) of the planar Ritz conditions."""
     p = bm.order
     C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(bm.order)
@@ -124,7 +135,14 @@ def _planar_solutions(bm: BauerModel, nus, f: float):
     return out
 
 
-def planar(model, nu, forcing, *, tank=None, max_amplitude: float = 1.0) -> PlanarResponse:
+def planar(
+    model: HBModel,
+    nu: ArrayLike,
+    forcing: float,
+    *,
+    tank: CylindricalTank | None = None,
+    max_amplitude: float = 1.0,
+) -> PlanarResponse:
     """Every planar (ζ ≡ 0) harmonic-balance solution at each ν.
 
     Parameters
@@ -199,15 +217,15 @@ class PlanarCurve:
     wave_height : (n,) R / K.
     """
 
-    model: object
+    model: HBModel
     forcing: float
-    amplitude: np.ndarray
-    nu: np.ndarray
-    phase: np.ndarray
-    wave_height: np.ndarray
+    amplitude: FloatArray
+    nu: FloatArray
+    phase: FloatArray
+    wave_height: FloatArray
 
 
-def _planar_quadratic(bm, f, u):
+def _planar_quadratic(bm: BauerModel, f: float, u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Coefficients (a2, a1, a0) of F(u, x) = a2 x² + a1 x + a0 with x = ν², at u = R²."""
     p = bm.order
     C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(bm.order)
@@ -220,7 +238,7 @@ def _planar_quadratic(bm, f, u):
     return a2, a1, a0
 
 
-def _quadratic_roots(a2, a1, a0):
+def _quadratic_roots(a2: ArrayLike, a1: ArrayLike, a0: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Both roots (lower, upper) of a2 x² + a1 x + a0, positive only, NaN otherwise (stable form)."""
     a2, a1, a0 = np.broadcast_arrays(*(np.asarray(z, dtype=float) for z in (a2, a1, a0)))
     disc = a1 * a1 - 4 * a2 * a0
@@ -245,7 +263,14 @@ def _quadratic_roots(a2, a1, a0):
     return lo, hi
 
 
-def planar_curve(model, forcing, amplitude, *, wave_height: bool = False, tank=None) -> PlanarCurve:
+def planar_curve(
+    model: HBModel,
+    forcing: float,
+    amplitude: ArrayLike,
+    *,
+    wave_height: bool = False,
+    tank: CylindricalTank | None = None,
+) -> PlanarCurve:
     """The planar response ν(R) in closed form: for each amplitude R, every ν with it.
 
     Parameters
@@ -311,10 +336,10 @@ class Fold:
     amplitude: float
     phase: float
     branch: int
-    kind: str
+    kind: Literal["min", "max"]
 
 
-def planar_folds(model, forcing, *, max_amplitude: float = 0.99, n_grid: int = 4000) -> list[Fold]:
+def planar_folds(model: HBModel, forcing: float, *, max_amplitude: float = 0.99, n_grid: int = 4000) -> list[Fold]:
     """Every fold of the planar response with R ≤ ``max_amplitude``, to machine precision.
 
     A fold is where dν/dR = 0 along the exact curve (:func:`planar_curve`):
@@ -330,11 +355,11 @@ def planar_folds(model, forcing, *, max_amplitude: float = 0.99, n_grid: int = 4
     p = bm.order
     C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(p)
 
-    def col(u, j):
+    def col(u: FloatArray, j: int) -> FloatArray:
         lo, hi = _quadratic_roots(*_planar_quadratic(bm, f, u))
         return (lo, hi)[j]
 
-    def dF_du(u, x):
+    def dF_du(u: _U, x: _U) -> _U:
         s1 = 1.0 + al * kap * u ** (p - 1)
         s2 = 1.0 + 0.5 * C2 * u
         s3 = 1.0 + 0.25 * C2 * u
@@ -350,13 +375,13 @@ def planar_folds(model, forcing, *, max_amplitude: float = 0.99, n_grid: int = 4
 
     R = np.linspace(Rmax / n_grid, Rmax, n_grid)
     u = R * R
-    folds = []
+    folds: list[Fold] = []
     for j in (0, 1):
         x = col(u, j)
         g = dF_du(u, x)
         for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) * np.sign(g[1:]) < 0)):
 
-            def h(uu, j=j):
+            def h(uu: float, j: int = j) -> float:
                 return float(dF_du(uu, col(np.array([uu]), j)[0]))
 
             try:
@@ -371,6 +396,6 @@ def planar_folds(model, forcing, *, max_amplitude: float = 0.99, n_grid: int = 4
             P1 = (1 - xs) + al * kap * us ** (p - 1) - 0.5 * xs * C2 * us
             Q = 2 * ga * nu_s * (1 + 0.25 * C2 * us)
             # ν has a max along the curve where x at neighbouring amplitudes is lower.
-            kind = "max" if x[i] < xs and x[i + 1] < xs else "min"
+            kind: Literal["min", "max"] = "max" if x[i] < xs and x[i + 1] < xs else "min"
             folds.append(Fold(nu=nu_s, amplitude=Rs, phase=math.atan2(Q, P1), branch=j, kind=kind))
     return sorted(folds, key=lambda fo: fo.amplitude)

@@ -11,13 +11,22 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import TYPE_CHECKING, Literal, TypeAlias, overload
 
 import numpy as np
 from numpy.polynomial import polynomial as P
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ..linear import wave_factor
 from ..model import BauerModel
+
+if TYPE_CHECKING:
+    from ..pendulum import PendulumModel
+    from ..tank import CylindricalTank
+
+    #: A model harmonic balance accepts: Bauer's, or the pendulum through its third-order equivalent.
+    HBModel: TypeAlias = BauerModel | PendulumModel
 
 #: A root of a response polynomial counts as real when |Im| ≤ REAL_TOL (1 + |root|).
 #: Near a fold the two merging roots are a complex pair with imaginary parts of
@@ -28,7 +37,7 @@ REAL_TOL = 1e-7
 # -- model handling --------------------------------------------------------------
 
 
-def hb_equivalent(model) -> BauerModel:
+def hb_equivalent(model: HBModel) -> BauerModel:
     """The Bauer model whose harmonic balance is that of ``model``.
 
     A BauerModel is returned unchanged.  A PendulumModel (length L) expanded
@@ -55,19 +64,19 @@ def hb_equivalent(model) -> BauerModel:
     raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
 
 
-def _nu(nu) -> np.ndarray:
+def _nu(nu: ArrayLike) -> FloatArray:
     return v.positive_array("nu", nu)
 
 
-def _forcing(forcing) -> float:
+def _forcing(forcing: float) -> float:
     return v.nonnegative("forcing", forcing)
 
 
-def _order(model) -> int:
+def _order(model: BauerModel) -> int:
     return v.integer_at_least("order", model.order, 1)
 
 
-def _wave(model, tank):
+def _wave(model: HBModel, tank: CylindricalTank | None) -> float:
     """1/K for amplitude → x̄_w/a, or NaN when no conversion is possible."""
     try:
         return 1.0 / wave_factor(model, tank)
@@ -80,13 +89,13 @@ def _wave(model, tank):
 def _avg_cs(m: int, n: int) -> float:
     """⟨cos^(2m) τ sin^(2n) τ⟩ over a period = (2m−1)!! (2n−1)!! / (2^(m+n) (m+n)!)."""
 
-    def dfact(k):
+    def dfact(k: int) -> int:
         return math.prod(range(k, 0, -2)) if k > 0 else 1
 
     return dfact(2 * m - 1) * dfact(2 * n - 1) / (2 ** (m + n) * math.factorial(m + n))
 
 
-def spring_moments(order: int) -> tuple[np.ndarray, np.ndarray]:
+def spring_moments(order: int) -> tuple[FloatArray, FloatArray]:
     """Coefficients of the spring moments of the nonplanar Ritz conditions.
 
     For η = A cos τ, ζ = E sin τ and r² = A² cos² τ + E² sin² τ,
@@ -113,7 +122,17 @@ def _spring_moments(p: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
 # -- the general Ritz conditions ----------------------------------------------------
 
 
-def ritz_residual(model, nu, forcing, X, *, jacobian: bool = False):
+@overload
+def ritz_residual(
+    model: HBModel, nu: ArrayLike, forcing: float, X: ArrayLike, *, jacobian: Literal[False] = False
+) -> FloatArray: ...
+@overload
+def ritz_residual(
+    model: HBModel, nu: ArrayLike, forcing: float, X: ArrayLike, *, jacobian: Literal[True]
+) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+def ritz_residual(
+    model: HBModel, nu: ArrayLike, forcing: float, X: ArrayLike, *, jacobian: bool = False
+) -> FloatArray | tuple[FloatArray, FloatArray, FloatArray]:
     """Ritz (Galerkin) conditions for η = A cos τ + B sin τ, ζ = D cos τ + E sin τ.
 
     Parameters
@@ -211,7 +230,7 @@ def ritz_residual(model, nu, forcing, X, *, jacobian: bool = False):
 # -- real roots of many polynomials ------------------------------------------------
 
 
-def _roots_rows(C) -> list[np.ndarray]:
+def _roots_rows(C: ArrayLike) -> list[FloatArray]:
     """Real roots of many polynomials at once (rows of C, low → high coefficients).
 
     Companion matrices of equal degree are solved in one batched eigenvalue

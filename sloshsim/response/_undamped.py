@@ -10,15 +10,26 @@ Newton.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 from numpy.polynomial import polynomial as P
 
+from .._typing import ArrayLike, FloatArray
+from ..model import BauerModel
 from ._ritz import _forcing, _order, _roots_rows, _spring_moments, hb_equivalent
 
+if TYPE_CHECKING:
+    from ._ritz import HBModel
 
-def _nonplanar_p2(bm, nus, f):
+#: The undamped nonplanar solutions at each ν: a list of (A, w = E²) per frequency.
+_AW: TypeAlias = list[list[tuple[float, float]]]
+
+
+def _nonplanar_p2(bm: BauerModel, nus: ArrayLike, f: float) -> _AW:
     """Undamped p = 2 closed form: for each ν, list of (A, E²)."""
     C2, al = bm.C**2, bm.alpha
     x = np.asarray(nus, dtype=float) ** 2
@@ -32,7 +43,7 @@ def _nonplanar_p2(bm, nus, f):
             al * al - 2 * C2 * al * x,
         ]
     )
-    out = []
+    out: _AW = []
     for xi, roots in zip(x, _roots_rows(c)):
         # E² from the second Ritz condition divided by E (exact for it):
         den = 0.75 * al - 0.5 * xi * C2
@@ -43,7 +54,7 @@ def _nonplanar_p2(bm, nus, f):
     return out
 
 
-def _g1g2(bm, x, f, A, w):
+def _g1g2(bm: BauerModel, x: FloatArray, f: float, A: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Undamped nonplanar Ritz conditions G1 (η, cos) and G2/E (ζ, sin) at A, w = E²."""
     p = bm.order
     cc, ss = _spring_moments(p)
@@ -56,7 +67,7 @@ def _g1g2(bm, x, f, A, w):
     return g1, g2
 
 
-def _g_jac(bm, x, f, A, w):
+def _g_jac(bm: BauerModel, x: FloatArray, f: float, A: FloatArray, w: FloatArray) -> FloatArray:
     """∂(G1, G2/E)/∂(A, w)."""
     p = bm.order
     cc, ss = _spring_moments(p)
@@ -74,7 +85,9 @@ def _g_jac(bm, x, f, A, w):
     return np.array([[g1A, g1w], [g2A, g2w]])
 
 
-def _newton_aw_batch(bm, x, f, A, w, iters=30):
+def _newton_aw_batch(
+    bm: BauerModel, x: ArrayLike, f: float, A: ArrayLike, w: ArrayLike, iters: int = 30
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
     """Newton on (G1, G2/E) in (A, w = E²) at many (x = ν², A, w) at once.
 
     Returns (A, w, converged), each shape (m,); converged means both
@@ -114,14 +127,14 @@ class NonplanarCurve:
     nu, E have shape (n, k), NaN-padded; E > 0.
     """
 
-    model: object
+    model: HBModel
     forcing: float
-    A: np.ndarray
-    nu: np.ndarray
-    E: np.ndarray
+    A: FloatArray
+    nu: FloatArray
+    E: FloatArray
 
 
-def _curve_points(bm, f, A):
+def _curve_points(bm: BauerModel, f: float, A: ArrayLike) -> _AW:
     """For each A (array): list of (x, w) on the undamped nonplanar curve (any p)."""
     p = bm.order
     cc, ss = _spring_moments(p)
@@ -161,7 +174,7 @@ def _curve_points(bm, f, A):
     return out
 
 
-def nonplanar_curve(model, forcing, A) -> NonplanarCurve:
+def nonplanar_curve(model: HBModel, forcing: float, A: ArrayLike) -> NonplanarCurve:
     """The undamped nonplanar response ν(A), E(A) for any spring order p (exact).
 
     Eliminating ν² between the two Ritz conditions leaves a polynomial of
@@ -190,7 +203,7 @@ def nonplanar_curve(model, forcing, A) -> NonplanarCurve:
     return NonplanarCurve(model=model, forcing=f, A=A, nu=nu, E=E)
 
 
-def _nonplanar_general(bm, nus, f, n_grid=3000):
+def _nonplanar_general(bm: BauerModel, nus: Sequence[float] | FloatArray, f: float, n_grid: int = 3000) -> _AW:
     """Undamped nonplanar solutions at each ν for any p, from the exact curve ν(A).
 
     The curve is sampled at ``n_grid`` amplitudes in (−1, 1); each crossing
@@ -206,7 +219,9 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
         for j, (x, w) in enumerate(s):
             X[i, j], W[i, j] = x, w
     # Every crossing of every requested ν first, then one batched Newton for all.
-    idx, a0, w0 = [], [], []
+    idx: list[int] = []
+    a0: list[float] = []
+    w0: list[float] = []
     for i_nu, nu in enumerate(nus):
         x = nu * nu
         for j in range(k):
@@ -222,12 +237,12 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
             idx.extend([i_nu] * len(hit))
             a0.extend(A[hit] + t * (A[hit + 1] - A[hit]))
             w0.extend(W[hit, j] + t * (W[hit + 1, j] - W[hit, j]))
-    out = [[] for _ in nus]
+    out: _AW = [[] for _ in nus]
     if not idx:
         return out
-    idx = np.array(idx)
-    As, ws, ok = _newton_aw_batch(bm, np.asarray(nus, dtype=float)[idx] ** 2, f, np.array(a0), np.array(w0))
-    for i_nu, Ar, wr, good in zip(idx, As, ws, ok):
+    at = np.array(idx)
+    As, ws, ok = _newton_aw_batch(bm, np.asarray(nus, dtype=float)[at] ** 2, f, np.array(a0), np.array(w0))
+    for i_nu, Ar, wr, good in zip(at, As, ws, ok):
         if not good or wr <= 0:
             continue
         sols = out[i_nu]
@@ -236,7 +251,7 @@ def _nonplanar_general(bm, nus, f, n_grid=3000):
     return out
 
 
-def _nonplanar_p2_or_general(bm, nus, f):
+def _nonplanar_p2_or_general(bm: BauerModel, nus: FloatArray, f: float) -> _AW:
     if bm.order == 2:
         return [[(A, w) for A, w in row if w > 0] for row in _nonplanar_p2(bm, nus, f)]
     return _nonplanar_general(bm, nus, f)

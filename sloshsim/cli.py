@@ -23,12 +23,20 @@ import argparse  # noqa: E402
 import contextlib  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
+from collections.abc import Callable, Mapping, Sequence  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import TYPE_CHECKING, Any, Literal, NoReturn, TypedDict  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from . import config as cfg  # noqa: E402
+from .axisym import AxisymmetricTank  # noqa: E402
 from .errors import SloshDivergence  # noqa: E402
+from .tank import CylindricalTank  # noqa: E402
+
+if TYPE_CHECKING:
+    from ._typing import FloatArray
+    from .calibrate import BackboneFit, RecordFit, ResponseFit
 
 __all__ = ["main", "build_parser"]
 
@@ -39,7 +47,7 @@ _DEMO = cfg.Settings(forcing=0.01, nu=1.0, duration=90.0, initial="swirl+")
 # -- argument types: the message names the flag (argparse prefixes it) ------------
 
 
-def _number(kind: str, unit: str = ""):
+def _number(kind: Literal["positive", "nonnegative", "finite"], unit: str = "") -> Callable[[str], float]:
     u = f" {unit}" if unit else ""
 
     def conv(text: str) -> float:
@@ -57,7 +65,7 @@ def _number(kind: str, unit: str = ""):
     return conv
 
 
-def _integer_at_least(low: int):
+def _integer_at_least(low: int) -> Callable[[str], int]:
     def conv(text: str) -> int:
         try:
             n = int(text)
@@ -78,33 +86,33 @@ _nonneg = _number("nonnegative")
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error (no usage block): what is wrong and what is allowed."""
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _fmt(x) -> str:
+def _fmt(x: object) -> str:
     return "none" if x is None else f"{x:g}" if isinstance(x, float) else str(x)
 
 
 def _common(
     *,
-    physics=True,
-    excitation=True,
-    frequency=True,
-    run=True,
-    engine=True,
-    config=True,
-    defaults=_D,
-    out_help=None,
-    out_default=None,
-):
+    physics: bool = True,
+    excitation: bool = True,
+    frequency: bool = True,
+    run: bool = True,
+    engine: bool = True,
+    config: bool = True,
+    defaults: cfg.Settings = _D,
+    out_help: str | None = None,
+    out_default: str | None = None,
+) -> _Parser:
     """The shared options as a parent parser.
 
     ``frequency`` False leaves out --frequency/--nu (a sweep has its own range);
     ``engine`` False leaves out --engine (the demo runs both);
     ``config`` False leaves out --config (the paper's figures take no settings).
     """
-    p = argparse.ArgumentParser(add_help=False)
+    p = _Parser(add_help=False)  # the subcommands' parser class, which argparse's stubs ask of their parents
     if physics:
         _physics(p, defaults)
     else:
@@ -114,7 +122,7 @@ def _common(
     return p
 
 
-def _physics(p, defaults):
+def _physics(p: argparse.ArgumentParser, defaults: cfg.Settings) -> None:
     g = p.add_argument_group("tank")
     g.add_argument("--radius", type=_pos, metavar="M", help=f"tank radius a, m (default {_fmt(defaults.radius)})")
     g.add_argument(
@@ -142,7 +150,14 @@ def _physics(p, defaults):
     )
 
 
-def _excitation_run(p, defaults, excitation, frequency, run, engine=True):
+def _excitation_run(
+    p: argparse.ArgumentParser,
+    defaults: cfg.Settings,
+    excitation: bool,
+    frequency: bool,
+    run: bool,
+    engine: bool = True,
+) -> None:
     if excitation:
         g = p.add_argument_group("excitation y_T = y0 cos(Omega t)")
         g.add_argument(
@@ -191,7 +206,7 @@ def _excitation_run(p, defaults, excitation, frequency, run, engine=True):
         g.add_argument("--initial", choices=cfg.PRESETS, help=f"start state preset (default {defaults.initial})")
 
 
-def _io(p, out_help, out_default, config=True):
+def _io(p: argparse.ArgumentParser, out_help: str | None, out_default: str | None, config: bool = True) -> None:
     g = p.add_argument_group("input and output")
     if config:
         g.add_argument(
@@ -211,11 +226,11 @@ def _io(p, out_help, out_default, config=True):
     )
 
 
-def _settings(args, base=_D) -> cfg.Settings:
+def _settings(args: argparse.Namespace, base: cfg.Settings = _D) -> cfg.Settings:
     s = base
     if getattr(args, "config", None):
         s = cfg.load(args.config, s)
-    keys = (
+    keys: tuple[str, ...] = (
         "radius",
         "fill_height",
         "density",
@@ -253,7 +268,7 @@ def _settings(args, base=_D) -> cfg.Settings:
     return s
 
 
-def _emit(args, result: dict, text: str):
+def _emit(args: argparse.Namespace, result: Mapping[str, Any], text: str) -> None:
     if args.json:
         print(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False))
     else:
@@ -263,7 +278,7 @@ def _emit(args, result: dict, text: str):
 # -- params -----------------------------------------------------------------------
 
 
-def _params_text(r: dict) -> str:
+def _params_text(r: Mapping[str, Any]) -> str:
     t, m, e = r["tank"], r["model"], r["excitation"]
     fe = t["shape"] != "cylinder"
     lines = [
@@ -304,15 +319,14 @@ def _params_text(r: dict) -> str:
     return "\n".join(lines)
 
 
-def params_dict(s: cfg.Settings, n_modes: int = 3) -> dict:
+def params_dict(s: cfg.Settings, n_modes: int = 3) -> dict[str, Any]:
     """Every derived parameter of ``s`` (used by ``params`` and ``demo``)."""
     tank, model = s.tank, s.model
     n = np.arange(1, n_modes + 1)
-    cylinder = s.shape == "cylinder"
     modes = [
         {
             "n": int(k),
-            "epsilon": tank.epsilon(int(k)) if cylinder else None,
+            "epsilon": tank.epsilon(int(k)) if isinstance(tank, CylindricalTank) else None,
             "omega_rad_s": tank.omega(int(k)),
             "frequency_hz": tank.frequency_hz(int(k)),
             "period_s": tank.period(int(k)),
@@ -327,7 +341,7 @@ def params_dict(s: cfg.Settings, n_modes: int = 3) -> dict:
     return {
         "tank": {
             "shape": s.shape,
-            "profile": "cylinder" if cylinder else repr(tank.profile),
+            "profile": repr(tank.profile) if isinstance(tank, AxisymmetricTank) else "cylinder",
             "radius_m": tank.radius,
             "fill_height_m": tank.fill_height,
             "depth_ratio": tank.fill_height / tank.radius,
@@ -374,7 +388,7 @@ def params_dict(s: cfg.Settings, n_modes: int = 3) -> dict:
     }
 
 
-def _cmd_params(args) -> int:
+def _cmd_params(args: argparse.Namespace) -> int:
     s = _settings(args)
     if args.sweep_fill:
         return _fill_sweep(args, s)
@@ -383,7 +397,7 @@ def _cmd_params(args) -> int:
     return 0
 
 
-def _fill_sweep(args, s: cfg.Settings) -> int:
+def _fill_sweep(args: argparse.Namespace, s: cfg.Settings) -> int:
     from .axisym import fill_sweep
 
     out = Path(args.out)
@@ -415,7 +429,7 @@ def _fill_sweep(args, s: cfg.Settings) -> int:
 # -- simulate -----------------------------------------------------------------------
 
 
-def _cmd_simulate(args) -> int:
+def _cmd_simulate(args: argparse.Namespace) -> int:
     from . import figures
 
     s = _settings(args)
@@ -442,7 +456,7 @@ def _cmd_simulate(args) -> int:
 # -- render ---------------------------------------------------------------------------
 
 
-def _cmd_render(args) -> int:
+def _cmd_render(args: argparse.Namespace) -> int:
     from . import figures, render
     from .trajectory import Trajectory
 
@@ -482,8 +496,11 @@ def _cmd_render(args) -> int:
         traj = cfg.simulate(s, progress=args.progress)
         tank = s.tank
     # The regime of the run's steady state, in words on the movie (None if the run is too short to tell).
-    summ = figures.summarize(traj) if not args.no_overlay else {"regime": None, "regime_text": None}
-    regime = summ["regime_text"]
+    if args.no_overlay:
+        label = regime = None
+    else:
+        summ = figures.summarize(traj)
+        label, regime = summ["regime"], summ["regime_text"]
     info = render.write_movie(
         traj,
         out,
@@ -509,7 +526,7 @@ def _cmd_render(args) -> int:
             "end_s": info.end,
             "width": info.width,
             "height": info.height,
-            "regime": summ["regime"],
+            "regime": label,
             "regime_text": regime,
         },
         f"wrote {info.path}: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height}, "
@@ -523,7 +540,7 @@ def _cmd_render(args) -> int:
 # -- response / regimes / figures / demo (library: sloshsim.figures) -------------------
 
 
-def _nu_grid(args):
+def _nu_grid(args: argparse.Namespace) -> FloatArray:
     return np.linspace(args.nu_min, args.nu_max, args.points)
 
 
@@ -537,7 +554,7 @@ def _plot_target(out: str, name: str) -> tuple[Path, str]:
     return path, name
 
 
-def _cmd_response(args) -> int:
+def _cmd_response(args: argparse.Namespace) -> int:
     from . import figures
 
     s = _settings(args)
@@ -557,7 +574,7 @@ def _cmd_response(args) -> int:
     return 0
 
 
-def _cmd_regimes(args) -> int:
+def _cmd_regimes(args: argparse.Namespace) -> int:
     from . import figures
 
     s = _settings(args)
@@ -568,7 +585,7 @@ def _cmd_regimes(args) -> int:
     return 0
 
 
-def _cmd_figures(args) -> int:
+def _cmd_figures(args: argparse.Namespace) -> int:
     from . import figures
 
     res = figures.make_all(Path(args.out), which=args.only, quick=args.quick, progress=args.progress)
@@ -577,7 +594,7 @@ def _cmd_figures(args) -> int:
     return 0
 
 
-def _cmd_demo(args) -> int:
+def _cmd_demo(args: argparse.Namespace) -> int:
     from . import figures
 
     s = _settings(args, base=_DEMO)
@@ -592,7 +609,23 @@ def _cmd_demo(args) -> int:
 # -- calibrate (library: sloshsim.calibrate) ---------------------------------------------
 
 
-def _cmd_calibrate(args) -> int:
+class _FitOptions(TypedDict, total=False):
+    """The options the calibrate command gives every fit (``**`` into each, so that the call is checked)."""
+
+    tank: CylindricalTank
+    #: Parameter names as typed after --fit; the fit checks them.
+    fit: tuple[Any, ...]
+
+
+def _cylinder(s: cfg.Settings) -> CylindricalTank:
+    """The tank of ``s``, a cylinder (:func:`_settings` refuses other shapes for every command but params and bode)."""
+    tank = s.tank
+    if not isinstance(tank, CylindricalTank):
+        raise ValueError(f"this command simulates the cylinder (got tank shape {s.shape!r})")
+    return tank
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
     from . import calibrate
     from ._io import atomic_path
 
@@ -613,9 +646,10 @@ def _cmd_calibrate(args) -> int:
     else:
         folder, stem = out, "calibration"
     s = _settings(args)
-    kw = {"tank": s.tank}
+    kw: _FitOptions = {"tank": _cylinder(s)}
     if args.fit:
         kw["fit"] = tuple(args.fit)
+    res: ResponseFit | BackboneFit | RecordFit
     if args.points is not None:
         res = calibrate.fit_response(args.points, s.model, check=not args.no_check, **kw)
         source = {"points": args.points}
@@ -637,7 +671,7 @@ def _cmd_calibrate(args) -> int:
     return 0
 
 
-def _cmd_bode(args) -> int:
+def _cmd_bode(args: argparse.Namespace) -> int:
     from . import lti
     from ._io import atomic_path
     from .liquid import LiquidModel
@@ -691,7 +725,7 @@ def _cmd_bode(args) -> int:
     return 0
 
 
-def _cmd_plan(args) -> int:
+def _cmd_plan(args: argparse.Namespace) -> int:
     from . import plan
     from ._io import atomic_path
     from .liquid import LiquidModel
@@ -707,14 +741,19 @@ def _cmd_plan(args) -> int:
             s.tank, n_modes=args.modes, alpha=s.alpha, gamma=s.gamma, order=s.order, C=[s.C] + [None] * (args.modes - 1)
         )
     )
-    bounds = {"max_velocity": args.max_velocity, "max_acceleration": args.max_acceleration}
     if args.shaper:
         if args.tilt or args.max_wave is not None or args.residual is not None:
             raise ValueError(
                 "--shaper shapes a minimum-jerk move: --tilt, --max-wave and --residual are the "
                 "optimizer's (leave out --shaper for them)"
             )
-        base = args.duration if args.duration is not None else plan.shortest_min_jerk(args.distance, **bounds)
+        base = (
+            args.duration
+            if args.duration is not None
+            else plan.shortest_min_jerk(
+                args.distance, max_velocity=args.max_velocity, max_acceleration=args.max_acceleration
+            )
+        )
         if not base:
             raise ValueError(
                 "--shaper needs --duration (of the minimum-jerk move it shapes) or --max-velocity / "
@@ -734,7 +773,8 @@ def _cmd_plan(args) -> int:
             tilt=args.tilt,
             engine=args.engine,
             tank=s.tank,
-            **bounds,
+            max_velocity=args.max_velocity,
+            max_acceleration=args.max_acceleration,
         )
     t = np.linspace(0.0, move.duration, int(math.ceil(move.duration * args.rate)) + 1)
     names, values = move.columns(t)
@@ -742,17 +782,21 @@ def _cmd_plan(args) -> int:
         np.savetxt(tmp, values, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
     json_path = out.with_suffix(".json")
     p = move.predicted
+    path = move.path
+    if path is None:  # every planner's move has its path
+        raise RuntimeError(f"the {move.method} move has no path")
+    shaper = getattr(move, "shaper", None)
     result = {
         "settings": s.to_dict(),
         "modes": args.modes,
         "method": move.method,
         "distance_m": args.distance,
         "duration_s": move.duration,
-        "peak_velocity_m_s": move.path.peak_velocity,
-        "peak_acceleration_m_s2": move.path.peak_acceleration,
+        "peak_velocity_m_s": path.peak_velocity,
+        "peak_acceleration_m_s2": path.peak_acceleration,
         "predicted": p,
         "csv": out,
-        "shaper": move.shaper.to_dict() if getattr(move, "shaper", None) is not None else None,
+        "shaper": shaper.to_dict() if shaper is not None else None,
         "planner": getattr(move, "info", {}) or None,
     }
     plot = None
@@ -766,7 +810,7 @@ def _cmd_plan(args) -> int:
         args,
         {**result, "json": json_path},
         f"{move.method} move over {args.distance:g} m in {move.duration:.4g} s (peak rate "
-        f"{move.path.peak_velocity:.4g} m/s, acceleration {move.path.peak_acceleration:.4g} m/s^2); "
+        f"{path.peak_velocity:.4g} m/s, acceleration {path.peak_acceleration:.4g} m/s^2); "
         f"{p['engine']} engine: peak wave {p['peak_wave_m'] * 1000:.4g} mm, residual "
         f"{p['residual_wave_m'] * 1000:.4g} mm; wrote {out} and {json_path}" + (f" and {plot}" if plot else ""),
     )
@@ -1089,7 +1133,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _sweep_options(p, points: int):
+def _sweep_options(p: argparse.ArgumentParser, points: int) -> None:
     g = p.add_argument_group("frequency sweep")
     g.add_argument("--nu-min", type=_pos, default=0.8, help="lowest Omega/omega_s (default 0.8)")
     g.add_argument("--nu-max", type=_pos, default=1.2, help="highest Omega/omega_s (default 1.2)")
@@ -1098,7 +1142,7 @@ def _sweep_options(p, points: int):
     )
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 ok, 1 run failed, 2 bad input/unavailable)."""
     parser = build_parser()
     args = parser.parse_args(argv)

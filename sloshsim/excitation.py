@@ -10,14 +10,27 @@ force reported on the tank.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, TypeAlias, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _validate as v
+from ._typing import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .liquid import LiquidModel
+    from .model import BauerModel
+    from .pendulum import PendulumModel
 
 __all__ = ["Excitation", "Harmonic", "Chirp", "Prescribed", "Still", "as_excitation"]
+
+#: Times given as an array (or a list of them): the excitation's values come back
+#: as a float64 array of the same shape.  (A 0-d array comes back as a float,
+#: which the overloads cannot tell from an array.)
+ArrayTimes: TypeAlias = npt.NDArray[Any] | Sequence[float]
 
 
 class Excitation:
@@ -31,22 +44,46 @@ class Excitation:
        so that a saved trajectory can name the excitation it came from.
     """
 
-    max_frequency: float = 0.0
+    if TYPE_CHECKING:
+        # Read-only to the type checker (engines only read it): a subclass may make it a
+        # property, a dataclass field or an attribute it declares (``max_frequency: float``).
+        @property
+        def max_frequency(self) -> float: ...
+    else:
+        max_frequency: float = 0.0
 
-    def displacement(self, t):  # pragma: no cover - interface
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:  # pragma: no cover - interface
         raise NotImplementedError
 
-    def velocity(self, t):  # pragma: no cover - interface
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:  # pragma: no cover - interface
         raise NotImplementedError
 
-    def acceleration(self, t):  # pragma: no cover - interface
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:  # pragma: no cover - interface
         raise NotImplementedError
 
-    def to_dict(self) -> dict:  # pragma: no cover - interface
+    def to_dict(self) -> dict[str, Any]:  # pragma: no cover - interface
         raise NotImplementedError
 
 
-def _out(x):
+def _out(x: ArrayLike) -> float | FloatArray:
     x = np.asarray(x, dtype=float)
     return float(x) if x.ndim == 0 else x
 
@@ -59,13 +96,19 @@ class Still(Excitation):
     def max_frequency(self) -> float:
         return 0.0
 
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         return _out(np.zeros_like(np.asarray(t, dtype=float)))
 
     velocity = displacement
     acceleration = displacement
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"type": "Still"}
 
 
@@ -84,7 +127,7 @@ class Harmonic(Excitation):
     amplitude: float
     frequency: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "amplitude", v.nonnegative("amplitude", self.amplitude))
         object.__setattr__(self, "frequency", v.positive("frequency", self.frequency))
 
@@ -93,7 +136,7 @@ class Harmonic(Excitation):
         return cls(amplitude, 2.0 * math.pi * v.positive("frequency (Hz)", hz))
 
     @classmethod
-    def from_ratio(cls, model, nu: float, forcing: float) -> Harmonic:
+    def from_ratio(cls, model: BauerModel | LiquidModel | PendulumModel, nu: float, forcing: float) -> Harmonic:
         """ν = Ω/ω_s and f = y0/a for ``model``."""
         nu = v.positive("nu", nu)
         forcing = v.nonnegative("forcing", forcing)
@@ -107,16 +150,34 @@ class Harmonic(Excitation):
     def period(self) -> float:
         return 2.0 * math.pi / self.frequency
 
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         return _out(self.amplitude * np.cos(self.frequency * np.asarray(t, dtype=float)))
 
-    def velocity(self, t):
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:
         return _out(-self.amplitude * self.frequency * np.sin(self.frequency * np.asarray(t, dtype=float)))
 
-    def acceleration(self, t):
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:
         return _out(-self.amplitude * self.frequency**2 * np.cos(self.frequency * np.asarray(t, dtype=float)))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"type": "Harmonic", "amplitude": self.amplitude, "frequency": self.frequency}
 
 
@@ -143,7 +204,7 @@ class Chirp(Excitation):
     end_frequency: float
     sweep_time: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "amplitude", v.nonnegative("amplitude", self.amplitude))
         object.__setattr__(self, "start_frequency", v.positive("start_frequency", self.start_frequency))
         object.__setattr__(self, "end_frequency", v.positive("end_frequency", self.end_frequency))
@@ -163,7 +224,7 @@ class Chirp(Excitation):
     def max_frequency(self) -> float:
         return max(self.start_frequency, self.end_frequency)
 
-    def _phase_frequency_rate(self, t):
+    def _phase_frequency_rate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """φ, ω = φ' and ω' at times ``t`` (arrays)."""
         t = np.asarray(t, dtype=float)
         w0, r, tau = self.start_frequency, self.rate, self.blend
@@ -185,21 +246,45 @@ class Chirp(Excitation):
         dw = np.where(lin, r, np.where(hold, 0.0, r * (1.0 - s / tau)))
         return ph, w, dw
 
-    def instantaneous_frequency(self, t):
+    @overload
+    def instantaneous_frequency(self, t: float) -> float: ...
+    @overload
+    def instantaneous_frequency(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def instantaneous_frequency(self, t: ArrayLike) -> float | FloatArray: ...
+    def instantaneous_frequency(self, t: ArrayLike) -> float | FloatArray:
         """ω(t) = φ'(t), rad/s."""
         return _out(self._phase_frequency_rate(t)[1])
 
-    def _phase(self, t):
+    def _phase(self, t: ArrayLike) -> FloatArray:
         return self._phase_frequency_rate(t)[0]
 
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         return _out(self.amplitude * np.cos(self._phase(t)))
 
-    def velocity(self, t):
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:
         ph, w, _ = self._phase_frequency_rate(t)
         return _out(-self.amplitude * w * np.sin(ph))
 
-    def acceleration(self, t):
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:
         ph, w, dw = self._phase_frequency_rate(t)
         return _out(-self.amplitude * (w**2 * np.cos(ph) + dw * np.sin(ph)))
 
@@ -228,7 +313,7 @@ class Chirp(Excitation):
         y0 = self.amplitude
         return y0 * c, -y0 * w * sn, -y0 * (w * w * c + dw * sn)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "Chirp",
             "amplitude": self.amplitude,
@@ -254,36 +339,54 @@ class Prescribed(Excitation):
     vel: Callable[[float], float] | None = None
     name: str = field(default="prescribed")
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not callable(self.accel):
             raise ValueError(f"acceleration must be callable (got {self.accel!r})")
         object.__setattr__(self, "max_frequency", v.nonnegative("max_frequency", self.max_frequency))
 
     @staticmethod
-    def _eval(fn, t):
+    def _eval(fn: Callable[[float], float], t: ArrayLike) -> float | FloatArray:
         t = np.asarray(t, dtype=float)
         if t.ndim == 0:
             return float(fn(float(t)))
         return np.array([float(fn(float(ti))) for ti in t.ravel()]).reshape(t.shape)
 
-    def acceleration(self, t):
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:
         return self._eval(self.accel, t)
 
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         if self.disp is None:
             return _out(np.full(np.shape(t), np.nan))
         return self._eval(self.disp, t)
 
-    def velocity(self, t):
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:
         if self.vel is None:
             return _out(np.full(np.shape(t), np.nan))
         return self._eval(self.vel, t)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"type": "Prescribed", "name": self.name, "max_frequency": self.max_frequency}
 
 
-def as_excitation(excitation) -> Excitation:
+def as_excitation(excitation: Excitation | None) -> Excitation:
     """``None`` means no tank motion; anything else must be an :class:`Excitation`."""
     if excitation is None:
         return Still()
@@ -295,7 +398,7 @@ def as_excitation(excitation) -> Excitation:
     return excitation
 
 
-def excitation_from_dict(d: dict | None) -> Excitation | None:
+def excitation_from_dict(d: Mapping[str, Any] | None) -> Excitation | None:
     """Rebuild a saved excitation; a Prescribed one cannot be rebuilt (None)."""
     if not d:
         return None

@@ -22,12 +22,15 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
 from . import _validate as v
-from .excitation import Excitation, Prescribed, Still, as_excitation, excitation_from_dict
+from ._typing import ArrayLike, FloatArray
+from .excitation import ArrayTimes, Excitation, Prescribed, Still, as_excitation, excitation_from_dict
 
 __all__ = ["TankMotion", "as_motion", "PITCH_WARNING", "PitchWarning"]
 
@@ -77,11 +80,22 @@ class TankMotion:
         if it has one) exceeds :data:`PITCH_WARNING`.
     """
 
-    lateral: Excitation | None = None
-    pitch: Excitation | None = None
+    if TYPE_CHECKING:
+        # __post_init__ turns None into Still(): an instance's lateral and pitch are
+        # Excitations while the constructor (this __init__, the generated one's
+        # signature) takes None.
+        lateral: Excitation = field(default_factory=Still)
+        pitch: Excitation = field(default_factory=Still)
+
+        def __init__(
+            self, lateral: Excitation | None = None, pitch: Excitation | None = None, pivot: float = 0.0
+        ) -> None: ...
+    else:
+        lateral: Excitation | None = None
+        pitch: Excitation | None = None
     pivot: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "lateral", as_excitation(self.lateral))
         object.__setattr__(self, "pitch", as_excitation(self.pitch))
         object.__setattr__(self, "pivot", v.finite("pivot", self.pivot))
@@ -106,31 +120,67 @@ class TankMotion:
         return max(float(self.lateral.max_frequency or 0.0), float(self.pitch.max_frequency or 0.0))
 
     # The lateral part reads like an excitation, so code written for one still works.
-    def displacement(self, t):
+    @overload
+    def displacement(self, t: float) -> float: ...
+    @overload
+    def displacement(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def displacement(self, t: ArrayLike) -> float | FloatArray: ...
+    def displacement(self, t: ArrayLike) -> float | FloatArray:
         """Lateral displacement y(t) of the pivot, m."""
         return self.lateral.displacement(t)
 
-    def velocity(self, t):
+    @overload
+    def velocity(self, t: float) -> float: ...
+    @overload
+    def velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def velocity(self, t: ArrayLike) -> float | FloatArray:
         """ẏ(t), m/s."""
         return self.lateral.velocity(t)
 
-    def acceleration(self, t):
+    @overload
+    def acceleration(self, t: float) -> float: ...
+    @overload
+    def acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def acceleration(self, t: ArrayLike) -> float | FloatArray:
         """ÿ(t), m/s²."""
         return self.lateral.acceleration(t)
 
-    def angle(self, t):
+    @overload
+    def angle(self, t: float) -> float: ...
+    @overload
+    def angle(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def angle(self, t: ArrayLike) -> float | FloatArray: ...
+    def angle(self, t: ArrayLike) -> float | FloatArray:
         """Pitch φ(t), rad."""
         return self.pitch.displacement(t)
 
-    def angular_velocity(self, t):
+    @overload
+    def angular_velocity(self, t: float) -> float: ...
+    @overload
+    def angular_velocity(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def angular_velocity(self, t: ArrayLike) -> float | FloatArray: ...
+    def angular_velocity(self, t: ArrayLike) -> float | FloatArray:
         """φ̇(t), rad/s."""
         return self.pitch.velocity(t)
 
-    def angular_acceleration(self, t):
+    @overload
+    def angular_acceleration(self, t: float) -> float: ...
+    @overload
+    def angular_acceleration(self, t: ArrayTimes) -> FloatArray: ...
+    @overload
+    def angular_acceleration(self, t: ArrayLike) -> float | FloatArray: ...
+    def angular_acceleration(self, t: ArrayLike) -> float | FloatArray:
         """φ̈(t), rad/s²."""
         return self.pitch.acceleration(t)
 
-    def sample(self, t) -> np.ndarray:
+    def sample(self, t: ArrayLike) -> FloatArray:
         """(y, ẏ, ÿ, φ, φ̇, φ̈) at the times ``t``, shape (len(t), 6)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         ones = np.ones_like(t)
@@ -144,7 +194,7 @@ class TankMotion:
         ]
         return np.column_stack([np.asarray(c, dtype=float) * ones for c in cols])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "TankMotion",
             "lateral": self.lateral.to_dict(),
@@ -153,7 +203,7 @@ class TankMotion:
         }
 
     @classmethod
-    def from_dict(cls, d: dict) -> TankMotion | None:
+    def from_dict(cls, d: Mapping[str, Any]) -> TankMotion | None:
         lateral = excitation_from_dict(d.get("lateral"))
         pitch = excitation_from_dict(d.get("pitch"))
         if lateral is None or pitch is None:
@@ -163,7 +213,7 @@ class TankMotion:
             return cls(lateral, pitch, d.get("pivot", 0.0))
 
 
-def as_motion(motion) -> TankMotion:
+def as_motion(motion: TankMotion | Excitation | None) -> TankMotion:
     """A :class:`TankMotion` from a TankMotion, an excitation (lateral only) or None (still)."""
     if isinstance(motion, TankMotion):
         return motion

@@ -3,26 +3,32 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .._io import atomic_path
 from ..config import jsonable
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
-def _figure(w=7.0, h=4.5):
+
+def _figure(w: float = 7.0, h: float = 4.5) -> Figure:
     from matplotlib.figure import Figure
 
     return Figure(figsize=(w, h), dpi=100, layout="constrained")
 
 
-def _save(fig, path, dpi=100) -> Path:
+def _save(fig: Figure, path: str | os.PathLike[str], dpi: float = 100) -> Path:
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
     return path
 
 
-def _describe(fig) -> dict:
+def _describe(fig: Figure) -> dict[str, Any]:
     """What a reader sees: the figure's title and, per axes, its title, axis labels (a wave-height
     axis too) and legend entries.
 
@@ -47,13 +53,13 @@ def _describe(fig) -> dict:
     return {"title": title, "axes": out}
 
 
-def _write_json(obj, path) -> Path:
+def _write_json(obj: object, path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False) + "\n")
     return path
 
 
-def _bounded(ax, top):
+def _bounded(ax: Axes, top: float) -> None:
     ax.set_ylim(0.0, top)
     ax.grid(alpha=0.3)

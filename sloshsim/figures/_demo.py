@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -13,10 +15,20 @@ from ..config import Settings, Unavailable, simulate
 from ._common import _write_json
 from ._run import compare, plot_trajectory, summarize, summary_text
 
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
+
 # -- the demo -----------------------------------------------------------------------------
 
 
-def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=print) -> dict:
+def demo(
+    settings: Settings,
+    out: str | os.PathLike[str],
+    *,
+    animate: bool = True,
+    progress: bool | None = None,
+    log: Callable[[str], object] | None = print,
+) -> dict[str, Any]:
     """The README's first command: one tank near resonance, end to end.
 
     Runs ``settings`` in the reference ODE and in MuJoCo (when available) on
@@ -45,7 +57,9 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     tank, model = settings.tank, settings.model
-    result = {"settings": settings.to_dict(), "files": {}, "skipped": {}}
+    files: dict[str, Path] = {}
+    skipped: dict[str, str] = {}
+    result: dict[str, Any] = {"settings": settings.to_dict(), "files": files, "skipped": skipped}
     log(
         f"tank a = {tank.radius:g} m, h = {tank.fill_height:g} m: f1 = {tank.frequency_hz(1):.4g} Hz, "
         f"m_s = {model.mass:.3g} kg of {tank.liquid_mass:.3g} kg, C_s = {model.C:.3g}, alpha_s = {model.alpha:.3g}, "
@@ -57,7 +71,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
         f"{settings.initial!r}"
     )
 
-    runs = {}
+    runs: dict[str, Trajectory] = {}
     t0 = time.perf_counter()
     ref = simulate(settings, engine="reference", progress=progress)
     runs["reference"] = ref
@@ -67,7 +81,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
         runs["mujoco"] = simulate(settings, engine="mujoco", t_eval=ref.t, progress=progress)
         log(f"MuJoCo analog: {time.perf_counter() - t0:.2f} s")
     except Unavailable as exc:
-        result["skipped"]["mujoco"] = str(exc)
+        skipped["mujoco"] = str(exc)
         log(f"MuJoCo run skipped: {exc}")
 
     result["summary"] = {name: summarize(tr, tank=tank) for name, tr in runs.items()}
@@ -89,10 +103,10 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
         )
 
     for name, tr in runs.items():
-        result["files"][f"trajectory_{name}"] = tr.save(out / f"trajectory_{name}.npz")
+        files[f"trajectory_{name}"] = tr.save(out / f"trajectory_{name}.npz")
     others = [tr for name, tr in runs.items() if name != "reference"]
     main_run = runs.get("mujoco", ref)
-    result["files"]["time_history"] = plot_trajectory(ref, out / "time_history.png", tank=tank, others=others)
+    files["time_history"] = plot_trajectory(ref, out / "time_history.png", tank=tank, others=others)
 
     try:
         res = figures.response_figure(
@@ -105,10 +119,10 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
             progress=progress,
             name="response",
         )
-        result["files"]["response"] = res["plot"]
-        result["files"]["response_data"] = res["data"]
+        files["response"] = res["plot"]
+        files["response_data"] = res["data"]
     except Unavailable as exc:
-        result["skipped"]["response"] = str(exc)
+        skipped["response"] = str(exc)
         log(f"response plot skipped: {exc}")
     try:
         forcings = sorted({settings.f, 0.5 * settings.f, 2 * settings.f})
@@ -122,10 +136,10 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
             mark=(settings.ratio, settings.f),
             workers=min(2, os.cpu_count() or 1),
         )
-        result["files"]["regimes"] = res["plot"]
-        result["files"]["regimes_data"] = res["data"]
+        files["regimes"] = res["plot"]
+        files["regimes_data"] = res["data"]
     except Unavailable as exc:
-        result["skipped"]["regimes"] = str(exc)
+        skipped["regimes"] = str(exc)
         log(f"regime map skipped: {exc}")
 
     if animate:
@@ -133,7 +147,7 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
 
         reason = render.unavailable_reason()
         if reason:
-            result["skipped"]["animation"] = reason
+            skipped["animation"] = reason
             log(f"animation skipped: {reason}")
         else:
             end = float(main_run.t[-1])
@@ -150,13 +164,13 @@ def demo(settings: Settings, out, *, animate: bool = True, progress=None, log=pr
                 regime=regime,
                 progress=progress,
             )
-            result["files"]["animation"] = info.path
-            result["files"]["animation_frame"] = render.write_frame(
+            files["animation"] = info.path
+            files["animation_frame"] = render.write_frame(
                 main_run, out / "frame.png", tank=tank, time=end, width=480, height=360, regime=regime
             )
             log(f"animation: {info.frames} frames at {info.fps:g} fps, t = {info.start:g}..{info.end:g} s, real time")
     result["elapsed_s"] = time.perf_counter() - t_start
-    result["files"]["summary"] = out / "summary.json"
+    files["summary"] = out / "summary.json"
     _write_json(result, out / "summary.json")
     log(
         f"wrote {', '.join(sorted(str(Path(p).name) for p in result['files'].values()))} to {out}/ "

@@ -4,18 +4,36 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from collections.abc import Callable, Iterable, Mapping
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import _validate as v
 from .._io import atomic_path
 from .._progress import bar
+from .._typing import ArrayLike, FloatArray
 from ..config import Unavailable, jsonable, require
 from ._common import _bounded, _describe, _figure, _save, _write_json
 from ._regimes import dropped_reason, regime_map_rows
 from ._response import _plot_planar_branches, _plot_tracks, response_data
 from ._run import _classify, _steady
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..continuation import Branch
+    from ..model import BauerModel
+    from ..reference import Initial
+    from ..tank import CylindricalTank
+    from ..trajectory import Trajectory
+
+_K = TypeVar("_K")
 
 # -- the paper's figures ------------------------------------------------------------------------
 
@@ -36,7 +54,7 @@ PAPER_FORCINGS = (0.003, 0.005, 0.01, 0.015)
 FIGURES = ("3", "4", "5", "6", "7")
 
 
-def paper_model(*, alpha: float = 2.0 / 3.0, C: float = 2.0, gamma: float = PAPER_GAMMA, order: int = 2):
+def paper_model(*, alpha: float = 2.0 / 3.0, C: float = 2.0, gamma: float = PAPER_GAMMA, order: int = 2) -> BauerModel:
     """The slosh model of the paper's figures: the tank :data:`PAPER_TANK` with C_s = 2."""
     from ..model import BauerModel
     from ..tank import CylindricalTank
@@ -44,35 +62,39 @@ def paper_model(*, alpha: float = 2.0 / 3.0, C: float = 2.0, gamma: float = PAPE
     return BauerModel.from_tank(CylindricalTank(**PAPER_TANK), alpha=alpha, gamma=gamma, order=order, C=C)
 
 
-def _paper_tank():
+def _paper_tank() -> CylindricalTank:
     from ..tank import CylindricalTank
 
     return CylindricalTank(**PAPER_TANK)
 
 
-def _wave_axis(ax, tank):
+def _wave_axis(ax: Axes, tank: CylindricalTank) -> None:
     K = tank.wave_factor
-    sec = ax.secondary_yaxis("right", functions=(lambda r: r / K, lambda w: w * K))
+    sec = ax.secondary_yaxis("right", functions=(lambda r: np.divide(r, K), lambda w: np.multiply(w, K)))
     sec.set_ylabel("wall wave amplitude x̄_w/a")
 
 
-def _caption(fig, text, width: int = 130):
+def _caption(fig: Figure, text: str, width: int = 130) -> None:
     """``text`` under the axes; the layout keeps room for it."""
     import textwrap
+
+    from matplotlib.layout_engine import ConstrainedLayoutEngine, TightLayoutEngine
 
     lines = textwrap.wrap(text, width=int(width * fig.get_figwidth() / 7.5))
     h = (0.02 + 0.14 * len(lines)) / fig.get_figheight()  # inches of 7-pt lines over the figure height
     engine = fig.get_layout_engine()
-    if engine is not None and hasattr(engine, "set"):
+    if isinstance(engine, (ConstrainedLayoutEngine, TightLayoutEngine)):  # the layouts that take a rect
         engine.set(rect=(0.0, h, 1.0, 1.0 - h))
     fig.text(0.01, 0.005, "\n".join(lines), fontsize=7, ha="left", va="bottom", color="0.25")
 
 
-def _runs(jobs, desc, progress):
+def _runs(
+    jobs: Iterable[tuple[_K, Callable[[], Trajectory]]], desc: str, progress: bool | None
+) -> list[tuple[_K, Trajectory | None]]:
     """Run ``jobs`` [(key, callable)] with a progress bar; a diverged run gives None."""
     from ..errors import SloshDivergence
 
-    out = []
+    out: list[tuple[_K, Trajectory | None]] = []
     for key, fn in bar(jobs, desc=desc, unit="run", progress=progress):
         try:
             out.append((key, fn()))
@@ -81,34 +103,33 @@ def _runs(jobs, desc, progress):
     return out
 
 
-def _steady_amplitudes(traj):
+def _harmonic_run(model: BauerModel, nu: float, forcing: float, duration: float, initial: Initial) -> Trajectory:
+    """A reference run of ``model`` shaken at ν = ``nu``, y0/a = ``forcing`` (a job of :func:`_runs`)."""
+    from .. import reference
+    from ..excitation import Harmonic
+
+    return reference.simulate(model, Harmonic.from_ratio(model, nu, forcing), duration, initial=initial)
+
+
+def _steady_amplitudes(traj: Trajectory) -> tuple[float, float]:
     s = _steady(traj)
     return float(np.max(np.abs(s.eta))), float(np.max(np.abs(s.zeta)))
 
 
-def figure3(out, *, quick=False, progress=None) -> dict:
+def figure3(out: str | os.PathLike[str], *, quick: bool = False, progress: bool | None = None) -> dict[str, Any]:
     """Fig. 3: planar response, this model (α = ⅔, C = 2) against linear theory and the pendulum.
 
     Simulation points: reference runs from rest (ζ ≡ 0 stays exactly 0, so
     the motion is planar whether or not it is stable out of plane), steady
     max |η| over the last quarter of the run.
     """
-    from .. import reference
-    from ..excitation import Harmonic
 
     model, tank, f = paper_model(), _paper_tank(), PAPER_FORCING
     nu = np.linspace(0.8, 1.2, 81 if quick else 241)
     d = response_data(model, f, nu, tank=tank)
     sim_nu = np.array([0.85, 1.1]) if quick else np.array([0.82, 0.86, 0.9, 0.93, 0.96, 1.0, 1.04, 1.08, 1.12, 1.18])
     dur = 40.0 if quick else 80.0
-    runs = _runs(
-        [
-            (x, lambda x=x: reference.simulate(model, Harmonic.from_ratio(model, x, f), dur, initial="rest"))
-            for x in sim_nu
-        ],
-        "Fig. 3 runs",
-        progress,
-    )
+    runs = _runs([(x, partial(_harmonic_run, model, x, f, dur, "rest")) for x in sim_nu], "Fig. 3 runs", progress)
     pts = [{"nu": float(x), "eta": _steady_amplitudes(tr)[0]} for x, tr in runs if tr is not None]
     fig = _figure(7.5, 5.0)
     ax = fig.subplots()
@@ -148,24 +169,22 @@ def figure3(out, *, quick=False, progress=None) -> dict:
     }
 
 
-def _nonplanar_runs(model, f, sim_nu, dur, progress, desc):
+def _nonplanar_runs(
+    model: BauerModel, f: float, sim_nu: FloatArray, dur: float, progress: bool | None, desc: str
+) -> list[dict[str, Any]]:
     """Runs started on the harmonic-balance nonplanar solution (plus a small swirl seed), classified."""
-    from .. import reference
-    from ..excitation import Harmonic
     from ..periodic import state_from_amplitudes
 
     response = require("response", "the nonplanar response")
-    jobs = []
+    jobs: list[tuple[float, Callable[[], Trajectory]]] = []
     for x in sim_nu:
         sol = response.nonplanar(model, [x], f)
         if sol.count[0] == 0:
             continue
         j = int(np.nanargmax(np.hypot(sol.D[0], sol.E[0])))
         s0 = state_from_amplitudes(model, x, sol.solution(0, j))
-        jobs.append(
-            (float(x), lambda x=x, s0=s0: reference.simulate(model, Harmonic.from_ratio(model, x, f), dur, initial=s0))
-        )
-    pts = []
+        jobs.append((float(x), partial(_harmonic_run, model, x, f, dur, s0)))
+    pts: list[dict[str, Any]] = []
     for x, tr in _runs(jobs, desc, progress):
         if tr is None:
             continue
@@ -174,10 +193,11 @@ def _nonplanar_runs(model, f, sim_nu, dur, progress, desc):
     return pts
 
 
-_EXACT: dict = {}
+#: exact_rotary_branch's results by (model, forcing, ν range).
+_EXACT: dict[tuple[str, float, float, float], Branch | None] = {}
 
 
-def exact_rotary_branch(model, forcing: float, nu):
+def exact_rotary_branch(model: BauerModel, forcing: float, nu: ArrayLike) -> Branch | None:
     """The rotary+ branch (clockwise seen from above) of exact periodic orbits, with stability, or None.
 
     From :func:`sloshsim.stability.regime_map` (pseudo-arclength continuation
@@ -199,7 +219,9 @@ def exact_rotary_branch(model, forcing: float, nu):
     return _EXACT[key]
 
 
-def _plot_by_stability(ax, x, y, stable, color, labels):
+def _plot_by_stability(
+    ax: Axes, x: FloatArray, y: FloatArray, stable: npt.NDArray[np.bool_], color: str, labels: Mapping[bool, str]
+) -> None:
     """Stable runs of points solid and thick, unstable ones dotted; neighbouring runs share their end point."""
     n = len(x)
     k, first = 0, {True: True, False: True}
@@ -222,7 +244,9 @@ def _plot_by_stability(ax, x, y, stable, color, labels):
         k = j + 1
 
 
-def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
+def _nonplanar_figure(
+    out: str | os.PathLike[str], which: str, *, quick: bool = False, progress: bool | None = None
+) -> dict[str, Any]:
     model, tank, f = paper_model(), _paper_tank(), PAPER_FORCING
     nu = np.linspace(0.9, 1.1, 81 if quick else 801)
     d = response_data(model, f, nu, tank=tank)
@@ -309,24 +333,26 @@ def _nonplanar_figure(out, which: str, *, quick=False, progress=None) -> dict:
     }
 
 
-def figure4(out, *, quick=False, progress=None) -> dict:
+def figure4(out: str | os.PathLike[str], *, quick: bool = False, progress: bool | None = None) -> dict[str, Any]:
     """Fig. 4: nonplanar response along the excitation (|η|): harmonic balance, exact orbits with stability, runs."""
     return _nonplanar_figure(out, "4", quick=quick, progress=progress)
 
 
-def figure5(out, *, quick=False, progress=None) -> dict:
+def figure5(out: str | os.PathLike[str], *, quick: bool = False, progress: bool | None = None) -> dict[str, Any]:
     """Fig. 5: nonplanar response across the excitation (|ζ|): harmonic balance, exact orbits with stability, runs."""
     return _nonplanar_figure(out, "5", quick=quick, progress=progress)
 
 
-def _rotary_rate(traj) -> float:
+def _rotary_rate(traj: Trajectory) -> float:
     """Mean angular rate of the azimuth over the run / ω_s: the measured ν of a free swirl."""
+    if traj.model is None:
+        raise ValueError("the run records no model: its rate cannot be scaled by ω_s")
     th = np.unwrap(traj.azimuth)
     slope = np.polyfit(traj.t, th, 1)[0]
     return abs(float(slope)) / traj.model.omega
 
 
-def figure6(out, *, quick=False, progress=None) -> dict:
+def figure6(out: str | os.PathLike[str], *, quick: bool = False, progress: bool | None = None) -> dict[str, Any]:
     """Fig. 6: rotary backbones (cubic α = ½, ⅔; fifth-order; pendulum) and the nonplanar response.
 
     Simulation points: free (y0 = 0, γ = 0) circular swirls started at radius
@@ -352,16 +378,14 @@ def figure6(out, *, quick=False, progress=None) -> dict:
     nu = np.linspace(0.9, 1.15, 81 if quick else 1001)
     d = response_data(paper_model(), f, nu, tank=tank)
     radii = np.array([0.2]) if quick else np.array([0.1, 0.2, 0.3, 0.4])
-    jobs = []
+    jobs: list[tuple[tuple[str, float], Callable[[], Trajectory]]] = []
     for name, m in variants.items():
         for r in radii:
             w = float(response.backbone(m, r, "rotary")) * m.omega
             jobs.append(
                 (
                     (name, float(r)),
-                    lambda m=m, r=r, w=w: reference.simulate(
-                        m, None, 10 * m.natural_period, initial=[r, 0.0, 0.0, r * w]
-                    ),
+                    partial(reference.simulate, m, None, 10 * m.natural_period, initial=[r, 0.0, 0.0, r * w]),
                 )
             )
     for r in radii:
@@ -369,12 +393,10 @@ def figure6(out, *, quick=False, progress=None) -> dict:
         jobs.append(
             (
                 ("spherical pendulum (exact)", float(r)),
-                lambda r=r, w=w: pendulum.simulate_reference(
-                    pm, None, 10 * pm.natural_period, initial=[r, 0.0, 0.0, r * w]
-                ),
+                partial(pendulum.simulate_reference, pm, None, 10 * pm.natural_period, initial=[r, 0.0, 0.0, r * w]),
             )
         )
-    pts = [
+    pts: list[dict[str, Any]] = [
         {"curve": k[0], "r": k[1], "nu": _rotary_rate(tr), "r_mean": float(np.mean(tr.r))}
         for k, tr in _runs(jobs, "Fig. 6 runs", progress)
         if tr is not None
@@ -428,7 +450,7 @@ def figure6(out, *, quick=False, progress=None) -> dict:
     }
 
 
-def figure7(out, *, quick=False, progress=None) -> dict:
+def figure7(out: str | os.PathLike[str], *, quick: bool = False, progress: bool | None = None) -> dict[str, Any]:
     """Fig. 7: regime boundaries for several excitation amplitudes, with classified simulations.
 
     Left panel: :func:`sloshsim.stability.regime_map` (stable planar / rotary
@@ -436,8 +458,6 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     runs from a small swirl seed, labelled by :func:`sloshsim.regimes.classify`
     over their last 20 periods.
     """
-    from .. import reference
-    from ..excitation import Harmonic
 
     model = paper_model()
     forcings = np.array([PAPER_FORCING]) if quick else np.array(PAPER_FORCINGS)
@@ -449,17 +469,12 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     # longer run to reach its steady state (at y0/a = 0.003, ν = 1 it is still
     # planar after 150 s and rotary after 600 s).
     durations = {float(f): (60.0 if quick else max(150.0, 2.0 / float(f))) for f in forcings}
-    jobs = [
-        (
-            (float(f), float(x)),
-            lambda f=f, x=x: reference.simulate(
-                model, Harmonic.from_ratio(model, x, f), durations[float(f)], initial="swirl+"
-            ),
-        )
+    jobs: list[tuple[tuple[float, float], Callable[[], Trajectory]]] = [
+        ((float(f), float(x)), partial(_harmonic_run, model, x, f, durations[float(f)], "swirl+"))
         for f in forcings
         for x in sim_nu
     ]
-    pts = []
+    pts: list[dict[str, Any]] = []
     for (f, x), tr in _runs(jobs, "Fig. 7 runs", progress):
         i = int(np.argmin(np.abs(forcings - f)))
         pts.append(
@@ -475,7 +490,7 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     fig.set_size_inches(11, 5.6)
     a1 = fig.axes[0]
     marker = {"planar": "o", "rotary": "*", "erratic": "X", "diverged": "x", None: "."}
-    seen = set()
+    seen: set[str | None] = set()
     for p_ in pts:
         i = int(np.argmin(np.abs(forcings - p_["forcing"])))
         a1.plot([p_["nu"]], [i], marker.get(p_["regime"], "."), ms=9, mfc="white", mec="k")
@@ -533,7 +548,13 @@ def figure7(out, *, quick=False, progress=None) -> dict:
     }
 
 
-def make_all(out, *, which=None, quick: bool = False, progress=None) -> dict:
+def make_all(
+    out: str | os.PathLike[str],
+    *,
+    which: Iterable[str | int] | None = None,
+    quick: bool = False,
+    progress: bool | None = None,
+) -> dict[str, dict[str, Any]]:
     """Figs. 3–7 (or those in ``which``) as PNG into the folder ``out``, with ``figures.json``.
 
     ``quick`` uses fewer points and shorter runs (for tests and a fast look).

@@ -2,25 +2,42 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import _validate as v
 from .._io import atomic_path
 from .._progress import bar
+from .._typing import ArrayLike
 from ..config import Unavailable, require
 from ._common import _write_json
 
-_DROPPED: dict = {}
+if TYPE_CHECKING:
+    from ..model import BauerModel
+    from ..stability import RegimeMap
+
+#: Why a row (y0/a) of regime_map_rows was dropped: the first line of its error.
+_DROPPED: dict[float, str] = {}
 
 
-def dropped_reason(dropped) -> str:
+def dropped_reason(dropped: Iterable[float]) -> str:
     """Why the rows ``dropped`` (y0/a) of :func:`regime_map_rows` were left out, one clause per row."""
     return "; ".join(_DROPPED.get(float(f), "continuation failed") for f in dropped)
 
 
-def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map", workers: int = 1):
+def regime_map_rows(
+    model: BauerModel,
+    forcings: ArrayLike,
+    nu: ArrayLike,
+    *,
+    progress: bool | None = None,
+    desc: str = "regime map",
+    workers: int = 1,
+) -> tuple[RegimeMap, list[float]]:
     """:func:`sloshsim.stability.regime_map`, one amplitude at a time, keeping the rows that succeed.
 
     With ``workers`` > 1 the rows are first computed together in that many
@@ -44,7 +61,9 @@ def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map", wo
             return rm, []
         except (RuntimeError, ArithmeticError):
             pass  # find out row by row which amplitude fails
-    rows, dropped, first_error = [], [], None
+    rows: list[RegimeMap] = []
+    dropped: list[float] = []
+    first_error: RuntimeError | ArithmeticError | None = None
     for f in bar(forcings, desc=desc, unit="amplitude", progress=progress):
         try:
             rows.append(stability.regime_map(model, [float(f)], nu))
@@ -55,10 +74,15 @@ def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map", wo
             _DROPPED[float(f)] = str(exc).splitlines()[0]
             first_error = first_error or exc
     if not rows:
+        if first_error is None:  # no amplitudes at all
+            raise ValueError("forcings must hold at least one amplitude y0/a (got none)")
         raise first_error
     if len(rows) == 1:
         return rows[0], dropped
-    cat = lambda name: tuple(x for r in rows for x in getattr(r, name))  # noqa: E731
+
+    def cat(name: str) -> tuple[Any, ...]:
+        return tuple(x for r in rows for x in getattr(r, name))
+
     rm = stability.RegimeMap(
         model=model,
         forcing=np.concatenate([r.forcing for r in rows]),
@@ -74,8 +98,16 @@ def regime_map_rows(model, forcings, nu, *, progress=None, desc="regime map", wo
 
 
 def regime_figure(
-    model, forcings, nu, out, *, progress=None, name: str = "regimes", mark=None, workers: int = 1
-) -> dict:
+    model: BauerModel,
+    forcings: ArrayLike,
+    nu: ArrayLike,
+    out: str | os.PathLike[str],
+    *,
+    progress: bool | None = None,
+    name: str = "regimes",
+    mark: tuple[float, float] | None = None,
+    workers: int = 1,
+) -> dict[str, Any]:
     """Regime map (:func:`sloshsim.stability.regime_map`) as PNG and JSON in ``out``.
 
     ``mark`` = (ν, y0/a) puts a star on one point (the demo's run).  Rows

@@ -2,20 +2,41 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
 from .. import _validate as v
 from .._progress import bar
+from .._typing import ArrayLike, FloatArray
 from ..config import require
 from ._common import _bounded, _figure, _save, _write_json
-from ._run import summarize
+from ._run import RunSummary, summarize
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from .._typing import Tank
+    from ..model import BauerModel
+
+
+class _Point(TypedDict):
+    """One run's amplitudes drawn on the response plot."""
+
+    nu: float
+    eta: float
+    zeta: float
+    label: str
+    regime: str | None
+
 
 # -- response curves and regime maps (need sloshsim.response / sloshsim.stability) ------------
 
 
-def response_data(model, forcing: float, nu, *, tank=None) -> dict:
+def response_data(model: BauerModel, forcing: float, nu: ArrayLike, *, tank: Tank | None = None) -> dict[str, Any]:
     """The response curves of ``model`` at y0/a = ``forcing`` over ``nu``, as plotted.
 
     Returns a dict of arrays over ``nu`` (n,): ``planar`` (signed amplitude per
@@ -52,7 +73,9 @@ def response_data(model, forcing: float, nu, *, tank=None) -> dict:
     }
 
 
-def nonplanar_tracks(nu, eta, zeta, *, max_step: float = 0.05):
+def nonplanar_tracks(
+    nu: ArrayLike, eta: ArrayLike, zeta: ArrayLike, *, max_step: float = 0.05
+) -> tuple[list[FloatArray], list[FloatArray]]:
     """The nonplanar solutions regrouped from columns into continuous curves, for drawing.
 
     :func:`sloshsim.response.nonplanar` sorts the solutions at each ν by A, so
@@ -81,11 +104,11 @@ def nonplanar_tracks(nu, eta, zeta, *, max_step: float = 0.05):
         raise ValueError(
             f"eta and zeta must both have shape (len(nu), k) (got {eta.shape}, {zeta.shape}, len(nu) = {len(nu)})"
         )
-    tracks: list[list] = []
-    bridges = []
+    tracks: list[list[FloatArray]] = []
+    bridges: list[FloatArray] = []
     active: list[int] = []
 
-    def pair_up(ends):
+    def pair_up(ends: Iterable[FloatArray]) -> None:
         ends = list(ends)
         while len(ends) >= 2:
             best = min(
@@ -100,7 +123,8 @@ def nonplanar_tracks(nu, eta, zeta, *, max_step: float = 0.05):
     for i, x in enumerate(nu):
         pts = [np.array([x, e, z]) for e, z in zip(eta[i], zeta[i]) if np.isfinite(e) and np.isfinite(z)]
         pairs = sorted((float(np.hypot(*(tracks[t][-1][1:] - q[1:]))), t, j) for t in active for j, q in enumerate(pts))
-        used_t, used_p = {}, set()
+        used_t: dict[int, int] = {}
+        used_p: set[int] = set()
         for dist, t, j in pairs:
             if dist <= max_step and t not in used_t and j not in used_p:
                 used_t[t] = j
@@ -118,14 +142,26 @@ def nonplanar_tracks(nu, eta, zeta, *, max_step: float = 0.05):
     return [np.array(t) for t in tracks], bridges
 
 
-def _plot_tracks(ax, nu, eta, zeta, which, style, color, label, lw=1.4):
+def _plot_tracks(
+    ax: Axes,
+    nu: ArrayLike,
+    eta: ArrayLike,
+    zeta: ArrayLike,
+    which: Callable[[FloatArray, FloatArray], FloatArray],
+    style: str,
+    color: str,
+    label: str,
+    lw: float = 1.4,
+) -> None:
     """Draw the nonplanar curves of :func:`nonplanar_tracks`; ``which`` maps (|η|, |ζ|) to the plotted value."""
     tracks, bridges = nonplanar_tracks(nu, eta, zeta)
     for k, seg in enumerate([*tracks, *bridges]):
         ax.plot(seg[:, 0], which(seg[:, 1], seg[:, 2]), style, color=color, lw=lw, label=label if k == 0 else None)
 
 
-def _plot_planar_branches(ax, nu, branches, style, label, color):
+def _plot_planar_branches(
+    ax: Axes, nu: ArrayLike, branches: Mapping[str, ArrayLike], style: str, label: str, color: str
+) -> None:
     first = True
     for lab, y in branches.items():
         ls = style if lab != "middle" else ":"
@@ -134,18 +170,18 @@ def _plot_planar_branches(ax, nu, branches, style, label, color):
 
 
 def response_figure(
-    model,
+    model: BauerModel,
     forcing: float,
-    nu,
-    out,
+    nu: ArrayLike,
+    out: str | os.PathLike[str],
     *,
-    tank=None,
-    points=(),
+    tank: Tank | None = None,
+    points: Iterable[tuple[float, RunSummary, str]] = (),
     simulate_points: int = 0,
     duration: float = 60.0,
-    progress=None,
+    progress: bool | None = None,
     name: str = "response",
-) -> dict:
+) -> dict[str, Any]:
     """Frequency-response plot and data of ``model`` at y0/a = ``forcing``.
 
     Writes ``<out>/<name>.png`` and ``<out>/<name>.json`` (the arrays of
@@ -163,7 +199,7 @@ def response_figure(
 
     out = Path(out)
     d = response_data(model, forcing, nu, tank=tank)
-    pts = [
+    pts: list[_Point] = [
         {
             "nu": float(x),
             "eta": float(sm["eta_amplitude"]),
@@ -218,9 +254,10 @@ def response_figure(
     _plot_planar_branches(ax, x, d["pendulum"], "-.", "spherical pendulum (planar)", "C2")
     ax.plot(d["backbone_planar"], d["backbone_amplitude"], ":", color="C0", lw=1.0, label="planar backbone")
     ax.plot(d["backbone_rotary"], d["backbone_amplitude"], ":", color="C3", lw=1.0, label="rotary backbone")
-    markers = {}
+    # A marker per label, and the "e<label>"/"z<label>" keys: that label's |η|, |ζ| are in the legend.
+    markers: dict[str, str | bool] = {}
     for p_ in pts:
-        mk = markers.setdefault(p_["label"], "os^vD"[len(markers) % 5])
+        mk = str(markers.setdefault(p_["label"], "os^vD"[len(markers) % 5]))
         ax.plot(
             p_["nu"],
             p_["eta"],

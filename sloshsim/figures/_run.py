@@ -2,17 +2,64 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, NotRequired, Protocol, TypedDict, runtime_checkable
 
 import numpy as np
 
 from ..config import Unavailable, require
+from ..liquid import LiquidModel
+from ..model import BauerModel
 from ._common import _figure, _save
+
+if TYPE_CHECKING:
+    from .._typing import Tank
+    from ..regimes import Classification
+    from ..trajectory import Trajectory
+
+
+@runtime_checkable
+class _Tone(Protocol):
+    """A single-frequency excitation (``Harmonic`` and the like): what a title reports."""
+
+    @property
+    def frequency(self) -> float: ...
+    @property
+    def amplitude(self) -> float: ...
+
+
+class RunSummary(TypedDict):
+    """What :func:`summarize` returns (a dict with these keys)."""
+
+    t_from_s: float
+    t_to_s: float
+    r_max: float
+    eta_amplitude: float
+    zeta_amplitude: float
+    angular_momentum: float
+    swirl_fraction: float
+    wall_wave_m: NotRequired[float]
+    regime: str | None
+    regime_text: str | None
+
+
+class Agreement(TypedDict):
+    """What :func:`compare` returns (a dict with these keys)."""
+
+    max_difference: float
+    max_difference_at_s: float
+    relative_max_difference: float
+    rms_difference: float
+    diverge_1pct_at_s: float | None
+    r_max: list[float]
+
 
 # -- one run ------------------------------------------------------------------------
 
 
-def _steady(traj, fraction=0.25):
+def _steady(traj: Trajectory, fraction: float = 0.25) -> Trajectory:
     """The last ``fraction`` of the run (at least the last natural period)."""
     t = traj.t
     span = t[-1] - t[0]
@@ -21,7 +68,7 @@ def _steady(traj, fraction=0.25):
     return traj.since(t_start)
 
 
-def summarize(traj, *, tank=None) -> dict:
+def summarize(traj: Trajectory, *, tank: Tank | None = None) -> RunSummary:
     """Steady-state numbers of a run (its last quarter).
 
     Returns a dict: ``r_max`` (|q| max, r/a), ``eta_amplitude`` and
@@ -34,27 +81,44 @@ def summarize(traj, *, tank=None) -> dict:
     """
     s = _steady(traj)
     r_max = float(np.max(s.r))
-    out = {
-        "t_from_s": float(s.t[0]),
-        "t_to_s": float(s.t[-1]),
-        "r_max": r_max,
-        "eta_amplitude": float(np.max(np.abs(s.eta))),
-        "zeta_amplitude": float(np.max(np.abs(s.zeta))),
-        "angular_momentum": float(np.mean(s.angular_momentum)),
-    }
+    angular_momentum = float(np.mean(s.angular_momentum))
     # Mean of |q||q̇| sin(angle between q and q̇) over mean |q||q̇|: ±1 for a
     # circular swirl whatever its rate or decay, 0 for motion along a line.
     norm = float(np.mean(s.r * np.hypot(s.eta_dot, s.zeta_dot)))
-    out["swirl_fraction"] = out["angular_momentum"] / norm if norm > 0 else 0.0
-    if tank is not None:
-        out["wall_wave_m"] = float(tank.displacement_to_wave(r_max * traj.radius))
+    swirl_fraction = angular_momentum / norm if norm > 0 else 0.0
     c = _classification(traj)
-    out["regime"] = c.label if c is not None else None
-    out["regime_text"] = c.description if c is not None else None
-    return out
+    regime = c.label if c is not None else None
+    regime_text = c.description if c is not None else None
+    t_from, t_to = float(s.t[0]), float(s.t[-1])
+    eta_amplitude, zeta_amplitude = float(np.max(np.abs(s.eta))), float(np.max(np.abs(s.zeta)))
+    # Two literals so that the keys keep their order (the wall wave before the regime).
+    if tank is None:
+        return {
+            "t_from_s": t_from,
+            "t_to_s": t_to,
+            "r_max": r_max,
+            "eta_amplitude": eta_amplitude,
+            "zeta_amplitude": zeta_amplitude,
+            "angular_momentum": angular_momentum,
+            "swirl_fraction": swirl_fraction,
+            "regime": regime,
+            "regime_text": regime_text,
+        }
+    return {
+        "t_from_s": t_from,
+        "t_to_s": t_to,
+        "r_max": r_max,
+        "eta_amplitude": eta_amplitude,
+        "zeta_amplitude": zeta_amplitude,
+        "angular_momentum": angular_momentum,
+        "swirl_fraction": swirl_fraction,
+        "wall_wave_m": float(tank.displacement_to_wave(r_max * traj.radius)),
+        "regime": regime,
+        "regime_text": regime_text,
+    }
 
 
-def _classification(traj):
+def _classification(traj: Trajectory) -> Classification | None:
     """The regime of the run's last 20 forcing periods, or None (no classifier, too short a run)."""
     try:
         regimes = require("regimes", "the regime of a run")
@@ -66,13 +130,13 @@ def _classification(traj):
         return None
 
 
-def _classify(traj):
+def _classify(traj: Trajectory) -> str | None:
     """The regime label of the run's last 20 forcing periods, or None."""
     c = _classification(traj)
     return c.label if c is not None else None
 
 
-def summary_text(summ: dict) -> str:
+def summary_text(summ: RunSummary) -> str:
     """One line of a :func:`summarize` result, as the CLI prints it."""
     s = (
         f"steady state (t = {summ['t_from_s']:.4g}..{summ['t_to_s']:.4g} s): |q| max {summ['r_max']:.4g} a, "
@@ -86,13 +150,21 @@ def summary_text(summ: dict) -> str:
     return s
 
 
-def plot_trajectory(traj, path, *, tank=None, others=(), title=None) -> Path:
+def plot_trajectory(
+    traj: Trajectory,
+    path: str | os.PathLike[str],
+    *,
+    tank: Tank | None = None,
+    others: Sequence[Trajectory] = (),
+    title: str | None = None,
+) -> Path:
     """Time history of η, ζ and |q| (and the tank's motion) as PNG; ``others`` are overlaid runs.
 
     A run of the total liquid system (several modes, pitch) also gets the liquid's
     lateral force and pitch moment on the tank.
     """
-    liquid = getattr(traj.model, "n_modes", None) is not None
+    m = traj.model
+    liquid = isinstance(m, LiquidModel)
     fig = _figure(8.0, 8.0 if liquid else 6.0)
     axes = fig.subplots(4 if liquid else 3, 1, sharex=True)
     ax1, ax2, ax3 = axes[:3]
@@ -124,22 +196,27 @@ def plot_trajectory(traj, path, *, tank=None, others=(), title=None) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)
     if title is None:
-        m, ex = traj.model, traj.excitation
-        first = m.modes[0] if liquid else m
-        title = f"a = {first.radius:g} m, α = {first.alpha:.3g}, C = {first.C:.3g}, γ = {first.gamma:g}"
-        if liquid:
+        ex = traj.excitation
+        first = m.first if isinstance(m, LiquidModel) else m
+        if isinstance(first, BauerModel):
+            title = f"a = {first.radius:g} m, α = {first.alpha:.3g}, C = {first.C:.3g}, γ = {first.gamma:g}"
+        elif first is not None:  # a spherical pendulum: no spring, no paraboloid
+            title = f"a = {first.radius:g} m, L = {first.length:g} m, γ = {first.gamma:g}"
+        else:  # a run loaded without its model
+            title = f"{traj.engine} run"
+        if isinstance(m, LiquidModel):
             title += f", {m.n_modes} modes"
         lateral = getattr(ex, "lateral", ex)
-        if lateral is not None and getattr(lateral, "frequency", None):
+        if isinstance(lateral, _Tone) and lateral.frequency and first is not None:
             title += f", y0/a = {lateral.amplitude / first.radius:.3g}, ν = {lateral.frequency / first.omega:.4g}"
         pitch = getattr(ex, "pitch", None)
-        if pitch is not None and getattr(pitch, "frequency", None):
+        if isinstance(pitch, _Tone) and pitch.frequency:
             title += f", pitch {pitch.amplitude:.3g} rad"
     fig.suptitle(title, fontsize=10)
     return _save(fig, path)
 
 
-def compare(a, b) -> dict:
+def compare(a: Trajectory, b: Trajectory) -> Agreement:
     """Agreement of two runs on the same times: max |Δq| (in units of a) and where it is reached.
 
     ``b`` is interpolated onto ``a.t`` when the times differ.  Also returns the

@@ -4,12 +4,22 @@ surface and side-wall meshes, the liquid's colours.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import linear
+from .._typing import ArrayLike, FloatArray
 from ..tank import CylindricalTank
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
+
+#: Vertex indices of a mesh's faces (or of a ring of vertices).
+IntArray: TypeAlias = npt.NDArray[np.int_]
 
 _WATER = np.array([0.16, 0.45, 0.85])
 _TROUGH = np.array([0.05, 0.22, 0.55])
@@ -31,25 +41,28 @@ class FrameState:
     tank: float = 0.0
     time: float = 0.0
     pitch: float = 0.0
-    higher: tuple = ()
+    higher: tuple[tuple[float, float, float], ...] = ()
 
     @property
-    def modes(self) -> np.ndarray:
+    def modes(self) -> FloatArray:
         """(N, 2) (η_n, ζ_n) of every mode."""
         return np.array([(self.eta, self.zeta)] + [(e, z) for e, z, _ in self.higher], dtype=float)
 
     @property
-    def rises(self) -> np.ndarray:
+    def rises(self) -> FloatArray:
         """(N,) every mode's rise, m."""
         return np.array([self.rise] + [r for _, _, r in self.higher], dtype=float)
 
 
-def state_at(traj, t) -> FrameState:
+def state_at(traj: Trajectory, t: float) -> FrameState:
     """The trajectory linearly interpolated at time ``t`` (s): every mode, the tank's motion."""
     t = float(t)
     if not traj.t[0] - 1e-9 <= t <= traj.t[-1] + 1e-9:
         raise ValueError(f"time must lie in the run, [{traj.t[0]:g}, {traj.t[-1]:g}] s (got {t:g})")
-    f = lambda arr: float(np.interp(t, traj.t, arr))  # noqa: E731
+
+    def f(arr: FloatArray) -> float:
+        return float(np.interp(t, traj.t, arr))
+
     tank = f(traj.tank) if np.all(np.isfinite(traj.tank)) else 0.0
     higher = tuple(
         (f(traj.modes[:, n, 0]), f(traj.modes[:, n, 1]), f(traj.mode_vertical[:, n])) for n in range(1, traj.n_modes)
@@ -59,7 +72,15 @@ def state_at(traj, t) -> FrameState:
     )
 
 
-def surface_elevation(tank: CylindricalTank, eta, zeta, X, Y, *, higher=()):
+def surface_elevation(
+    tank: CylindricalTank,
+    eta: float,
+    zeta: float,
+    X: ArrayLike,
+    Y: ArrayLike,
+    *,
+    higher: Sequence[Sequence[float]] = (),
+) -> float | FloatArray:
     """Free-surface elevation x̄ (m, up) at tank-frame points (X, Y) (m) for masses at (η, ζ), ….
 
     First mode (MODEL.md §6): x̄ = x̄_w J1(ε1 r/a)/J1(ε1) cos(θ − θ_s) with
@@ -78,7 +99,7 @@ def surface_elevation(tank: CylindricalTank, eta, zeta, X, Y, *, higher=()):
     return linear.modal_surface(tank, modes, r, np.arctan2(X, Y))
 
 
-def _disc(n_radial: int, n_azimuth: int):
+def _disc(n_radial: int, n_azimuth: int) -> tuple[FloatArray, FloatArray, IntArray, IntArray]:
     """Polar grid of the unit disc: (X, Y) vertices (θ from Y toward X) and faces, normals up."""
     rr = np.linspace(0.0, 1.0, n_radial + 1)[1:]
     th = np.linspace(0.0, 2.0 * np.pi, n_azimuth, endpoint=False)
@@ -86,7 +107,7 @@ def _disc(n_radial: int, n_azimuth: int):
     X = np.concatenate([[0.0], (R * np.sin(TH)).ravel()])
     Y = np.concatenate([[0.0], (R * np.cos(TH)).ravel()])
 
-    def idx(k, j):  # ring k >= 1, sector j
+    def idx(k: int, j: ArrayLike) -> IntArray:  # ring k >= 1, sector j
         return 1 + (k - 1) * n_azimuth + (np.asarray(j) % n_azimuth)
 
     j = np.arange(n_azimuth)
@@ -97,7 +118,7 @@ def _disc(n_radial: int, n_azimuth: int):
     return X, Y, np.concatenate(faces).astype(int), idx(n_radial, j)
 
 
-def _side(n_azimuth: int):
+def _side(n_azimuth: int) -> IntArray:
     """Open tube of the liquid's side wall: vertices 0..m-1 at the bottom, m..2m-1 at the top; normals out."""
     m = n_azimuth
     j = np.arange(m)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+from collections.abc import Iterator
 
 if sys.platform.startswith("linux"):
     # Only effective if mujoco has not been imported yet (it reads MUJOCO_GL
@@ -12,7 +13,7 @@ if sys.platform.startswith("linux"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def _egl_context_patch():
+def _egl_context_patch() -> contextlib.AbstractContextManager[None]:
     """Make mujoco.Renderer use EGL even if mujoco was imported before MUJOCO_GL was set.
 
     mujoco chooses its GL context class when first imported.  If that was
@@ -31,7 +32,7 @@ def _egl_context_patch():
     from mujoco.egl import GLContext as EGLContext
 
     @contextlib.contextmanager
-    def patched():
+    def patched() -> Iterator[None]:
         old = gl_context.GLContext
         gl_context.GLContext = EGLContext
         try:

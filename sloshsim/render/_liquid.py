@@ -2,21 +2,31 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ..tank import CylindricalTank
 from ._geometry import _CREST, _TROUGH, _WATER, FrameState, _disc, surface_elevation
 
+if TYPE_CHECKING:
+    import mujoco
+
+    from ..liquid import LiquidModel
+    from ..model import BauerModel
+    from ..pendulum import PendulumModel
+
 
 def draw_liquid(
-    scene,
+    scene: mujoco.MjvScene,
     tank: CylindricalTank,
     state: FrameState,
-    origin,
-    rotation,
+    origin: ArrayLike,
+    rotation: ArrayLike,
     *,
-    model=None,
+    model: LiquidModel | BauerModel | PendulumModel | None = None,
     n_radial: int = 8,
     n_azimuth: int = 32,
     masses: bool = True,
@@ -42,15 +52,18 @@ def draw_liquid(
         v.integer_at_least("n_radial", n_radial, 2), v.integer_at_least("n_azimuth", n_azimuth, 8)
     )
     X, Y = a * X, a * Y
-    elev = surface_elevation(tank, state.eta, state.zeta, X, Y, higher=state.higher)
+    elev = np.asarray(surface_elevation(tank, state.eta, state.zeta, X, Y, higher=state.higher))
     origin = np.asarray(origin, float)
     R = np.asarray(rotation, float).reshape(3, 3)
-    world = lambda p: np.asarray(p, float) @ R.T + origin  # noqa: E731
+
+    def world(p: ArrayLike) -> FloatArray:
+        return np.asarray(p, float) @ R.T + origin
+
     top = world(np.column_stack([X, Y, h + elev]))
     scale = max(float(np.max(np.abs(elev))), 0.04 * a)
     start = scene.ngeom
 
-    def triangle(p0, p1, p2, rgba):
+    def triangle(p0: FloatArray, p1: FloatArray, p2: FloatArray, rgba: ArrayLike) -> None:
         if scene.ngeom >= scene.maxgeom:
             return
         e1, e2 = p1 - p0, p2 - p0

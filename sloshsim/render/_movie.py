@@ -3,20 +3,39 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import _validate as v
 from .._io import atomic_path
 from .._progress import bar
+from .._typing import FloatArray
+from ..liquid import LiquidModel
 from ..tank import CylindricalTank
 from ._geometry import FrameState, state_at
 from ._tankscene import TankScene, View
 
+if TYPE_CHECKING:
+    from .._typing import Tank
+    from ..trajectory import Trajectory
 
-def frame_times(start: float, end: float, fps: float, speed: float = 1.0) -> np.ndarray:
+
+@runtime_checkable
+class _Tone(Protocol):
+    """A single-frequency excitation (``Harmonic`` and the like): what the overlay reports."""
+
+    @property
+    def frequency(self) -> float: ...
+    @property
+    def amplitude(self) -> float: ...
+
+
+def frame_times(start: float, end: float, fps: float, speed: float = 1.0) -> FloatArray:
     """Simulated times of the frames: ``fps`` frames per movie second, ``speed`` simulated s per movie s.
 
     ``speed`` = 1 is real time, 0.5 twice slowed down.  The last frame is at
@@ -30,10 +49,10 @@ def frame_times(start: float, end: float, fps: float, speed: float = 1.0) -> np.
         raise ValueError(f"end must not be before start (got start={start:g} s, end={end:g} s)")
     dt = speed / fps
     n = int(math.floor((end - start) / dt + 1e-9)) + 1
-    return start + dt * np.arange(n)
+    return start + dt * np.arange(n, dtype=np.float64)
 
 
-def _tank_for(traj, tank, fill_height):
+def _tank_for(traj: Trajectory, tank: Tank | None, fill_height: float | None) -> CylindricalTank:
     if tank is None and fill_height is None:
         tank = getattr(traj.model, "tank", None)  # a LiquidModel knows its tank
     if tank is not None:
@@ -50,7 +69,14 @@ def _tank_for(traj, tank, fill_height):
     return CylindricalTank(radius, fill_height)
 
 
-def _scene(traj, tank, width, height, view, arrow_reference) -> TankScene:
+def _scene(
+    traj: Trajectory,
+    tank: CylindricalTank,
+    width: int,
+    height: int,
+    view: View | None,
+    arrow_reference: float | None,
+) -> TankScene:
     """The scene of ``traj``: its model's masses, its motion's pivot."""
     model = traj.model
     C = getattr(model, "C", None)
@@ -68,7 +94,7 @@ def speed_text(speed: float) -> str:
 
 
 def _overlay_text(
-    traj, s: FrameState, regime: str | None, arrow_factor: float | None, speed: float | None = None
+    traj: Trajectory, s: FrameState, regime: str | None, arrow_factor: float | None, speed: float | None = None
 ) -> str:
     """The frame's text: time (and, in a movie, its speed), ν and y0/a, regime, arrow scale."""
     lines = [f"t = {s.time:6.2f} s"]
@@ -76,12 +102,12 @@ def _overlay_text(
         lines[0] += f"  ({speed_text(speed)})"
     ex, m = traj.excitation, traj.model
     lateral = getattr(ex, "lateral", ex)  # a TankMotion's lateral part, or the excitation itself
-    if lateral is not None and getattr(lateral, "frequency", None) and m is not None:
+    if isinstance(lateral, _Tone) and lateral.frequency and m is not None:
         lines.append(f"nu = {lateral.frequency / m.omega:.3f}, y0/a = {lateral.amplitude / m.radius:.3g}")
     pitch = getattr(ex, "pitch", None)
-    if pitch is not None and getattr(pitch, "frequency", None) and m is not None:
+    if isinstance(pitch, _Tone) and pitch.frequency and m is not None:
         lines.append(f"pitch: nu = {pitch.frequency / m.omega:.3f}, {math.degrees(pitch.amplitude):.2g} deg")
-    if m is not None and getattr(m, "n_modes", 1) > 1:
+    if isinstance(m, LiquidModel) and m.n_modes > 1:
         lines.append(f"{m.n_modes} modes")
     if regime:
         lines.append(f"regime: {regime}")
@@ -91,17 +117,17 @@ def _overlay_text(
 
 
 def render_frame(
-    traj,
+    traj: Trajectory,
     time: float | None = None,
     *,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     fill_height: float | None = None,
     width: int = 480,
     height: int = 360,
     view: View | None = None,
     overlay: bool = True,
     regime: str | None = None,
-) -> np.ndarray:
+) -> npt.NDArray[np.uint8]:
     """One frame of ``traj`` at ``time`` (s; default the end): (height, width, 3) uint8."""
     tank = _tank_for(traj, tank, fill_height)
     time = float(traj.t[-1]) if time is None else time
@@ -112,7 +138,7 @@ def render_frame(
         return scene.render(s, overlay=text)
 
 
-def write_frame(traj, path, time: float | None = None, **kwargs) -> Path:
+def write_frame(traj: Trajectory, path: str | os.PathLike[str], time: float | None = None, **kwargs: Any) -> Path:
     """:func:`render_frame` written to a PNG at ``path`` (atomically)."""
     import imageio.v3 as iio
 
@@ -123,7 +149,7 @@ def write_frame(traj, path, time: float | None = None, **kwargs) -> Path:
     return path
 
 
-def _arrow_reference(traj) -> float | None:
+def _arrow_reference(traj: Trajectory) -> float | None:
     tank = np.asarray(traj.tank)
     if not np.all(np.isfinite(tank)):
         return None
@@ -146,10 +172,10 @@ class MovieInfo:
 
 
 def write_movie(
-    traj,
-    path,
+    traj: Trajectory,
+    path: str | os.PathLike[str],
     *,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     fill_height: float | None = None,
     fps: float = 20.0,
     width: int = 480,
@@ -160,7 +186,7 @@ def write_movie(
     view: View | None = None,
     overlay: bool = True,
     regime: str | None = None,
-    progress=None,
+    progress: bool | None = None,
 ) -> MovieInfo:
     """Render ``traj`` into an MP4 or GIF at ``path`` (atomically).
 
@@ -170,7 +196,9 @@ def write_movie(
     path : str or Path
         ``.mp4`` (H.264 by the ffmpeg binary of imageio-ffmpeg) or ``.gif``.
     tank : CylindricalTank, optional
-        The tank drawn; or give ``fill_height`` (m) and the radius is the model's.
+        The tank drawn (an AxisymmetricTank is refused with ValueError: the
+        renderer draws cylinders); or give ``fill_height`` (m) and the radius is
+        the model's.
     fps : float
         Frames per movie second.  A GIF stores each frame's delay in whole
         hundredths of a second (at least 2), so its fps is 100/n: the

@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import _validate as v
+from .._typing import ArrayLike, FloatArray
 from ..tank import CylindricalTank
-from ._geometry import _CREST, _TROUGH, _WATER, FrameState, _disc, _side, surface_elevation
+from ._geometry import _CREST, _TROUGH, _WATER, FrameState, IntArray, _disc, _side, surface_elevation
 from ._gl import _egl_context_patch
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ..liquid import LiquidModel
+    from ..model import BauerModel
+    from ..pendulum import PendulumModel
 
 #: What a frame can show; ``TankScene(parts=...)`` selects a subset.
 PARTS = ("floor", "tank", "liquid", "surface", "mass", "spring", "paraboloid", "axis", "arrow")
@@ -38,7 +49,7 @@ class View:
         return cls(azimuth=90.0, elevation=-90.0)
 
 
-def _floats(a) -> str:
+def _floats(a: ArrayLike) -> str:
     return " ".join(f"{x:.6g}" for x in np.asarray(a, dtype=float).ravel())
 
 
@@ -47,8 +58,8 @@ def _mjcf(
     width: int,
     height: int,
     wall_height: float,
-    disc,
-    side_faces,
+    disc: tuple[FloatArray, FloatArray, IntArray, IntArray],
+    side_faces: IntArray,
     n_azimuth: int,
     pivot_height: float,
 ) -> str:
@@ -146,13 +157,13 @@ class TankScene:
         width: int = 480,
         height: int = 360,
         view: View | None = None,
-        parts=PARTS,
+        parts: Collection[str] = PARTS,
         n_radial: int = 14,
         n_azimuth: int = 64,
         arrow_reference: float | None = None,
-        model=None,
+        model: BauerModel | LiquidModel | PendulumModel | None = None,
         pivot: float = 0.0,
-    ):
+    ) -> None:
         import mujoco
 
         if not isinstance(tank, CylindricalTank):
@@ -189,14 +200,17 @@ class TankScene:
                 tank, self.width, self.height, self.wall_height, self._disc, self._side_faces, na, h / 2.0 + self.pivot
             )
         )
-        name = lambda kind, n: mujoco.mj_name2id(self.model, kind, n)  # noqa: E731
+
+        def name(kind: mujoco.mjtObj, n: str) -> int:
+            return mujoco.mj_name2id(self.model, kind, n)
+
         hide = {"floor": ("floor",), "tank": ("wall", "base", "rim"), "surface": ("surface",), "liquid": ("side",)}
         for part, geoms in hide.items():
             if part not in self.parts:
                 for g in geoms:
                     self.model.geom_rgba[name(mujoco.mjtObj.mjOBJ_GEOM, g)] = 0.0
                     self.model.geom_matid[name(mujoco.mjtObj.mjOBJ_GEOM, g)] = -1
-        self._meshes = {}
+        self._meshes: dict[str, tuple[int, FloatArray, FloatArray, int, int, int, int]] = {}
         for m in ("surface", "side"):
             gid = name(mujoco.mjtObj.mjOBJ_GEOM, m)
             mid = name(mujoco.mjtObj.mjOBJ_MESH, m)
@@ -250,7 +264,7 @@ class TankScene:
         self._depth = False
 
     # -- geometry ----------------------------------------------------------------
-    def _set_mesh(self, which: str, verts: np.ndarray, normals: np.ndarray, texcoord=None):
+    def _set_mesh(self, which: str, verts: FloatArray, normals: FloatArray, texcoord: FloatArray | None = None) -> None:
         mid, pos, R, vadr, vnum, nadr, nnum = self._meshes[which]
         if len(verts) != vnum or len(normals) != nnum:
             raise RuntimeError(f"mesh {which!r} changed size in compilation ({vnum} vertices, {nnum} normals)")
@@ -266,7 +280,7 @@ class TankScene:
         # Renderer keeps its MjrContext private; uploading a changed mesh needs it.
         self._mj.mjr_uploadMesh(self.model, self.renderer._mjr_context, mid)
 
-    def surface_vertices(self, state: FrameState) -> np.ndarray:
+    def surface_vertices(self, state: FrameState) -> FloatArray:
         """(n, 3) free-surface vertices in the tank frame, m (z up from the tank bottom)."""
         a, h = self.tank.radius, self.tank.fill_height
         X, Y = a * self._disc[0], a * self._disc[1]
@@ -274,7 +288,7 @@ class TankScene:
             [X, Y, h + surface_elevation(self.tank, state.eta, state.zeta, X, Y, higher=state.higher)]
         )
 
-    def _update_liquid(self, state: FrameState):
+    def _update_liquid(self, state: FrameState) -> None:
         V = self.surface_vertices(state)
         faces = self._disc[2]
         fn = np.cross(V[faces[:, 1]] - V[faces[:, 0]], V[faces[:, 2]] - V[faces[:, 0]])
@@ -297,7 +311,9 @@ class TankScene:
         normals = np.concatenate([np.column_stack([rim[:, :2] / self.tank.radius, np.zeros(len(rim))])] * 2)
         self._set_mesh("side", side, normals)
 
-    def _add(self, gtype, size, pos, mat, rgba):
+    def _add(
+        self, gtype: mujoco.mjtGeom, size: ArrayLike, pos: ArrayLike, mat: ArrayLike, rgba: ArrayLike
+    ) -> mujoco.MjvGeom | None:
         scn = self.renderer.scene
         if scn.ngeom >= scn.maxgeom:
             return None
@@ -314,18 +330,18 @@ class TankScene:
         scn.ngeom += 1
         return g
 
-    def _connector(self, gtype, width, p0, p1, rgba):
+    def _connector(self, gtype: mujoco.mjtGeom, width: float, p0: ArrayLike, p1: ArrayLike, rgba: ArrayLike) -> None:
         g = self._add(gtype, (0.0, 0.0, 0.0), np.zeros(3), np.eye(3), rgba)
         if g is not None:
             self._mj.mjv_connector(g, gtype, width, np.asarray(p0, float), np.asarray(p1, float))
 
-    def _world(self, p):
+    def _world(self, p: ArrayLike) -> FloatArray:
         """Tank-frame point(s) (m, from the bottom centre) in the world, as the tank is now."""
         d = self.data
         R = d.xmat[self._tank_body].reshape(3, 3)
         return np.asarray(p, float) @ R.T + d.xpos[self._tank_body]
 
-    def _draw(self, s: FrameState):
+    def _draw(self, s: FrameState) -> None:
         mj = self._mj
         a = self.tank.radius
         off = np.array([0.0, s.tank, 0.0])
@@ -367,7 +383,7 @@ class TankScene:
                     mj.mjtGeom.mjGEOM_ARROW, 0.05 * a, start, start + [0.0, length, 0.0], (0.1, 0.6, 0.2, 1.0)
                 )
 
-    def _spring(self, p0, p1, turns: int = 6, points: int = 37):
+    def _spring(self, p0: ArrayLike, p1: ArrayLike, turns: int = 6, points: int = 37) -> None:
         p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
         d = p1 - p0
         L = float(np.linalg.norm(d))
@@ -388,7 +404,7 @@ class TankScene:
             self._connector(self._mj.mjtGeom.mjGEOM_CAPSULE, 0.006 * a, q0, q1, (0.25, 0.25, 0.3, 1.0))
 
     # -- rendering ---------------------------------------------------------------------
-    def render(self, state: FrameState, *, depth: bool = False, overlay: str | None = None) -> np.ndarray:
+    def render(self, state: FrameState, *, depth: bool = False, overlay: str | None = None) -> npt.NDArray[Any]:
         """One frame: (height, width, 3) uint8, or with ``depth`` the (height, width) depth in m."""
         mj = self._mj
         if {"surface", "liquid"} & self.parts:
@@ -409,20 +425,20 @@ class TankScene:
             img = _overlay(img, overlay)
         return img
 
-    def close(self):
+    def close(self) -> None:
         if getattr(self, "renderer", None) is not None:
             self.renderer.close()
             self.renderer = None
 
-    def __enter__(self):
+    def __enter__(self) -> TankScene:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> Literal[False]:
         self.close()
         return False
 
 
-def _overlay(img: np.ndarray, text: str) -> np.ndarray:
+def _overlay(img: npt.NDArray[np.uint8], text: str) -> npt.NDArray[np.uint8]:
     """Text in the top-left corner (Pillow, which imageio depends on)."""
     from PIL import Image, ImageDraw, ImageFont
 
@@ -437,7 +453,7 @@ def _overlay(img: np.ndarray, text: str) -> np.ndarray:
     return np.asarray(im)
 
 
-_REASON = None
+_REASON: str | None = None
 
 
 def unavailable_reason() -> str | None:

@@ -31,6 +31,8 @@ matplotlib and are imported on first use (``sloshsim.analog`` works after
 """
 
 import importlib
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from . import (
     axisym,
@@ -75,14 +77,22 @@ except _NotFound:  # a source tree on sys.path without an install
 
 _LAZY = ("analog", "calibrate", "render", "figures", "config", "cli")
 
+if TYPE_CHECKING:  # a type checker sees the lazy modules' own types (sloshsim.analog.simulate, ...)
+    from . import analog as analog
+    from . import calibrate as calibrate
+    from . import cli as cli
+    from . import config as config
+    from . import figures as figures
+    from . import render as render
 
-def __getattr__(name):
+
+def __getattr__(name: str) -> ModuleType:
     if name in _LAZY:
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'sloshsim' has no attribute {name!r}")
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
 

@@ -121,3 +121,13 @@ def test_version_comes_from_the_package_metadata():
         [sys.executable, "-m", "sloshsim", "--version"], capture_output=True, text=True, check=True
     ).stdout
     assert out.strip() == f"sloshsim {version('sloshsim')}"
+
+
+def test_the_package_says_it_is_typed():
+    # PEP 561: without py.typed in the installed copy a user's type checker treats
+    # every sloshsim name as Any (tests/test_typing.py checks what it then sees).
+    from importlib.resources import files
+
+    assert files("sloshsim").joinpath("py.typed").is_file()
+    package_data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    assert "py.typed" in package_data["sloshsim"]

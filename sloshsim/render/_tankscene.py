@@ -307,7 +307,6 @@ class TankScene:
         bottom = rim.copy()
         bottom[:, 2] = 0.0
         side = np.concatenate([bottom, rim])
-        mid, _, _, _, _, nadr, nnum = self._meshes["side"]
         normals = np.concatenate([np.column_stack([rim[:, :2] / self.tank.radius, np.zeros(len(rim))])] * 2)
         self._set_mesh("side", side, normals)
 

@@ -13,3 +13,10 @@ repos:
         entry: ruff format --force-exclude
         language: system
         types_or: [python, pyi]
+      - id: mypy
+        name: mypy
+        # The whole package, as CI checks it (an annotation change reaches its callers).
+        entry: mypy
+        language: system
+        pass_filenames: false
+        files: ^sloshsim/.*\.py$

@@ -198,14 +198,67 @@ def test_the_arm_example_carries_the_glass_and_reports_its_sloshing(tmp_path):
     assert arm.main(["--distance", "2.0", "--out", str(tmp_path)]) == 2  # beyond the arm's reach
 
 
-def test_a_negative_rigid_inertia_runs_in_the_reference_but_not_in_mujoco():
-    # A sphere with three modes: linear theory gives I0 a little below zero.
+def _near_resonance(liquid, tank, motion, periods=20):
+    """The reference (tight) and MuJoCo runs of ``motion`` for ``periods`` forcing periods."""
+    Om = motion.lateral.frequency
+    duration = periods * 2 * math.pi / Om
+    ref = total.simulate(liquid, motion, duration, rtol=1e-12, atol=1e-14)
+    mj = analog.build(liquid, motion, tank=tank).run(duration, t_eval=ref.t)
+    return ref, mj
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shape", ["shallow cylinder", "half-full sphere"])
+def test_tanks_whose_liquid_has_a_large_polar_inertia_pitch_in_mujoco_as_in_the_reference(shape):
+    # A shallow cylinder (h/a = 0.2) and a half-full sphere: the liquid's polar inertia is
+    # more than twice I_s, which one MuJoCo body cannot carry (A + B >= C); the sphere's
+    # axial inertia is capped, which neither pitch nor lateral motion can feel.
+    from sloshsim import AxisymmetricTank
+
+    tank = (
+        CylindricalTank(radius=0.5, fill_height=0.1)
+        if shape == "shallow cylinder"
+        else AxisymmetricTank.sphere(0.5, 0.5)
+    )
+    liquid = LiquidModel.from_tank(tank, n_modes=2, gamma=0.01, sphere_damping=0.05)
+    assert liquid.polar_inertia > 2 * liquid.sphere_inertia  # what MuJoCo refused before the cap
+    Om = 0.95 * liquid.omega
+    ref, mj = _near_resonance(
+        liquid, tank, TankMotion(lateral=Harmonic(0.002, Om), pitch=Harmonic(0.01, Om), pivot=0.05)
+    )
+    assert np.max(np.abs(ref.eta)) > 0.1
+    # Measured (both tanks, both callbacks): modes 5.1e-10, force 6.0e-10, moment 7.0e-10,
+    # sphere 1.1e-10; every force component 9.8e-9 of the largest lateral force.
+    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= 5e-9
+    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= 6e-9
+    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= 7e-9
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1.2e-9
+    assert np.max(np.abs(mj.force - ref.force)) <= 1e-7 * np.max(np.abs(ref.force[:, 0]))
+    assert np.max(np.abs(mj.moment - ref.moment)) <= 7e-9 * np.max(np.abs(ref.moment[:, 0]))
+
+
+@pytest.mark.slow
+def test_a_negative_rigid_inertia_runs_in_mujoco_while_the_tank_only_translates():
+    # A sphere with three modes: linear theory gives I0 below zero (physics, not error:
+    # docs/axisymmetric.md).  No MuJoCo body can carry it, but a tank that only translates
+    # never turns its rigid part, so I0 enters nothing there and the analog runs it exactly.
     from sloshsim import AxisymmetricTank, reference
 
     sphere = AxisymmetricTank.sphere(1.2, 0.5)
-    liquid = LiquidModel.from_tank(sphere, n_modes=3)
+    liquid = LiquidModel.from_tank(sphere, n_modes=3, gamma=0.01, sphere_damping=0.05)
     assert liquid.rigid_inertia < 0
-    run = reference.simulate(liquid, TankMotion(pitch=Harmonic(0.01, liquid.omega)), 2.0)
+    Om = 0.95 * liquid.omega
+    ref, mj = _near_resonance(liquid, sphere, TankMotion(lateral=Harmonic(0.005, Om), pivot=0.1))
+    assert np.max(np.abs(ref.eta)) > 0.05
+    # Measured (both callbacks): modes 7.5e-11, force 1.5e-10, moment 6.4e-11; every
+    # force component 1.8e-8 of the largest lateral force (the weight is in F_up).
+    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= 1e-9
+    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= 2e-9
+    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= 1e-9
+    assert np.max(np.abs(mj.force - ref.force)) <= 2e-7 * np.max(np.abs(ref.force[:, 0]))
+    # A tank that pitches would turn it: the reference runs that, MuJoCo refuses by name.
+    pitching = TankMotion(pitch=Harmonic(0.01, liquid.omega))
+    run = reference.simulate(liquid, pitching, 2.0)
     assert np.all(np.isfinite(run.moment))
-    with pytest.raises(ValueError, match=r"rigid_inertia must be >= 0 for a MuJoCo body \(got -"):
-        analog.build(liquid, None)
+    with pytest.raises(ValueError, match=r"rigid_inertia must be >= 0 for a MuJoCo body that turns \(got -"):
+        analog.build(liquid, pitching)

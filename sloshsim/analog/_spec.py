@@ -224,17 +224,35 @@ def _add_mode(rigid: mujoco.MjsBody, template: mujoco.MjSpec, n: int, model: Bau
     )
 
 
+def _sphere_polar(liquid: LiquidModel) -> float:
+    """The sphere body's inertia about the tank's axis, kg m².
+
+    The liquid's polar inertia (inviscid liquid does not follow a turn about the axis;
+    the sphere's damper would spin it up), but at most 2 I_s: one MuJoCo body's
+    inertia must satisfy A + B >= C, and in shallow tanks and spheres the polar
+    inertia exceeds twice I_s.  Pitch and lateral motion never turn the sphere about
+    the axis, so only a yawing vehicle with a damped sphere feels the cap.
+    """
+    token = TOKEN * liquid.mass * liquid.radius**2
+    return max(min(liquid.polar_inertia, 2.0 * liquid.sphere_inertia), token)
+
+
 def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpec:
     """The tank MJCF set to ``mount``'s dimensions, masses and inertias.
 
     ``pitch``: keep the pitch hinge (prescribed tanks whose motion pitches).
     """
-    if liquid.rigid_inertia < 0.0:
-        raise ValueError(
-            f"rigid_inertia must be >= 0 for a MuJoCo body (got {liquid.rigid_inertia:.6g} kg m², "
-            f"which linear theory gives some tanks with several modes); use fewer modes or the "
-            f"reference engine"
-        )
+    rigid_inertia = liquid.rigid_inertia
+    if rigid_inertia < 0.0:
+        if pitch or mount.free:
+            raise ValueError(
+                f"rigid_inertia must be >= 0 for a MuJoCo body that turns (got {rigid_inertia:.6g} kg m², "
+                f"which linear theory gives a sphere and some other tanks with several modes); a tank that "
+                f"pitches or rides a vehicle needs fewer modes here, or the reference engine"
+            )
+        # A prescribed tank that only translates never turns its rigid part, so I0 enters
+        # neither the motion nor the force and moment: 0 stands in for it exactly.
+        rigid_inertia = 0.0
     spec = load_spec()
     a = liquid.radius
     m = liquid.mass
@@ -258,7 +276,7 @@ def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpe
         rigid,
         max(liquid.rigid_mass, token),
         [0.0, 0.0, liquid.rigid_height],
-        [liquid.rigid_inertia, liquid.rigid_inertia, 0.0],
+        [rigid_inertia, rigid_inertia, 0.0],
     )
     geom = spec.geom("rigid_mass")
     geom.pos = [0.0, 0.0, liquid.rigid_height]
@@ -292,7 +310,7 @@ def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpe
             sphere,
             token,
             [0, 0, 0],
-            [liquid.sphere_inertia, liquid.sphere_inertia, max(liquid.polar_inertia, TOKEN * m * a * a)],
+            [liquid.sphere_inertia, liquid.sphere_inertia, _sphere_polar(liquid)],
         )
         spec.joint("sphere").damping = [liquid.sphere_damping, 0.0, 0.0]  # linear (MuJoCo 4: a, b, c)
         spec.geom("sphere").size = [0.1 * a, 0.0, 0.0]

@@ -31,7 +31,9 @@ import numpy as np  # noqa: E402
 
 from . import config as cfg  # noqa: E402
 from .axisym import AxisymmetricTank  # noqa: E402
+from .continuation import ContinuationError  # noqa: E402
 from .errors import SloshDivergence  # noqa: E402
+from .periodic import ShootingError  # noqa: E402
 from .tank import CylindricalTank  # noqa: E402
 
 if TYPE_CHECKING:
@@ -57,22 +59,24 @@ def _number(kind: Literal["positive", "nonnegative", "finite"], unit: str = "") 
             raise argparse.ArgumentTypeError(f"must be a number{u} (got {text!r})") from None
         ok = math.isfinite(x) and (x > 0 if kind == "positive" else x >= 0 if kind == "nonnegative" else True)
         if not ok:
-            rel = {"positive": "> 0", "nonnegative": ">= 0", "finite": "finite"}[kind]
-            raise argparse.ArgumentTypeError(f"must be a finite number {rel}{u} (got {text!r})")
+            rel = {"positive": f" > 0{u}", "nonnegative": f" >= 0{u}", "finite": f" (in {unit})" if unit else ""}[kind]
+            raise argparse.ArgumentTypeError(f"must be a finite number{rel} (got {text!r})")
         return x
 
     conv.__name__ = f"{kind} number"
     return conv
 
 
-def _integer_at_least(low: int) -> Callable[[str], int]:
+def _integer_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
+    valid = f">= {low}" if high is None else f"in [{low}, {high}]"
+
     def conv(text: str) -> int:
         try:
             n = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {low} (got {text!r})") from None
-        if n < low:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {low} (got {text!r})")
+            raise argparse.ArgumentTypeError(f"must be an integer {valid} (got {text!r})") from None
+        if n < low or (high is not None and n > high):
+            raise argparse.ArgumentTypeError(f"must be an integer {valid} (got {text!r})")
         return n
 
     conv.__name__ = "integer"
@@ -80,6 +84,8 @@ def _integer_at_least(low: int) -> Callable[[str], int]:
 
 
 _pos = _number("positive")
+#: The most modes a command takes (1000 take seconds; the series converge long before).
+MAX_MODES = 1000
 _nonneg = _number("nonnegative")
 
 
@@ -161,7 +167,10 @@ def _excitation_run(
     if excitation:
         g = p.add_argument_group("excitation y_T = y0 cos(Omega t)")
         g.add_argument(
-            "--amplitude", type=_nonneg, metavar="M", help=f"y0, m (default {_fmt(defaults.forcing)} x radius)"
+            "--amplitude",
+            type=_nonneg,
+            metavar="M",
+            help=f"y0, m (default {_fmt(defaults.forcing)} x a, the free-surface radius)",
         )
         if frequency:
             # Not an argparse mutually exclusive group: nested in an argument
@@ -179,7 +188,7 @@ def _excitation_run(
         g = p.add_argument_group("total liquid system (several modes, pitch; docs/total_system.md)")
         g.add_argument(
             "--modes",
-            type=_integer_at_least(1),
+            type=_integer_at_least(1, MAX_MODES),
             help=f"slosh modes; more than 1, or a pitch, runs the total system (default {defaults.modes})",
         )
         g.add_argument(
@@ -851,7 +860,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Linear-theory modes, slosh masses and heights, C_s, frequencies in rad/s "
         "and Hz, the wave-height conversion factor and the slosh model's parameters.",
     )
-    pp.add_argument("--modes", type=_integer_at_least(1), default=3, help="number of modes listed (default 3)")
+    pp.add_argument(
+        "--modes", type=_integer_at_least(1, MAX_MODES), default=3, help="number of modes listed (default 3)"
+    )
     g = pp.add_argument_group("tank shape (params only; radius is the sphere's, the capsule's or the cone's base)")
     g.add_argument(
         "--tank",
@@ -1183,6 +1194,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except SloshDivergence as exc:
         print(f"{prog}: error: {exc} (try a smaller --amplitude or a larger --gamma)", file=sys.stderr)
+        return 1
+    except (ContinuationError, ShootingError) as exc:  # the theory found no periodic orbit to follow
+        print(
+            f"{prog}: error: {exc} (periodic orbits are followed up to moderate forcing: try a smaller "
+            f"--forcing or --amplitude, or a larger --gamma)",
+            file=sys.stderr,
+        )
         return 1
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)

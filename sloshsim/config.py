@@ -28,7 +28,7 @@ field names below::
     sphere_damping = 0.0   # c_s of the total system's sphere, N m s
 
     [excitation]
-    amplitude = 0.00075    # m (omit: forcing * radius)
+    amplitude = 0.00075    # m (omit: forcing * a, the free-surface radius)
     nu = 1.0               # or: frequency = 1.75  (Hz), not both
     pitch_amplitude = 0.0  # rad: the tank also pitches, phi = pitch_amplitude cos(pitch_nu omega_s t)
     pitch_nu = 1.0         # (omit: nu)
@@ -49,6 +49,7 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass, fields
+from functools import cached_property
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias
@@ -139,7 +140,7 @@ class Settings:
     order : int
         Spring order p (>= 1).
     amplitude : float or None
-        Excitation amplitude y0, m (>= 0); None: ``forcing`` × radius.
+        Excitation amplitude y0, m (>= 0); None: ``forcing`` × a, the free-surface radius (``radius`` for a cylinder).
     forcing : float
         y0/a used when ``amplitude`` is None (>= 0).
     frequency : float or None
@@ -262,7 +263,7 @@ class Settings:
         return Settings(**kw)
 
     # -- the library objects ------------------------------------------------------
-    @property
+    @cached_property
     def tank(self) -> CylindricalTank | AxisymmetricTank:
         if self.shape == "cylinder":
             return CylindricalTank(self.radius, self.fill_height, density=self.density, gravity=self.gravity)
@@ -317,12 +318,12 @@ class Settings:
     @property
     def y0(self) -> float:
         """Excitation amplitude, m."""
-        return self.forcing * self.radius if self.amplitude is None else self.amplitude
+        return self.forcing * self.tank.radius if self.amplitude is None else self.amplitude
 
     @property
     def f(self) -> float:
-        """y0/a."""
-        return self.y0 / self.radius
+        """y0/a, a the free-surface radius (the shape's radius R only for a cylinder)."""
+        return self.y0 / self.tank.radius
 
     @property
     def ratio(self) -> float:

@@ -2,6 +2,7 @@
 
 import io
 import json
+import math
 import os
 import subprocess
 import sys
@@ -108,6 +109,23 @@ def test_params_json_matches_the_tank(capsys):
     assert r["excitation"]["omega_rad_s"] == pytest.approx(tank.omega(1))
 
 
+@pytest.mark.parametrize("amplitude", [None, 0.01])
+def test_params_forcing_of_a_sphere_is_over_its_free_surface_radius(amplitude, capsys):
+    # y0/a takes a, the free surface's radius (0.9165 m for a sphere of R = 1 m filled to
+    # 1.4 m), not the sphere's R: --forcing gives y0 = forcing a, --amplitude y0/a = y0 / a.
+    extra = [] if amplitude is None else ["--amplitude", str(amplitude)]
+    r = run_json(capsys, "params", "--tank", "sphere", "--radius", "1", "--fill-height", "1.4", *extra)
+    a = math.sqrt(1.0 - 0.4**2)
+    assert r["tank"]["radius_m"] == pytest.approx(a, rel=1e-9)
+    ex = r["excitation"]
+    if amplitude is None:
+        assert ex["forcing"] == pytest.approx(0.005)
+        assert ex["amplitude_m"] == pytest.approx(0.005 * a)
+    else:
+        assert ex["amplitude_m"] == pytest.approx(amplitude)
+        assert ex["forcing"] == pytest.approx(amplitude / a)
+
+
 def test_params_text_and_frequency_in_hz(capsys):
     code, out, err = run(capsys, "params", "--frequency", "2.0", "--C", "2", "--alpha", "0.5")
     assert code == 0 and err == ""
@@ -201,6 +219,8 @@ def _one_line_error(code, err, *needles):
         (["render", "--out", "movie.avi", "--duration", "1"], [".mp4 or .gif"]),
         (["figures", "--only", "8"], ["--only", "8"]),
         (["teleport"], ["teleport"]),
+        (["simulate", "--pivot", "nan"], ["--pivot", "must be a finite number (in m) (got 'nan')"]),
+        (["params", "--modes", "100000"], ["--modes", "integer in [1, 1000]", "100000"]),
     ],
 )
 def test_bad_flags_exit_2_with_one_line(argv, needles, capsys, tmp_path, monkeypatch):
@@ -283,6 +303,16 @@ def test_unavailable_part_is_a_one_line_error(capsys, tmp_path, monkeypatch):
     code, out, err = run(capsys, "simulate", "--engine", "mujoco", "--duration", "1", "--out", str(tmp_path / "r.npz"))
     _one_line_error(code, err, "mujoco engine", "sloshsim.analog")
     assert not (tmp_path / "r.npz").exists()
+
+
+def test_a_forcing_beyond_the_continuation_exits_1_with_one_line(capsys, tmp_path):
+    # At y0/a = 0.5 no planar periodic orbit is found to start the branch from.
+    code, out, err = run(capsys, "regimes", "--forcing", "0.5", "--points", "5", "--out", str(tmp_path / "maps"))
+    assert code == 1
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert "no periodic orbit" in lines[0] and "--forcing" in lines[0]
+    assert not (tmp_path / "maps").exists()
 
 
 def test_diverged_run_exits_1_and_leaves_no_file(capsys, tmp_path):

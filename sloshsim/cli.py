@@ -474,6 +474,9 @@ def _cmd_render(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise ValueError(f"--out must end in .mp4 or .gif (got {str(out)!r})")
+    for flag, size in (("--width", args.width), ("--height", args.height)):
+        if size > render.MAX_FRAME:
+            raise ValueError(f"{flag} must be at most {render.MAX_FRAME} pixels (got {size})")
     if out.suffix.lower() == ".mp4" and (args.width % 2 or args.height % 2):
         raise ValueError(f"--width and --height must be even for MP4 (got {args.width}x{args.height})")
     if args.start is not None and args.end is not None and args.end < args.start:

@@ -477,6 +477,7 @@ def test_render_refuses_a_trajectory_of_another_tank(tmp_path, capsys):
     "argv,needles",
     [
         (["--width", "95"], ["--width and --height must be even", "95x360"]),
+        (["--height", "100000"], ["--height must be at most 8192 pixels", "100000"]),
         (["--start", "3", "--end", "2"], ["--end must not be before --start"]),
     ],
 )

@@ -284,6 +284,8 @@ def test_movie_input_errors(tmp_path, run):
         render.write_movie(run, tmp_path / "run.mp4", tank=TANK, width=95, height=72)
     with pytest.raises(ValueError, match="parts"):
         TankScene(TANK, parts=("surface", "foam"))
+    with pytest.raises(ValueError, match=r"width must be an integer in \[16, 8192\] \(got 100000\)"):
+        TankScene(TANK, width=100000, height=96)
 
 
 def test_renders_when_mujoco_was_imported_before_egl_was_chosen(tmp_path, egl):

@@ -49,7 +49,7 @@ from ._movie import (
     write_frame,
     write_movie,
 )
-from ._tankscene import PARTS, TankScene, View, unavailable_reason
+from ._tankscene import MAX_FRAME, PARTS, TankScene, View, unavailable_reason
 
 __all__ = [
     "View",
@@ -66,4 +66,5 @@ __all__ = [
     "draw_liquid",
     "unavailable_reason",
     "PARTS",
+    "MAX_FRAME",
 ]

@@ -26,6 +26,8 @@ if TYPE_CHECKING:
 PARTS = ("floor", "tank", "liquid", "surface", "mass", "spring", "paraboloid", "axis", "arrow")
 
 #: Texels of the surface's trough-to-crest colour ramp.
+#: The largest frame width or height, pixels (OpenGL's renderbuffers are 8192 or more everywhere).
+MAX_FRAME = 8192
 _RAMP = 64
 
 
@@ -171,6 +173,12 @@ class TankScene:
         self.tank = tank
         self.width = v.integer_at_least("width", width, 16)
         self.height = v.integer_at_least("height", height, 16)
+        for label, size in (("width", self.width), ("height", self.height)):
+            if size > MAX_FRAME:
+                raise ValueError(
+                    f"{label} must be an integer in [16, {MAX_FRAME}] (got {size}): larger frames exceed "
+                    f"OpenGL's offscreen buffers"
+                )
         self.view = view or View()
         unknown = set(parts) - set(PARTS)
         if unknown:

@@ -24,6 +24,11 @@ accelerations' direct effect (the added mass and inertia) is the feedthrough D.
 Per unit displacement (m, or rad) the response is H(iΩ) · (iΩ)²:
 :func:`frequency_response` gives it so.  States: x_n (m), ẋ_n (m/s) per mode,
 then ψ̇ (rad/s) of the sphere if it is coupled, then φ, φ̇ if pitch is an input.
+
+**Poles.** An undamped mode (γ_n = 0, or ``damping=False``) driven exactly at
+its ω_n responds without bound: :func:`frequency_response` returns
+``complex(inf, nan)`` there (infinite magnitude, undefined phase) and every
+other frequency of the same call as usual.
 """
 
 from __future__ import annotations
@@ -108,13 +113,105 @@ class LinearLiquid:
         )
 
     def evaluate(self, s: ArrayLike) -> npt.NDArray[np.complex128]:
-        """H(s) = C (sI − A)⁻¹ B + D at complex ``s`` (k,): (k, ny, nu)."""
+        """The transfer matrix H(s) = C (sI − A)⁻¹ B + D at complex frequencies.
+
+        Parameters
+        ----------
+        s : complex or (k,) array of them
+
+        Returns
+        -------
+        (k, ny, nu) complex array
+            ``complex(inf, nan)`` (infinite magnitude, undefined phase) in the
+            entries that have a pole at ``s`` (Notes); every other entry, and
+            every other ``s``, is finite.
+
+        Notes
+        -----
+        A pole at ``s`` is a zero, in floating point, of a mode's characteristic
+        polynomial s² + 2γ_nω_n s + ω_n² (the determinant of its 2×2 block of
+        ``A``; on the imaginary axis only for an undamped mode, γ_n = 0 or
+        ``damping=False``, at s = ±iω_n), of the sphere's s + c_s/I_s, or
+        s = 0 where the pitch angle is a state (the double integrator of φ̈:
+        its column is infinite there).  An entry whose input does not drive
+        the mode or whose output does not see it (a zero residue) keeps its
+        finite limit.  A frequency a hair away from the pole is evaluated as
+        usual: the response grows as 1/|s − s_pole|.  ``complex(inf, nan)``
+        is python-control's value at a pole too (without its warning here).
+        """
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         n = self.A.shape[0]
         out = np.empty((len(s), self.C.shape[0], self.B.shape[1]), complex)
-        for i, si in enumerate(s):
-            out[i] = self.C @ np.linalg.solve(si * np.eye(n) - self.A, self.B) + self.D if n else self.D
+        if not n:
+            out[:] = self.D
+            return out
+        sinks = self._sinks()
+        phi = [i for i, name in enumerate(self.states) if name in ("phi", "phidot")]
+        eye = np.eye(n)
+        for k, sk in enumerate(s):
+            M = sk * eye - self.A
+            hit = [b for b in sinks if _det(M[np.ix_(b, b)]) == 0]
+            if hit or (phi and sk == 0):
+                out[k] = self._at_pole(M, hit, phi if sk == 0 else [])
+            else:
+                out[k] = self.C @ np.linalg.solve(M, self.B) + self.D
         return out
+
+    def _sinks(self) -> list[list[int]]:
+        """The blocks of states that feed nothing but the outputs: each mode's (x_n, ẋ_n), the sphere's ψ̇."""
+        idx = {name: i for i, name in enumerate(self.states)}
+        blocks = [[idx["x" + name[4:]], i] for name, i in idx.items() if name.startswith("xdot")]
+        if "psidot" in idx:
+            blocks.append([idx["psidot"]])
+        n = self.A.shape[0]
+        return [b for b in blocks if not np.any(self.A[np.setdiff1d(np.arange(n), b)][:, b])]
+
+    def _at_pole(
+        self, M: npt.NDArray[np.complex128], hit: list[list[int]], phi: list[int]
+    ) -> npt.NDArray[np.complex128]:
+        """H at an s where the sink blocks ``hit`` (and the pitch states ``phi``, at s = 0) are singular.
+
+        The rest of the system does not see those blocks: it is solved without
+        them, and each singular block adds N(s)/d(s), its numerator N = C_b adj(M_b) Q
+        (Q its input, from B and the other states) over its determinant d.  Where
+        N(s) ≠ 0 the entry is infinite; where N(s) = 0 it is N′(s)/d′(s).
+        """
+        gone = {i for b in hit for i in b} | set(phi)
+        keep = [i for i in range(M.shape[0]) if i not in gone]
+        Mk = M[np.ix_(keep, keep)]
+        Xk = np.linalg.solve(Mk, self.B[keep])  # the pitch states, if left out, are 0 in the columns kept
+        dXk = -np.linalg.solve(Mk, Xk)  # d/ds of (sI − A)⁻¹ B
+        H = (self.C[:, keep] @ Xk + self.D).astype(complex)
+        pole = np.zeros(H.shape, bool)
+        if phi:
+            pole[:, np.any(self.B[phi] != 0, axis=0)] = True  # φ = φ̈/s²
+        for b in hit:
+            Q = self.B[b] - M[np.ix_(b, keep)] @ Xk
+            dQ = -M[np.ix_(b, keep)] @ dXk
+            Cb = self.C[:, b]
+            if len(b) == 2:
+                adj = np.array([[M[b[1], b[1]], -M[b[0], b[1]]], [-M[b[1], b[0]], M[b[0], b[0]]]])
+                dN = Cb @ Q + Cb @ adj @ dQ  # adj′ = I
+                dd = M[b[0], b[0]] + M[b[1], b[1]]
+            else:
+                adj = np.ones((1, 1), complex)
+                dN = Cb @ dQ
+                dd = 1.0
+            N = Cb @ adj @ Q
+            pole |= N != 0
+            if dd == 0:  # a double root (critical damping at s = −ω_n): N′ ≠ 0 is a pole too
+                pole |= dN != 0
+                seen = np.any(Cb != 0, axis=1)[:, None]  # an output that does not see the block keeps H
+                H[seen & (N == 0) & (dN == 0)] = complex(np.nan, np.nan)  # would need N″/d″: not evaluated
+            else:
+                H += dN / dd
+        H[pole] = complex(np.inf, np.nan)
+        return H
+
+
+def _det(m: npt.NDArray[np.complex128]) -> complex:
+    """Determinant of a 1×1 or 2×2 block, as its characteristic polynomial is written (exact zeros stay zero)."""
+    return complex(m[0, 0] if m.shape[0] == 1 else m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0])
 
 
 def _liquid(model: LiquidModel | BauerModel) -> LiquidModel:
@@ -330,14 +427,33 @@ def frequency_response(
 
     Returns
     -------
-    (k,) complex array (a complex number for a scalar ``omega``)
+    complex or (k,) complex array
+        H(Ω) (a complex number for a scalar ``omega``); ``complex(inf, nan)``
+        at an Ω that is an undamped mode's natural frequency ω_n (Notes).
+
+    Notes
+    -----
+    An undamped mode (γ_n = 0, or ``damping=False``) has its poles on the
+    imaginary axis, ±iω_n: driven exactly at Ω = ω_n (Ω² = ω_n² in floating
+    point, e.g. ``omega=tank.omega(n)``) its steady response is infinite.  That
+    entry is returned as ``complex(inf, nan)``, infinite magnitude
+    (``abs`` is ``inf``) with an undefined phase (``np.angle`` is ``nan``:
+    the phase jumps by 180° across the resonance), without an exception or a
+    warning, so that a sweep which hits a pole keeps its other frequencies
+    (finite unless they too are a pole).  A hair away the response is the
+    usual one, growing as 1/|Ω − ω_n|.  It stays finite at ω_n where the
+    mode is not driven or not seen (a zero residue).  For a finite peak give
+    the modes a damping ratio γ_n > 0.  See :meth:`LinearLiquid.evaluate`.
     """
     scalar = np.ndim(omega) == 0
     Om = v.positive_array("omega", omega)
     v.choice("motion", motion, INPUTS)
     v.choice("output", output, OUTPUTS)
     lin = linearize(liquid_model, inputs=(motion,), outputs=(output,), damping=damping, pivot=pivot, format="matrices")
-    H = lin.evaluate(1j * Om)[:, 0, 0] * (1j * Om) ** 2
+    G = lin.evaluate(1j * Om)[:, 0, 0]
+    pole = np.isinf(G)
+    # Per unit displacement, G (iΩ)²; complex(inf, nan) × (iΩ)² would be nan + nan j: keep the pole's value.
+    H = np.where(pole, complex(np.inf, np.nan), np.where(pole, 0.0, G) * (1j * Om) ** 2)
     return complex(H[0]) if scalar else H
 
 
@@ -351,10 +467,31 @@ def bode_data(
 ) -> dict[str, Any]:
     """Force and moment per unit ``motion`` amplitude at ``frequency_hz`` (Hz): magnitude, phase, modes.
 
-    Returns a dict of lists (JSON-able): ``frequency_hz``, ``force`` and ``moment``
-    each with ``magnitude`` (N or N m per m or rad), ``phase_deg`` (the
-    response's phase relative to the motion, in (−180, 180]), ``real``, ``imag``;
-    ``modes_hz`` the slosh frequencies; the units.
+    Parameters
+    ----------
+    liquid_model : LiquidModel or BauerModel
+    frequency_hz : float or (k,) array
+        Frequencies, Hz (> 0).
+    motion : {"lateral", "pitch"}
+    damping, pivot : as :func:`linearize`.
+
+    Returns
+    -------
+    dict
+        Lists of floats: ``frequency_hz``, ``force`` and ``moment`` each with
+        ``magnitude`` (N or N m per m or rad), ``phase_deg`` (the response's
+        phase relative to the motion, in (−180, 180]), ``real``, ``imag``;
+        ``modes_hz`` the slosh frequencies; the units.
+
+    Notes
+    -----
+    At a frequency that is exactly an undamped mode's (see
+    :func:`frequency_response`) the response is infinite: ``magnitude`` is
+    ``inf`` and ``phase_deg``, ``real`` and ``imag`` are ``nan`` (the sign is
+    undefined); the other frequencies are as usual.  Strict JSON has neither:
+    ``sloshsim.config.jsonable`` (which the ``sloshsim bode`` command
+    writes through) makes them ``null``; ``json.dumps(..., allow_nan=False)``
+    of the dict itself would refuse them.
     """
     liq = _liquid(liquid_model)
     f = v.positive_array("frequency_hz", frequency_hz)
@@ -371,11 +508,12 @@ def bode_data(
     }
     for output in OUTPUTS:
         H = frequency_response(liq, Om, motion=motion, output=output, damping=damping, pivot=pivot)
+        pole = np.isinf(H)
         out[output] = {
             "magnitude": np.abs(H).tolist(),
             "phase_deg": np.degrees(np.angle(H)).tolist(),
-            "real": H.real.tolist(),
-            "imag": H.imag.tolist(),
+            "real": np.where(pole, np.nan, H.real).tolist(),
+            "imag": np.where(pole, np.nan, H.imag).tolist(),
         }
     return out
 
@@ -392,7 +530,7 @@ def bode_figure(data: Mapping[str, Any], *, title: str | None = None) -> Figure:
     for col, output in enumerate(OUTPUTS):
         mag = np.asarray(data[output]["magnitude"])
         ph = np.asarray(data[output]["phase_deg"])
-        axes[0, col].loglog(f, np.where(mag > 0, mag, np.nan), lw=1.3)
+        axes[0, col].loglog(f, np.where(np.isfinite(mag) & (mag > 0), mag, np.nan), lw=1.3)  # a pole: a gap
         axes[1, col].semilogx(f, ph, lw=1.3)
         axes[0, col].set_title(
             f"{'lateral force F_y' if output == 'force' else 'pitch moment M'} per unit "

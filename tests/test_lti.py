@@ -9,6 +9,7 @@ import pytest
 from _harmonics import forced_component
 
 from sloshsim import (
+    BauerModel,
     CylindricalTank,
     Harmonic,
     LiquidModel,
@@ -174,3 +175,115 @@ def test_bode_command_writes_plot_csv_and_json(tmp_path, capsys):
     np.testing.assert_allclose(csv[:, 7] + 1j * csv[:, 8], H, rtol=1e-9)
     assert cli.main(["bode", "--out", str(tmp_path / "b.txt")]) == 2
     assert "--out must end in .png" in capsys.readouterr().err
+
+
+# -- an undamped mode driven exactly at its natural frequency: an infinite response ----------------
+
+#: The undamped models (from_tank's default γ = 0) whose first mode is at TANK.omega(1) exactly.
+UNDAMPED = {
+    "1 mode": LiquidModel.from_tank(TANK, n_modes=1),
+    "3 modes": LIQUID,
+    "BauerModel": BauerModel.from_tank(TANK),
+}
+
+
+def _first_mode(model):
+    return (model.mass, model.omega) if isinstance(model, BauerModel) else (model.slosh_masses[0], model.omega)
+
+
+@pytest.mark.parametrize("output", ["force", "moment"])
+@pytest.mark.parametrize("motion", ["lateral", "pitch"])
+@pytest.mark.parametrize("name", list(UNDAMPED))
+def test_an_undamped_mode_at_its_natural_frequency_is_an_infinite_response(name, motion, output):
+    model = UNDAMPED[name]
+    w1 = TANK.omega(1)
+    assert _first_mode(model)[1] == w1
+    kw = {"motion": motion, "output": output}
+    # One sweep through the pole: no exception, the pole infinite with an undefined phase, the rest finite.
+    Om = np.array([0.5, 1.0, 1.3, 3.0]) * w1
+    assert Om[1] == w1
+    H = frequency_response(model, Om, **kw)
+    assert np.isinf(H[1]) and np.abs(H[1]) == np.inf and np.isnan(np.angle(H[1]))
+    assert np.all(np.isfinite(H[[0, 2, 3]]))
+    # The other points are what they are without the pole in the sweep.
+    np.testing.assert_array_equal(H[[0, 2, 3]], frequency_response(model, Om[[0, 2, 3]], **kw))
+    scalar = frequency_response(model, w1, **kw)
+    assert isinstance(scalar, complex) and math.isinf(abs(scalar)) and math.isnan(scalar.imag)
+    # A hair away (1e-9 relative) the usual finite response, growing as 1/|Ω − ω1| with the
+    # sign flipping across the pole: (Ω − ω1) H tends to the residue from both sides.
+    eps = np.array([-1e-9, 1e-9, -1e-7, 1e-7])
+    near = w1 * (1.0 + eps)
+    Hn = frequency_response(model, near, **kw)
+    assert np.all(np.isfinite(Hn))
+    residue = (near - w1) * Hn
+    # Measured: within 5.5e-8 at ±1e-9 (the rounding of ω1² − Ω²), 8.5e-7 at ±1e-7 (the regular part).
+    np.testing.assert_allclose(residue[:2], residue[1], rtol=1e-6)
+    np.testing.assert_allclose(residue[2:], residue[1], rtol=1e-5)
+    if (motion, output) == ("lateral", "force"):
+        # F/Y = m Ω² + Σ m_n Ω⁴ / (ω_n² − Ω²): the residue at ω1 is −m_1 ω1³ / 2.
+        m1, _ = _first_mode(model)
+        assert residue[1].real == pytest.approx(-m1 * w1**3 / 2, rel=1e-6)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_every_undamped_mode_is_a_pole_and_damping_makes_it_finite(n):
+    # Each ω_n exactly, with the damping switched off, is infinite; with γ > 0 the peak is finite.
+    damped = LIQUID.with_modes(gamma=0.01)
+    w = LIQUID.frequencies[:n]
+    Om = np.concatenate([w, [0.7 * w[0]]])
+    for motion in ("lateral", "pitch"):
+        H = frequency_response(damped, Om, motion=motion, output="moment", damping=False)
+        assert np.all(np.isinf(H[:n])) and np.isfinite(H[n])
+        assert np.all(np.isfinite(frequency_response(damped, Om, motion=motion, output="moment")))
+    lin = linearize(LIQUID, damping=False, format="matrices")
+    G = lin.evaluate(1j * w)
+    assert G.shape == (n, 2, 2) and np.all(np.isinf(G))
+
+
+def test_a_pole_the_response_does_not_see_stays_finite():
+    # Pitching about the pendulum's hinge (ℓ = −g/ω², exact in floating point here) neither drives
+    # the mode nor lets it add to the moment: at ω exactly the response is the finite limit.
+    bauer = BauerModel(radius=0.1, omega=2.0, C=0.5, gravity=8.0, height=0.0, mass=1.5)
+    Om = 2.0 * np.array([1.0, 1 - 1e-7, 1 + 1e-7, 0.5])
+    force = frequency_response(bauer, Om, motion="pitch", output="force", pivot=2.0)
+    assert np.all(np.isfinite(force))
+    np.testing.assert_allclose(force[:3], force[1], rtol=1e-6)
+    assert np.all(frequency_response(bauer, Om, motion="lateral", output="moment", pivot=2.0) == 0)
+    # About another point it is a pole of both.
+    assert np.isinf(frequency_response(bauer, 2.0, motion="pitch", output="force", pivot=0.5))
+
+
+def test_a_bode_sweep_through_a_pole_keeps_its_other_points(tmp_path, capsys):
+    import json
+
+    from sloshsim import config
+    from sloshsim.lti import bode_data, bode_figure
+
+    liquid = UNDAMPED["1 mode"]
+    f1 = TANK.omega(1) / (2 * math.pi)
+    assert 2 * math.pi * f1 == TANK.omega(1)  # the CLI's frequency is ω1 exactly
+    f = np.array([0.5 * f1, f1, 1.5 * f1])
+    data = bode_data(liquid, f)
+    for output in ("force", "moment"):
+        d = data[output]
+        assert d["magnitude"][1] == math.inf
+        assert all(math.isnan(d[k][1]) for k in ("phase_deg", "real", "imag"))
+        H = frequency_response(liquid, 2 * math.pi * f[[0, 2]], output=output)
+        np.testing.assert_allclose(np.array(d["magnitude"])[[0, 2]], np.abs(H), rtol=1e-15)
+        np.testing.assert_allclose(np.array(d["real"])[[0, 2]] + 1j * np.array(d["imag"])[[0, 2]], H, rtol=1e-15)
+    # Strict JSON has no inf or nan: jsonable (the CLI's) makes them null.
+    text = json.dumps(config.jsonable(data), allow_nan=False)
+    assert json.loads(text)["force"]["magnitude"][1] is None
+    import matplotlib.pyplot as plt
+
+    plt.close(bode_figure(data))  # the pole is a gap in the curves (and no warning)
+    # The command of the issue: exit 0, the pole null in the JSON, inf/nan in the CSV.
+    out = tmp_path / "bode.png"
+    argv = ["bode", "--gamma", "0", "--modes", "1", "--f-min", repr(f1), "--points", "3", "--out", str(out)]
+    assert cli.main([*argv, "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["frequency_hz"][0] == f1
+    assert printed["force"]["magnitude"][0] is None and printed["force"]["magnitude"][1] > 0
+    csv = np.genfromtxt(out.with_suffix(".csv"), delimiter=",", skip_header=1)
+    assert csv[0, 1] == np.inf and np.all(np.isnan(csv[0, [2, 3, 4, 6, 7, 8]])) and csv[0, 5] == np.inf
+    assert np.all(np.isfinite(csv[1:]))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -165,12 +165,28 @@ def flow(
     atol: float = 1e-13,
 ) -> FloatArray:
     """State at ``t1`` starting from ``state0`` at ``t0`` (DOP853)."""
-    sol = solve_ivp(
-        make_rhs(model, excitation), (t0, t1), np.asarray(state0, float), method="DOP853", rtol=rtol, atol=atol
-    )
+    rhs = make_rhs(model, excitation)
+    s0 = np.asarray(state0, float)
+    _check_start(rhs, t0, s0)
+    sol = solve_ivp(rhs, (t0, t1), s0, method="DOP853", rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"integration failed: {sol.message}")
     return sol.y[:, -1]
+
+
+def _check_start(rhs: Callable[[float, Any], Any], t0: float, y0: FloatArray) -> None:
+    """RuntimeError unless the rates ``rhs(t0, y0)`` at the start of a flow are finite.
+
+    From non-finite rates at its first point solve_ivp's first step is NaN and
+    it rejects that step for ever (a NaN or infinite excitation, or a
+    non-finite ``state0``, would hang the flow); non-finite rates later on
+    only shorten its steps until it gives up.  One evaluation per flow.
+    """
+    if not np.all(np.isfinite(rhs(t0, y0))):
+        raise RuntimeError(
+            f"integration failed: the equations' rates are non-finite at the start, t = {t0:g} s "
+            "(a non-finite or out-of-domain start state, or the excitation's acceleration NaN or infinite there?)"
+        )
 
 
 def _forcing_function(model: BauerModel, excitation: Excitation) -> Callable[[float], float]:
@@ -265,7 +281,9 @@ def flow_with_monodromy(
     Over one forcing period of a periodic orbit Φ is the monodromy matrix.
     """
     y0 = np.concatenate([np.asarray(state0, float), np.eye(4).ravel()])
-    sol = solve_ivp(make_variational_rhs(model, excitation), (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
+    rhs = make_variational_rhs(model, excitation)
+    _check_start(rhs, t0, y0)
+    sol = solve_ivp(rhs, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"integration failed: {sol.message}")
     return sol.y[:4, -1], sol.y[4:, -1].reshape(4, 4)

@@ -36,6 +36,7 @@ from scipy.integrate import solve_ivp
 from . import _validate as v
 from . import engines
 from ._typing import ArrayLike, FloatArray
+from .dynamics import _check_start
 from .errors import SloshDivergence
 from .excitation import Excitation, Harmonic, Still, as_excitation
 from .reference import check_t_eval, default_t_eval, initial_state, integrate
@@ -198,7 +199,8 @@ def make_rhs(
         if lam2 * (e * e + z * z) >= 1.0:
             # A trial stage at or beyond the hinge's horizontal plane, where the
             # equations are singular: NaN makes the solver reject the step and
-            # shorten it, so the wall event is found from inside the domain.
+            # shorten it, so the wall event is found from inside the domain
+            # (reference.integrate lets NaN rates through beyond the wall).
             return [de, dz, math.nan, math.nan]
         a1, a2 = _accel(lam2, w2, d, forcing(t), e, z, de, dz)
         return [de, dz, a1, a2]
@@ -250,6 +252,7 @@ def flow_with_monodromy(
         return np.concatenate([rhs(t, s), (jacobian(model, s, forcing(t)) @ Phi).ravel()])
 
     y0 = np.concatenate([np.asarray(state0, float), np.eye(4).ravel()])
+    _check_start(var, t0, y0)
     sol = solve_ivp(var, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"integration failed: {sol.message}")

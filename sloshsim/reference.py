@@ -231,8 +231,9 @@ def simulate_bauer(
     Raises
     ------
     SloshDivergence
-        If the state becomes non-finite or the mass passes the wall (|q| = 1);
-        the trajectory up to that time is attached.
+        If the state or the equations' rates become non-finite (e.g. a NaN or
+        infinite excitation) or the mass passes the wall (|q| = 1); the
+        trajectory up to that time is attached.
     """
     if not isinstance(model, BauerModel):
         raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
@@ -310,6 +311,19 @@ def integrate(
     # solve_ivp reads these attributes of the event function; mypy does not model attributes set on a function.
     event.terminal = True  # type: ignore[attr-defined]
     event.direction = -1  # type: ignore[attr-defined]
+    # From non-finite rates at its first point solve_ivp takes a NaN first step and
+    # rejects it for ever (a NaN or infinite excitation at t = 0); later ones only
+    # shorten its steps until it fails, which the checks below turn into a divergence.
+    s0 = np.asarray(s0, dtype=float)
+    if np.all(np.isfinite(s0)) and event(0.0, s0) > 0.0 and not np.all(np.isfinite(rhs(0.0, s0))):
+        at0 = np.asarray(t_eval, dtype=float)
+        at0 = at0[at0 <= 0.0]
+        raise SloshDivergence(
+            "the equations' rates are non-finite at t = 0 s from a finite state inside the wall "
+            "(is the tank motion's acceleration NaN or infinite there?)",
+            0.0,
+            assemble(at0, np.tile(s0, (len(at0), 1))),
+        )
     sol = solve_ivp(rhs, (0.0, duration), s0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, events=event)
     states = sol.y.T
     finite = np.all(np.isfinite(states), axis=1)

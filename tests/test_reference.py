@@ -2,11 +2,24 @@
 
 import dataclasses
 import math
+import threading
 
 import numpy as np
 import pytest
 
-from sloshsim import BauerModel, CylindricalTank, Harmonic, Prescribed, SloshDivergence, Trajectory, reference
+from sloshsim import (
+    BauerModel,
+    CylindricalTank,
+    Harmonic,
+    LiquidModel,
+    Prescribed,
+    SloshDivergence,
+    TankMotion,
+    Trajectory,
+    dynamics,
+    reference,
+)
+from sloshsim.pendulum import PendulumModel
 
 TANK = CylindricalTank(radius=0.15, fill_height=0.3)
 
@@ -246,3 +259,142 @@ def test_t_eval_a_rounding_error_past_the_end_is_the_end():
     assert out[-1] == 24.99 and out[0] == 0.0 and t[-1] > 24.99  # the caller's array untouched
     with pytest.raises(ValueError, match=r"t_eval must lie in \[0, 24.99\]"):
         check_t_eval(np.array([0.0, 24.99 + 1e-9]), 0.0, 24.99)
+
+
+# -- non-finite excitations ---------------------------------------------------------
+
+
+def _within(seconds, run):
+    """``run()``'s result, or its exception re-raised here; the test fails if it takes longer.
+
+    ``run`` goes in a daemon thread, so that a solver spinning for ever fails
+    the test after ``seconds`` instead of stalling the suite.
+    """
+    out = {}
+
+    def target():
+        try:
+            out["value"] = run()
+        except BaseException as exc:  # handed to the test's thread
+            out["error"] = exc
+
+    worker = threading.Thread(target=target, daemon=True)
+    worker.start()
+    worker.join(seconds)
+    if worker.is_alive():
+        pytest.fail(f"still running after {seconds} s (solve_ivp stalled?)")
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
+
+
+def _engine_case(kind, acceleration):
+    """(model, motion) of a reference engine for the tank acceleration ``acceleration(t)``."""
+    excitation = Prescribed(acceleration)
+    if kind == "bauer":
+        return BauerModel.from_tank(TANK, gamma=0.01), excitation
+    if kind == "liquid":
+        return LiquidModel.from_tank(TANK, n_modes=3), TankMotion(lateral=excitation)
+    return PendulumModel.from_bauer(BauerModel.from_tank(TANK, gamma=0.01)), excitation
+
+
+ENGINE_KINDS = ["bauer", "liquid", "pendulum"]
+
+
+# inf and -inf make the rates' arithmetic warn (inf - inf); that is not what is tested.
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf], ids=["nan", "inf", "-inf"])
+@pytest.mark.parametrize("kind", ENGINE_KINDS)
+def test_non_finite_excitation_from_the_start_diverges_at_once(kind, value):
+    # solve_ivp's first step from NaN rates is NaN: it used to reject it for ever.
+    model, motion = _engine_case(kind, lambda t: value)
+    with pytest.raises(SloshDivergence, match=r"rates are non-finite at t = 0 s") as info:
+        _within(10.0, lambda: reference.simulate(model, motion, 1.0))
+    err = info.value
+    assert err.time == 0.0
+    tr = err.trajectory
+    assert isinstance(tr, Trajectory)
+    assert len(tr) == 1 and tr.t[0] == 0.0  # the start, the only state known
+    np.testing.assert_array_equal(tr.state[0], reference.initial_state(BauerModel.from_tank(TANK)))
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.parametrize("method", ["RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA"])
+def test_non_finite_excitation_from_the_start_every_method(method):
+    model, motion = _engine_case("bauer", lambda t: math.nan)
+    with pytest.raises(SloshDivergence, match="rates are non-finite") as info:
+        _within(10.0, lambda: reference.simulate(model, motion, 1.0, method=method))
+    assert info.value.time == 0.0
+    assert len(info.value.trajectory) == 1
+
+
+@pytest.mark.parametrize("kind", ENGINE_KINDS)
+def test_non_finite_excitation_later_keeps_the_run_up_to_then(kind):
+    model, motion = _engine_case(kind, lambda t: math.nan if t > 0.5 else 0.0)
+    with pytest.raises(SloshDivergence, match=r"non-finite") as info:
+        _within(10.0, lambda: reference.simulate(model, motion, 2.0))
+    err = info.value
+    tr = err.trajectory
+    # solve_ivp shortens its steps at the first NaN past 0.5 s until it fails; the samples
+    # are those before it.
+    assert 0.3 < err.time < 0.52
+    assert len(tr) > 10 and 0.3 < tr.t[-1] <= 0.5
+    assert np.all(np.isfinite(tr.state))
+    # Up to there the run is the one of the still tank, sample for sample.
+    still_model, still = _engine_case(kind, lambda t: 0.0)
+    clean = reference.simulate(still_model, still, 2.0)
+    np.testing.assert_array_equal(tr.t, clean.t[: len(tr)])
+    # The solver's last steps before it failed were shortened, so the last samples differ at
+    # the integration tolerance (measured 1.3e-7 of the state's largest value).
+    scale = np.max(np.abs(clean.state[: len(tr)]))
+    np.testing.assert_allclose(tr.state, clean.state[: len(tr)], rtol=0, atol=1e-6 * scale)
+
+
+def test_non_finite_excitation_inside_one_step():
+    # A short NaN window, which a step's stages may miss and its dense output hit: the run
+    # ends (finite, or a divergence whose samples are all finite and end at the window).
+    model = BauerModel.from_tank(TANK, gamma=0.01)
+    drive = Harmonic.from_ratio(model, 0.9, 0.002)
+    w = 2e-3
+    diverged = 0
+    for c in np.linspace(0.3, 0.4, 11):
+
+        def acc(t, c=c):
+            return math.nan if c < t < c + w else float(drive.acceleration(t))
+
+        bad = Prescribed(acc, max_frequency=drive.frequency)
+        try:
+            _within(10.0, lambda bad=bad: reference.simulate(model, bad, 1.0))
+        except SloshDivergence as err:
+            diverged += 1
+            assert "non-finite" in err.reason
+            assert np.all(np.isfinite(err.trajectory.state)) and err.trajectory.t[-1] <= c + w
+        # else: every evaluation missed the window, a finite run
+    assert diverged
+
+
+def test_pendulum_nan_beyond_its_hinge_plane_is_still_a_wall():
+    # The pendulum's rates are NaN on purpose past the hinge's plane (the solver shortens
+    # the step): a coarse tolerance takes such trial steps, and the run still ends at the wall.
+    pend = PendulumModel(radius=0.15, length=0.1)
+    with pytest.raises(SloshDivergence, match="bob reached") as info:
+        reference.simulate(pend, None, 5.0, initial=[0.6, 0.0, 0.0, 20.0], rtol=1e-3, atol=1e-8)
+    assert 0.06 < info.value.time < 0.07
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.parametrize("flow", ["flow", "flow_with_monodromy", "pendulum"])
+def test_flows_refuse_non_finite_rates_at_the_start(flow):
+    from sloshsim import pendulum
+
+    model = BauerModel.from_tank(TANK, gamma=0.01)
+    bad = Prescribed(lambda t: math.nan)
+    run = {
+        "flow": lambda: dynamics.flow(model, bad, [0.1, 0.0, 0.0, 0.0], 0.0, 1.0),
+        "flow_with_monodromy": lambda: dynamics.flow_with_monodromy(model, bad, [0.1, 0.0, 0.0, 0.0], 0.0, 1.0),
+        "pendulum": lambda: pendulum.flow_with_monodromy(
+            PendulumModel.from_bauer(model), bad, [0.1, 0.0, 0.0, 0.0], 0.0, 1.0
+        ),
+    }[flow]
+    with pytest.raises(RuntimeError, match="rates are non-finite at the start"):
+        _within(10.0, run)

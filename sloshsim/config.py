@@ -52,7 +52,7 @@ from dataclasses import dataclass, fields
 from functools import cached_property
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
 from . import _validate as v
 from .axisym import DEFAULT_RESOLUTION, AxisymmetricTank, TankOptions
@@ -82,14 +82,14 @@ __all__ = [
     "ConfigError",
 ]
 
-ENGINES = ("mujoco", "reference")
 #: One of :data:`ENGINES`.
 Engine: TypeAlias = Literal["mujoco", "reference"]
+ENGINES: tuple[Engine, ...] = get_args(Engine)
 
 #: Tank shapes: the closed-form cylinder and the finite-element shapes of sloshsim.axisym.
-SHAPES = ("cylinder", "sphere", "capsule", "cone")
 #: One of :data:`SHAPES`.
 Shape: TypeAlias = Literal["cylinder", "sphere", "capsule", "cone"]
+SHAPES: tuple[Shape, ...] = get_args(Shape)
 
 #: y0/a used when no amplitude is given: small enough for Bauer's weakly
 #: nonlinear regime, large enough for the swirl to appear near resonance.

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar, get_args, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -58,8 +58,8 @@ Input: TypeAlias = Literal["lateral", "pitch"]
 #: One of :data:`OUTPUTS`: the liquid's lateral force or pitch moment.
 Output: TypeAlias = Literal["force", "moment"]
 
-INPUTS: tuple[Input, Input] = ("lateral", "pitch")
-OUTPUTS: tuple[Output, Output] = ("force", "moment")
+INPUTS: tuple[Input, ...] = get_args(Input)
+OUTPUTS: tuple[Output, ...] = get_args(Output)
 
 _S = TypeVar("_S", bound=str)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any, Literal, Protocol, TypeAlias, TypedDict, Unpack
+from typing import TYPE_CHECKING, Any, Literal, Protocol, TypeAlias, TypedDict, Unpack, get_args
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -45,10 +45,9 @@ PERTURBATION = 1e-6
 #: Amplitude of the swirl seeds, 1e-3 a.
 SWIRL_SEED = 1e-3
 
-PRESETS = ("perturbed", "rest", "swirl+", "swirl-")
-
 #: A start preset of :func:`initial_state` (one of :data:`PRESETS`).
 Preset: TypeAlias = Literal["perturbed", "rest", "swirl+", "swirl-"]
+PRESETS: tuple[Preset, ...] = get_args(Preset)
 #: What ``initial`` takes: a preset, the 4 numbers (η, ζ, η̇, ζ̇), or None (the default preset).
 Initial: TypeAlias = Preset | ArrayLike | None
 #: The integrators of :func:`scipy.integrate.solve_ivp`.

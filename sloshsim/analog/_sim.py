@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
 import mujoco
 import numpy as np
@@ -57,21 +57,21 @@ MAX_PERIOD_FRACTION = 1.0 / 20.0
 #: leave the manifold slightly, and a stiff β amplifies that (docs/analog.md).
 #: At the default step β·Δt ≈ 0.01, where the residual is smallest.
 BAUMGARTE = 0.6
-#: Integrators accepted by :func:`build` (the callback's forces are explicit in all).
-INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
-#: Where the passive physics runs: "compiled" (the engine plugin of
-#: sloshsim/analog/sloshsim_passive.c), "python" (the readable callback of
-#: sloshsim.analog._handler), or "auto" (compiled where it can be: the plugin
-#: loads and every prescribed motion is Harmonic, Chirp or Still).
-CALLBACKS = ("auto", "compiled", "python")
 #: What ``callback=None`` means (the argument's default): "auto", or the
 #: environment's SLOSHSIM_CALLBACK (e.g. to run a program on the Python callback).
 DEFAULT_CALLBACK = os.environ.get("SLOSHSIM_CALLBACK", "auto")
 
 #: A MuJoCo integrator of :data:`INTEGRATORS`.
 Integrator: TypeAlias = Literal["RK4", "Euler", "implicit", "implicitfast"]
+#: Integrators accepted by :func:`build` (the callback's forces are explicit in all).
+INTEGRATORS: tuple[Integrator, ...] = get_args(Integrator)
 #: A choice of :data:`CALLBACKS`.
 Callback: TypeAlias = Literal["auto", "compiled", "python"]
+#: Where the passive physics runs: "compiled" (the engine plugin of
+#: sloshsim/analog/sloshsim_passive.c), "python" (the readable callback of
+#: sloshsim.analog._handler), or "auto" (compiled where it can be: the plugin
+#: loads and every prescribed motion is Harmonic, Chirp or Still).
+CALLBACKS: tuple[Callback, ...] = get_args(Callback)
 #: The start of a run: as :func:`sloshsim.total.initial_state` for every tank, or per tank prefix.
 RunInitial: TypeAlias = Initial | dict[str, Initial]
 #: ``f(model, data)``: a user's hook into a run (controller, prepare).

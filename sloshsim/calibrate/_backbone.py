@@ -6,7 +6,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
 import numpy as np
 
@@ -34,10 +34,10 @@ __all__ = [
     "FIT_BACKBONE",
 ]
 
-#: Parameters :func:`fit_backbone` may free.
-FIT_BACKBONE = ("omega", "alpha", "C")
 #: One of :data:`FIT_BACKBONE`.
 BackboneParameter: TypeAlias = Literal["omega", "alpha", "C"]
+#: Parameters :func:`fit_backbone` may free.
+FIT_BACKBONE: tuple[BackboneParameter, ...] = get_args(BackboneParameter)
 
 
 @dataclass(frozen=True, eq=False)

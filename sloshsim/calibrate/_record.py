@@ -7,7 +7,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
 import numpy as np
 
@@ -30,10 +30,10 @@ if TYPE_CHECKING:
 
 __all__ = ["fit_record", "RecordFit", "MeasuredMotion", "tank_acceleration", "FIT_RECORD"]
 
-#: Parameters :func:`fit_record` may free (the sensor offsets are always fitted).
-FIT_RECORD = ("gamma", "omega", "alpha", "C", "delay", "rigid_mass")
 #: One of :data:`FIT_RECORD`.
 RecordParameter: TypeAlias = Literal["gamma", "omega", "alpha", "C", "delay", "rigid_mass"]
+#: Parameters :func:`fit_record` may free (the sensor offsets are always fitted).
+FIT_RECORD: tuple[RecordParameter, ...] = get_args(RecordParameter)
 
 
 class _Piecewise:

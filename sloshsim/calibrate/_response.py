@@ -6,7 +6,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -28,10 +28,10 @@ if TYPE_CHECKING:
 
 __all__ = ["fit_response", "ResponseFit", "ExactCheck", "FIT_RESPONSE"]
 
-#: Parameters :func:`fit_response` may free.
-FIT_RESPONSE = ("alpha", "C", "gamma", "omega")
 #: One of :data:`FIT_RESPONSE`.
 ResponseParameter: TypeAlias = Literal["alpha", "C", "gamma", "omega"]
+#: Parameters :func:`fit_response` may free.
+FIT_RESPONSE: tuple[ResponseParameter, ...] = get_args(ResponseParameter)
 
 #: Half-width (in ν) of the band searched around regime observations for the model's band edges,
 #: and its step: margins are interpolated linearly between steps (docs/calibration.md §3).

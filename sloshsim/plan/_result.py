@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar, get_args
 
 import numpy as np
 
@@ -41,7 +41,7 @@ Engine: TypeAlias = Literal["reference", "mujoco"]
 
 __all__ = ["Move", "TiltedMove", "PlanarMove", "simulate", "predict", "SETTLE_PERIODS", "ENGINES"]
 
-ENGINES: tuple[Engine, ...] = ("reference", "mujoco")
+ENGINES: tuple[Engine, ...] = get_args(Engine)
 #: The residual is the largest wave in this many periods of the first mode after the move.
 SETTLE_PERIODS = 3.0
 #: Output samples per period of the fastest mode in predictions.

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -43,7 +43,7 @@ ShaperKind: TypeAlias = Literal["zv", "zvd", "ei"]
 
 __all__ = ["Shaper", "shaper", "KINDS", "EI_TOLERANCE"]
 
-KINDS: tuple[ShaperKind, ...] = ("zv", "zvd", "ei")
+KINDS: tuple[ShaperKind, ...] = get_args(ShaperKind)
 #: Default tolerable vibration V_tol of the EI shaper (5 %, Singhose's usual choice).
 EI_TOLERANCE = 0.05
 

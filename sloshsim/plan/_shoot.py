@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
-from typing import TYPE_CHECKING, Literal, TypeAlias
+from typing import TYPE_CHECKING, Literal, TypeAlias, get_args
 
 import numpy as np
 
@@ -42,7 +42,7 @@ Forward: TypeAlias = Callable[[ModeStates, Sequence[float]], Sequence[tuple[floa
 #: (f, f_x, f_u) of :func:`rhs`.
 Derivatives: TypeAlias = tuple[FloatArray, FloatArray, FloatArray]
 
-KINDS: tuple[Kind, ...] = ("lateral", "planar", "tilt")
+KINDS: tuple[Kind, ...] = get_args(Kind)
 N_STATES: dict[Kind, int] = {"lateral": 2, "planar": 4, "tilt": 2}
 #: Inputs u: lateral F = −ÿ/a; planar (F_η, F_ζ); tilt (ÿ m/s², φ, φ̇, φ̈).
 N_INPUTS: dict[Kind, int] = {"lateral": 1, "planar": 2, "tilt": 4}

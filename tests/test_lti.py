@@ -217,12 +217,13 @@ def test_an_undamped_mode_at_its_natural_frequency_is_an_infinite_response(name,
     assert np.all(np.isfinite(Hn))
     residue = (near - w1) * Hn
     # Measured: within 5.5e-8 at ±1e-9 (the rounding of ω1² − Ω²), 8.5e-7 at ±1e-7 (the regular part).
-    np.testing.assert_allclose(residue[:2], residue[1], rtol=1e-6)
-    np.testing.assert_allclose(residue[2:], residue[1], rtol=1e-5)
+    np.testing.assert_allclose(residue[:2], residue[1], rtol=5.5e-7)
+    np.testing.assert_allclose(residue[2:], residue[1], rtol=8.5e-6)
     if (motion, output) == ("lateral", "force"):
         # F/Y = m Ω² + Σ m_n Ω⁴ / (ω_n² − Ω²): the residue at ω1 is −m_1 ω1³ / 2.
         m1, _ = _first_mode(model)
-        assert residue[1].real == pytest.approx(-m1 * w1**3 / 2, rel=1e-6)
+        # Measured 5.0e-8 (the rounding at ±1e-9).
+        assert residue[1].real == pytest.approx(-m1 * w1**3 / 2, rel=5e-7)
 
 
 @pytest.mark.parametrize("n", [2, 3])
@@ -247,7 +248,7 @@ def test_a_pole_the_response_does_not_see_stays_finite():
     Om = 2.0 * np.array([1.0, 1 - 1e-7, 1 + 1e-7, 0.5])
     force = frequency_response(bauer, Om, motion="pitch", output="force", pivot=2.0)
     assert np.all(np.isfinite(force))
-    np.testing.assert_allclose(force[:3], force[1], rtol=1e-6)
+    np.testing.assert_allclose(force[:3], force[1], rtol=4.8e-9)  # measured 4.75e-10
     assert np.all(frequency_response(bauer, Om, motion="lateral", output="moment", pivot=2.0) == 0)
     # About another point it is a pole of both.
     assert np.isinf(frequency_response(bauer, 2.0, motion="pitch", output="force", pivot=0.5))

@@ -345,7 +345,7 @@ def test_non_finite_excitation_later_keeps_the_run_up_to_then(kind):
     clean = reference.simulate(still_model, still, 2.0)
     np.testing.assert_array_equal(tr.t, clean.t[: len(tr)])
     # The solver's last steps before it failed were shortened, so the last samples differ at
-    # the integration tolerance (measured 1.3e-7 of the state's largest value).
+    # the integration tolerance (measured 1e-7 to 3.9e-7 of the state's largest value).
     scale = np.max(np.abs(clean.state[: len(tr)]))
     np.testing.assert_allclose(tr.state, clean.state[: len(tr)], rtol=0, atol=1e-6 * scale)
 

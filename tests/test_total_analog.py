@@ -252,10 +252,10 @@ def test_a_negative_rigid_inertia_runs_in_mujoco_while_the_tank_only_translates(
     assert np.max(np.abs(ref.eta)) > 0.05
     # Measured (both callbacks): modes 7.5e-11, force 1.5e-10, moment 6.4e-11; every
     # force component 1.8e-8 of the largest lateral force (the weight is in F_up).
-    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= 1e-9
-    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= 2e-9
-    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= 1e-9
-    assert np.max(np.abs(mj.force - ref.force)) <= 2e-7 * np.max(np.abs(ref.force[:, 0]))
+    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= 7.5e-10
+    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= 1.5e-9
+    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= 6.4e-10
+    assert np.max(np.abs(mj.force - ref.force)) <= 1.8e-7 * np.max(np.abs(ref.force[:, 0]))
     # A tank that pitches would turn it: the reference runs that, MuJoCo refuses by name.
     pitching = TankMotion(pitch=Harmonic(0.01, liquid.omega))
     run = reference.simulate(liquid, pitching, 2.0)

@@ -227,14 +227,21 @@ def test_tanks_whose_liquid_has_a_large_polar_inertia_pitch_in_mujoco_as_in_the_
         liquid, tank, TankMotion(lateral=Harmonic(0.002, Om), pitch=Harmonic(0.01, Om), pivot=0.05)
     )
     assert np.max(np.abs(ref.eta)) > 0.1
-    # Measured (both tanks, both callbacks): modes 5.1e-10, force 6.0e-10, moment 7.0e-10,
-    # sphere 1.1e-10; every force component 9.8e-9 of the largest lateral force.
-    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= 5e-9
-    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= 6e-9
-    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= 7e-9
-    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1.2e-9
-    assert np.max(np.abs(mj.force - ref.force)) <= 1e-7 * np.max(np.abs(ref.force[:, 0]))
-    assert np.max(np.abs(mj.moment - ref.moment)) <= 7e-9 * np.max(np.abs(ref.moment[:, 0]))
+    # Bounds 10x what was measured (both callbacks alike): modes, lateral force, pitch moment,
+    # sphere rate over their largest values; every force / moment component over the largest
+    # lateral force / pitch moment (the weight is in F_up).
+    bound = {
+        # measured 9.7e-11, 2.0e-10, 1.15e-10, 7.4e-11, 7.5e-9, 1.15e-10
+        "shallow cylinder": (1e-9, 2e-9, 1.2e-9, 7.4e-10, 7.5e-8, 1.2e-9),
+        # measured 5.1e-10, 6.0e-10, 7.0e-10, 1.1e-10, 9.8e-9, 7.0e-10
+        "half-full sphere": (5.1e-9, 6.1e-9, 7.1e-9, 1.2e-9, 1e-7, 7.1e-9),
+    }[shape]
+    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= bound[0]
+    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= bound[1]
+    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= bound[2]
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= bound[3]
+    assert np.max(np.abs(mj.force - ref.force)) <= bound[4] * np.max(np.abs(ref.force[:, 0]))
+    assert np.max(np.abs(mj.moment - ref.moment)) <= bound[5] * np.max(np.abs(ref.moment[:, 0]))
 
 
 @pytest.mark.slow

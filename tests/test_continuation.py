@@ -345,3 +345,29 @@ def test_rotary_branch_that_rejoins_the_planar_branch_ends_at_its_pitchfork():
         assert abs(b.nu[-1] - forks[1]) < 1e-3  # the step that crossed ζ = 0 ends near the second
         assert not any(e.kind == EventKind.FOLD for e in b.events)
         assert np.all(b.max_zeta[1:-1] > 0)
+
+
+def test_locate_keeps_the_bracket_seen_on_the_branch_points():
+    """A sign change between two branch points is located even when the point
+    re-corrected at b's arclength (which differs from b by the corrector's
+    tolerance) has the other sign: the bracket's ends are a and b themselves."""
+    from sloshsim.continuation._continue import _DEFAULTS
+    from sloshsim.continuation._tracer import _correct, _solve_fixed_nu, _Tracer
+
+    tr = _Tracer(MODEL, F, planar=True, nu_range=(0.9, 1.1), label="test", **_DEFAULTS)
+    res = _solve_fixed_nu(tr.system, np.array([0.01, 0.0, 0.95]), tol=tr.tol, max_iter=20)
+    assert res is not None
+    t0 = np.array([0.0, 0.0, 1.0])
+    a = tr._point(res[0], res[1], res[2], t0)
+    step = _correct(tr.system, a.x + 0.01 * a.t, a.t, a.x, 0.01, tol=tr.tol, max_iter=tr.max_iter)
+    assert step is not None
+    b = tr._point(step[0], step[1], step[2], a.t)
+    sb = float(a.t @ (b.x - a.x))
+    # the test function changes sign between a and b, but not between a and any
+    # other point: the re-corrected point at sb has a's sign
+    p = tr._locate_bracketed(a, b, lambda q: 1.0 if q is b else -1.0)
+    s = float(a.t @ (p.x - a.x))
+    assert 0.0 <= s <= sb
+    assert sb - s < 1e-12 * (1.0 + sb)  # Brent's method closes on the sign change, at b
+    # no sign change, no point
+    assert tr._locate(a, b, lambda q: 1.0) is None

@@ -284,12 +284,19 @@ class _Tracer:
         return self._point(x, Jx, mv, a.t)
 
     def _locate(self, a: _Point, b: _Point, fun: Callable[[_Point], float]) -> _Point | None:
+        """The point between a and b where ``fun`` vanishes, or None if fun(a), fun(b) share a sign.
+
+        The bracket's ends are a and b themselves, not points re-corrected at their
+        arclengths: a re-corrected point differs from b by the corrector's tolerance,
+        so near a zero of ``fun`` its sign may differ from fun(b) and the bracket
+        seen on the branch's own points would vanish under Brent's method.
+        """
         sb = float(a.t @ (b.x - a.x))
-        cache: dict[float, _Point] = {}
+        cache: dict[float, _Point] = {0.0: a, sb: b}
 
         def g(s: float) -> float:
             if s not in cache:
-                cache[s] = self._at(a, s) if s != 0.0 else a
+                cache[s] = self._at(a, s)
             return fun(cache[s])
 
         fa, fb = fun(a), fun(b)
@@ -297,13 +304,15 @@ class _Tracer:
             return a
         if fb == 0.0:
             return b
-        s = brentq(g, 0.0, sb, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=60) if fa * fb < 0 else None
-        return cache.get(s) if s is not None and s in cache else (self._at(a, s) if s is not None else None)
+        if fa * fb > 0 or not (np.isfinite(fa) and np.isfinite(fb)) or sb == 0.0:
+            return None
+        s = brentq(g, 0.0, sb, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=60)
+        return cache[s] if s in cache else self._at(a, s)
 
     def _locate_bracketed(self, a: _Point, b: _Point, fun: Callable[[_Point], float]) -> _Point:
         """:meth:`_locate` where the caller has seen ``fun`` change sign between a and b (so it finds a point)."""
         p = self._locate(a, b, fun)
-        if p is None:  # not reached: the caller's sign test is on the same values as _locate's
+        if p is None:  # not reached: fun(a) and fun(b) are the values the caller tested
             self._fail("a bracketed special point was not located", a)
         return p
 

@@ -381,12 +381,18 @@ def planar_folds(model: HBModel, forcing: float, *, max_amplitude: float = 0.99,
         g = dF_du(u, x)
         for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) * np.sign(g[1:]) < 0)):
 
-            def h(uu: float, j: int = j) -> float:
+            # the bracket's ends keep the values whose signs were tested: a scalar
+            # evaluation may round differently from the vectorised one
+            ends = {float(u[i]): float(g[i]), float(u[i + 1]): float(g[i + 1])}
+
+            def h(uu: float, j: int = j, ends: dict[float, float] = ends) -> float:
+                if uu in ends:
+                    return ends[uu]
                 return float(dF_du(uu, col(np.array([uu]), j)[0]))
 
             try:
                 us = brentq(h, u[i], u[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)
-            except ValueError:
+            except ValueError:  # the column is not real (NaN) somewhere inside the bracket
                 continue
             xs = float(col(np.array([us]), j)[0])
             if not np.isfinite(xs):

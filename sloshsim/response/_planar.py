@@ -380,7 +380,6 @@ def planar_folds(model: HBModel, forcing: float, *, max_amplitude: float = 0.99,
         x = col(u, j)
         g = dF_du(u, x)
         for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) * np.sign(g[1:]) < 0)):
-
             # the bracket's ends keep the values whose signs were tested: a scalar
             # evaluation may round differently from the vectorised one
             ends = {float(u[i]): float(g[i]), float(u[i + 1]): float(g[i + 1])}

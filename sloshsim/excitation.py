@@ -41,16 +41,23 @@ class Excitation:
     2. set ``max_frequency`` (rad/s), the highest circular frequency it
        contains: engines use it to choose output sampling;
     3. implement ``to_dict()`` returning a JSON-able dict with a ``"type"`` key
-       so that a saved trajectory can name the excitation it came from.
+       so that a saved trajectory can name the excitation it came from;
+    4. optionally set ``breakpoints`` (s), the times where the acceleration or one
+       of its derivatives jumps (the knots of a piecewise polynomial, the ends of a
+       window): the reference engines restart their integration there, so that no
+       step straddles a corner, whose error the step control cannot see.
     """
 
     if TYPE_CHECKING:
-        # Read-only to the type checker (engines only read it): a subclass may make it a
-        # property, a dataclass field or an attribute it declares (``max_frequency: float``).
+        # Read-only to the type checker (engines only read them): a subclass may make them
+        # properties, dataclass fields or attributes it declares (``max_frequency: float``).
         @property
         def max_frequency(self) -> float: ...
+        @property
+        def breakpoints(self) -> tuple[float, ...]: ...
     else:
         max_frequency: float = 0.0
+        breakpoints: tuple[float, ...] = ()
 
     @overload
     def displacement(self, t: float) -> float: ...
@@ -224,6 +231,12 @@ class Chirp(Excitation):
     def max_frequency(self) -> float:
         return max(self.start_frequency, self.end_frequency)
 
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """The ends of the rounded corner, T ∓ τ/2 (where ω'' jumps, and so does the jerk)."""
+        t1 = self.sweep_time - 0.5 * self.blend
+        return tuple(t for t in (t1, t1 + self.blend) if t > 0.0)
+
     def _phase_frequency_rate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """φ, ω = φ' and ω' at times ``t`` (arrays)."""
         t = np.asarray(t, dtype=float)
@@ -330,7 +343,9 @@ class Prescribed(Excitation):
     ``acceleration`` must accept a float time and return a float; arrays are
     handled by looping when the function is not vectorized.  ``max_frequency``
     (rad/s) sets output sampling; displacement and velocity are reported as NaN
-    when not given.
+    when not given.  ``breakpoints`` (s) are the times where the acceleration or
+    one of its derivatives jumps (a piecewise polynomial's knots); the reference
+    engines restart their integration there.
     """
 
     accel: Callable[[float], float]
@@ -338,11 +353,19 @@ class Prescribed(Excitation):
     disp: Callable[[float], float] | None = None
     vel: Callable[[float], float] | None = None
     name: str = field(default="prescribed")
+    breakpoints: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if not callable(self.accel):
             raise ValueError(f"acceleration must be callable (got {self.accel!r})")
         object.__setattr__(self, "max_frequency", v.nonnegative("max_frequency", self.max_frequency))
+        try:
+            bp = np.asarray(self.breakpoints, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ValueError(f"breakpoints must be a sequence of times in s (got {self.breakpoints!r})") from None
+        if not np.all(np.isfinite(bp)):
+            raise ValueError(f"breakpoints must be finite times in s (got {self.breakpoints!r})")
+        object.__setattr__(self, "breakpoints", tuple(float(b) for b in np.unique(bp)))
 
     @staticmethod
     def _eval(fn: Callable[[float], float], t: ArrayLike) -> float | FloatArray:

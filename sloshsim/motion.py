@@ -119,6 +119,11 @@ class TankMotion:
         """Highest circular frequency of either component, rad/s."""
         return max(float(self.lateral.max_frequency or 0.0), float(self.pitch.max_frequency or 0.0))
 
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Where either component's acceleration or one of its derivatives jumps, s."""
+        return tuple(sorted({*self.lateral.breakpoints, *self.pitch.breakpoints}))
+
     # The lateral part reads like an excitation, so code written for one still works.
     @overload
     def displacement(self, t: float) -> float: ...

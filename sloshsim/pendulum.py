@@ -379,6 +379,7 @@ def simulate_reference(
         limit=model.max_displacement * (1.0 - WALL_MARGIN),
         assemble=lambda t, states: _assemble(model, excitation, t, states, engine="pendulum-reference"),
         wall="the bob reached the tank wall or the hinge's horizontal plane",
+        breaks=excitation.breakpoints,
     )
 
 

@@ -35,6 +35,7 @@ __all__ = [
     "PERTURBATION",
     "default_t_eval",
     "assemble",
+    "solve_piecewise",
 ]
 
 #: Size of the out-of-plane seed of the default start: ζ(0) = 1e-6 (i.e. 1e-6 a).
@@ -274,7 +275,63 @@ def simulate_bauer(
         limit=1.0,
         assemble=lambda t, states: assemble(model, excitation, t, states),
         wall="the slosh mass reached the tank wall (|r| = a)",
+        breaks=excitation.breakpoints,
     )
+
+
+def solve_piecewise(
+    fun: Rhs,
+    t_span: tuple[float, float],
+    y0: FloatArray,
+    *,
+    t_eval: FloatArray,
+    breaks: Sequence[float] = (),
+    events: Callable[[float, FloatArray], float] | None = None,
+    **options: Any,
+) -> Any:
+    """:func:`scipy.integrate.solve_ivp` restarted at each of ``breaks`` inside ``t_span``.
+
+    Where the rates' forcing has a corner (a piecewise polynomial's knot, where the
+    jerk or a higher derivative jumps) an explicit Runge-Kutta step that straddles it
+    has an error its embedded estimate does not measure: the step control stays blind
+    to it and the run's error is no longer set by ``rtol`` and ``atol`` (on a shaped
+    move it came to 100-1000 times the tolerance, at a size that changed with the
+    CPU's rounding).  Restarting at the corners puts every step on one smooth piece.
+
+    Returns solve_ivp's result, with ``t`` and ``y`` at ``t_eval`` joined over the
+    pieces; a terminal event or a failure on one piece ends the run there (its
+    ``status``, ``message`` and ``t_events``).  Without breaks inside the span it
+    is one solve_ivp call, unchanged.
+    """
+    t0, t1 = float(t_span[0]), float(t_span[1])
+    eps = 1e-12 * max(1.0, abs(t0), abs(t1))
+    cuts: list[float] = []
+    for b in sorted(float(b) for b in breaks):
+        if t0 + eps < b < t1 - eps and (not cuts or b > cuts[-1] + eps):
+            cuts.append(b)
+    if not cuts:
+        return solve_ivp(fun, (t0, t1), y0, t_eval=t_eval, events=events, **options)
+    t_eval = np.asarray(t_eval, dtype=float)
+    edges = [t0, *cuts, t1]
+    ts: list[FloatArray] = []
+    ys: list[FloatArray] = []
+    y = np.asarray(y0, dtype=float)
+    sol: Any = None
+    for i, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+        last = i == len(edges) - 2
+        te = t_eval[(t_eval >= a) & ((t_eval <= b) if last else (t_eval < b))]
+        # the piece's end is always sampled: it starts the next piece
+        te_run = te if last else np.append(te, b)
+        sol = solve_ivp(fun, (a, b), y, t_eval=te_run, events=events, **options)
+        n = len(sol.t) if last or sol.status != 0 else len(sol.t) - 1
+        ts.append(sol.t[:n])
+        ys.append(sol.y[:, :n])
+        if sol.status != 0 or not sol.success:
+            break
+        y = sol.y[:, -1]
+    sol.t = np.concatenate(ts)
+    sol.y = np.concatenate(ys, axis=1)
+    return sol
 
 
 def integrate(
@@ -290,8 +347,12 @@ def integrate(
     event: Callable[[float, FloatArray], float] | None = None,
     assemble: Callable[[FloatArray, FloatArray], Trajectory],
     wall: str,
+    breaks: Sequence[float] = (),
 ) -> Trajectory:
     """``solve_ivp`` from 0 to ``duration`` with the wall as a terminal event.
+
+    The integration restarts at ``breaks`` (the excitation's ``breakpoints``, see
+    :func:`solve_piecewise`).
 
     The wall is |q| = ``limit`` for the first two state components, or
     ``event(t, s)`` crossing zero downward if given.  ``assemble(t, states)``
@@ -323,7 +384,9 @@ def integrate(
             0.0,
             assemble(at0, np.tile(s0, (len(at0), 1))),
         )
-    sol = solve_ivp(rhs, (0.0, duration), s0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, events=event)
+    sol = solve_piecewise(
+        rhs, (0.0, duration), s0, t_eval=t_eval, breaks=breaks, method=method, rtol=rtol, atol=atol, events=event
+    )
     states = sol.y.T
     finite = np.all(np.isfinite(states), axis=1)
     if sol.status == 1 or not sol.success or not np.all(finite):

@@ -321,6 +321,7 @@ def simulate(
         event=_wall_event(liquid),
         assemble=lambda t, states: assemble(liquid, motion, t, states),
         wall="a slosh mass reached the tank wall (|r| = a)",
+        breaks=motion.breakpoints,
     )
 
 

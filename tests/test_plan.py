@@ -65,13 +65,21 @@ def test_zvd_shaped_move_stays_within_its_theory_under_ten_percent_frequency_err
     band = np.linspace(0.9, 1.1, 201) * LINEAR.omega
     bound = float(np.max(zvd.vibration(band, LINEAR.gamma)))  # theory's worst case over ±10 %
     assert bound == pytest.approx(0.023786, rel=1e-4)
+    rtol, atol = 1e-10, 1e-12  # the reference engine's defaults, which _run_to uses
     for f in (0.9, 0.95, 1.05, 1.1):
         true = LINEAR.replace(omega=LINEAR.omega * f)
-        ratio = _linear_residual(true, _run_to(true, shaped), shaped.duration) / _linear_residual(
-            true, _run_to(true, unshaped), T
-        )
-        # Singer & Seering's V at the true frequency, to 1.5e-8 as measured.
-        assert ratio == pytest.approx(zvd.vibration(true.omega, true.gamma), rel=1.5e-7)
+        run_sh, run_un = _run_to(true, shaped), _run_to(true, unshaped)
+        r_sh = _linear_residual(true, run_sh, shaped.duration)
+        r_un = _linear_residual(true, run_un, T)
+        ratio, V = r_sh / r_un, zvd.vibration(true.omega, true.gamma)
+        # Singer & Seering's V at the true frequency.  What limits the figure is the
+        # integrator's error in the two residuals, which the engine keeps within its
+        # tolerance by restarting at the moves' knots (measured 0.13 of it on either
+        # residual over rtol 1e-9..1e-13, alike with numpy's and OpenBLAS's vector
+        # kernels restricted; stepping over the knots it had reached 800 of it):
+        # |δr| <= 2 (atol + rtol max|η|) on each, so |δ(ratio)| <= that (1 + V) / r_un.
+        scale = max(np.abs(run_sh.eta).max(), np.abs(run_un.eta).max())
+        assert abs(ratio - V) <= 2 * (atol + rtol * scale) * (1 + V) / r_un
         assert ratio <= bound * (1 + 1e-7)
 
 

@@ -175,6 +175,12 @@ class ResonantMove(Excitation):
         object.__setattr__(self, "start", v.nonnegative("start", self.start))
 
     @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """The window's ends, where the jerk jumps."""
+        T = self.cycles * 2.0 * math.pi / self.frequency
+        return (self.start, self.start + T)
+
+    @property
     def duration(self) -> float:
         """T, s."""
         return self.cycles * 2 * math.pi / self.frequency

@@ -179,7 +179,8 @@ class Path:
 
     def to_excitation(self, name: str = "path") -> Prescribed:
         """A :class:`~sloshsim.Prescribed` with this acceleration, displacement and velocity."""
-        return Prescribed(self.yddot, disp=self.y, vel=self.ydot, name=name)
+        breaks = tuple(float(b) for b in self._pp.x)
+        return Prescribed(self.yddot, disp=self.y, vel=self.ydot, name=name, breakpoints=breaks)
 
     @staticmethod
     def weighted_sum(paths: Iterable[Path], weights: Iterable[float]) -> Path:

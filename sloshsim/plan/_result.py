@@ -92,7 +92,10 @@ class Move(Prescribed):
     @classmethod
     def from_path(cls, path: Path, *, method: str = "path", **kw: Any) -> Self:
         """The excitation of ``path`` (fast scalar evaluation for the engines)."""
-        return cls(path.yddot, disp=path.y, vel=path.ydot, name=method, path=path, method=method, **kw)
+        breaks = tuple(float(b) for b in path.ppoly.x)
+        return cls(
+            path.yddot, disp=path.y, vel=path.ydot, name=method, breakpoints=breaks, path=path, method=method, **kw
+        )
 
     @property
     def duration(self) -> float:

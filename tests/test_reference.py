@@ -398,3 +398,79 @@ def test_flows_refuse_non_finite_rates_at_the_start(flow):
     }[flow]
     with pytest.raises(RuntimeError, match="rates are non-finite at the start"):
         _within(10.0, run)
+
+
+# -- restarts at an excitation's breakpoints -----------------------------------------------
+
+
+def test_breakpoints_of_the_excitations():
+    from sloshsim import Chirp, Still, plan
+
+    move = plan.min_jerk_move(0.05, 0.8)
+    assert move.breakpoints == (0.0, 0.8)
+    ch = Chirp(0.001, 5.0, 12.0, 10.0)
+    tau = 2 * math.pi / 12.0
+    assert ch.breakpoints == pytest.approx((10.0 - tau / 2, 10.0 + tau / 2), rel=1e-15)
+    tm = TankMotion(lateral=move, pitch=Still())
+    assert tm.breakpoints == (0.0, 0.8)
+    assert Harmonic(0.001, 10.0).breakpoints == ()
+    pr = Prescribed(lambda t: 0.0, breakpoints=[2.0, 1.0, 2.0])
+    assert pr.breakpoints == (1.0, 2.0)  # sorted, once each
+    with pytest.raises(ValueError, match="breakpoints must be finite"):
+        Prescribed(lambda t: 0.0, breakpoints=[1.0, math.nan])
+    with pytest.raises(ValueError, match="breakpoints must be a sequence"):
+        Prescribed(lambda t: 0.0, breakpoints=[1.0, "x"])
+
+
+def _kinked(model):
+    """ÿ_T with a jump in its slope at t = 1 (a ramp that stops): a corner for the integrator."""
+    k = 0.2
+
+    def acc(t):
+        return k * min(t, 1.0)
+
+    return acc
+
+
+def test_restart_at_a_corner_keeps_the_error_within_the_tolerance(model):
+    """Across a corner of the forcing the restarted run meets the exact (tight-tolerance)
+    solution to a small multiple of its tolerance; the samples are the requested ones."""
+    lin = model.replace(C=0.0, alpha=0.0)
+    acc = _kinked(lin)
+    t = np.linspace(0.0, 3.0, 301)
+    exact = reference.simulate(
+        lin, Prescribed(acc, breakpoints=(1.0,)), 3.0, initial="rest", t_eval=t, rtol=1e-13, atol=1e-16
+    )
+    # the linear oscillator's closed form under the ramp then a constant: Duhamel's integral
+    w, g = lin.omega, lin.gamma
+    wd = w * math.sqrt(1 - g * g)
+
+    def closed(tt):
+        from scipy.integrate import quad
+
+        f = lambda s: -acc(s) / lin.radius * math.exp(-g * w * (tt - s)) * math.sin(wd * (tt - s)) / wd  # noqa: E731
+        return quad(f, 0.0, tt, points=[1.0] if tt > 1.0 else None, epsabs=0.0, epsrel=1e-11, limit=200)[0]
+
+    for i in (100, 150, 300):
+        assert exact.eta[i] == pytest.approx(closed(t[i]), rel=1e-9)  # the reference is the exact solution
+    rtol, atol = 1e-8, 1e-10
+    run = reference.simulate(
+        lin, Prescribed(acc, breakpoints=(1.0,)), 3.0, initial="rest", t_eval=t, rtol=rtol, atol=atol
+    )
+    np.testing.assert_array_equal(run.t, t)
+    scale = np.abs(exact.eta).max()
+    # within 2x the tolerance on the scale of the motion (the test of the shaped move measured 0.13x)
+    assert np.max(np.abs(run.eta - exact.eta)) <= 2 * (atol + rtol * scale)
+
+
+def test_restarted_run_that_diverges_keeps_the_run_up_to_the_wall():
+    m = BauerModel(radius=0.15, omega=10.0, C=0.0, alpha=0.0)
+    ex = Harmonic.from_ratio(m, 1.0, 0.05)
+    pr = Prescribed(ex.acceleration, max_frequency=ex.frequency, breakpoints=(1.0, 2.0, 3.0))
+    with pytest.raises(SloshDivergence, match="wall") as info:
+        reference.simulate(m, pr, 200.0)
+    err = info.value
+    assert 3.0 < err.time < 200.0
+    tr = err.trajectory
+    assert tr.t[-1] <= err.time and np.all(np.diff(tr.t) > 0)
+    assert np.max(tr.r) < 1.0 and np.max(tr.r) > 0.9

@@ -22,6 +22,17 @@ class BuildWithPlugin(build_py):
             "_sloshsim_native", Path(__file__).parent / "sloshsim" / "analog" / "_native.py"
         )
         native = importlib.util.module_from_spec(spec)
+        # the fits' compiled engine: a plain C library (the numpy loop serves without it)
+        spec_p = importlib.util.spec_from_file_location(
+            "_sloshsim_compiled", Path(__file__).parent / "sloshsim" / "calibrate" / "_compiled.py"
+        )
+        planar = importlib.util.module_from_spec(spec_p)
+        try:
+            spec_p.loader.exec_module(planar)
+            out = planar.build(Path(self.build_lib) / "sloshsim" / "calibrate")
+            print(f"sloshsim: built the fits' compiled engine {out.name}")
+        except Exception as exc:
+            print(f"sloshsim: WARNING: the fits' compiled engine was not built ({exc}); the numpy loop serves")
         try:
             spec.loader.exec_module(native)
             out = native.build(Path(self.build_lib) / "sloshsim" / "analog", packaged=True)

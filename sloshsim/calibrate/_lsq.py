@@ -41,6 +41,8 @@ __all__ = [
     "interval_stats",
     "fd_jacobian",
     "correlation_dict",
+    "hac_covariance",
+    "bartlett_bandwidth",
 ]
 
 
@@ -174,6 +176,7 @@ def solve(
     rel_step: float = 1e-6,
     n_data: int | None = None,
     stat_jac: Callable[[FloatArray], ArrayLike] | None = None,
+    series: Sequence[slice] | None = None,
 ) -> Solution:
     """Minimize ½‖fun(x)‖² from ``x0`` with x >= ``lower``; statistics at the optimum.
 
@@ -194,6 +197,11 @@ def solve(
         Default: all.
     stat_jac : callable x → (n, p), optional
         Jacobian for the statistics (default: central differences of ``fun``).
+    series : sequence of slice, optional
+        The residuals are time series, one per slice (a record's streams), whose
+        errors may be correlated in time: the covariance is then Newey and West's
+        (:func:`hac_covariance`) instead of s² (JᵀJ)⁻¹, which assumes independent
+        errors and is far too narrow for a densely sampled record.
     """
     from scipy.optimize import least_squares
 
@@ -252,6 +260,10 @@ def solve(
     # Directions the data cannot see get infinite variance; keep them out of the finite entries.
     Vk = Vt[keep]
     cov = s2 * (Vk.T * inv[keep]) @ Vk
+    if series is not None:
+        # J⁺ restricted to the directions the data see
+        pinv = (Vk.T / S[keep]) @ U[:, keep].T
+        cov = hac_covariance(pinv, r, series)
     undetermined = np.any(np.abs(Vt[~keep]) > 1e-8, axis=0) if np.any(~keep) else np.zeros(p, bool)
     intervals, corr = interval_stats(names, x, cov, dof, undetermined)
     cov = np.where(np.outer(undetermined, undetermined) & np.eye(p, dtype=bool), np.inf, cov)
@@ -269,6 +281,65 @@ def solve(
         elapsed=time.perf_counter() - t0,
         message=str(res.message),
     )
+
+
+def bartlett_bandwidth(r: FloatArray) -> int:
+    """Lags of the Bartlett kernel for a series ``r``: Andrews' (1991) AR(1) plug-in rule.
+
+    L = 1.1447 (a n)^(1/3), a = 4ρ² / ((1 − ρ)² (1 + ρ)²), ρ the lag-one
+    autocorrelation (capped at 0.999); at most n − 1.
+    """
+    r = np.asarray(r, dtype=float) - np.mean(r)
+    n = len(r)
+    den = float(r @ r)
+    if n < 3 or den == 0.0:
+        return 0
+    rho = min(max(float(r[1:] @ r[:-1]) / den, -0.999), 0.999)
+    a = 4 * rho * rho / ((1 - rho) ** 2 * (1 + rho) ** 2)
+    return int(min(n - 1, math.ceil(1.1447 * (a * n) ** (1.0 / 3.0))))
+
+
+def hac_covariance(pinv: FloatArray, r: FloatArray, series: Sequence[slice]) -> FloatArray:
+    """Covariance of x̂ = x − J⁺ r for residuals correlated in time within each series.
+
+    The sandwich J⁺ Σ J⁺ᵀ, Σ the residuals' covariance, by Newey and West's
+    estimator (Econometrica 55, 703, 1987) prewhitened as Andrews and Monahan
+    (Econometrica 60, 953, 1992) do: per series, the scores g_t = J⁺[:, t] r_t are
+    filtered by the residuals' lag-one autocorrelation ρ (capped at ±0.97),
+    g*_t = g_t − ρ g_(t−1); their long-run covariance is the Bartlett-weighted sum
+
+        S* = Σ_{|l| ≤ L} (1 − |l|/(L + 1)) Σ_t g*_t g*_(t−l)ᵀ,
+
+    L from :func:`bartlett_bandwidth` of the whitened residuals; recoloured,
+    S = S* / (1 − ρ)².  The series add up; times n/(n − p).  With independent
+    errors (ρ = 0, L = 0) it is White's heteroskedasticity-consistent estimator,
+    which for equal variances is s² (JᵀJ)⁻¹; for noise correlated over many
+    samples (a 500 Hz record) it is many times wider, as it must be.
+    """
+    pinv = np.asarray(pinv, dtype=float)
+    r = np.asarray(r, dtype=float)
+    p, n = pinv.shape
+    G = pinv * r[None, :]
+    S = np.zeros((p, p))
+    for sl in series:
+        g = G[:, sl]
+        rs = r[sl]
+        m = g.shape[1]
+        if m < 3:
+            S += g @ g.T
+            continue
+        rc = rs - rs.mean()
+        den = float(rc @ rc)
+        rho = 0.0 if den == 0.0 else min(max(float(rc[1:] @ rc[:-1]) / den, -0.97), 0.97)
+        gw = g[:, 1:] - rho * g[:, :-1]
+        L = bartlett_bandwidth(rs[1:] - rho * rs[:-1])
+        Sw = gw @ gw.T
+        for lag in range(1, min(L, gw.shape[1] - 1) + 1):
+            w = 1.0 - lag / (L + 1.0)
+            Gl = gw[:, lag:] @ gw[:, :-lag].T
+            Sw += w * (Gl + Gl.T)
+        S += Sw / (1.0 - rho) ** 2
+    return S * (n / max(n - p, 1))
 
 
 def interval_stats(

@@ -1,4 +1,9 @@
-"""Fit the model to a time record: the reference engine driven by the measured tank motion."""
+"""Fit the model to a time record: the planar equation driven by the measured tank motion.
+
+The fit runs on the compiled planar engine (:mod:`sloshsim.calibrate._batch`), which
+meets the reference engine to 1e-8; the fitted model's prediction and trajectory
+are the reference engine's.
+"""
 
 from __future__ import annotations
 
@@ -20,7 +25,8 @@ from ..model import BauerModel
 from ..tank import CylindricalTank
 from ._common import BoolArray, FitResult, Start, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
-from ._lsq import PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
+from ._lsq import MODEL_FIELDS, PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
+from ._search import Alternative
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -302,6 +308,306 @@ class _Problem:
         return np.column_stack(cols)
 
 
+class _Fast:
+    """The record's residuals from :class:`~sloshsim.calibrate._batch.PlanarBatch`: many x at once.
+
+    ``residuals(X)`` for X (K, p) gives (K, n) with the same definition as
+    :meth:`_Problem.fun`; :meth:`jacobian` takes its forward or central
+    differences as one batch.
+    """
+
+    def __init__(self, problem: _Problem, omega_max: float, steps_per_period: int = 24) -> None:
+        from ._batch import PlanarBatch
+
+        self.p = problem
+        t0 = float(problem.rec.t[0])
+        motion = problem.motion
+
+        def acc(tt: FloatArray) -> FloatArray:
+            return np.asarray(motion.acceleration(np.asarray(tt, dtype=float) + t0), dtype=float)
+
+        self.acc = acc
+        self.batch = PlanarBatch(
+            acc, problem.start.model.radius, problem.duration, omega_max, steps_per_period=steps_per_period
+        )
+        self.index = {k: i for i, k in enumerate(problem.all_names)}
+        self.n_win = int(np.sum(problem.mask))
+        self.evaluations = 0
+
+    def _column(self, X: FloatArray, name: str, default: float) -> FloatArray:
+        i = self.index.get(name)
+        return np.full(X.shape[0], default) if i is None else X[:, i]
+
+    def streams(self, X: FloatArray) -> tuple[dict[str, FloatArray], np.ndarray]:
+        """Model streams without offsets at the window's samples, (n_win, K) each; and which runs diverged."""
+        p = self.p
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        K = X.shape[0]
+        runs = self.run(X)
+        delay = self._column(X, "delay", 0.0)
+        m_rigid = self._column(X, "rigid_mass", p.start.rigid_mass)
+        out = {s: np.zeros((self.n_win, K)) for s in p.streams}
+        for d in np.unique(delay):
+            cols = np.flatnonzero(delay == d)
+            part = self.sample(_subset(runs, cols), float(d), m_rigid[cols])
+            for s in p.streams:
+                out[s][:, cols] = part[s]
+        return out, runs.diverged
+
+    def run(self, X: FloatArray) -> Any:
+        """The batch runs of the model fields in the rows of X."""
+        m0 = self.p.start.model
+        self.evaluations += X.shape[0]
+        return self.batch.run(
+            self._column(X, "alpha", m0.alpha),
+            self._column(X, "C", m0.C),
+            self._column(X, "gamma", m0.gamma),
+            self._column(X, "omega", m0.omega),
+            m0.order,
+        )
+
+    def window_acceleration(self, delay: float) -> tuple[FloatArray, BoolArray]:
+        """ÿ_T at the window's samples shifted by ``delay`` (0 outside the run), and where it is inside."""
+        p = self.p
+        tau = p.t_rel[p.mask] - delay
+        inside = (tau >= 0) & (tau <= p.duration)
+        return np.where(inside, self.acc(np.clip(tau, 0.0, p.duration)), 0.0), inside
+
+    def sample(self, runs: Any, delay: float, m_rigid: FloatArray) -> dict[str, FloatArray]:
+        """The streams (without offsets) of ``runs`` at the window's samples for one delay, (n_win, K) each."""
+        p = self.p
+        m0 = p.start.model
+        tau = p.t_rel[p.mask] - delay
+        eta, _, eta_ddot = self.batch.sample(runs, tau)
+        acc, inside = self.window_acceleration(delay)
+        ins = inside[:, None]
+        out = {}
+        if "force" in p.streams:
+            a = acc[:, None]
+            out["force"] = np.where(ins, -m0.mass * (a + m0.radius * eta_ddot) - np.asarray(m_rigid)[None, :] * a, 0.0)
+        if "wave" in p.streams:
+            out["wave"] = np.where(ins, m0.radius * eta / p.start.wave_factor, 0.0)
+        return out
+
+    def residuals(self, X: FloatArray) -> FloatArray:
+        """(K, n) residuals, as :meth:`_Problem.fun` (a flat 1e3 where a run reached the wall)."""
+        p = self.p
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        sim, dead = self.streams(X)
+        parts = []
+        for s in p.streams:
+            dat = getattr(p.rec, s)[p.mask]
+            off = X[:, self.index[f"{s}_offset"]]
+            parts.append((sim[s] + off[None, :] - dat[:, None]) / p.scale[s])
+        R = np.concatenate(parts, axis=0).T
+        R[dead] = 1e3
+        return R
+
+    def fun(self, x: FloatArray) -> FloatArray:
+        return self.residuals(x[None, :])[0]
+
+    def jacobian(self, x: FloatArray, typical: FloatArray, *, central: bool = False) -> FloatArray:
+        """∂r/∂x by differences of step 1e-6 max(|x|, typical), all columns in one batch."""
+        x = np.asarray(x, dtype=float)
+        p = len(x)
+        h = 1e-6 * np.maximum(np.abs(x), typical)
+        E = np.eye(p) * h
+        if central:
+            R = self.residuals(np.vstack([x + E, x - E]))
+            return ((R[:p] - R[p:]) / (2 * h[:, None])).T
+        R = self.residuals(np.vstack([x[None, :], x + E]))
+        return ((R[1:] - R[0]) / h[:, None]).T
+
+
+def _bootstrap_streams(fast: _Fast, x: FloatArray, motions: Sequence[MeasuredMotion]) -> FloatArray:
+    """Residuals (K, n) at one x under K other tank motions (each run driven by its own acceleration)."""
+    from ._batch import _C as nodes
+
+    p = fast.p
+    b = fast.batch
+    t0 = float(p.rec.t[0])
+    stage_t = b.t[:-1, None] + nodes[None, :] * b.h
+    a = p.start.model.radius
+    F_stage = np.stack([-np.asarray(m.acceleration(stage_t + t0)) / a for m in motions], axis=-1)
+    F_grid = np.stack([-np.asarray(m.acceleration(b.t + t0)) / a for m in motions], axis=-1)
+    vals = {k: x[i] for i, k in enumerate(p.all_names)}
+    m0 = p.start.model
+    runs = b.run(
+        vals.get("alpha", m0.alpha),
+        vals.get("C", m0.C),
+        np.full(len(motions), vals.get("gamma", m0.gamma)),
+        vals.get("omega", m0.omega),
+        m0.order,
+        F_stage=F_stage,
+        F_grid=F_grid,
+    )
+    fast.evaluations += len(motions)
+    delay = float(vals.get("delay", 0.0))
+    m_rigid = float(vals.get("rigid_mass", p.start.rigid_mass))
+    tau = p.t_rel[p.mask] - delay
+    inside = ((tau >= 0) & (tau <= p.duration))[:, None]
+    tc = np.clip(tau, 0.0, p.duration) + t0
+    acc = np.stack([np.asarray(m.acceleration(tc)) for m in motions], axis=-1)
+    eta, _, eta_ddot = b.sample(runs, tau, F_tau=-acc / a)
+    parts = []
+    for s in p.streams:
+        if s == "force":
+            sim = np.where(inside, -m0.mass * (acc + a * eta_ddot) - m_rigid * acc, 0.0)
+        else:
+            sim = np.where(inside, a * eta / p.start.wave_factor, 0.0)
+        dat = getattr(p.rec, s)[p.mask]
+        parts.append((sim + vals[f"{s}_offset"] - dat[:, None]) / p.scale[s])
+    R = np.concatenate(parts, axis=0).T
+    R[runs.diverged] = np.nan
+    return R
+
+
+def _subset(runs: Any, cols: np.ndarray) -> Any:
+    from ._batch import Runs
+
+    return Runs(
+        runs.t,
+        runs.eta[:, cols],
+        runs.eta_dot[:, cols],
+        runs.eta_ddot[:, cols],
+        runs.diverged[cols],
+        runs.alpha[cols],
+        runs.C[cols],
+        runs.gamma[cols],
+        runs.omega[cols],
+        runs.order,
+    )
+
+
+def _global_stage(
+    fast: _Fast, x0: FloatArray, typical: FloatArray, *, points: int, starts: int, seed: int, max_nfev: int
+) -> tuple[FloatArray, list[tuple[float, FloatArray]]]:
+    """Screen, then local fits from the best distinct points: (best x, [(cost, x)] of every local fit, lowest first).
+
+    See :mod:`sloshsim.calibrate._search`.  The box: γ_s from a tenth to ten times
+    its start (log-uniform), ω_s ±10 %, α_s from 0 to max(3 α_s, 1.5), C_s from 0 to
+    2 max(C_s, 1) (with both, β = κα_s − ½C_s² over the range they span), the delay
+    over one natural period about its start (24 values, profiled), the offsets and
+    the carried mass solved exactly at each point.
+    """
+    from ._search import Coordinates, distinct_best, local_fits, sobol_box
+
+    p = fast.p
+    m0 = p.start.model
+    names = p.all_names
+    idx = {k: i for i, k in enumerate(names)}
+    search = [k for k in p.names if k in MODEL_FIELDS]
+    coords = Coordinates(search, m0.kappa, m0.order)
+    lo: list[float] = []
+    hi: list[float] = []
+    a_hi, c_hi = max(3 * m0.alpha, 1.5), 2 * max(m0.C, 1.0)
+    for k in search:
+        if k == "gamma":
+            span = (math.log(m0.gamma / 10), math.log(m0.gamma * 10))
+        elif k == "omega":
+            span = (0.9 * m0.omega, 1.1 * m0.omega)
+        elif k == "alpha":
+            span = (-0.5 * c_hi * c_hi, m0.kappa * a_hi) if coords.beta else (0.0, a_hi)
+        else:  # C
+            span = (0.0, c_hi)
+        lo.append(span[0])
+        hi.append(span[1])
+    lo_a, hi_a = np.array(lo), np.array(hi)
+    si = [idx[k] for k in search]
+    u0 = coords.to_u(x0[si]) if search else np.zeros(0)
+    U = np.vstack([u0[None, :], sobol_box(points, lo_a, hi_a, seed)]) if search else np.zeros((1, 0))
+    Xs = coords.to_x(U) if search else U
+    ok = np.all(Xs >= 0.0, axis=1) if search else np.ones(1, bool)
+    U, Xs = U[ok], Xs[ok]
+    X = np.tile(x0, (len(U), 1))
+    if search:
+        X[:, si] = Xs
+    T = m0.natural_period
+    d0 = float(x0[idx["delay"]]) if "delay" in idx else 0.0
+    delays = d0 + T * (np.arange(24) / 24 - 0.5) if "delay" in idx else np.array([d0])
+    free_rigid = "rigid_mass" in idx
+    m_rigid = np.zeros(len(U)) if free_rigid else np.full(len(U), p.start.rigid_mass)
+    runs = fast.run(X)
+    best_cost = np.full(len(U), np.inf)
+    best_lin: list[tuple[float, FloatArray] | None] = [None] * len(U)
+    n_win = fast.n_win
+    for d in delays:
+        sim = fast.sample(runs, float(d), m_rigid)
+        R = np.concatenate([(sim[s] - getattr(p.rec, s)[p.mask][:, None]) / p.scale[s] for s in p.streams])
+        cols = []
+        for j, s in enumerate(p.streams):
+            c = np.zeros(R.shape[0])
+            c[j * n_win : (j + 1) * n_win] = 1.0 / p.scale[s]
+            cols.append(c)
+        if free_rigid and "force" in p.streams:
+            c = np.zeros(R.shape[0])
+            j = p.streams.index("force")
+            c[j * n_win : (j + 1) * n_win] = -fast.window_acceleration(float(d))[0] / p.scale["force"]
+            cols.append(c)
+        D = np.column_stack(cols)
+        coef, *_ = np.linalg.lstsq(D, -R, rcond=None)
+        E = R + D @ coef
+        cost = 0.5 * np.sum(E * E, axis=0)
+        cost[runs.diverged | ~np.isfinite(cost)] = np.inf
+        better = cost < best_cost
+        for ib in np.flatnonzero(better):
+            best_lin[int(ib)] = (float(d), coef[:, ib])
+        best_cost = np.where(better, cost, best_cost)
+    # the candidates: full x at each screened point's best delay and linear parameters
+    cand = X.copy()
+    for i, lin in enumerate(best_lin):
+        if lin is None:
+            continue
+        d_best, c_best = lin
+        if "delay" in idx:
+            cand[i, idx["delay"]] = d_best
+        for j, stream in enumerate(p.streams):
+            cand[i, idx[f"{stream}_offset"]] = c_best[j]
+        if free_rigid and "force" in p.streams:
+            cand[i, idx["rigid_mass"]] = c_best[len(p.streams)]
+    width = np.concatenate([hi_a - lo_a, [T] if "delay" in idx else []])
+    where = np.column_stack([U] + ([cand[:, [idx["delay"]]]] if "delay" in idx else []))
+    chosen = distinct_best(where, best_cost, np.where(width > 0, width, 1.0), starts, min_distance=0.1)
+
+    # local fits in the search coordinates z (u in place of the model fields)
+    def z_to_x(Z: FloatArray) -> FloatArray:
+        Z = np.atleast_2d(Z)
+        Xo = Z.copy()
+        if search:
+            Xo[:, si] = coords.to_x(Z[:, si])
+            if coords.beta:
+                Xo[:, idx["alpha"]] = np.maximum(Xo[:, idx["alpha"]], 0.0)
+        return Xo
+
+    def x_to_z(x: FloatArray) -> FloatArray:
+        z = np.array(x, dtype=float)
+        if search:
+            z[si] = coords.to_u(x[si])
+        return z
+
+    typ_z = typical.copy()
+    lower_z = np.array([PARAMETERS[k].lower for k in names], dtype=float)
+    for k in search:
+        iz = idx[k]
+        if k == "gamma":
+            typ_z[iz], lower_z[iz] = 1.0, -np.inf
+        elif k == "alpha" and coords.beta:
+            typ_z[iz], lower_z[iz] = m0.kappa * PARAMETERS["alpha"].typical, -np.inf
+
+    def fun_z(z: FloatArray) -> FloatArray:
+        return fast.residuals(z_to_x(z))[0]
+
+    def jac_z(z: FloatArray) -> FloatArray:
+        h = 1e-6 * np.maximum(np.abs(z), typ_z)
+        Z = np.vstack([z[None, :], z[None, :] + np.diag(h)])
+        R = fast.residuals(z_to_x(Z))
+        return ((R[1:] - R[0]) / h[:, None]).T
+
+    fits = local_fits(fun_z, jac_z, [x_to_z(cand[k]) for k in chosen], lower_z, typ_z, max_nfev)
+    out = [(c, z_to_x(z)[0]) for c, z in fits]
+    return out[0][1], out
+
+
 @dataclass(frozen=True, eq=False)
 class RecordFit(FitResult):
     """A fit of :func:`fit_record` (fields of :class:`FitResult` and these).
@@ -326,6 +632,9 @@ class RecordFit(FitResult):
     displacement_noise : float, σ of the displacement the spline was set for, m.
     trajectory : Trajectory of the fitted model over the record (engine time 0 = first sample,
         shifted by any fitted delay).
+    alternatives : tuple of Alternative
+        The other local optima the global stage found, lowest cost first; ``close``
+        marks one the data cannot tell from the optimum at 95 %.
     """
 
     t: FloatArray
@@ -339,6 +648,7 @@ class RecordFit(FitResult):
     acceleration: FloatArray
     displacement_noise: float
     trajectory: Trajectory
+    alternatives: tuple[Alternative, ...] = ()
 
     def evaluate(self, window: Sequence[float] | None) -> dict[str, float]:
         """RMS(model − data) / RMS(data − offset) per stream over another ``window`` (t0, t1), s.
@@ -366,8 +676,7 @@ class RecordFit(FitResult):
 
     def summary(self) -> str:
         lines = [
-            f"record fit (reference engine over {self.t[-1] - self.t[0]:.4g} s, window "
-            f"{self.window[0]:.4g}-{self.window[1]:.4g} s):",
+            f"record fit ({self.t[-1] - self.t[0]:.4g} s, window {self.window[0]:.4g}-{self.window[1]:.4g} s):",
             super().summary(),
         ]
         for s, r in self.relative_rms_by_stream.items():
@@ -451,13 +760,19 @@ def fit_record(
     seed: int = 0,
     rtol: float = 1e-8,
     max_nfev: int = 50,
+    search: bool = True,
+    screen_points: int = 64,
+    local_starts: int = 3,
+    correlated_noise: bool = True,
 ) -> RecordFit:
-    """Fit the model to a time record by least squares on reference-engine simulations.
+    """Fit the model to a time record by least squares on simulations of the whole record.
 
     The tank acceleration is taken from the measured displacement by a quintic
-    smoothing spline (:func:`tank_acceleration`); the reference engine
-    (:func:`sloshsim.reference.simulate`) runs the whole record from rest under it,
-    and the model's streams are compared with the measured ones in ``window``:
+    smoothing spline (:func:`tank_acceleration`); the planar equation runs the
+    whole record from rest under it (the compiled batch engine, within 1e-8 of
+    :func:`sloshsim.reference.simulate`, which gives the fitted model's prediction
+    and trajectory), and the model's streams are compared with the measured ones
+    in ``window``:
 
     * force: F_y = −m_s (ÿ_T + a η̈) − m_rigid ÿ_T + F_0 (N, on the tank), m_rigid the
       mass moving rigidly with the tank that the sensor carries (the tank's
@@ -492,6 +807,19 @@ def fit_record(
         Relative tolerance of the simulations (the absolute one is 1e-2 of it).
     max_nfev : int
         Optimizer iterations allowed.
+    search : bool
+        Run the global stage first (default): a scrambled Sobol screen of
+        ``screen_points`` parameter sets, the delay profiled over one natural
+        period, then local fits from the ``local_starts`` best distinct ones
+        (:mod:`sloshsim.calibrate._search`, ``docs/calibration.md`` §3).  False: one
+        local fit from the start.
+    screen_points, local_starts : int
+        Size of the screen (rounded up to a power of two; >= 2) and local fits from it (>= 1).
+    correlated_noise : bool
+        Intervals that allow for sensor noise correlated in time (default): the
+        prewhitened Newey–West covariance of each stream
+        (:func:`~sloshsim.calibrate._lsq.hac_covariance`).  False: s² (JᵀJ)⁻¹,
+        right only for independent noise of one variance in every stream.
 
     Returns
     -------
@@ -500,7 +828,8 @@ def fit_record(
     Notes
     -----
     The intervals carry two sources of error.  The sensor noise enters through
-    the Jacobian J at the optimum (s² (JᵀJ)⁻¹).  The displacement noise enters
+    the Jacobian J at the optimum: J⁺ Σ J⁺ᵀ with Σ the residuals' covariance,
+    correlated in time (``correlated_noise``).  The displacement noise enters
     through the acceleration the spline makes of it, which drives the model: an
     acceleration error during a move changes the slosh that the window then
     sees, and no residual shows it.  It is estimated by a linearized parametric
@@ -528,6 +857,8 @@ def fit_record(
     win = (float(rec.t[mask][0]), float(rec.t[mask][-1]))
     input_samples = v.integer_at_least("input_samples", input_samples, 0)
     seed = v.integer_at_least("seed", seed, 0)
+    screen_points = v.integer_at_least("screen_points", screen_points, 2)
+    local_starts = v.integer_at_least("local_starts", local_starts, 1)
     rest = _PAD_PERIODS * st.model.natural_period
     motion = tank_acceleration(rec.t, rec.y, noise=noise, rest_before=rest)
     problem = _Problem(rec, st, names, mask, motion, rtol)
@@ -544,15 +875,17 @@ def fit_record(
             starts.append(0.0)  # offsets: solved exactly below before the iterations
     x0 = np.array(starts, dtype=float)
     # The offsets are linear: start them at the mean misfit of the start model.
-    sim, _ = problem.simulate(x0)
-    if sim is None:
+    fast = _Fast(problem, omega_max=1.25 * st.model.omega)
+    win_sim, dead = fast.streams(x0)
+    if dead[0] and not search:
         raise ValueError(
             "the start model diverges (the slosh mass reaches the wall) under this record's motion; "
-            "start from a model with more damping or a smaller amplitude"
+            "start from a model with more damping or a smaller amplitude (or let the global search run)"
         )
     for s in rec.streams:
         j = problem.all_names.index(f"{s}_offset")
-        x0[j] = float(np.mean(getattr(rec, s)[mask] - sim[s][mask]))
+        model_part = 0.0 if dead[0] else win_sim[s][:, 0]
+        x0[j] = float(np.mean(getattr(rec, s)[mask] - model_part))
     typical: list[float] = []
     for k in problem.all_names:
         if k == "omega":
@@ -566,16 +899,25 @@ def fit_record(
         else:
             typical.append(PARAMETERS[k].typical)
     problem.typical = np.array(typical)
+    typ = problem.typical
     lower = np.array([PARAMETERS[k].lower for k in problem.all_names])
+    local: list[tuple[float, FloatArray]] = []
+    if search:
+        x0, local = _global_stage(
+            fast, x0, typ, points=screen_points, starts=local_starts, seed=seed, max_nfev=max(max_nfev // 2, 10)
+        )
+    n_win = int(np.sum(mask))
+    series = [slice(j * n_win, (j + 1) * n_win) for j in range(len(rec.streams))]
     sol = solve(
-        problem.fun,
+        fast.fun,
         problem.all_names,
         x0,
-        typical=problem.typical,
+        typical=typ,
         lower=lower,
-        jac=lambda x: problem.jac(x),
+        jac=lambda x: fast.jacobian(x, typ),
         max_nfev=max_nfev,
-        stat_jac=lambda x: problem.jac(x),
+        stat_jac=lambda x: fast.jacobian(x, typ, central=True),
+        series=series if correlated_noise else None,
     )
     sim, run = problem.simulate(sol.x)
     if sim is None or run is None:
@@ -585,9 +927,10 @@ def fit_record(
         )
     cov, intervals, corr = sol.covariance, sol.intervals, sol.correlation
     if input_samples and motion.noise > 0:
-        cov_in = _input_covariance(problem, sol, rec, motion, rest, input_samples, seed)
+        cov_in = _input_covariance(fast, sol, rec, motion, rest, input_samples, seed)
         cov = sol.covariance + cov_in
         intervals, corr = interval_stats(problem.all_names, sol.x, cov, sol.dof)
+    alternatives = _alternatives(problem.all_names, sol, local, typ)
     params = dict(zip(problem.all_names, map(float, sol.x)))
     prediction = {s: sim[s] + params[f"{s}_offset"] for s in rec.streams}
     data = {s: getattr(rec, s) for s in rec.streams}
@@ -603,7 +946,7 @@ def fit_record(
         residuals=sol.residuals,
         relative_rms=rel,
         dof=sol.dof,
-        nfev=problem.evaluations,
+        nfev=problem.evaluations + fast.evaluations,
         elapsed=time.perf_counter() - t_start,
         message=sol.message,
         tank=st.tank,
@@ -618,32 +961,46 @@ def fit_record(
         acceleration=motion.acceleration(rec.t),
         displacement_noise=motion.noise,
         trajectory=run,
+        alternatives=alternatives,
     )
 
 
+def _alternatives(
+    names: tuple[str, ...], sol: Solution, local: Sequence[tuple[float, FloatArray]], typical: FloatArray
+) -> tuple[Alternative, ...]:
+    """The global stage's other local optima (not the one the final fit converged to), with their cost rise."""
+    from ._search import Alternative, lr_threshold
+
+    cost = 0.5 * float(sol.residuals @ sol.residuals)
+    s2 = 2.0 * cost / max(sol.dof, 1)
+    thr = lr_threshold(len(names))
+    out: list[Alternative] = []
+    for c, x in local:
+        if np.max(np.abs(x - sol.x) / typical) < 1e-3:
+            continue
+        if any(np.max(np.abs(x - np.array([a.params[k] for k in names])) / typical) < 1e-3 for a in out):
+            continue
+        delta = (c - cost) / s2 if s2 > 0 else math.inf
+        out.append(Alternative({k: float(val) for k, val in zip(names, x)}, c, float(delta), bool(delta < thr)))
+    return tuple(sorted(out, key=lambda a: a.cost))
+
+
 def _input_covariance(
-    problem: _Problem, sol: Solution, rec: Record, motion: MeasuredMotion, rest: float, samples: int, seed: int
+    fast: _Fast, sol: Solution, rec: Record, motion: MeasuredMotion, rest: float, samples: int, seed: int
 ) -> FloatArray:
     """Covariance of the parameters from the displacement noise (linearized parametric bootstrap)."""
     rng = np.random.default_rng(seed)
     pinv = np.linalg.pinv(sol.jacobian)
-    base = problem.excitation
     r0 = sol.residuals
-    shifts = []
     smooth = motion.displacement(rec.t)
-    try:
-        for _ in range(samples):
-            # Parametric bootstrap about the smoothed path: data with exactly the noise σ the
-            # smoother was set for, so each re-smoothing is the same kind of spline.
-            y = smooth + motion.noise * rng.standard_normal(len(rec.y))
-            other = tank_acceleration(rec.t, y, noise=motion.noise, rest_before=rest)
-            problem.excitation = other.excitation(base.max_frequency)
-            sim, _ = problem.simulate(sol.x)
-            if sim is None:
-                continue
-            shifts.append(-pinv @ (problem.residuals_from(sim, sol.x) - r0))
-    finally:
-        problem.excitation = base
+    others = []
+    for _ in range(samples):
+        # Parametric bootstrap about the smoothed path: data with exactly the noise σ the
+        # smoother was set for, so each re-smoothing is the same kind of spline.
+        y = smooth + motion.noise * rng.standard_normal(len(rec.y))
+        others.append(tank_acceleration(rec.t, y, noise=motion.noise, rest_before=rest))
+    R = _bootstrap_streams(fast, sol.x, others)
+    shifts = [-pinv @ (r - r0) for r in R if np.all(np.isfinite(r))]
     if not shifts:
         return np.zeros_like(sol.covariance)
     D = np.array(shifts)

@@ -268,6 +268,7 @@ def synthetic_record(
     seed: int = 0,
     streams: Sequence[Literal["force", "wave"]] = ("force", "wave"),
     engine: Literal["mujoco", "reference"] = "mujoco",
+    noise_correlation: float = 0.0,
 ) -> dict[str, FloatArray]:
     """A record a test rig would take, simulated by the MuJoCo analog, as the columns of a record file.
 
@@ -298,6 +299,11 @@ def synthetic_record(
     engine : {"mujoco", "reference"}
         The simulator: the MuJoCo analog (default; independent of the reference
         engine that :func:`fit_record` fits with) or the reference ODE.
+    noise_correlation : float
+        Correlation time of the force and wave noise, s (>= 0): first-order
+        autoregressive noise of the same σ, its correlation e^(−lag/τ) — a sensor's
+        filter and a rig's vibration make real noise correlated over many samples.
+        0 (default): white.
 
     Returns
     -------
@@ -309,6 +315,7 @@ def synthetic_record(
     duration = v.positive("duration", duration)
     rate = v.positive("rate", rate)
     delay = v.nonnegative("delay", delay)
+    noise_correlation = v.nonnegative("noise_correlation", noise_correlation)
     rng = np.random.default_rng(v.integer_at_least("seed", seed, 0))
     streams = tuple(streams)
     for s in streams:
@@ -337,11 +344,21 @@ def synthetic_record(
         "t_s": t,
         "y_m": np.asarray(motion.displacement(t), dtype=float) + displacement_noise * rng.standard_normal(t.size),
     }
+    phi = math.exp(-1.0 / (rate * noise_correlation)) if noise_correlation > 0 else 0.0
+
+    def noise(sigma: float) -> FloatArray:
+        e = rng.standard_normal(t.size)
+        if phi == 0.0:
+            return sigma * e
+        from scipy.signal import lfilter
+
+        # AR(1), stationary from the first sample: y_k = φ y_(k−1) + √(1 − φ²) e_k, var y = 1
+        y = lfilter([math.sqrt(1.0 - phi * phi)], [1.0, -phi], e, zi=[phi * rng.standard_normal()])[0]
+        return sigma * np.asarray(y, dtype=float)
+
     if "force" in streams:
-        out["force_N"] = at(force, t - delay) + force_offset + force_noise * rng.standard_normal(t.size)
+        out["force_N"] = at(force, t - delay) + force_offset + noise(force_noise)
     if "wave" in streams:
         K = linear.wave_factor(model, tank)
-        out["wave_m"] = (
-            at(model.radius * run.eta / K, t - delay) + wave_offset + wave_noise * rng.standard_normal(t.size)
-        )
+        out["wave_m"] = at(model.radius * run.eta / K, t - delay) + wave_offset + noise(wave_noise)
     return out

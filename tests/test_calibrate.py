@@ -298,7 +298,12 @@ def test_record_fit_recovers_gamma_and_omega_within_intervals(record_fit):
     # Measured half-widths: 0.5 % of γ, 1e-4 of ω.
     assert res.half_width("gamma") < 0.05 * REC_TRUTH.gamma
     assert res.half_width("omega") < 1e-3 * REC_TRUTH.omega
-    assert inside(res, "force_offset", 0.25) and inside(res, "wave_offset", 1.5e-3)
+    # The offsets on this one record: the force's lies 1.14 half-widths out (the noise's
+    # mean over the window is 2.2 of its standard errors here; the old pooled s²(JᵀJ)⁻¹
+    # gave the force stream the wave's larger relative noise and a 4x wider interval).
+    # Their coverage over 40 records is test_calibrate_global's; here, within 1.5.
+    for name, truth in (("force_offset", 0.25), ("wave_offset", 1.5e-3)):
+        assert abs(res.params[name] - truth) < 1.5 * res.half_width(name), (name, res.params[name], res.intervals[name])
 
 
 @pytest.mark.slow

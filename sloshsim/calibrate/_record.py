@@ -487,7 +487,7 @@ def _global_stage(
     See :mod:`sloshsim.calibrate._search`.  The box: γ_s from a tenth to ten times
     its start (log-uniform), ω_s ±10 %, α_s from 0 to max(3 α_s, 1.5), C_s from 0 to
     2 max(C_s, 1) (with both, β = κα_s − ½C_s² over the range they span), the delay
-    over one natural period about its start (24 values, profiled), the offsets and
+    within one natural period of its start (49 values, profiled), the offsets and
     the carried mass solved exactly at each point.
     """
     from ._search import Coordinates, distinct_best, local_fits, sobol_box
@@ -524,7 +524,7 @@ def _global_stage(
         X[:, si] = Xs
     T = m0.natural_period
     d0 = float(x0[idx["delay"]]) if "delay" in idx else 0.0
-    delays = d0 + T * (np.arange(24) / 24 - 0.5) if "delay" in idx else np.array([d0])
+    delays = d0 + T * (np.arange(49) / 24 - 1.0) if "delay" in idx else np.array([d0])
     free_rigid = "rigid_mass" in idx
     m_rigid = np.zeros(len(U)) if free_rigid else np.full(len(U), p.start.rigid_mass)
     runs = fast.run(X)
@@ -809,8 +809,8 @@ def fit_record(
         Optimizer iterations allowed.
     search : bool
         Run the global stage first (default): a scrambled Sobol screen of
-        ``screen_points`` parameter sets, the delay profiled over one natural
-        period, then local fits from the ``local_starts`` best distinct ones
+        ``screen_points`` parameter sets, the delay profiled within one natural
+        period either side of its start, then local fits from the ``local_starts`` best distinct ones
         (:mod:`sloshsim.calibrate._search`, ``docs/calibration.md`` §3).  False: one
         local fit from the start.
     screen_points, local_starts : int
@@ -859,7 +859,10 @@ def fit_record(
     seed = v.integer_at_least("seed", seed, 0)
     screen_points = v.integer_at_least("screen_points", screen_points, 2)
     local_starts = v.integer_at_least("local_starts", local_starts, 1)
-    rest = _PAD_PERIODS * st.model.natural_period
+    # The padding and the engine's step come from the model before ``start`` is applied,
+    # so that a fit's data (the spline of the motion) do not change with where it starts.
+    nominal = start_from(tank_or_model, tank=tank).model
+    rest = _PAD_PERIODS * nominal.natural_period
     motion = tank_acceleration(rec.t, rec.y, noise=noise, rest_before=rest)
     problem = _Problem(rec, st, names, mask, motion, rtol)
     extra = dict(start or {})
@@ -875,7 +878,7 @@ def fit_record(
             starts.append(0.0)  # offsets: solved exactly below before the iterations
     x0 = np.array(starts, dtype=float)
     # The offsets are linear: start them at the mean misfit of the start model.
-    fast = _Fast(problem, omega_max=1.25 * st.model.omega)
+    fast = _Fast(problem, omega_max=1.25 * max(nominal.omega, st.model.omega))
     win_sim, dead = fast.streams(x0)
     if dead[0] and not search:
         raise ValueError(
@@ -904,7 +907,7 @@ def fit_record(
     local: list[tuple[float, FloatArray]] = []
     if search:
         x0, local = _global_stage(
-            fast, x0, typ, points=screen_points, starts=local_starts, seed=seed, max_nfev=max(max_nfev // 2, 10)
+            fast, x0, typ, points=screen_points, starts=local_starts, seed=seed, max_nfev=max_nfev
         )
     n_win = int(np.sum(mask))
     series = [slice(j * n_win, (j + 1) * n_win) for j in range(len(rec.streams))]

@@ -1,0 +1,195 @@
+"""The fits' global stage, their fast engine and honest intervals: the batch engine
+against the reference, the compiled kernel against its numpy loop, the shipped
+sample's suggested fit, bad starts, a delay one period off, and the coverage of
+the intervals over many records with noise correlated in time."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sloshsim
+from sloshsim import calibrate
+from sloshsim.calibrate import _batch, _common, _compiled, _data
+from sloshsim.calibrate import _record as R
+from sloshsim.calibrate._lsq import bartlett_bandwidth, hac_covariance
+
+TANK = sloshsim.CylindricalTank(0.15, 0.3)
+SAMPLE = Path(__file__).resolve().parents[1] / "examples" / "record.csv"
+#: The truth the sample's header states.
+SAMPLE_TRUTH = {"alpha": 0.55, "C": 2.0, "gamma": 0.006, "omega": 10.966359}
+
+
+def _inside(res, name, value):
+    lo, hi = res.intervals[name]
+    return lo <= value <= hi
+
+
+@pytest.fixture(scope="module")
+def sample_motion():
+    rec = _data.read_record(SAMPLE)
+    st = _common.start_from(TANK)
+    motion = R.tank_acceleration(rec.t, rec.y, rest_before=3 * st.model.natural_period)
+    t_rel = rec.t - rec.t[0]
+
+    def acc(tt):
+        return motion.acceleration(np.asarray(tt) + rec.t[0])
+
+    return motion, acc, t_rel, st.model.replace(alpha=0.55, C=2.0, gamma=0.006)
+
+
+def test_batch_engine_meets_the_reference(sample_motion):
+    motion, acc, t_rel, m = sample_motion
+    dur = float(t_rel[-1])
+    ref = sloshsim.reference.simulate(
+        m, motion.excitation(m.omega), dur, initial="rest", t_eval=t_rel, rtol=1e-12, atol=1e-14
+    )
+    b = _batch.PlanarBatch(acc, m.radius, dur, m.omega * 1.1, steps_per_period=32)
+    runs = b.run(m.alpha, m.C, m.gamma, m.omega, m.order)
+    eta, vel, ddot = b.sample(runs, t_rel)
+    scale = np.abs(ref.eta).max()
+    # The fixed step's truncation sets these (they fall as steps⁻⁴ with the spline's
+    # knots in the forcing): measured 1.5e-8 (η), 1.5e-7 (η̇), 3.1e-8 (force).
+    assert np.abs(eta[:, 0] - ref.eta).max() < 1e-7 * scale
+    assert np.abs(vel[:, 0] - ref.eta_dot).max() < 1e-6 * np.abs(ref.eta_dot).max()
+    force = -m.mass * (acc(t_rel) + m.radius * ddot[:, 0])
+    assert np.abs(force - ref.force[:, 0]).max() < 2e-7 * np.abs(ref.force[:, 0]).max()
+    # before the start the liquid is at rest
+    e0, v0, a0 = b.sample(runs, np.array([-0.5, -1e-9]))
+    assert np.all(e0 == 0) and np.all(v0 == 0) and np.all(a0 == 0)
+
+
+@pytest.mark.skipif(_compiled.kernel() is None, reason=f"no compiled engine: {_compiled.reason()}")
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_compiled_kernel_is_the_numpy_loop(sample_motion, order):
+    _, acc, t_rel, m = sample_motion
+    b = _batch.PlanarBatch(acc, m.radius, float(t_rel[-1]), m.omega * 1.1, steps_per_period=16)
+    al = np.array([0.55, 0.9, 0.0, 3.0]) * (0.1 if order == 3 else 1.0)
+    gam = np.array([0.006, 0.02, 0.001, 0.006])
+    a = b.run(al, m.C, gam, m.omega, order, compiled=False)
+    c = b.run(al, m.C, gam, m.omega, order)
+    np.testing.assert_array_equal(a.diverged, c.diverged)
+    # the same arithmetic in another summation order: round-off grown over the run
+    # (measured 1.7e-15 of the motion's scale)
+    scale = np.nanmax(np.abs(a.eta))
+    assert np.nanmax(np.abs(a.eta - c.eta)) < 1e-12 * scale
+    assert np.nanmax(np.abs(a.eta_ddot - c.eta_ddot)) < 1e-12 * np.nanmax(np.abs(a.eta_ddot))
+
+
+def test_a_run_that_reaches_the_wall_is_marked(sample_motion):
+    m = sample_motion[3]
+    shake = calibrate.ResonantMove(0.01, m.omega, cycles=12, start=0.2)
+    b = _batch.PlanarBatch(shake.acceleration, m.radius, 8.0, m.omega * 1.1, steps_per_period=16)
+    # no damping, no nonlinearity, driven at resonance: the linear mass reaches the wall
+    for compiled in (True, False):
+        runs = b.run([0.55, 0.0], [2.0, 0.0], [0.006, 0.0], m.omega, 2, compiled=compiled)
+        assert runs.diverged.tolist() == [False, True]
+
+
+def test_hac_is_the_classic_covariance_for_independent_noise_and_wider_for_correlated():
+    rng = np.random.default_rng(0)
+    n = 4000
+    t = np.linspace(0, 1, n)
+    J = np.column_stack([np.ones(n), np.sin(7 * t)])
+    pinv = np.linalg.pinv(J)
+    white = rng.standard_normal(n)
+    classic = (white @ white / (n - 2)) * np.linalg.inv(J.T @ J)
+    hac = hac_covariance(pinv, white, [slice(0, n)])
+    np.testing.assert_allclose(np.diag(hac), np.diag(classic), rtol=0.1)  # sampling noise of the estimate
+    # AR(1) with φ = 0.95: the variance of the mean is (1 + φ)/(1 − φ) = 39 times the white one
+    phi = 0.95
+    from scipy.signal import lfilter
+
+    ar = lfilter([math.sqrt(1 - phi * phi)], [1, -phi], rng.standard_normal(n))
+    v_mean = hac_covariance(pinv, ar, [slice(0, n)])[0, 0]
+    exact = (1 + phi) / (1 - phi) / n
+    assert 0.6 * exact < v_mean < 1.5 * exact
+    assert bartlett_bandwidth(white) <= 3 and bartlett_bandwidth(ar) > 30
+
+
+def test_sample_records_suggested_fit_brackets_its_truth():
+    """The fit the sample's own header and the CLI's help suggest, from the default start."""
+    res = calibrate.fit_record(SAMPLE, TANK, fit=("gamma", "omega", "alpha", "C"))
+    for name, truth in SAMPLE_TRUTH.items():
+        assert _inside(res, name, truth), (name, res.params[name], res.intervals[name])
+    # and it is the optimum: the local optima the global stage also met are clearly worse
+    assert all(not a.close and a.cost > 0.5 * float(res.residuals @ res.residuals) for a in res.alternatives)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "start",
+    [
+        {"gamma": 0.05},
+        {"gamma": 0.001, "omega": 10.6},
+        {"alpha": 0.0, "C": 1.2},
+        {"alpha": 1.6, "C": 2.6, "omega": 11.4},
+    ],
+)
+def test_bad_starts_reach_the_same_optimum(start):
+    res = calibrate.fit_record(SAMPLE, TANK, fit=("gamma", "omega", "alpha", "C"), start=start)
+    for name, truth in SAMPLE_TRUTH.items():
+        assert _inside(res, name, truth), (start, name, res.params[name], res.intervals[name])
+    # the optimum of the default start, to a thousandth of its half-width (measured alpha 0.550204)
+    assert abs(res.params["alpha"] - 0.550204) < 1e-3 * res.half_width("alpha") + 1e-6
+
+
+def test_a_delay_one_period_off_is_found():
+    truth = sloshsim.BauerModel.from_tank(TANK, C=2.0, alpha=0.55, gamma=0.006)
+    move = calibrate.ResonantMove(0.003, truth.omega * 0.97, cycles=5, start=0.5)
+    rec = calibrate.synthetic_record(
+        truth, move, 14.0, tank=TANK, rate=100.0, delay=0.04, force_offset=0.1, seed=3, engine="reference"
+    )
+    period = truth.natural_period
+    start = {"delay": 0.04 + period}  # one slosh period late: a local optimum of the old fit
+    res = calibrate.fit_record(rec, truth, tank=TANK, fit=("gamma", "delay"), start=start, window=(move.end, 14.0))
+    assert _inside(res, "delay", 0.04) and _inside(res, "gamma", 0.006), res.summary()
+    assert abs(res.params["delay"] - 0.04) < 0.05 * period
+    # without the global stage the same start stays a period off
+    local = calibrate.fit_record(
+        rec, truth, tank=TANK, fit=("gamma", "delay"), start=start, window=(move.end, 14.0), search=False
+    )
+    assert abs(local.params["delay"] - 0.04) > 0.5 * period
+
+
+@pytest.mark.slow
+def test_record_intervals_cover_under_correlated_noise():
+    """40 records with force and wave noise correlated over 0.1 s (20 samples): the
+    truth inside the 95 % intervals of γ, ω and the two offsets in 90-100 % of them;
+    the intervals that assume independent noise cover far less (the test could fail)."""
+    truth = sloshsim.BauerModel.from_tank(TANK, C=2.0, alpha=0.55, gamma=0.006)
+    move = calibrate.ResonantMove(0.003, truth.omega * 0.97, cycles=5, start=0.5)
+    start = {"gamma": 0.008, "omega": truth.omega * 1.01}
+    values = {"gamma": truth.gamma, "omega": truth.omega, "force_offset": 0.25, "wave_offset": 1.5e-3}
+    hits = dict.fromkeys(values, 0)
+    naive = dict.fromkeys(values, 0)
+    trials = 40
+    for seed in range(trials):
+        rec = calibrate.synthetic_record(
+            truth,
+            move,
+            14.0,
+            tank=TANK,
+            rate=200.0,
+            displacement_noise=5e-6,
+            force_noise=0.02,
+            wave_noise=3e-4,
+            force_offset=0.25,
+            wave_offset=1.5e-3,
+            noise_correlation=0.1,
+            seed=seed,
+            engine="reference",
+        )
+        kw = dict(tank=TANK, fit=("gamma", "omega"), start=start, window=(move.end, 14.0), search=False)
+        res = calibrate.fit_record(rec, truth, **kw)
+        white = calibrate.fit_record(rec, truth, correlated_noise=False, input_samples=0, **kw)
+        for k, val in values.items():
+            hits[k] += _inside(res, k, val)
+            naive[k] += _inside(white, k, val)
+    print(f"\ncoverage of 95 % intervals over {trials} records (correlated / independent-noise intervals):")
+    for k in values:
+        print(f"  {k:<13s} {hits[k]:2d} / {naive[k]:2d}")
+    for k in values:
+        assert hits[k] >= 0.9 * trials, (k, hits[k])
+    assert sum(naive.values()) < 0.8 * len(values) * trials

@@ -3,6 +3,8 @@
     python scripts/bench_calibrate.py                 # the sample files (about a minute)
     python scripts/bench_calibrate.py --ablations     # plus each method choice against its alternative
     python scripts/bench_calibrate.py --coverage 12   # plus interval coverage over fresh noise (minutes)
+    python scripts/bench_calibrate.py --global        # plus the global stage against one local fit, bad starts
+    python scripts/bench_calibrate.py --record-coverage 40  # plus record intervals under correlated noise
 
 Prints, for each fit of examples/points.csv and examples/record.csv (synthetic, truth in
 their headers): every parameter against the truth with its 95 % interval and the
@@ -208,10 +210,102 @@ def ablations():
         _backbone._HARMONICS = saved
 
 
+def global_stage():
+    """The global stage against one local fit, from the default start and from bad ones."""
+    rec = ROOT / "examples" / "record.csv"
+    four = ("gamma", "omega", "alpha", "C")
+    print("\nglobal stage: the sample record's suggested 4-parameter fit (target: brackets the truth, <= 10 s)")
+    for search in (False, True):
+        res, dt = timed(calibrate.fit_record, rec, TANK, fit=four, search=search)
+        inside = all(res.intervals[k][0] <= getattr(MODEL, k) <= res.intervals[k][1] for k in four)
+        print(
+            f"  search={search!s:<5s} {dt:5.1f} s  "
+            + "  ".join(f"{k} {res.params[k]:.5g}" for k in four)
+            + f"  cost {0.5 * float(res.residuals @ res.residuals):.5g}  truth inside all: {inside}"
+        )
+        for a in res.alternatives:
+            print(
+                f"      another optimum: cost {a.cost:.4g} (+{a.delta:.3g} s²), close {a.close}: "
+                + ", ".join(f"{k} {a.params[k]:.4g}" for k in four)
+            )
+    print("  from bad starts (record):")
+    for start in (
+        {"gamma": 0.05},
+        {"gamma": 0.001, "omega": 10.6},
+        {"alpha": 0.0, "C": 1.2},
+        {"alpha": 1.6, "C": 2.6, "omega": 11.4},
+    ):
+        for search in (False, True):
+            try:
+                res, dt = timed(calibrate.fit_record, rec, TANK, fit=four, start=start, search=search)
+                out = (
+                    "  ".join(f"{k} {res.params[k]:.5g}" for k in four)
+                    + f"  cost {0.5 * float(res.residuals @ res.residuals):.5g}"
+                )
+            except ValueError as exc:
+                dt, out = 0.0, f"failed: {exc}"
+            print(f"    {str(start):<42s} search={search!s:<5s} {dt:5.1f} s  {out}")
+
+
+def record_coverage(n: int):
+    """Coverage of record-fit intervals over n records with noise correlated over 0.1 s (20 samples)."""
+    truth = sloshsim.BauerModel.from_tank(TANK, C=2.0, alpha=0.55, gamma=0.006)
+    move = calibrate.ResonantMove(0.003, truth.omega * 0.97, cycles=5, start=0.5)
+    start = {"gamma": 0.008, "omega": truth.omega * 1.01}
+    values = {"gamma": truth.gamma, "omega": truth.omega, "force_offset": 0.25, "wave_offset": 1.5e-3}
+    kinds = {"correlated (default)": {}, "independent-noise s²(JᵀJ)⁻¹": {"correlated_noise": False, "input_samples": 0}}
+    hits = {k: dict.fromkeys(values, 0) for k in kinds}
+    z2 = {k: dict.fromkeys(values, 0.0) for k in kinds}
+    t0 = time.perf_counter()
+    for seed in range(n):
+        data = calibrate.synthetic_record(
+            truth,
+            move,
+            14.0,
+            tank=TANK,
+            rate=200.0,
+            displacement_noise=5e-6,
+            force_noise=0.02,
+            wave_noise=3e-4,
+            force_offset=0.25,
+            wave_offset=1.5e-3,
+            noise_correlation=0.1,
+            seed=seed,
+            engine="reference",
+        )
+        for kind, extra in kinds.items():
+            res = calibrate.fit_record(
+                data,
+                truth,
+                tank=TANK,
+                fit=("gamma", "omega"),
+                start=start,
+                window=(move.end, 14.0),
+                search=False,
+                **extra,
+            )
+            for k, val in values.items():
+                lo, hi = res.intervals[k]
+                hits[kind][k] += lo <= val <= hi
+                z2[kind][k] += ((res.params[k] - val) / res.half_width(k)) ** 2
+    print(
+        f"\nrecord intervals over {n} records, noise correlated over 0.1 s at 200 Hz ({time.perf_counter() - t0:.0f} s):"
+    )
+    for kind in kinds:
+        total = sum(hits[kind].values())
+        print(f"  {kind}: truth inside {total} of {n * len(values)} ({100 * total / (n * len(values)):.1f} %)")
+        for k in values:
+            print(f"    {k:<13s} {hits[kind][k]:3d} of {n}, RMS z {np.sqrt(z2[kind][k] / n):.2f}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--coverage", type=int, default=0, metavar="N", help="also N noise realizations (default 0)")
     ap.add_argument("--ablations", action="store_true", help="also each method choice against its alternative")
+    ap.add_argument("--global", dest="global_", action="store_true", help="also the global stage against one local fit")
+    ap.add_argument(
+        "--record-coverage", type=int, default=0, metavar="N", help="also record-interval coverage over N records"
+    )
     args = ap.parse_args(argv)
     pts, rec = ROOT / "examples" / "points.csv", ROOT / "examples" / "record.csv"
     res, dt = timed(calibrate.fit_response, pts, TANK, check=False)
@@ -252,6 +346,10 @@ def main(argv=None) -> int:
     edges_against_floquet()
     if args.ablations:
         ablations()
+    if args.global_:
+        global_stage()
+    if args.record_coverage:
+        record_coverage(args.record_coverage)
     if args.coverage:
         coverage(args.coverage)
     return 0

@@ -193,3 +193,41 @@ def test_record_intervals_cover_under_correlated_noise():
     for k in values:
         assert hits[k] >= 0.9 * trials, (k, hits[k])
     assert sum(naive.values()) < 0.8 * len(values) * trials
+
+
+@pytest.mark.parametrize("start", [{"C": 2.0, "alpha": 3.0, "omega": 10.0}, {"C": 2.0, "alpha": 0.0, "omega": 11.9}])
+def test_backbone_fit_does_not_depend_on_its_start(start):
+    """What is read off the decay (the window, the segments' first guesses) comes from
+    the data and the nominal model, not from the start; the optimum is the same."""
+    ref = calibrate.fit_backbone(SAMPLE, TANK, start={"C": 2.0})
+    res = calibrate.fit_backbone(SAMPLE, TANK, start=start)
+    np.testing.assert_array_equal(res.measured.omega, ref.measured.omega)
+    for k in ("omega", "alpha"):
+        assert res.params[k] == pytest.approx(ref.params[k], abs=1e-6 * ref.half_width(k))
+    assert _inside(res, "alpha", 0.55) and _inside(res, "omega", SAMPLE_TRUTH["omega"])
+
+
+@pytest.mark.slow
+def test_response_fit_from_a_bad_start_finds_the_optimum():
+    """From α 0, C 1.2, γ 0.05 one local fit ends at α 4.6, C 2.6 (cost 6.5); the global
+    stage at the optimum (cost 0.017) that brackets the sample's truth."""
+    start = {"alpha": 0.0, "C": 1.2, "gamma": 0.05}
+    res = calibrate.fit_response(SAMPLE.with_name("points.csv"), TANK, start=start, check=False)
+    for k in ("alpha", "C", "gamma"):
+        assert _inside(res, k, SAMPLE_TRUTH[k]), (k, res.params[k], res.intervals[k])
+    assert 0.5 * float(res.residuals @ res.residuals) < 0.02
+
+
+def test_fast_residuals_are_the_reference_engines():
+    """The fit's residuals from the batch engine against the reference engine's (rtol 1e-10)."""
+    rec = _data.read_record(SAMPLE)
+    st = _common.start_from(TANK, start={"alpha": 0.55, "C": 2.0, "gamma": 0.006})
+    mask = rec.t > 2.0
+    motion = R.tank_acceleration(rec.t, rec.y, rest_before=3 * st.model.natural_period)
+    prob = R._Problem(rec, st, ("gamma", "omega", "delay"), mask, motion, 1e-10)
+    fast = R._Fast(prob, omega_max=1.25 * st.model.omega)
+    x = np.array([0.006, st.model.omega, 0.013, 0.25, 1.5e-3])
+    ref, got = prob.fun(x), fast.fun(x)
+    # the residuals are data-scaled (RMS 1 each stream); the engine's truncation at 24 steps
+    # a period is 7.6e-8 of the motion (measured 2.0e-7 here, with the force's η̈)
+    assert np.max(np.abs(got - ref)) < 2e-6

@@ -20,6 +20,7 @@ from ._common import FitResult, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
 from ._lsq import PARAMETERS, check_fit, interval_stats, model_with, solve
 from ._record import MeasuredMotion, tank_acceleration
+from ._search import Alternative, alternatives, global_start
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -410,6 +411,9 @@ class BackboneFit(FitResult):
         and its 95 % interval.
     constant_damping : bool, that interval contains 0 (a constant γ_s explains the decay).
     start_model : the model the fit started from.
+    alternatives : tuple of Alternative
+        Other local optima of the global stage (on the harmonic-balance backbone, with
+        the measured frequencies' standard errors), lowest cost first.
     """
 
     method: str
@@ -427,6 +431,7 @@ class BackboneFit(FitResult):
     damping_slope_interval: tuple[float, float]
     constant_damping: bool
     start_model: BauerModel
+    alternatives: tuple[Alternative, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         out = {"kind": "backbone", **self._base_dict()}
@@ -587,6 +592,9 @@ def fit_backbone(
     method: Literal["exact", "harmonic-balance"] = "exact",
     periods: float = 3.0,
     min_snr: float = 20.0,
+    search: bool = True,
+    screen_points: int = 64,
+    local_starts: int = 3,
 ) -> BackboneFit:
     """Read the backbone off a free decay and fit the model's planar backbone to it.
 
@@ -616,6 +624,13 @@ def fit_backbone(
         Segment length of the sliding fits, natural periods (>= 1.5).
     min_snr : float
         Segments whose amplitude is below this many standard errors are dropped.
+    search : bool
+        Run the global stage first (default): the start and a scrambled Sobol screen
+        of ``screen_points`` parameter sets on the harmonic-balance backbone, then
+        local fits from the ``local_starts`` best distinct ones
+        (:mod:`sloshsim.calibrate._search`).  False: one local fit from the start.
+    screen_points, local_starts : int
+        Size of the screen (>= 2) and the local fits from it (>= 1).
 
     Returns
     -------
@@ -635,6 +650,8 @@ def fit_backbone(
     v.choice("signal", signal, ("auto", "wave", "force"))
     v.choice("method", method, ("exact", "harmonic-balance"))
     min_snr = v.positive("min_snr", min_snr)
+    screen_points = v.integer_at_least("screen_points", screen_points, 2)
+    local_starts = v.integer_at_least("local_starts", local_starts, 1)
     rec = read_record(record)
     st = start_from(tank_or_model, start=start, tank=tank)
     kind = ("wave" if rec.wave is not None else "force") if signal == "auto" else signal
@@ -645,7 +662,7 @@ def fit_backbone(
     motion = tank_acceleration(rec.t, rec.y)
     win: tuple[float, ...]
     if window is None:
-        win = _free_window(rec, motion, st.model)
+        win = _free_window(rec, motion, start_from(tank_or_model, tank=tank).model)
     else:
         try:
             win = tuple(float(w) for w in window)
@@ -655,17 +672,21 @@ def fit_backbone(
             raise ValueError(f"window must be (t0, t1) with t0 < t1 (got {window!r})")
     mask = (rec.t >= win[0]) & (rec.t <= win[1])
     model0 = st.model
+    # What is read off the decay must not depend on where the fit starts: the segment
+    # fits start from the decay's own dominant frequency and the nominal damping.
+    nominal = start_from(tank_or_model, tank=tank).model
+    w_guess = _dominant_frequency(rec.t[mask], getattr(rec, kind)[mask], nominal.omega)
     meas = measure_backbone(
         rec.t[mask],
         getattr(rec, kind)[mask],
-        omega=model0.omega,
+        omega=w_guess,
         kind=kind,
         periods=periods,
         eta_per_unit=st.wave_factor / model0.radius,
         mass=model0.mass,
         radius=model0.radius,
         min_snr=min_snr,
-        decay_guess=model0.gamma * model0.omega,
+        decay_guess=nominal.gamma * w_guess,
     )
     if len(meas) < len(names) + 2:
         raise ValueError(
@@ -696,6 +717,12 @@ def fit_backbone(
     if "omega" in names:
         # The small-amplitude end of the measured backbone is the best start for ω_s.
         x0[names.index("omega")] = float(w[np.argmin(A)] / response.backbone(model0, float(np.min(A))))
+    local: list[tuple[float, FloatArray]] = []
+    if search:
+        # the global stage on the harmonic-balance backbone (microseconds an evaluation)
+        x0, local = global_start(
+            hb_fun, names, x0, model0, typical, lower, points=screen_points, starts=local_starts, nominal=nominal
+        )
     hb = solve(hb_fun, names, x0, typical=typical, lower=lower)
     # Errors in the amplitudes too: the frequency residual's variance gains (dω/dA · s.e.(A))²,
     # with the slope of the harmonic-balance fit (effective-variance weighting).
@@ -767,7 +794,35 @@ def fit_backbone(
         damping_slope_interval=(slope - slope_half, slope + slope_half),
         constant_damping=bool(abs(slope) <= slope_half),
         start_model=model0,
+        alternatives=alternatives(names, hb.x, hb.residuals, hb.dof, local, np.sqrt(np.diag(hb.covariance))),
     )
+
+
+def _dominant_frequency(t: FloatArray, y: FloatArray, near: float) -> float:
+    """The circular frequency of the largest spectral peak of ``y`` within a factor 2 of ``near``, rad/s.
+
+    A Hann-windowed FFT, zero-padded 8 times, its peak refined by a parabola through
+    the three largest bins of the log amplitude; ``near`` where none is found.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if len(t) < 16:
+        return near
+    dt = float(np.median(np.diff(t)))
+    y = (y - y.mean()) * np.hanning(len(y))
+    nfft = 8 * int(2 ** math.ceil(math.log2(len(y))))
+    spec = np.abs(np.fft.rfft(y, nfft))
+    w = 2 * math.pi * np.fft.rfftfreq(nfft, dt)
+    band = np.flatnonzero((w > 0.5 * near) & (w < 2.0 * near))
+    if band.size < 3:
+        return near
+    k = int(band[np.argmax(spec[band])])
+    if 0 < k < len(spec) - 1 and np.all(spec[k - 1 : k + 2] > 0):
+        a, b, c = np.log(spec[k - 1 : k + 2])
+        den = a - 2 * b + c
+        shift = 0.5 * (a - c) / den if den != 0 else 0.0
+        return float(w[k] + shift * (w[1] - w[0]))
+    return float(w[k])
 
 
 def _damping_trend(A: FloatArray, g: FloatArray, g_se: FloatArray) -> tuple[float, float, float, float]:

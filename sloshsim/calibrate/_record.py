@@ -27,6 +27,7 @@ from ._common import BoolArray, FitResult, Start, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
 from ._lsq import MODEL_FIELDS, PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
 from ._search import Alternative
+from ._search import alternatives as _alternatives
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -186,7 +187,7 @@ def tank_acceleration(
 
 
 class _Problem:
-    """Residuals of a record fit: simulate the whole record, compare the window."""
+    """A record fit's data and start; the reference engine's simulation and residuals (the fit's check)."""
 
     def __init__(
         self,
@@ -216,7 +217,6 @@ class _Problem:
         self.offsets = [f"{s}_offset" for s in self.streams]
         self.all_names = tuple(names) + tuple(self.offsets)
         self.evaluations = 0
-        self._cache: tuple[FloatArray, dict[str, FloatArray]] | None = None
         # Step and scale of each parameter; fit_record sets it once the stream scales are known.
         self.typical: FloatArray | None = None
 
@@ -269,43 +269,7 @@ class _Problem:
         if sim is None:
             # The mass reached the wall: a large, flat residual sends the optimizer back.
             return np.full(int(np.sum(self.mask)) * len(self.streams), 1e3)
-        self._cache = (x.copy(), sim)
         return self.residuals_from(sim, x)
-
-    def jac(self, x: ArrayLike) -> FloatArray:
-        """Forward differences for the physical parameters (one simulation each), exact columns for the rest."""
-        x = np.asarray(x, dtype=float)
-        if self._cache is None or not np.array_equal(self._cache[0], x):
-            self.fun(x)
-        if self._cache is None or not np.array_equal(self._cache[0], x):
-            # x itself diverged: no slope to offer; the optimizer shrinks its step.
-            return np.zeros((int(np.sum(self.mask)) * len(self.streams), len(x)))
-        base_sim = self._cache[1]
-        r0 = self.residuals_from(base_sim, x)
-        cols = []
-        n_win = int(np.sum(self.mask))
-        for k, name in enumerate(self.all_names):
-            if name.endswith("_offset"):
-                col = np.zeros(len(r0))
-                j = self.streams.index(name[: -len("_offset")])
-                col[j * n_win : (j + 1) * n_win] = 1.0 / self.scale[self.streams[j]]
-            elif name == "rigid_mass":
-                col = np.zeros(len(r0))
-                if "force" in self.streams:
-                    j = self.streams.index("force")
-                    tau = self.t_rel - self.values(x).get("delay", 0.0)
-                    acc = np.array([self.excitation.accel(float(tt)) for tt in tau[self.mask]])
-                    col[j * n_win : (j + 1) * n_win] = -acc / self.scale["force"]
-            else:
-                if self.typical is None:
-                    raise RuntimeError("set the parameters' typical sizes (_Problem.typical) before the Jacobian")
-                h = 1e-6 * max(abs(x[k]), self.typical[k])
-                xp = x.copy()
-                xp[k] += h
-                sim, _ = self.simulate(xp)
-                col = np.zeros(len(r0)) if sim is None else (self.residuals_from(sim, xp) - r0) / h
-            cols.append(col)
-        return np.column_stack(cols)
 
 
 class _Fast:
@@ -480,7 +444,15 @@ def _subset(runs: Any, cols: np.ndarray) -> Any:
 
 
 def _global_stage(
-    fast: _Fast, x0: FloatArray, typical: FloatArray, *, points: int, starts: int, seed: int, max_nfev: int
+    fast: _Fast,
+    x0: FloatArray,
+    typical: FloatArray,
+    *,
+    points: int,
+    starts: int,
+    seed: int,
+    max_nfev: int,
+    nominal: BauerModel,
 ) -> tuple[FloatArray, list[tuple[float, FloatArray]]]:
     """Screen, then local fits from the best distinct points: (best x, [(cost, x)] of every local fit, lowest first).
 
@@ -490,7 +462,7 @@ def _global_stage(
     within one natural period of its start (49 values, profiled), the offsets and
     the carried mass solved exactly at each point.
     """
-    from ._search import Coordinates, distinct_best, local_fits, sobol_box
+    from ._search import Coordinates, distinct_best, local_fits, search_box, sobol_box
 
     p = fast.p
     m0 = p.start.model
@@ -498,21 +470,7 @@ def _global_stage(
     idx = {k: i for i, k in enumerate(names)}
     search = [k for k in p.names if k in MODEL_FIELDS]
     coords = Coordinates(search, m0.kappa, m0.order)
-    lo: list[float] = []
-    hi: list[float] = []
-    a_hi, c_hi = max(3 * m0.alpha, 1.5), 2 * max(m0.C, 1.0)
-    for k in search:
-        if k == "gamma":
-            span = (math.log(m0.gamma / 10), math.log(m0.gamma * 10))
-        elif k == "omega":
-            span = (0.9 * m0.omega, 1.1 * m0.omega)
-        elif k == "alpha":
-            span = (-0.5 * c_hi * c_hi, m0.kappa * a_hi) if coords.beta else (0.0, a_hi)
-        else:  # C
-            span = (0.0, c_hi)
-        lo.append(span[0])
-        hi.append(span[1])
-    lo_a, hi_a = np.array(lo), np.array(hi)
+    lo_a, hi_a = search_box(search, m0, coords, nominal) if search else (np.zeros(0), np.zeros(0))
     si = [idx[k] for k in search]
     u0 = coords.to_u(x0[si]) if search else np.zeros(0)
     U = np.vstack([u0[None, :], sobol_box(points, lo_a, hi_a, seed)]) if search else np.zeros((1, 0))
@@ -907,7 +865,7 @@ def fit_record(
     local: list[tuple[float, FloatArray]] = []
     if search:
         x0, local = _global_stage(
-            fast, x0, typ, points=screen_points, starts=local_starts, seed=seed, max_nfev=max_nfev
+            fast, x0, typ, points=screen_points, starts=local_starts, seed=seed, max_nfev=max_nfev, nominal=nominal
         )
     n_win = int(np.sum(mask))
     series = [slice(j * n_win, (j + 1) * n_win) for j in range(len(rec.streams))]
@@ -933,7 +891,7 @@ def fit_record(
         cov_in = _input_covariance(fast, sol, rec, motion, rest, input_samples, seed)
         cov = sol.covariance + cov_in
         intervals, corr = interval_stats(problem.all_names, sol.x, cov, sol.dof)
-    alternatives = _alternatives(problem.all_names, sol, local, typ)
+    alternatives = _alternatives(problem.all_names, sol.x, sol.residuals, sol.dof, local, np.sqrt(np.diag(cov)))
     params = dict(zip(problem.all_names, map(float, sol.x)))
     prediction = {s: sim[s] + params[f"{s}_offset"] for s in rec.streams}
     data = {s: getattr(rec, s) for s in rec.streams}
@@ -966,26 +924,6 @@ def fit_record(
         trajectory=run,
         alternatives=alternatives,
     )
-
-
-def _alternatives(
-    names: tuple[str, ...], sol: Solution, local: Sequence[tuple[float, FloatArray]], typical: FloatArray
-) -> tuple[Alternative, ...]:
-    """The global stage's other local optima (not the one the final fit converged to), with their cost rise."""
-    from ._search import Alternative, lr_threshold
-
-    cost = 0.5 * float(sol.residuals @ sol.residuals)
-    s2 = 2.0 * cost / max(sol.dof, 1)
-    thr = lr_threshold(len(names))
-    out: list[Alternative] = []
-    for c, x in local:
-        if np.max(np.abs(x - sol.x) / typical) < 1e-3:
-            continue
-        if any(np.max(np.abs(x - np.array([a.params[k] for k in names])) / typical) < 1e-3 for a in out):
-            continue
-        delta = (c - cost) / s2 if s2 > 0 else math.inf
-        out.append(Alternative({k: float(val) for k, val in zip(names, x)}, c, float(delta), bool(delta < thr)))
-    return tuple(sorted(out, key=lambda a: a.cost))
 
 
 def _input_covariance(

@@ -22,6 +22,7 @@ from . import _hb
 from ._common import BoolArray, FitResult, IntArray, ObjectArray, Start, StartFrom, start_from
 from ._data import PointsSource, read_points
 from ._lsq import PARAMETERS, check_fit, model_with, solve
+from ._search import Alternative, alternatives, global_start
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -511,6 +512,9 @@ class ResponseFit(FitResult):
         m of the data's amplitude per unit of a (a/K for wall waves, a for the slosh mass).
     exact : ExactCheck or None
         The check by exact periodic orbits (None with ``check=False``).
+    alternatives : tuple of Alternative
+        Other local optima of the global stage, lowest cost first (``close``: the data
+        cannot tell it from the optimum at 95 %).
     """
 
     forcing: FloatArray
@@ -526,6 +530,7 @@ class ResponseFit(FitResult):
     amplitude_kind: str
     unit_scale: float
     exact: ExactCheck | None
+    alternatives: tuple[Alternative, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Everything as JSON-ready Python values (arrays as lists, NaN as None by the writer)."""
@@ -688,6 +693,9 @@ def fit_response(
     amplitude_floor: float = 0.02,
     check: bool = True,
     max_nfev: int = 100,
+    search: bool = True,
+    screen_points: int = 32,
+    local_starts: int = 2,
 ) -> ResponseFit:
     """Fit the model's harmonic-balance response to measured steady amplitudes and regimes.
 
@@ -720,6 +728,13 @@ def fit_response(
         seconds); the result's ``exact``.
     max_nfev : int
         Optimizer iterations allowed.
+    search : bool
+        Run the global stage first (default): the start and a scrambled Sobol screen
+        of ``screen_points`` parameter sets, then local fits from the
+        ``local_starts`` best distinct ones (:mod:`sloshsim.calibrate._search`); the
+        result's ``alternatives`` lists the other local optima.  False: one local fit.
+    screen_points, local_starts : int
+        Size of the screen (>= 2) and the local fits from it (>= 1).
 
     Returns
     -------
@@ -740,6 +755,8 @@ def fit_response(
     if amplitude_floor > 1.0:
         raise ValueError(f"amplitude_floor must be a fraction in (0, 1] (got {amplitude_floor!r})")
     max_nfev = v.integer_at_least("max_nfev", max_nfev, 1)
+    screen_points = v.integer_at_least("screen_points", screen_points, 2)
+    local_starts = v.integer_at_least("local_starts", local_starts, 1)
     st = start_from(tank_or_model, start=start, tank=tank)
     if "gamma" in names and st.model.gamma == 0.0:
         # The damping's bound: a start on it leaves the optimizer no gradient to leave it.
@@ -752,6 +769,22 @@ def fit_response(
     problem = _Problem(data, st, names, regime_scale, amplitude_floor * biggest, typical)
     lower = np.array([PARAMETERS[k].lower for k in names])
     x0 = np.array([getattr(st.model, k) for k in names], dtype=float)
+    local: list[tuple[float, FloatArray]] = []
+    if search:
+        # the local fits stop early (the final fit below goes on from the best)
+        nominal = start_from(tank_or_model, tank=tank).model
+        x0, local = global_start(
+            problem.fun,
+            names,
+            x0,
+            st.model,
+            typical,
+            lower,
+            points=screen_points,
+            starts=local_starts,
+            max_nfev=10,
+            nominal=nominal,
+        )
     # The statistics too take the Jacobian that follows the solutions (forward steps of 1e-6):
     # a fresh search per central difference would double the cost of a fit.
     sol = solve(
@@ -804,4 +837,5 @@ def fit_response(
         amplitude_kind=d.unit,
         unit_scale=to_m,
         exact=exact,
+        alternatives=alternatives(names, sol.x, sol.residuals, sol.dof, local, np.sqrt(np.diag(sol.covariance))),
     )

@@ -20,12 +20,22 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .._typing import FloatArray
 
-__all__ = ["Alternative", "Coordinates", "sobol_box", "distinct_best", "lr_threshold"]
+__all__ = [
+    "Alternative",
+    "Coordinates",
+    "sobol_box",
+    "distinct_best",
+    "lr_threshold",
+    "search_box",
+    "global_start",
+    "alternatives",
+]
 
 
 @dataclass(frozen=True)
@@ -141,3 +151,136 @@ def local_fits(
         out.append((float(res.cost), np.asarray(res.x, dtype=float)))
     out.sort(key=lambda c: c[0])
     return out
+
+
+def search_box(
+    names: Sequence[str], model: Any, coords: Coordinates, nominal: Any | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """The box of the screen in the search coordinates of ``names`` (model fields).
+
+    It holds both the start ``model`` and the ``nominal`` one (the tank's, before a
+    user's start values; default the start), so a bad start does not move the box
+    off the truth: γ_s from a tenth of the smaller to ten times the larger
+    (log-uniform), ω_s from 0.9 of the smaller to 1.1 of the larger, α_s from 0 to
+    max(3 α_s, 1.5) of either, C_s from 0 to 2 max(C_s, 1) of either; with α_s and
+    C_s both, β over the range they span (points with α_s < 0 are dropped).
+    """
+    nominal = model if nominal is None else nominal
+    both = (model, nominal)
+    lo: list[float] = []
+    hi: list[float] = []
+    a_hi = max(max(3 * m.alpha for m in both), 1.5)
+    c_hi = 2 * max(max(m.C for m in both), 1.0)
+    for k in names:
+        if k == "gamma":
+            g = [max(m.gamma, 1e-4) for m in both]
+            span = (math.log(min(g) / 10), math.log(max(g) * 10))
+        elif k == "omega":
+            span = (0.9 * min(m.omega for m in both), 1.1 * max(m.omega for m in both))
+        elif k == "alpha":
+            span = (-0.5 * c_hi * c_hi, model.kappa * a_hi) if coords.beta else (0.0, a_hi)
+        elif k == "C":
+            span = (0.0, c_hi)
+        else:
+            raise ValueError(f"no search range for {k!r}")
+        lo.append(span[0])
+        hi.append(span[1])
+    return np.array(lo), np.array(hi)
+
+
+def global_start(
+    fun: Callable[[FloatArray], FloatArray],
+    names: Sequence[str],
+    x0: FloatArray,
+    model: Any,
+    typical: FloatArray,
+    lower: FloatArray,
+    *,
+    points: int = 64,
+    starts: int = 3,
+    seed: int = 0,
+    max_nfev: int = 100,
+    nominal: Any | None = None,
+) -> tuple[FloatArray, list[tuple[float, FloatArray]]]:
+    """The global stage for a fit whose residuals are cheap (harmonic balance, a backbone).
+
+    ``names`` are model fields (the parameters of x, in order).  The start and a
+    Sobol screen of ``points`` in :func:`search_box`, then bounded least squares
+    in the search coordinates from the ``starts`` best distinct points.  Returns
+    the best x and every local fit's (½‖r‖², x), lowest first.
+    """
+    names = tuple(names)
+    coords = Coordinates(names, model.kappa, model.order)
+    lo, hi = search_box(names, model, coords, nominal)
+    U = np.vstack([coords.to_u(np.asarray(x0, dtype=float))[None, :], sobol_box(points, lo, hi, seed)])
+    X = coords.to_x(U)
+    keep = np.all(X >= np.asarray(lower), axis=1)
+    U, X = U[keep], X[keep]
+    costs = np.full(len(U), np.inf)
+    for i, x in enumerate(X):
+        with np.errstate(all="ignore"):
+            try:
+                r = np.asarray(fun(x), dtype=float)
+            except (ValueError, ArithmeticError):
+                continue
+        if np.all(np.isfinite(r)):
+            costs[i] = 0.5 * float(r @ r)
+    width = np.where(hi > lo, hi - lo, 1.0)
+    chosen = distinct_best(U, costs, width, starts, min_distance=0.1)
+    if not chosen:
+        return np.asarray(x0, dtype=float), []
+    typ_u = np.array(typical, dtype=float)
+    lower_u = np.array(lower, dtype=float)
+    for i, k in enumerate(names):
+        if k == "gamma":
+            typ_u[i], lower_u[i] = 1.0, -np.inf
+        elif k == "alpha" and coords.beta:
+            typ_u[i], lower_u[i] = model.kappa * 0.5, -np.inf
+
+    def to_x(u: FloatArray) -> FloatArray:
+        x = coords.to_x(u)
+        if coords.beta:
+            x[..., coords.ia] = np.maximum(x[..., coords.ia], 0.0)
+        return x
+
+    def fun_u(u: FloatArray) -> FloatArray:
+        return np.asarray(fun(to_x(u)), dtype=float)
+
+    def jac_u(u: FloatArray) -> FloatArray:
+        h = 1e-6 * np.maximum(np.abs(u), typ_u)
+        r0 = fun_u(u)
+        return np.column_stack([(fun_u(u + h[j] * np.eye(len(u))[j]) - r0) / h[j] for j in range(len(u))])
+
+    fits = local_fits(fun_u, jac_u, [U[i] for i in chosen], lower_u, typ_u, max_nfev)
+    out = [(c, to_x(u)) for c, u in fits]
+    return out[0][1], out
+
+
+def alternatives(
+    names: Sequence[str],
+    x: FloatArray,
+    residuals: FloatArray,
+    dof: int,
+    local: Sequence[tuple[float, FloatArray]],
+    scale: FloatArray,
+) -> tuple[Alternative, ...]:
+    """The other local optima of a global stage, with their cost rise over s².
+
+    A local fit's end counts as another optimum when it lies more than two of
+    ``scale`` (the optimum's standard errors) from ``x`` in some parameter, and from
+    every optimum already listed: a fit that stopped short of the same optimum is
+    not one.
+    """
+    cost = 0.5 * float(residuals @ residuals)
+    s2 = 2.0 * cost / max(dof, 1)
+    thr = lr_threshold(len(names))
+    scale = np.where(np.isfinite(scale) & (np.asarray(scale) > 0), scale, np.inf)
+    out: list[Alternative] = []
+    for c, xk in local:
+        if np.max(np.abs(xk - x) / scale) < 2.0:
+            continue
+        if any(np.max(np.abs(xk - np.array([a.params[k] for k in names])) / scale) < 2.0 for a in out):
+            continue
+        delta = (c - cost) / s2 if s2 > 0 else math.inf
+        out.append(Alternative({k: float(val) for k, val in zip(names, xk)}, c, float(delta), bool(delta < thr)))
+    return tuple(sorted(out, key=lambda a: a.cost))

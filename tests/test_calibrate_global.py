@@ -231,3 +231,13 @@ def test_fast_residuals_are_the_reference_engines():
     # the residuals are data-scaled (RMS 1 each stream); the engine's truncation at 24 steps
     # a period is 7.6e-8 of the motion (measured 2.0e-7 here, with the force's η̈)
     assert np.max(np.abs(got - ref)) < 2e-6
+
+
+def test_spectral_peak_of_a_decay():
+    from sloshsim.calibrate._backbone import _dominant_frequency
+
+    t = np.arange(0.0, 30.0, 0.01)
+    y = np.exp(-0.05 * t) * np.cos(9.0 * t + 0.3) + 0.01 * np.random.default_rng(1).standard_normal(t.size)
+    # the peak of a Hann-windowed, 8x zero-padded spectrum, parabola-refined: within 0.2 % here
+    assert _dominant_frequency(t, y, 11.0) == pytest.approx(9.0, rel=2e-3)
+    assert _dominant_frequency(t[:10], y[:10], 11.0) == 11.0  # too short: the guess it was given

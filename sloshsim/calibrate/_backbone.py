@@ -673,9 +673,11 @@ def fit_backbone(
     mask = (rec.t >= win[0]) & (rec.t <= win[1])
     model0 = st.model
     # What is read off the decay must not depend on where the fit starts: the segment
-    # fits start from the decay's own dominant frequency and the nominal damping.
+    # fits start from the nominal model's ω_s (the tank's, before start values), or
+    # from the decay's own spectral peak where that is more than 5 % away from it.
     nominal = start_from(tank_or_model, tank=tank).model
-    w_guess = _dominant_frequency(rec.t[mask], getattr(rec, kind)[mask], nominal.omega)
+    w_peak = _dominant_frequency(rec.t[mask], getattr(rec, kind)[mask], nominal.omega)
+    w_guess = nominal.omega if abs(w_peak / nominal.omega - 1.0) <= 0.05 else w_peak
     meas = measure_backbone(
         rec.t[mask],
         getattr(rec, kind)[mask],

@@ -203,7 +203,9 @@ def points():
 
 @pytest.fixture(scope="module")
 def response_fit(points):
-    return calibrate.fit_response(points, TANK)
+    # One local fit from the tank's defaults (it reaches the optimum here); the global
+    # stage, which costs a minute more, is test_calibrate_global's, from a bad start.
+    return calibrate.fit_response(points, TANK, search=False)
 
 
 @pytest.mark.slow

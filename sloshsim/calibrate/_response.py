@@ -734,7 +734,10 @@ def fit_response(
         ``local_starts`` best distinct ones (:mod:`sloshsim.calibrate._search`); the
         result's ``alternatives`` lists the other local optima.  False: one local fit.
     screen_points, local_starts : int
-        Size of the screen (>= 2) and the local fits from it (>= 1).
+        Size of the screen (>= 2; an evaluation costs about 0.3 s) and the local
+        fits from it (>= 1).  Fewer are faster: with 16 and 1, the sample's points
+        fitted from α_s 1.8, C_s 2.8, γ_s 0.001 ended at a local optimum (α_s 0.51,
+        C_s 2.62, 70 times the cost), with 32 and 2 at the optimum.
 
     Returns
     -------

@@ -227,7 +227,8 @@ def global_start(
             costs[i] = 0.5 * float(r @ r)
     width = np.where(hi > lo, hi - lo, 1.0)
     chosen = distinct_best(U, costs, width, starts, min_distance=0.1)
-    if not chosen:
+    if not chosen or chosen == [0]:
+        # the start is the screen's best (row 0) and the only candidate: the final fit goes on from it
         return np.asarray(x0, dtype=float), []
     typ_u = np.array(typical, dtype=float)
     lower_u = np.array(lower, dtype=float)

@@ -97,6 +97,11 @@ def coverage(n: int):
         f"{np.sqrt(np.mean(z**2, 0)).round(2)} (0.51 expected), outside {np.sum(np.abs(z) > 1, 0)} of {n} "
         f"for alpha, C, gamma"
     )
+    backbone_coverage(n)
+
+
+def backbone_coverage(n: int):
+    """Backbones of n MuJoCo decays with fresh noise, from the wave and from the force."""
     bb = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.004)
     move = calibrate.ResonantMove(0.006, bb.omega * 0.96, cycles=6, start=0.5)
     for signal in ("wave", "force"):
@@ -112,7 +117,8 @@ def coverage(n: int):
         print(
             f"  backbone from the {signal} ({time.perf_counter() - t0:.0f} s): rms z "
             f"{np.sqrt(np.mean(z**2, 0)).round(2)}, mean z {z.mean(0).round(2)}, outside "
-            f"{np.sum(np.abs(z) > 1, 0)} of {n} for omega, alpha, gamma"
+            f"{np.sum(np.abs(z) > 1, 0)} of {n} for omega, alpha, gamma; truth inside "
+            f"{int(np.sum(np.abs(z) <= 1))} of {z.size}"
         )
 
 
@@ -306,7 +312,13 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--record-coverage", type=int, default=0, metavar="N", help="also record-interval coverage over N records"
     )
+    ap.add_argument(
+        "--backbone-coverage", type=int, default=0, metavar="N", help="only the backbones' coverage over N decays"
+    )
     args = ap.parse_args(argv)
+    if args.backbone_coverage:
+        backbone_coverage(args.backbone_coverage)
+        return 0
     pts, rec = ROOT / "examples" / "points.csv", ROOT / "examples" / "record.csv"
     res, dt = timed(calibrate.fit_response, pts, TANK, check=False)
     show("response points, harmonic balance (alpha, C, gamma from the tank's defaults)", res, dt)

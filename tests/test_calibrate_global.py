@@ -241,3 +241,20 @@ def test_spectral_peak_of_a_decay():
     # the peak of a Hann-windowed, 8x zero-padded spectrum, parabola-refined: within 0.2 % here
     assert _dominant_frequency(t, y, 11.0) == pytest.approx(9.0, rel=2e-3)
     assert _dominant_frequency(t[:10], y[:10], 11.0) == 11.0  # too short: the guess it was given
+
+
+def test_backbone_window_ignores_the_splines_end():
+    """A decay whose smoothing spline turns up at the record's last sample (seed 13: an
+    acceleration of 5.7 % of the shake's there) had its free window start after the
+    record's end, and fit_backbone failed with an IndexError."""
+    from sloshsim.calibrate._backbone import _free_window
+    from sloshsim.calibrate._record import tank_acceleration
+
+    bb = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.004)
+    move = calibrate.ResonantMove(0.006, bb.omega * 0.96, cycles=6, start=0.5)
+    dec = calibrate.synthetic_record(bb, move, 36.0, tank=TANK, rate=100.0, wave_offset=1e-3, force_offset=0.2, seed=13)
+    rec = _data.read_record(dec)
+    t0, t1 = _free_window(rec, tank_acceleration(rec.t, rec.y), bb)
+    assert move.end < t0 < move.end + bb.natural_period and t1 == rec.t[-1]
+    res = calibrate.fit_backbone(dec, TANK, signal="wave", start={"C": 2.0})
+    assert _inside(res, "alpha", 0.55) and _inside(res, "omega", bb.omega)

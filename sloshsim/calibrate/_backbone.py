@@ -559,7 +559,12 @@ def _free_window(rec: Record, motion: MeasuredMotion, model: BauerModel) -> tupl
     moved = float(np.ptp(motion.displacement(rec.t))) > 10 * motion.noise
     if not moved or acc.max() == 0:
         return float(rec.t[0]), float(rec.t[-1])
-    last = np.flatnonzero(acc > 0.05 * acc.max())[-1]
+    # The spline's free end invents accelerations over the record's last natural period
+    # (docs/calibration.md §6): the tank's last motion is looked for before it.
+    body = rec.t < rec.t[-1] - model.natural_period
+    if not np.any(body) or acc[body].max() == 0:
+        return float(rec.t[0]), float(rec.t[-1])
+    last = np.flatnonzero(body & (acc > 0.05 * acc[body].max()))[-1]
     return float(rec.t[last]) + 0.5 * model.natural_period, float(rec.t[-1])
 
 
@@ -671,6 +676,11 @@ def fit_backbone(
         if len(win) != 2 or not (win[0] < win[1]):
             raise ValueError(f"window must be (t0, t1) with t0 < t1 (got {window!r})")
     mask = (rec.t >= win[0]) & (rec.t <= win[1])
+    if np.count_nonzero(mask) < 16:
+        raise ValueError(
+            f"{rec.source}: the free decay {win[0]:g}-{win[1]:g} s holds {np.count_nonzero(mask)} samples "
+            f"(the record ends at {rec.t[-1]:g} s); give window=(t0, t1) of a free decay"
+        )
     model0 = st.model
     # What is read off the decay must not depend on where the fit starts: the segment
     # fits start from the nominal model's ω_s (the tank's, before start values), or

@@ -36,6 +36,23 @@ _C = np.array(_dop.C, dtype=float)
 _A_C = np.ascontiguousarray(_A)
 
 
+def _acceleration(
+    eta: FloatArray,
+    vel: FloatArray,
+    F: FloatArray | float,
+    al: FloatArray,
+    c2: FloatArray,
+    w2: FloatArray,
+    d: FloatArray,
+    pm1: int,
+) -> FloatArray:
+    """η̈ of the planar equation: (F − (C²η̇² + ω²(1 + αη^(2p−2))) η) / (1 + C²η²) − 2ωγ η̇ (d = 2ωγ)."""
+    ee2 = eta * eta
+    sig = 1.0 + al * (ee2 if pm1 == 1 else ee2**pm1)
+    k = c2 * vel * vel + w2 * sig
+    return (F - k * eta) / (1.0 + c2 * ee2) - d * vel
+
+
 @dataclass(frozen=True, eq=False)
 class Runs:
     """K planar runs on the step grid: η, η̇, η̈ of shape (n + 1, K); ``diverged`` (K,) where |η| reached 1."""
@@ -121,28 +138,21 @@ class PlanarBatch:
         Fg = self.F_grid if F_grid is None else F_grid
         h = self.h
         n = self.n
+        eta = np.zeros((n + 1, K))
+        vel = np.zeros((n + 1, K))
         if compiled:
             from ._compiled import kernel
 
             fn = kernel()
             if fn is not None:
-                return self._run_compiled(fn, al, c, g, w, int(order), Fs, Fg)
-        eta = np.zeros((n + 1, K))
-        vel = np.zeros((n + 1, K))
+                self._run_compiled(fn, (al, c, g, w), int(order), Fs, eta, vel)
+                return self._runs(eta, vel, Fg, al, c, g, w, int(order))
         ke = np.zeros((_S, K))
         kv = np.zeros((_S, K))
         e = np.zeros(K)
         v = np.zeros(K)
-        dead = np.zeros(K, bool)
         A = _A
         B = _B
-
-        def accel(ee: FloatArray, vv: FloatArray, F: FloatArray | float) -> FloatArray:
-            ee2 = ee * ee
-            sig = 1.0 + al * ee2**pm1 if pm1 != 1 else 1.0 + al * ee2
-            k = c2 * vv * vv + w2 * sig
-            return (F - k * ee) / (1.0 + c2 * ee2) - d * vv
-
         with np.errstate(over="ignore", invalid="ignore"):
             for i in range(n):
                 Fi = Fs[i]
@@ -154,54 +164,59 @@ class PlanarBatch:
                         es = e + h * (row @ ke[:s])
                         vs = v + h * (row @ kv[:s])
                     ke[s] = vs
-                    kv[s] = accel(es, vs, Fi[s])
+                    kv[s] = _acceleration(es, vs, Fi[s], al, c2, w2, d, pm1)
                 e = e + h * (B @ ke)
                 v = v + h * (B @ kv)
                 eta[i + 1] = e
                 vel[i + 1] = v
-            ddot = accel(eta, vel, Fg if Fg.ndim == 2 else Fg[:, None])
-        bad = ~np.isfinite(eta) | (np.abs(eta) >= 1.0)
-        dead = np.any(bad, axis=0)
-        return Runs(self.t, eta, vel, ddot, dead, al, c, g, w, int(order))
+        return self._runs(eta, vel, Fg, al, c, g, w, int(order))
 
-    def _run_compiled(
+    def _runs(
         self,
-        fn: object,
+        eta: FloatArray,
+        vel: FloatArray,
+        Fg: FloatArray,
         al: FloatArray,
         c: FloatArray,
         g: FloatArray,
         w: FloatArray,
         order: int,
-        Fs: FloatArray,
-        Fg: FloatArray,
     ) -> Runs:
+        """The runs with η̈ on the grid from the equation and the ones that reached the wall marked."""
+        F = Fg if Fg.ndim == 2 else Fg[:, None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            ddot = _acceleration(eta, vel, F, al, c * c, w * w, 2.0 * w * g, order - 1)
+        bad = ~np.isfinite(eta) | (np.abs(eta) >= 1.0)
+        return Runs(self.t, eta, vel, ddot, np.any(bad, axis=0), al, c, g, w, order)
+
+    def _run_compiled(
+        self, fn: object, params: tuple[FloatArray, ...], order: int, Fs: FloatArray, eta: FloatArray, vel: FloatArray
+    ) -> None:
+        """Fill ``eta`` and ``vel`` (n + 1, K) by the C kernel."""
         import ctypes
 
-        K = al.shape[0]
-        n = self.n
+        K = eta.shape[1]
         per_run = Fs.ndim == 3
         Fs = np.ascontiguousarray(Fs, dtype=float)
-        args = [np.ascontiguousarray(x, dtype=float) for x in (al, c, g, w)]
-        eta = np.empty((n + 1, K))
-        vel = np.empty((n + 1, K))
+        args = [np.ascontiguousarray(x, dtype=float) for x in params]
         dp = ctypes.POINTER(ctypes.c_double)
 
         def ptr(x: FloatArray) -> object:
             return x.ctypes.data_as(dp)
 
         fn(  # type: ignore[operator]
-            n, K, self.h, ptr(_A_C), ptr(_B), ptr(Fs), int(per_run), *(ptr(x) for x in args), order, ptr(eta), ptr(vel)
+            self.n,
+            K,
+            self.h,
+            ptr(_A_C),
+            ptr(_B),
+            ptr(Fs),
+            int(per_run),
+            *(ptr(x) for x in args),
+            order,
+            ptr(eta),
+            ptr(vel),
         )
-        w2 = args[3] ** 2
-        with np.errstate(over="ignore", invalid="ignore"):
-            ee2 = eta * eta
-            sig = 1.0 + args[0] * ee2 ** (order - 1)
-            k = args[1] ** 2 * vel * vel + w2 * sig
-            F = Fg if Fg.ndim == 2 else Fg[:, None]
-            ddot = (F - k * eta) / (1.0 + args[1] ** 2 * ee2) - 2.0 * args[3] * args[2] * vel
-        bad = ~np.isfinite(eta) | (np.abs(eta) >= 1.0)
-        al, c, g, w = args
-        return Runs(self.t, eta, vel, ddot, np.any(bad, axis=0), al, c, g, w, order)
 
     def sample(
         self, runs: Runs, tau: FloatArray, *, F_tau: FloatArray | None = None
@@ -242,12 +257,9 @@ class PlanarBatch:
             F = -np.asarray(self.acceleration(np.clip(tau, 0.0, self.duration)), dtype=float)[:, None] / self.radius
         else:  # each run's own forcing at tau, (m, K)
             F = np.asarray(F_tau, dtype=float)
-        c2 = runs.C * runs.C
-        ee2 = eta * eta
-        pm1 = runs.order - 1
-        sig = 1.0 + runs.alpha * ee2**pm1
-        k = c2 * vel * vel + runs.omega**2 * sig
-        acc = (F - k * eta) / (1.0 + c2 * ee2) - 2.0 * runs.omega * runs.gamma * vel
+        acc = _acceleration(
+            eta, vel, F, runs.alpha, runs.C * runs.C, runs.omega**2, 2.0 * runs.omega * runs.gamma, runs.order - 1
+        )
         if np.any(outside):  # the model says nothing there: zero, as the fits compare it
             eta[outside] = 0.0
             vel[outside] = 0.0

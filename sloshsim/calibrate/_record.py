@@ -532,9 +532,7 @@ def _global_stage(
         Z = np.atleast_2d(Z)
         Xo = Z.copy()
         if search:
-            Xo[:, si] = coords.to_x(Z[:, si])
-            if coords.beta:
-                Xo[:, idx["alpha"]] = np.maximum(Xo[:, idx["alpha"]], 0.0)
+            Xo[:, si] = coords.to_x_inside(Z[:, si])
         return Xo
 
     def x_to_z(x: FloatArray) -> FloatArray:
@@ -545,12 +543,8 @@ def _global_stage(
 
     typ_z = typical.copy()
     lower_z = np.array([PARAMETERS[k].lower for k in names], dtype=float)
-    for k in search:
-        iz = idx[k]
-        if k == "gamma":
-            typ_z[iz], lower_z[iz] = 1.0, -np.inf
-        elif k == "alpha" and coords.beta:
-            typ_z[iz], lower_z[iz] = m0.kappa * PARAMETERS["alpha"].typical, -np.inf
+    if search:
+        typ_z[si], lower_z[si] = coords.local_scale(typ_z[si], lower_z[si])
 
     def fun_z(z: FloatArray) -> FloatArray:
         return fast.residuals(z_to_x(z))[0]

@@ -81,6 +81,23 @@ class Coordinates:
             u[..., self.ia] = self.kappa * x[..., self.ia] - 0.5 * x[..., self.ic] ** 2
         return u
 
+    def local_scale(self, typical: FloatArray, lower: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The typical sizes and lower bounds of x carried to u: log γ unbounded of size 1, β of size κ/2."""
+        typ = np.array(typical, dtype=float)
+        low = np.array(lower, dtype=float)
+        if self.ig >= 0:
+            typ[self.ig], low[self.ig] = 1.0, -np.inf
+        if self.beta:
+            typ[self.ia], low[self.ia] = self.kappa * 0.5, -np.inf
+        return typ, low
+
+    def to_x_inside(self, u: FloatArray) -> FloatArray:
+        """:meth:`to_x` with α_s held at its bound 0 where β + ½C² < 0 (the local fits move β freely)."""
+        x = self.to_x(u)
+        if self.beta:
+            x[..., self.ia] = np.maximum(x[..., self.ia], 0.0)
+        return x
+
     def to_x(self, u: FloatArray) -> FloatArray:
         u = np.array(u, dtype=float)
         x = u.copy()
@@ -230,19 +247,8 @@ def global_start(
     if not chosen or chosen == [0]:
         # the start is the screen's best (row 0) and the only candidate: the final fit goes on from it
         return np.asarray(x0, dtype=float), []
-    typ_u = np.array(typical, dtype=float)
-    lower_u = np.array(lower, dtype=float)
-    for i, k in enumerate(names):
-        if k == "gamma":
-            typ_u[i], lower_u[i] = 1.0, -np.inf
-        elif k == "alpha" and coords.beta:
-            typ_u[i], lower_u[i] = model.kappa * 0.5, -np.inf
-
-    def to_x(u: FloatArray) -> FloatArray:
-        x = coords.to_x(u)
-        if coords.beta:
-            x[..., coords.ia] = np.maximum(x[..., coords.ia], 0.0)
-        return x
+    typ_u, lower_u = coords.local_scale(typical, lower)
+    to_x = coords.to_x_inside
 
     def fun_u(u: FloatArray) -> FloatArray:
         return np.asarray(fun(to_x(u)), dtype=float)

@@ -552,8 +552,8 @@ def test_demo_skips_missing_parts_with_one_line_notices(tmp_path, capsys, monkey
         return fail
 
     monkeypatch.setattr(render, "unavailable_reason", lambda: "no OpenGL/EGL rendering available (test)")
-    monkeypatch.setattr(figures, "response_figure", missing("response"))
-    monkeypatch.setattr(figures, "regime_figure", missing("stability"))
+    monkeypatch.setattr(figures._response, "response_figure", missing("response"))
+    monkeypatch.setattr(figures._regimes, "regime_figure", missing("stability"))
     monkeypatch.chdir(tmp_path)
     code, out, err = run(capsys, "demo", "--duration", "3")
     assert code == 0, err
@@ -658,3 +658,29 @@ def test_top_level_help_and_every_command_help_print(capsys):
             cli.main(argv)
         assert exc.value.code == 0, argv
     assert "bode" in capsys.readouterr().out
+
+
+def test_plan_plans_on_the_model_a_run_of_the_settings_simulates(tmp_path, capsys, monkeypatch):
+    # Every model option of the settings reaches the planner, the sphere's damper of a
+    # --config too (plan once built its LiquidModel by hand and dropped the damper).
+    from sloshsim import LiquidModel, plan
+
+    cfgfile = tmp_path / "tank.toml"
+    cfgfile.write_text("[model]\nsphere_damping = 0.5\ngamma = 0.02\n")
+    used = []
+    predict = plan.predict
+
+    def spy(model, move, **kw):
+        used.append(model)
+        return predict(model, move, **kw)
+
+    monkeypatch.setattr(plan, "predict", spy)
+    out = tmp_path / "move.csv"
+    argv = ["--distance", "0.2", "--duration", "1", "--shaper", "zv", "--modes", "2", "--out", str(out)]
+    r = run_json(capsys, "plan", "--config", str(cfgfile), *argv)
+    (model,) = used
+    assert isinstance(model, LiquidModel) and model.n_modes == 2
+    assert model.sphere_damping == 0.5 and all(m.gamma == 0.02 for m in model.modes)
+    assert model == config.load(cfgfile).replace(modes=2).system  # what `simulate` would run
+    assert r["settings"]["sphere_damping"] == 0.5 and r["modes"] == 2
+    assert json.loads(out.with_suffix(".json").read_text())["settings"]["sphere_damping"] == 0.5

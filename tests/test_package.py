@@ -41,7 +41,7 @@ PUBLIC_MODULES = (
     "trajectory",
 )
 #: Public modules that are packages of private submodules, one concern each.
-SUBPACKAGES = ("analog", "calibrate", "continuation", "figures", "plan", "render", "response")
+SUBPACKAGES = ("analog", "calibrate", "cli", "continuation", "figures", "plan", "render", "response")
 REPO = Path(__file__).resolve().parents[1]
 
 

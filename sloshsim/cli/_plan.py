@@ -1,0 +1,157 @@
+"""``sloshsim plan``: a rest-to-rest move of the tank (library: :mod:`sloshsim.plan`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import config as cfg
+from ._common import Subparsers, _common, _emit, _integer_at_least, _pos, _settings
+
+
+def add_plan(sub: Subparsers) -> None:
+    """The ``plan`` subcommand: the tank and model options, the move's."""
+    pl = sub.add_parser(
+        "plan",
+        help="a move that leaves the liquid still (optimised or shaped): the path as CSV, the predicted slosh as JSON",
+        parents=[
+            _common(
+                excitation=False,
+                run=False,
+                out_help="the path (.csv); the prediction goes beside it as .json",
+                out_default="sloshsim-plan.csv",
+            )
+        ],
+        description="Plan a rest-to-rest move of the tank over --distance: the shortest (or the "
+        "one of --duration) that leaves the slosh modes at rest on the nonlinear model within the "
+        "bounds (sloshsim.plan.rest_to_rest), or with --shaper a minimum-jerk move convolved with "
+        "an input shaper (docs/planning.md). Writes t_s, y_m, v_m_s, a_m_s2 at --rate and the "
+        "peak and residual wall wave heights of an engine's run.",
+    )
+    g = pl.add_argument_group("move")
+    g.add_argument("--distance", type=_pos, required=True, metavar="M", help="length of the move, m (required)")
+    g.add_argument(
+        "--duration",
+        type=_pos,
+        metavar="S",
+        help="duration, s (default: the shortest within the bounds; with --shaper, of the move shaped)",
+    )
+    g.add_argument("--max-velocity", type=_pos, metavar="M_S", help="bound on |rate|, m/s (default none)")
+    g.add_argument(
+        "--max-acceleration", type=_pos, metavar="M_S2", help="bound on |acceleration|, m/s^2 (default none)"
+    )
+    g.add_argument(
+        "--max-wave", type=_pos, metavar="M", help="bound on the wall wave during the move, m (default none)"
+    )
+    g.add_argument(
+        "--residual",
+        type=_pos,
+        metavar="M",
+        help="bound on the wall wave after the move, m (default: every mode at rest)",
+    )
+    g.add_argument("--tilt", action="store_true", help="also plan the tank's pitch (tilting into the acceleration)")
+    g.add_argument("--shaper", choices=("zv", "zvd", "ei"), help="shape a minimum-jerk move instead of optimising")
+    g.add_argument(
+        "--insensitivity", type=_pos, metavar="V", help="tolerable vibration of the EI shaper, fraction (default 0.05)"
+    )
+    g.add_argument("--modes", type=_integer_at_least(1), default=1, help="slosh modes brought to rest (default 1)")
+    g.add_argument(
+        "--engine",
+        choices=cfg.ENGINES,
+        default="reference",
+        help="engine whose run gives the predicted slosh (default reference)",
+    )
+    g.add_argument("--rate", type=_pos, default=1000.0, metavar="HZ", help="CSV samples per second (default 1000)")
+    g.add_argument("--plot", action="store_true", help="also write the path and its wave height beside --out as .png")
+    pl.set_defaults(func=_cmd_plan)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .. import plan
+    from .._io import atomic_path
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".csv":
+        raise ValueError(f"--out must end in .csv (got {args.out!r}); the prediction goes beside it as .json")
+    s = _settings(args)
+    # The model a run of these settings simulates (--modes is s.modes): every model
+    # option of the settings, the sphere's damper of a --config too, reaches the planner.
+    model = s.system
+    if args.shaper:
+        if args.tilt or args.max_wave is not None or args.residual is not None:
+            raise ValueError(
+                "--shaper shapes a minimum-jerk move: --tilt, --max-wave and --residual are the "
+                "optimizer's (leave out --shaper for them)"
+            )
+        base = (
+            args.duration
+            if args.duration is not None
+            else plan.shortest_min_jerk(
+                args.distance, max_velocity=args.max_velocity, max_acceleration=args.max_acceleration
+            )
+        )
+        if not base:
+            raise ValueError(
+                "--shaper needs --duration (of the minimum-jerk move it shapes) or --max-velocity / "
+                "--max-acceleration (its shortest within them)"
+            )
+        sh = plan.shaper(model, args.shaper, insensitivity=args.insensitivity)
+        move = plan.predict(model, sh.apply(plan.min_jerk(args.distance, base)), engine=args.engine, tank=s.tank)
+    else:
+        if args.insensitivity is not None:
+            raise ValueError("--insensitivity is the EI shaper's: give it with --shaper ei")
+        move = plan.rest_to_rest(
+            model,
+            args.distance,
+            duration=args.duration,
+            max_wave=args.max_wave,
+            residual=args.residual,
+            tilt=args.tilt,
+            engine=args.engine,
+            tank=s.tank,
+            max_velocity=args.max_velocity,
+            max_acceleration=args.max_acceleration,
+        )
+    t = np.linspace(0.0, move.duration, int(math.ceil(move.duration * args.rate)) + 1)
+    names, values = move.columns(t)
+    with atomic_path(out) as tmp:
+        np.savetxt(tmp, values, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    json_path = out.with_suffix(".json")
+    p = move.predicted
+    path = move.path
+    if path is None:  # every planner's move has its path
+        raise RuntimeError(f"the {move.method} move has no path")
+    shaper = getattr(move, "shaper", None)
+    result = {
+        "settings": s.to_dict(),
+        "modes": args.modes,
+        "method": move.method,
+        "distance_m": args.distance,
+        "duration_s": move.duration,
+        "peak_velocity_m_s": path.peak_velocity,
+        "peak_acceleration_m_s2": path.peak_acceleration,
+        "predicted": p,
+        "csv": out,
+        "shaper": shaper.to_dict() if shaper is not None else None,
+        "planner": getattr(move, "info", {}) or None,
+    }
+    plot = None
+    if args.plot:
+        plot = out.with_suffix(".png")
+        move.plot(plot)
+    result["plot"] = plot
+    with atomic_path(json_path) as tmp:
+        Path(tmp).write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
+    _emit(
+        args,
+        {**result, "json": json_path},
+        f"{move.method} move over {args.distance:g} m in {move.duration:.4g} s (peak rate "
+        f"{path.peak_velocity:.4g} m/s, acceleration {path.peak_acceleration:.4g} m/s^2); "
+        f"{p['engine']} engine: peak wave {p['peak_wave_m'] * 1000:.4g} mm, residual "
+        f"{p['residual_wave_m'] * 1000:.4g} mm; wrote {out} and {json_path}" + (f" and {plot}" if plot else ""),
+    )
+    return 0

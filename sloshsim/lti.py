@@ -33,6 +33,7 @@ other frequency of the same call as usual.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypeVar, get_args, overload
@@ -518,44 +519,13 @@ def bode_data(
     return out
 
 
-def bode_figure(data: Mapping[str, Any], *, title: str | None = None) -> Figure:
-    """Bode plot (magnitude and phase of force and moment) of :func:`bode_data`'s result; a Figure."""
-    import matplotlib
+def bode_figure(
+    data: Mapping[str, Any], path: str | os.PathLike[str] | None = None, *, title: str | None = None
+) -> Figure:
+    """Bode plot (magnitude and phase of force and moment) of :func:`bode_data`'s result; the matplotlib Figure.
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    ``path``: also write it there (PNG).  Drawn by :func:`sloshsim.figures.bode_figure`.
+    """
+    from . import figures
 
-    f = np.asarray(data["frequency_hz"])
-    fig, axes = plt.subplots(2, 2, sharex=True, figsize=(10, 6.5), constrained_layout=True)
-    for col, output in enumerate(OUTPUTS):
-        mag = np.asarray(data[output]["magnitude"])
-        ph = np.asarray(data[output]["phase_deg"])
-        axes[0, col].loglog(f, np.where(np.isfinite(mag) & (mag > 0), mag, np.nan), lw=1.3)  # a pole: a gap
-        axes[1, col].semilogx(f, ph, lw=1.3)
-        axes[0, col].set_title(
-            f"{'lateral force F_y' if output == 'force' else 'pitch moment M'} per unit "
-            f"{'displacement' if data['motion'] == 'lateral' else 'pitch angle'}"
-        )
-        axes[0, col].set_ylabel(f"|H|, {data['units'][output]}")
-        axes[1, col].set_ylabel("phase, degrees")
-        axes[1, col].set_xlabel("frequency, Hz")
-        axes[1, col].set_yticks([-180, -90, 0, 90, 180])
-        for n, fm in enumerate(data["modes_hz"]):
-            for row in (0, 1):
-                axes[row, col].axvline(fm, color="0.6", lw=0.8, ls="--", zorder=0)
-            axes[0, col].annotate(
-                f"mode {n + 1}",
-                (fm, 1.0),
-                xycoords=("data", "axes fraction"),
-                fontsize=7,
-                rotation=90,
-                va="top",
-                ha="right",
-                color="0.4",
-            )
-    from matplotlib.ticker import NullFormatter
-
-    for ax in axes.ravel():
-        ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels overlap
-    fig.suptitle(title or f"liquid force and moment for {data['motion']} motion (linear model)")
-    return fig
+    return figures.bode_figure(data, path, title=title)

@@ -398,78 +398,20 @@ class RegimeMap:
         return [(a, b, self.label_at(i, 0.5 * (a + b))) for a, b in zip(cuts[:-1], cuts[1:])]
 
     @overload
-    def plot(self, *, ax: None = None) -> Figure: ...
+    def plot(self, path: str | os.PathLike[str] | None = None, *, ax: None = None) -> Figure: ...
     @overload
-    def plot(self, *, ax: tuple[Axes, Axes]) -> Figure | SubFigure: ...
-    def plot(self, *, ax: tuple[Axes, Axes] | None = None) -> Figure | SubFigure:
-        """Fig. 7-style figure: the regime map in (ν, y0/a) and the response curves.
+    def plot(self, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes]) -> Figure | SubFigure: ...
+    def plot(
+        self, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes] | None = None
+    ) -> Figure | SubFigure:
+        """Fig. 7-style figure: the regime map in (ν, y0/a) and the response curves; the matplotlib Figure.
 
-        Left: the regime of every grid point, band edges as markers.  Right:
-        max |q| of every branch against ν, stable parts solid, unstable dashed.
-        Returns the matplotlib Figure.
+        ``path``: also write it there (PNG).  ``ax``: draw into these two axes.
+        Drawn by :func:`sloshsim.figures.plot_regime_map`.
         """
-        import matplotlib.pyplot as plt
-        from matplotlib.colors import ListedColormap
-        from matplotlib.patches import Patch
+        from . import figures
 
-        fig: Figure | SubFigure
-        if ax is None:
-            fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-        else:
-            a1, a2 = ax
-            fig = a1.figure
-        order = [Regime.PLANAR.value, Regime.BOTH.value, Regime.ROTARY.value, Regime.ERRATIC.value]
-        colors = ["#9ecae1", "#c7b3e6", "#fdae6b", "#e34a33"]
-        code = np.vectorize(order.index)(self.labels)
-        nf = len(self.forcing)
-        yedge = np.arange(nf + 1) - 0.5
-        nu = self.nu
-        xedge = np.concatenate(
-            [
-                [nu[0] - 0.5 * (nu[1] - nu[0]) if len(nu) > 1 else nu[0] - 0.005],
-                0.5 * (nu[1:] + nu[:-1]),
-                [nu[-1] + 0.5 * (nu[-1] - nu[-2]) if len(nu) > 1 else nu[0] + 0.005],
-            ]
-        )
-        a1.pcolormesh(xedge, yedge, code, cmap=ListedColormap(colors), vmin=-0.5, vmax=3.5, shading="flat")
-        for i in range(nf):
-            for e in self.edges[i]:
-                a1.plot([e.nu, e.nu], [i - 0.5, i + 0.5], "k-", lw=0.8)
-        a1.set_yticks(range(nf), [f"{f:g}" for f in self.forcing])
-        a1.set_xlabel("frequency ratio ν = Ω/ω_s")
-        a1.set_ylabel("excitation amplitude y0/a")
-        a1.set_title("stable steady motions")
-        # below the axes: inside, it would hide part of the map
-        a1.legend(
-            handles=[Patch(color=c, label=l) for c, l in zip(colors, order)],
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.14),
-            ncol=4,
-            fontsize=8,
-            frameon=False,
-        )
-        cyc = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-        for i in range(nf):
-            col = cyc[i % len(cyc)]
-            for br in self.branches[i]:
-                y = br.max_eta if br.kind == BranchKind.PLANAR else br.max_r
-                st = br.stable
-                for mask, ls in ((st, "-"), (~st, ":")):
-                    yy = np.where(mask | np.r_[mask[1:], False] | np.r_[False, mask[:-1]], y, np.nan)
-                    a2.plot(
-                        br.nu,
-                        yy,
-                        ls,
-                        color=col,
-                        lw=1.3 if br.kind == BranchKind.PLANAR else 1.0,
-                        label=f"y0/a = {self.forcing[i]:g}" if (ls == "-" and br.kind == BranchKind.PLANAR) else None,
-                    )
-        a2.set_xlim(float(nu.min()), float(nu.max()))
-        a2.set_xlabel("frequency ratio ν = Ω/ω_s")
-        a2.set_ylabel("max r_s/a over a period")
-        a2.set_title("planar (thick) and rotary branches; dotted: unstable")
-        a2.legend(fontsize=8)
-        return fig
+        return figures.plot_regime_map(self, path, ax=ax)
 
 
 def _inside(x: float, intervals: Iterable[tuple[float, float]]) -> bool:

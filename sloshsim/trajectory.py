@@ -7,7 +7,7 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -18,7 +18,7 @@ from .excitation import excitation_from_dict
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure, SubFigure
 
     from ._typing import ArrayLike
     from .excitation import Excitation
@@ -284,28 +284,25 @@ class Trajectory:
             "vertical": float(np.max(np.abs(self.vertical - other.vertical))),
         }
 
-    def plot(self, *, ax: Sequence[Axes] | None = None, title: str | None = None) -> Figure:
-        """Time histories of η, ζ and the lateral force; returns the matplotlib Figure."""
-        import matplotlib.pyplot as plt
+    @overload
+    def plot(
+        self, path: str | os.PathLike[str] | None = None, *, ax: None = None, title: str | None = None
+    ) -> Figure: ...
+    @overload
+    def plot(
+        self, path: str | os.PathLike[str] | None = None, *, ax: Sequence[Axes], title: str | None = None
+    ) -> Figure | SubFigure: ...
+    def plot(
+        self, path: str | os.PathLike[str] | None = None, *, ax: Sequence[Axes] | None = None, title: str | None = None
+    ) -> Figure | SubFigure:
+        """Time histories of η, ζ and |q| (a total liquid system's force and moment too); the matplotlib Figure.
 
-        if ax is None:
-            fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.5), constrained_layout=True)
-        else:
-            axes = np.atleast_1d(np.asarray(ax, dtype=object))
-            fig = axes[0].figure
-        axes[0].plot(self.t, self.eta, lw=1, label="η = y/a (along excitation)")
-        axes[0].plot(self.t, self.zeta, lw=1, label="ζ = z/a (perpendicular)")
-        axes[0].set_ylabel("displacement / a")
-        axes[0].legend(loc="upper right", fontsize=8)
-        axes[1].plot(self.t, self.vertical * 1e3, lw=1, color="C2")
-        axes[1].set_ylabel("rise of mass, mm")
-        axes[2].plot(self.t, self.force[:, 0], lw=1, label="F_y")
-        axes[2].plot(self.t, self.force[:, 1], lw=1, label="F_z")
-        axes[2].set_ylabel("force on tank, N")
-        axes[2].set_xlabel("time, s")
-        axes[2].legend(loc="upper right", fontsize=8)
-        axes[0].set_title(title or f"{self.engine} engine")
-        return fig
+        ``path``: also write it there (PNG).  ``ax``: draw into these axes (3, or 4 for
+        a run of a LiquidModel).  Drawn by :func:`sloshsim.figures.plot_trajectory`.
+        """
+        from . import figures
+
+        return figures.plot_trajectory(self, path, ax=ax, title=title)
 
     # -- persistence ------------------------------------------------------------------
     def _metadata(self) -> dict[str, Any]:

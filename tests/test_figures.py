@@ -242,7 +242,8 @@ def test_time_history_plot(tmp_path):
     tank = CylindricalTank(0.15, 0.3)
     model = BauerModel.from_tank(tank, gamma=0.01)
     a = reference.simulate(model, Harmonic.from_ratio(model, 0.95, 0.01), 3.0)
-    p = figures.plot_trajectory(a, tmp_path / "th.png", others=[a])
+    p = tmp_path / "th.png"
+    figures.plot_trajectory(a, p, others=[a])
     assert p.stat().st_size > 10_000
 
 

@@ -24,7 +24,8 @@ test plan before building the rig.  The methods are in ``docs/calibration.md``.
 
 from ._backbone import BackboneFit, fit_backbone
 from ._data import REGIMES, Points, Record, read_points, read_record
-from ._record import RecordFit, fit_record, tank_acceleration
+from ._motion import tank_acceleration
+from ._record import RecordFit, fit_record
 from ._response import FIT_RESPONSE, ExactCheck, ResponseFit, fit_response
 from ._synthetic import ResonantMove, synthetic_points, synthetic_record
 

@@ -7,8 +7,8 @@ are the reference engine's.
 
 from __future__ import annotations
 
-import bisect
 import math
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -20,22 +20,21 @@ from .. import _validate as v
 from .. import reference
 from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
-from ..excitation import Prescribed
 from ..model import BauerModel
 from ..tank import CylindricalTank
 from ._common import BoolArray, FitResult, Start, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
 from ._lsq import MODEL_FIELDS, PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
+from ._motion import MeasuredMotion, tank_acceleration
 from ._search import Alternative
 from ._search import alternatives as _alternatives
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
-    from scipy.interpolate import PPoly, UnivariateSpline
 
     from ..trajectory import Trajectory
 
-__all__ = ["fit_record", "RecordFit", "MeasuredMotion", "tank_acceleration", "FIT_RECORD"]
+__all__ = ["fit_record", "RecordFit", "FIT_RECORD"]
 
 #: One of :data:`FIT_RECORD`.
 RecordParameter: TypeAlias = Literal["gamma", "omega", "alpha", "C", "delay", "rigid_mass"]
@@ -43,144 +42,10 @@ RecordParameter: TypeAlias = Literal["gamma", "omega", "alpha", "C", "delay", "r
 FIT_RECORD: tuple[RecordParameter, ...] = get_args(RecordParameter)
 
 
-class _Piecewise:
-    """A piecewise polynomial evaluated at a float in plain Python (bisect + Horner, ~1 µs).
-
-    The reference engine calls the tank acceleration a dozen times per step;
-    numpy's per-call overhead would cost more than the integration.  Outside
-    [start, end] the value is 0: before the record the tank was at rest, after
-    it nothing is known and nothing is needed.
-    """
-
-    def __init__(self, ppoly: PPoly) -> None:
-        self.x = [float(b) for b in ppoly.x]
-        self.c = [tuple(float(c) for c in ppoly.c[:, i]) for i in range(ppoly.c.shape[1])]
-        self.start, self.end = self.x[0], self.x[-1]
-        self.n = len(self.c)
-
-    def __call__(self, t: float) -> float:
-        if t < self.start or t > self.end:
-            return 0.0
-        i = bisect.bisect_right(self.x, t) - 1
-        i = 0 if i < 0 else (self.n - 1 if i >= self.n else i)
-        d = t - self.x[i]
-        r = 0.0
-        for c in self.c[i]:
-            r = r * d + c
-        return r
-
-
-@dataclass(frozen=True, eq=False)
-class MeasuredMotion:
-    """The tank's path from measured displacements: a quintic smoothing spline.
-
-    Attributes
-    ----------
-    t0 : float
-        Time of the first sample, s; the spline's time origin (engines start at 0).
-    spline : scipy.interpolate.UnivariateSpline
-        y_T(t − t0), m, degree 5.
-    noise : float
-        The displacement noise σ the smoothing was set for, m.
-    knots : int
-        Knots FITPACK placed.
-    """
-
-    t0: float
-    spline: UnivariateSpline
-    noise: float
-    knots: int
-
-    def displacement(self, t: ArrayLike) -> FloatArray:
-        """y_T at record times ``t`` (s), m."""
-        return self.spline(np.asarray(t, dtype=float) - self.t0)
-
-    def acceleration(self, t: ArrayLike) -> FloatArray:
-        """ÿ_T at record times ``t`` (s), m/s²."""
-        return self.spline.derivative(2)(np.asarray(t, dtype=float) - self.t0)
-
-    def excitation(self, max_frequency: float) -> Prescribed:
-        """The motion as a :class:`sloshsim.Prescribed` excitation in engine time (0 at the first sample)."""
-        from scipy.interpolate import BSpline, PPoly
-
-        def fast(spl: UnivariateSpline) -> _Piecewise:
-            # FITPACK's full knot vector, coefficients and degree (a private attribute the stubs omit).
-            t, c, k = spl._eval_args  # type: ignore[attr-defined]
-            # from_spline takes a BSpline (scipy's documentation); the stubs admit only a (t, c, k) tuple.
-            return _Piecewise(PPoly.from_spline(BSpline(t, c, k)))  # type: ignore[arg-type]
-
-        return Prescribed(
-            fast(self.spline.derivative(2)),
-            max_frequency=max_frequency,
-            disp=fast(self.spline),
-            vel=fast(self.spline.derivative(1)),
-            name="measured tank motion",
-        )
-
-
-def _noise_estimate(y: ArrayLike) -> float:
-    """σ of white noise on a smooth signal from its 4th differences: 1.4826 · median|Δ⁴y| / √70.
-
-    Δ⁴ of a signal sampled many times per period of its content is ~0, while
-    Δ⁴ of white noise has variance C(8, 4) σ² = 70 σ²; the median makes a few
-    steep samples (the start of a move) harmless.
-    """
-    d = np.diff(np.asarray(y, dtype=float), 4)
-    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(70.0)) if d.size else 0.0
-
-
 #: Rest assumed before the record (the simulation starts from rest), in natural periods:
 #: the spline is fitted to the record preceded by this much of its first value, which
 #: removes the free end's spurious acceleration at the start.
 _PAD_PERIODS = 3.0
-
-
-def tank_acceleration(
-    t: ArrayLike, y: ArrayLike, *, noise: float | None = None, rest_before: float = 0.0
-) -> MeasuredMotion:
-    """Smooth measured tank displacements y (m) at times t (s) into a path with an acceleration.
-
-    Parameters
-    ----------
-    t, y : arrays (n,)
-        Strictly increasing times, s, and displacements, m.
-    noise : float, optional
-        Standard deviation of the displacement noise, m (>= 0).  Default: estimated
-        from the 4th differences of ``y`` (:func:`_noise_estimate`).
-    rest_before : float
-        s (>= 0): the tank stood still at its first position for this long before
-        the record; the spline is fitted to the record preceded by that rest (the
-        median of the first samples), so that its free end does not invent an
-        acceleration at the start.
-
-    Returns
-    -------
-    MeasuredMotion
-
-    Notes
-    -----
-    FITPACK's quintic smoothing spline (``UnivariateSpline(k=5, s=n σ²)``) is the
-    smoothest spline with Σ(y_i − s(t_i))² <= n σ²: it keeps every feature above the
-    noise and places knots only where the motion needs them.  Its second
-    derivative, the acceleration, is a C² cubic spline with a few knots per move,
-    so the integrator meets no kinks (a cubic smoothing spline's acceleration is
-    piecewise linear with a kink at every sample, which slows DOP853 tenfold).
-    σ is floored at 1e-9 of the displacement's range so that noiseless data still
-    get a spline of finite size.
-    """
-    from scipy.interpolate import UnivariateSpline
-
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    sigma = _noise_estimate(y) if noise is None else v.nonnegative("noise", noise)
-    sigma = max(sigma, 1e-9 * (float(np.ptp(y)) or 1.0))
-    rest_before = v.nonnegative("rest_before", rest_before)
-    dt = float(np.median(np.diff(t)))
-    n_pad = int(math.ceil(rest_before / dt)) if rest_before > 0 else 0
-    tt = np.concatenate([t[0] - dt * np.arange(n_pad, 0, -1), t])
-    yy = np.concatenate([np.full(n_pad, float(np.median(y[: min(20, len(y))]))), y])
-    spl = UnivariateSpline(tt - t[0], yy, k=5, s=len(tt) * sigma**2)
-    return MeasuredMotion(t0=float(t[0]), spline=spl, noise=sigma, knots=len(spl.get_knots()))
 
 
 # -- the forward model -----------------------------------------------------------------------
@@ -635,44 +500,15 @@ class RecordFit(FitResult):
             lines.append(f"  {s}: relative RMS {r:.4g} in the window")
         return "\n".join(lines)
 
-    def plot(self, *, fig: Figure | None = None) -> Figure:
-        """Tank motion, each stream's data against the fitted model, and the residuals; returns the Figure."""
-        from matplotlib.figure import Figure
+    def plot(self, path: str | os.PathLike[str] | None = None, *, fig: Figure | None = None) -> Figure:
+        """Tank motion, each stream's data against the fitted model, and the residuals; the matplotlib Figure.
 
-        n = 2 + len(self.streams)
-        if fig is None:
-            fig = Figure(figsize=(8.0, 2.1 * n + 0.6), layout="constrained")
-        axes = fig.subplots(n, 1, sharex=True)
-        t = self.t
-        axes[0].plot(t, 1e3 * self.displacement, lw=1, color="0.3", label="tank y_T (smoothing spline)")
-        axes[0].set_ylabel("y_T, mm")
-        ax2 = axes[0].twinx()
-        ax2.plot(t, self.acceleration, lw=0.6, color="C2")
-        ax2.set_ylabel("ÿ_T, m/s²", color="C2")
-        axes[0].legend(loc="upper right", fontsize=7)
-        units = {"force": ("F_y, N", 1.0), "wave": ("wall wave, mm", 1e3)}
-        for ax, s in zip(axes[1:], self.streams):
-            lab, k = units[s]
-            ax.plot(t, k * self.data[s], ".", ms=1.5, color="0.55", label="measured")
-            ax.plot(t, k * self.prediction[s], lw=1, color="C3", label="fitted model")
-            ax.set_ylabel(lab)
-            ax.legend(loc="upper right", fontsize=7)
-        ax = axes[-1]
-        for s in self.streams:
-            ax.plot(
-                t,
-                (self.prediction[s] - self.data[s]) / _rms(self.data[s][self.mask] - self.params[f"{s}_offset"]),
-                lw=0.6,
-                label=f"{s}",
-            )
-        ax.set_ylabel("residual / data RMS")
-        ax.set_xlabel("time, s")
-        ax.legend(loc="upper right", fontsize=7)
-        for a in axes:
-            a.axvspan(*self.window, color="C0", alpha=0.07, lw=0)
-            a.grid(alpha=0.3)
-        fig.suptitle("record fit: " + ", ".join(f"{k} = {self.params[k]:.6g}" for k in self.names), fontsize=10)
-        return fig
+        ``path``: also write it there (PNG).  ``fig``: draw into it.  Drawn by
+        :func:`sloshsim.figures.plot_record_fit`.
+        """
+        from .. import figures
+
+        return figures.plot_record_fit(self, path, fig=fig)
 
 
 def _rms(x: ArrayLike) -> float:

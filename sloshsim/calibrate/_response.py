@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -566,117 +567,15 @@ class ResponseFit(FitResult):
                 )
         return "\n".join(lines)
 
-    def plot(self, *, fig: Figure | None = None) -> Figure:
+    def plot(self, path: str | os.PathLike[str] | None = None, *, fig: Figure | None = None) -> Figure:
         """Amplitude against ν per excitation level: data, fitted harmonic balance, exact orbits, regimes.
 
-        Returns the matplotlib Figure.
+        Returns the matplotlib Figure.  ``path``: also write it there (PNG).  ``fig``:
+        draw into it.  Drawn by :func:`sloshsim.figures.plot_response_fit`.
         """
-        from matplotlib.figure import Figure
+        from .. import figures
 
-        levels = np.unique(self.forcing)
-        if fig is None:
-            fig = Figure(figsize=(10.5, 3.6 * len(levels)), layout="constrained")
-        axes = fig.subplots(len(levels), 1, squeeze=False)[:, 0]
-        to_m = self.unit_scale
-        label_m = "wall wave x̄_w, mm" if self.amplitude_kind == "wave_m" else "slosh-mass amplitude, mm"
-        colors = {"planar": "C0", "rotary": "C3", "erratic": "C7"}
-        for ax, f in zip(axes, levels):
-            sel = self.forcing == f
-            nus = self.nu[sel]
-            lo, hi = np.nanmin(nus) - 0.03, np.nanmax(nus) + 0.03
-            grid = np.linspace(lo, hi, 301)
-            sol = _hb.solutions(self.model, float(f), grid, nonplanar=True)
-            # The fitted model's regimes (harmonic balance, slow-flow stability) as background bands.
-            pm, rm = _hb.margins(sol)
-            labels = [_label(a, b) for a, b in zip(pm, rm)]
-            shade = {"erratic": "0.85", "rotary": "#f6c9c3", "planar+rotary": "#ddd0ee"}
-            k0 = 0
-            for k in range(1, len(grid) + 1):
-                if k == len(grid) or labels[k] != labels[k0]:
-                    if labels[k0] in shade:
-                        ax.axvspan(
-                            grid[k0],
-                            grid[k - 1],
-                            color=shade[labels[k0]],
-                            lw=0,
-                            zorder=0,
-                            label=f"model: {labels[k0]}"
-                            if labels[k0] not in [t.get_label()[7:] for t in ax.patches]
-                            else None,
-                        )
-                    k0 = k
-            for kind, rows, growth, col in (
-                ("planar", sol.planar, sol.planar_growth, "C0"),
-                ("rotary", sol.nonplanar, sol.nonplanar_growth, "C3"),
-            ):
-                x_list, y_list, st_list = [], [], []
-                for g, X, gr in zip(grid, rows, growth):
-                    for x, s in zip(X, gr):
-                        x_list.append(g)
-                        y_list.append(math.hypot(x[0], x[1]))
-                        st_list.append(s <= _hb.STABLE_TOL)
-                xs, ys, st = np.asarray(x_list), np.asarray(y_list), np.asarray(st_list)
-                if xs.size:
-                    ax.plot(xs[st], 1e3 * to_m * ys[st], ".", ms=2, color=col, label=f"harmonic balance, stable {kind}")
-                    ax.plot(xs[~st], 1e3 * to_m * ys[~st], ".", ms=1, color="0.65")
-                if kind == "rotary" and xs.size:
-                    cr = np.array([math.hypot(x[2], x[3]) for X in rows for x in X])
-                    ax.plot(
-                        xs[st],
-                        1e3 * to_m * cr[st],
-                        ".",
-                        ms=2,
-                        color="C1",
-                        label="harmonic balance, stable rotary (out-of-plane)",
-                    )
-            for kind, marker in (("planar", "o"), ("rotary", "^")):
-                m = sel & (self.kind == kind)
-                if np.any(m):
-                    ax.plot(
-                        self.nu[m],
-                        1e3 * self.amplitude[m],
-                        marker,
-                        mfc="none",
-                        color=colors[kind],
-                        label=f"measured, {kind} (in-plane)",
-                    )
-            m = sel & (self.kind == "rotary") & np.isfinite(self.cross)
-            if np.any(m):
-                ax.plot(self.nu[m], 1e3 * self.cross[m], "v", mfc="none", color="C1", label="measured, out-of-plane")
-            if self.exact is not None:
-                exact_rows = self.exact.rows[sel[self.exact.rows]]
-                in_level = np.isin(self.exact.rows, exact_rows)
-                ax.plot(
-                    self.nu[exact_rows],
-                    1e3 * self.exact.amplitude_exact[in_level],
-                    "x",
-                    color="k",
-                    ms=4,
-                    label="exact periodic orbit",
-                )
-            obs = sel & (self.regime != "")
-            for lab in ("planar", "rotary", "erratic"):
-                m = obs & (self.regime == lab)
-                if np.any(m):
-                    ax.plot(
-                        self.nu[m],
-                        np.zeros(np.sum(m)),
-                        "|",
-                        ms=14,
-                        mew=2,
-                        color=colors[lab],
-                        label=f"observed regime: {lab}",
-                    )
-            ax.set_xlim(lo, hi)
-            ax.set_ylim(bottom=-0.02 * ax.get_ylim()[1])
-            ax.set_xlabel("frequency ratio ν = Ω/ω_s (fitted ω_s)")
-            ax.set_ylabel(label_m)
-            ax.set_title(f"y0/a = {f:.4g}", fontsize=9)
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-        p = self.params
-        fig.suptitle("response fit: " + ", ".join(f"{k} = {p[k]:.5g}" for k in self.names), fontsize=10)
-        return fig
+        return figures.plot_response_fit(self, path, fig=fig)
 
 
 # -- the public function ----------------------------------------------------------------------

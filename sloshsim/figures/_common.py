@@ -5,14 +5,17 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 from .._io import atomic_path
 from ..config import jsonable
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure, FigureBase
+
+#: A Figure, or a SubFigure when a plot draws into axes it is given.
+_F = TypeVar("_F", bound="FigureBase")
 
 
 def _figure(w: float = 7.0, h: float = 4.5) -> Figure:
@@ -21,11 +24,20 @@ def _figure(w: float = 7.0, h: float = 4.5) -> Figure:
     return Figure(figsize=(w, h), dpi=100, layout="constrained")
 
 
-def _save(fig: Figure, path: str | os.PathLike[str], dpi: float = 100) -> Path:
+def _save(fig: FigureBase, path: str | os.PathLike[str], dpi: float = 100) -> Path:
+    """Write ``fig`` (a SubFigure: the figure that holds it) to ``path`` atomically, its format by the suffix."""
     path = Path(path)
+    root = cast("Figure", fig.figure)  # a Figure's .figure is itself, a SubFigure's its top figure
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi)
+        root.savefig(tmp, dpi=dpi)
     return path
+
+
+def _written(fig: _F, path: str | os.PathLike[str] | None, dpi: float = 100) -> _F:
+    """``fig``, first written to ``path`` if one is given: every ``plot(path=None, ...)`` ends here."""
+    if path is not None:
+        _save(fig, path, dpi)
+    return fig
 
 
 def _describe(fig: Figure) -> dict[str, Any]:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..config import Settings, Unavailable, simulate
+from . import _regimes, _response
 from ._common import _write_json
 from ._run import compare, plot_trajectory, summarize, summary_text
 
@@ -47,11 +48,6 @@ def demo(
     dict
         Everything printed, as numbers, and the paths written.
     """
-    # The two theory plots are looked up on the package when called (as when this was
-    # one module), so that replacing sloshsim.figures.response_figure or
-    # .regime_figure reaches the demo.
-    from .. import figures
-
     log = log or (lambda *a, **k: None)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -106,10 +102,13 @@ def demo(
         files[f"trajectory_{name}"] = tr.save(out / f"trajectory_{name}.npz")
     others = [tr for name, tr in runs.items() if name != "reference"]
     main_run = runs.get("mujoco", ref)
-    files["time_history"] = plot_trajectory(ref, out / "time_history.png", tank=tank, others=others)
+    files["time_history"] = out / "time_history.png"
+    plot_trajectory(ref, files["time_history"], tank=tank, others=others)
 
+    # The two theory plots are looked up on their modules when called, so that replacing
+    # sloshsim.figures._response.response_figure or _regimes.regime_figure reaches the demo.
     try:
-        res = figures.response_figure(
+        res = _response.response_figure(
             model,
             settings.f,
             np.linspace(0.85, 1.15, 601),
@@ -126,7 +125,7 @@ def demo(
         log(f"response plot skipped: {exc}")
     try:
         forcings = sorted({settings.f, 0.5 * settings.f, 2 * settings.f})
-        res = figures.regime_figure(
+        res = _regimes.regime_figure(
             model,
             forcings,
             np.linspace(0.9, 1.1, 41),

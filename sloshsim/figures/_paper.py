@@ -14,12 +14,11 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import _validate as v
-from .._io import atomic_path
 from .._progress import bar
 from .._typing import ArrayLike, FloatArray
 from ..config import Unavailable, jsonable, require
 from ._common import _bounded, _describe, _figure, _save, _write_json
-from ._regimes import dropped_reason, regime_map_rows
+from ._regimes import dropped_reason, plot_regime_map, regime_map_rows
 from ._response import _plot_planar_branches, _plot_tracks, response_data
 from ._run import _classify, _steady
 
@@ -486,7 +485,7 @@ def figure7(out: str | os.PathLike[str], *, quick: bool = False, progress: bool 
                 "map": rm.label_at(i, x),
             }
         )
-    fig = rm.plot()
+    fig = plot_regime_map(rm)
     fig.set_size_inches(11, 5.6)
     a1 = fig.axes[0]
     marker = {"planar": "o", "rotary": "*", "erratic": "X", "diverged": "x", None: "."}
@@ -528,12 +527,7 @@ def figure7(out: str | os.PathLike[str], *, quick: bool = False, progress: bool 
         )
     )
     _caption(fig, caption)
-    path = Path(out) / "fig7_regimes.png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=90)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    path = _save(fig, Path(out) / "fig7_regimes.png", dpi=90)
     return {
         "path": path,
         "caption": caption,

@@ -1,24 +1,123 @@
-"""Regime maps (:func:`sloshsim.stability.regime_map`) row by row, as data and as a plot."""
+"""Regime maps (:func:`sloshsim.stability.regime_map`): the map's plot, and the map row by row as data and plot."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
 from .. import _validate as v
-from .._io import atomic_path
 from .._progress import bar
 from .._typing import ArrayLike
 from ..config import Unavailable, require
-from ._common import _write_json
+from ..continuation import BranchKind
+from ._common import _figure, _save, _write_json, _written
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
+
     from ..model import BauerModel
     from ..stability import RegimeMap
+
+#: The colour of each regime (the values of :class:`sloshsim.stability.Regime`), in the legend's order.
+_REGIME_COLORS = {"planar": "#9ecae1", "planar+rotary": "#c7b3e6", "rotary": "#fdae6b", "erratic": "#e34a33"}
+
+
+@overload
+def plot_regime_map(rmap: RegimeMap, path: str | os.PathLike[str] | None = None, *, ax: None = None) -> Figure: ...
+@overload
+def plot_regime_map(
+    rmap: RegimeMap, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes]
+) -> Figure | SubFigure: ...
+def plot_regime_map(
+    rmap: RegimeMap, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes] | None = None
+) -> Figure | SubFigure:
+    """Fig. 7-style figure of a regime map: the map in (ν, y0/a) and the response curves.
+
+    Left: the regime of every grid point, band edges as markers.  Right:
+    max |q| of every branch against ν, stable parts solid, unstable dotted.
+    :meth:`sloshsim.RegimeMap.plot` draws this.
+
+    Parameters
+    ----------
+    rmap : RegimeMap
+    path : str or path-like, optional
+        Also write the figure there (PNG), atomically.
+    ax : (Axes, Axes), optional
+        Draw the map and the curves into these instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure holding the axes (a SubFigure if ``ax`` lie in one).
+    """
+    import matplotlib
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    fig: Figure | SubFigure
+    if ax is None:
+        fig = _figure(11.0, 4.5)
+        a1, a2 = fig.subplots(1, 2)
+    else:
+        a1, a2 = ax
+        fig = a1.figure
+    order, colors = list(_REGIME_COLORS), list(_REGIME_COLORS.values())
+    code = np.vectorize(order.index)(rmap.labels)
+    nf = len(rmap.forcing)
+    yedge = np.arange(nf + 1) - 0.5
+    nu = rmap.nu
+    xedge = np.concatenate(
+        [
+            [nu[0] - 0.5 * (nu[1] - nu[0]) if len(nu) > 1 else nu[0] - 0.005],
+            0.5 * (nu[1:] + nu[:-1]),
+            [nu[-1] + 0.5 * (nu[-1] - nu[-2]) if len(nu) > 1 else nu[0] + 0.005],
+        ]
+    )
+    a1.pcolormesh(xedge, yedge, code, cmap=ListedColormap(colors), vmin=-0.5, vmax=3.5, shading="flat")
+    for i in range(nf):
+        for e in rmap.edges[i]:
+            a1.plot([e.nu, e.nu], [i - 0.5, i + 0.5], "k-", lw=0.8)
+    a1.set_yticks(range(nf), [f"{f:g}" for f in rmap.forcing])
+    a1.set_xlabel("frequency ratio ν = Ω/ω_s")
+    a1.set_ylabel("excitation amplitude y0/a")
+    a1.set_title("stable steady motions")
+    # below the axes: inside, it would hide part of the map
+    a1.legend(
+        handles=[Patch(color=c, label=l) for c, l in zip(colors, order)],
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.14),
+        ncol=4,
+        fontsize=8,
+        frameon=False,
+    )
+    cyc = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i in range(nf):
+        col = cyc[i % len(cyc)]
+        for br in rmap.branches[i]:
+            y = br.max_eta if br.kind == BranchKind.PLANAR else br.max_r
+            st = br.stable
+            for mask, ls in ((st, "-"), (~st, ":")):
+                yy = np.where(mask | np.r_[mask[1:], False] | np.r_[False, mask[:-1]], y, np.nan)
+                a2.plot(
+                    br.nu,
+                    yy,
+                    ls,
+                    color=col,
+                    lw=1.3 if br.kind == BranchKind.PLANAR else 1.0,
+                    label=f"y0/a = {rmap.forcing[i]:g}" if (ls == "-" and br.kind == BranchKind.PLANAR) else None,
+                )
+    a2.set_xlim(float(nu.min()), float(nu.max()))
+    a2.set_xlabel("frequency ratio ν = Ω/ω_s")
+    a2.set_ylabel("max r_s/a over a period")
+    a2.set_title("planar (thick) and rotary branches; dotted: unstable")
+    a2.legend(fontsize=8)
+    return _written(fig, path)
+
 
 #: Why a row (y0/a) of regime_map_rows was dropped: the first line of its error.
 _DROPPED: dict[float, str] = {}
@@ -121,7 +220,7 @@ def regime_figure(
     """
     out = Path(out)
     rm, dropped = regime_map_rows(model, forcings, nu, progress=progress, workers=workers)
-    fig = rm.plot()
+    fig = plot_regime_map(rm)
     if mark is not None:
         from matplotlib.lines import Line2D
 
@@ -138,12 +237,7 @@ def regime_figure(
         labels = [t.get_text() for t in old.get_texts()] if old is not None else []
         star = Line2D([], [], ls="none", marker="*", ms=12, mfc="gold", mec="k")
         a1.legend(handles + [star], labels + ["this run"], fontsize=8, loc="upper left")
-    path = out / f"{name}.png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    path = _save(fig, out / f"{name}.png")
     result = {
         "forcing": rm.forcing,
         "nu": rm.nu,

@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING, NotRequired, Protocol, TypedDict, runtime_checkable
+from typing import TYPE_CHECKING, NotRequired, Protocol, TypedDict, overload, runtime_checkable
 
 import numpy as np
 
 from ..config import Unavailable, require
 from ..liquid import LiquidModel
 from ..model import BauerModel
-from ._common import _figure, _save
+from ._common import _figure, _written
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
+
     from .._typing import Tank
     from ..regimes import Classification
     from ..trajectory import Trajectory
@@ -150,23 +152,72 @@ def summary_text(summ: RunSummary) -> str:
     return s
 
 
+@overload
 def plot_trajectory(
     traj: Trajectory,
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | None = None,
     *,
     tank: Tank | None = None,
     others: Sequence[Trajectory] = (),
     title: str | None = None,
-) -> Path:
-    """Time history of η, ζ and |q| (and the tank's motion) as PNG; ``others`` are overlaid runs.
+    ax: None = None,
+) -> Figure: ...
+@overload
+def plot_trajectory(
+    traj: Trajectory,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    tank: Tank | None = None,
+    others: Sequence[Trajectory] = (),
+    title: str | None = None,
+    ax: Sequence[Axes],
+) -> Figure | SubFigure: ...
+def plot_trajectory(
+    traj: Trajectory,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    tank: Tank | None = None,
+    others: Sequence[Trajectory] = (),
+    title: str | None = None,
+    ax: Sequence[Axes] | None = None,
+) -> Figure | SubFigure:
+    """Time history of η, ζ and |q| (and the tank's motion); ``others`` are overlaid runs.
 
     A run of the total liquid system (several modes, pitch) also gets the liquid's
-    lateral force and pitch moment on the tank.
+    lateral force and pitch moment on the tank.  :meth:`sloshsim.Trajectory.plot`
+    draws this.
+
+    Parameters
+    ----------
+    traj : Trajectory
+    path : str or path-like, optional
+        Also write the figure there (PNG), atomically.
+    tank : tank, optional
+        Not drawn; accepted for the callers that pass the run's tank.
+    others : sequence of Trajectory
+        Runs overlaid on ``traj`` (dashed, dotted, …), labelled by their engine.
+    title : str, optional
+        Default: the model's parameters and the excitation.
+    ax : sequence of Axes, optional
+        Draw into these (3, or 4 for a run of a LiquidModel) instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure holding the axes (a SubFigure if ``ax`` lie in one).
     """
     m = traj.model
     liquid = isinstance(m, LiquidModel)
-    fig = _figure(8.0, 8.0 if liquid else 6.0)
-    axes = fig.subplots(4 if liquid else 3, 1, sharex=True)
+    rows = 4 if liquid else 3
+    fig: Figure | SubFigure
+    if ax is None:
+        fig = _figure(8.0, 8.0 if liquid else 6.0)
+        axes = fig.subplots(rows, 1, sharex=True)
+    else:
+        axes = np.atleast_1d(np.asarray(ax, dtype=object))
+        if len(axes) != rows:
+            raise ValueError(f"ax must hold {rows} axes for this run (got {len(axes)})")
+        fig = axes[0].figure
     ax1, ax2, ax3 = axes[:3]
     runs = [traj, *others]
     styles = ["-", "--", ":", "-."]
@@ -192,9 +243,9 @@ def plot_trajectory(
         ax1b = ax1.twinx()
         ax1b.plot(traj.t, 1000 * traj.tank, color="0.6", lw=0.6)
         ax1b.set_ylabel("tank y_T, mm", color="0.5")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
+    for a in axes:
+        a.grid(alpha=0.3)
+        a.legend(loc="upper left", fontsize=8)
     if title is None:
         ex = traj.excitation
         first = m.first if isinstance(m, LiquidModel) else m
@@ -213,7 +264,7 @@ def plot_trajectory(
         if isinstance(pitch, _Tone) and pitch.frequency:
             title += f", pitch {pitch.amplitude:.3g} rad"
     fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
+    return _written(fig, path)
 
 
 def compare(a: Trajectory, b: Trajectory) -> Agreement:

@@ -19,8 +19,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, overload
 
-import numpy as np
-
 from .. import _validate as v
 from ..liquid import LiquidModel
 from ..model import BauerModel
@@ -29,7 +27,7 @@ from ._path import min_jerk
 from ._rest import rest_to_rest
 from ._result import ENGINES, Engine, Move, _path_of, simulate
 from ._shaper import KINDS, ShaperKind, shaper
-from ._wave import Model, measure, modes_of, wave_height
+from ._wave import Model, measure, modes_of
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -117,57 +115,13 @@ class Comparison:
         return {"settings": dict(self.settings), "engines": list(self.engines), "rows": [dict(r) for r in self.rows]}
 
     def plot(self, path: str | os.PathLike[str] | None = None) -> Figure:
-        """Acceleration profiles, wall wave heights (both engines), residuals; a Figure (written to ``path``)."""
-        import matplotlib
+        """Acceleration profiles, wall wave heights (both engines), residuals; the matplotlib Figure.
 
-        if path is not None:
-            matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
+        ``path``: also write it there (PNG).  Drawn by :func:`sloshsim.figures.plot_move_comparison`.
+        """
+        from .. import figures
 
-        from .._io import atomic_path
-
-        fig, ax = plt.subplots(3, 1, figsize=(8.5, 9.5), constrained_layout=True)
-        end = max(float(run.t[-1]) for run in self.runs.values())
-        t = np.linspace(0.0, end, 2000)
-        for k, (name, mv) in enumerate(self.moves.items()):
-            c = f"C{k}"
-            ax[0].plot(t, _path_of(mv).acceleration(t), color=c, label=f"{name} ({mv.duration:.3f} s)")
-            for e, ls in zip(self.engines, ("-", "--")):
-                run = self.runs.get((name, e))
-                if run is not None:
-                    ax[1].plot(
-                        run.t,
-                        wave_height(run, self.model) * 1000.0,
-                        color=c,
-                        ls=ls,
-                        lw=1.1,
-                        label=f"{name}, {e}" if k == 0 or e == self.engines[0] else None,
-                    )
-        ax[0].set_ylabel("tank acceleration, m/s²")
-        ax[0].legend(fontsize=8)
-        ax[1].set_ylabel("wall wave height, mm")
-        ax[1].set_xlabel("time, s (solid: reference engine, dashed: MuJoCo)")
-        ax[1].legend(fontsize=7, ncol=2)
-        names = [r["method"] for r in self.rows]
-        x = np.arange(len(names))
-        width = 0.8 / len(self.engines)
-        for j, e in enumerate(self.engines):
-            vals = [max(r[e + "_residual_wave_m"] * 1000.0, 1e-9) for r in self.rows]
-            ax[2].bar(x + (j - 0.5 * (len(self.engines) - 1)) * width, vals, width, label=e)
-        ax[2].set_yscale("log")
-        ax[2].set_xticks(x, names, fontsize=8, rotation=12)
-        ax[2].set_ylabel("residual wall wave, mm")
-        ax[2].legend(fontsize=8)
-        s = self.settings
-        fig.suptitle(
-            f"{s.get('distance_m')} m move, bounds v <= {s.get('max_velocity')} m/s, "
-            f"a <= {s.get('max_acceleration')} m/s²",
-            fontsize=10,
-        )
-        if path is not None:
-            with atomic_path(path) as tmp:
-                fig.savefig(tmp, dpi=100, format="png")
-        return fig
+        return figures.plot_move_comparison(self, path)
 
 
 def compare_moves(

@@ -1,4 +1,4 @@
-"""Planned moves as excitations, their simulation in either engine, their predicted slosh and plot.
+"""Planned moves as excitations, their simulation in either engine, their predicted slosh.
 
 A straight move is a :class:`Move`, a :class:`~sloshsim.Prescribed` excitation
 (acceleration, displacement and rate of a :class:`~sloshsim.plan.Path`) that
@@ -128,11 +128,13 @@ class Move(Prescribed):
         return ["t_s", "y_m", "v_m_s", "a_m_s2"], np.column_stack([np.asarray(t, float), self.sample(t)])
 
     def plot(self, path: str | os.PathLike[str] | None = None, *, title: str | None = None) -> Figure:
-        """Path (position, rate, acceleration) and, if predicted, the wall wave height; a Figure.
+        """Path (position, rate, acceleration) and, if predicted, the wall wave height; the matplotlib Figure.
 
-        ``path``: also write it there (PNG).
+        ``path``: also write it there (PNG).  Drawn by :func:`sloshsim.figures.plot_move`.
         """
-        return _plot(self, path, title)
+        from .. import figures
+
+        return figures.plot_move(self, path, title=title)
 
 
 @dataclass(frozen=True)
@@ -202,7 +204,9 @@ class TiltedMove(TankMotion):
 
     def plot(self, path: str | os.PathLike[str] | None = None, *, title: str | None = None) -> Figure:
         """As :meth:`Move.plot`, with the pitch."""
-        return _plot(self, path, title)
+        from .. import figures
+
+        return figures.plot_move(self, path, title=title)
 
 
 @dataclass(frozen=True)
@@ -251,8 +255,10 @@ class PlanarMove:
         return (["t_s", "y_m", "v_m_s", "a_m_s2", "x_m", "vx_m_s", "ax_m_s2"], np.column_stack([t, self.sample(t)]))
 
     def plot(self, path: str | os.PathLike[str] | None = None, *, title: str | None = None) -> Figure:
-        """Both axes' paths and, if predicted, the wall wave height."""
-        return _plot(self, path, title)
+        """As :meth:`Move.plot`, both axes' paths."""
+        from .. import figures
+
+        return figures.plot_move(self, path, title=title)
 
 
 # -- simulation ---------------------------------------------------------------------------------
@@ -327,53 +333,3 @@ def wave_of(
     if move.run is None:
         return None
     return move.run.t, wave_height(move.run, model, tank=tank)
-
-
-def _plot(move: Move | TiltedMove | PlanarMove, path: str | os.PathLike[str] | None, title: str | None) -> Figure:
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from .._io import atomic_path
-
-    T = move.duration
-    end = float(move.run.t[-1]) if move.run is not None else T * 1.2
-    t = np.linspace(0.0, end, 1500)
-    s = move.sample(t)
-    tilted = isinstance(move, TiltedMove)
-    planar = isinstance(move, PlanarMove)
-    rows = 4 + (1 if tilted else 0)
-    fig, ax = plt.subplots(rows, 1, sharex=True, figsize=(7.5, 1.9 * rows + 0.6), constrained_layout=True)
-    labels = ("position, m", "rate, m/s", "acceleration, m/s²")
-    for k in range(3):
-        ax[k].plot(t, s[:, k], color="C0", label="y (excitation axis)" if planar else None)
-        if planar:
-            ax[k].plot(t, s[:, 3 + k], color="C1", label="x (cross axis)")
-        ax[k].set_ylabel(labels[k])
-    if planar:
-        ax[0].legend(fontsize=8)
-    if tilted:
-        ax[3].plot(t, np.degrees(s[:, 3]), color="C2")
-        ax[3].set_ylabel("pitch, deg")
-    wa = ax[-1]
-    if move.run is not None:
-        wa.plot(move.run.t, wave_height(move.run) * 1000.0, color="C3")
-        p = move.predicted
-        wa.axhline(p["residual_wave_m"] * 1000.0, color="0.5", lw=0.8, ls="--")
-        wa.set_title(
-            f"{p['engine']}: peak wave {p['peak_wave_m'] * 1000:.2f} mm, residual {p['residual_wave_m'] * 1000:.3g} mm",
-            fontsize=9,
-        )
-    else:
-        wa.text(0.5, 0.5, "not predicted (Move.predict(model))", ha="center", va="center", transform=wa.transAxes)
-    wa.set_ylabel("wall wave, mm")
-    wa.set_xlabel("time, s")
-    for a in ax:
-        a.axvspan(0.0, T, color="0.93", zorder=0)
-    fig.suptitle(title or f"{move.method} move over {np.round(move.distance, 4)} m in {T:.3f} s", fontsize=10)
-    if path is not None:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=100, format="png")
-    return fig

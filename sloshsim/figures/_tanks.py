@@ -1,29 +1,37 @@
-"""The PNG of :meth:`sloshsim.axisym.FillSweep.plot` (matplotlib is imported here only)."""
+"""Tanks: the linear parameters of a tank as its fill level drops (:func:`sloshsim.axisym.fill_sweep`)."""
 
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._io import atomic_path
+from ._common import _figure, _written
 
 if TYPE_CHECKING:
-    from .axisym import FillSweep
-
-__all__ = ["plot_sweep"]
-
-
-def plot_sweep(sweep: FillSweep, path: str | os.PathLike[str]) -> Path:
-    """Four panels against the fill height: f_n, m_n/m with m0/m, H_n and H0, C_1 with I0 and I_s."""
     from matplotlib.figure import Figure
 
-    from .axisym import AxisymmetricTank
+    from ..axisym import FillSweep
 
+
+def plot_fill_sweep(sweep: FillSweep, path: str | os.PathLike[str] | None = None) -> Figure:
+    """Four panels against the fill height: f_n, m_n/m with m0/m, H_n and H0, C_1 with I0 and I_s.
+
+    :meth:`sloshsim.axisym.FillSweep.plot` draws this.
+
+    Parameters
+    ----------
+    sweep : FillSweep
+    path : str or path-like, optional
+        Also write the figure there (PNG, 110 dpi), atomically.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     h = sweep.fill_height
-    fig = Figure(figsize=(10, 7), dpi=100, layout="constrained")
+    fig = _figure(10.0, 7.0)
     ax = fig.subplots(2, 2, sharex=True)
     for k in range(sweep.n_modes):
         ax[0, 0].plot(h, sweep.omega[:, k] / (2 * np.pi), label=f"mode {k + 1}")
@@ -48,10 +56,8 @@ def plot_sweep(sweep: FillSweep, path: str | os.PathLike[str]) -> Path:
         a.set_xlabel("fill height h, m")
     tank = sweep.tank
     # Only the axisymmetric tank has a profile (the sweep's tank is one of the two kinds).
-    name = repr(tank.profile) if isinstance(tank, AxisymmetricTank) else f"cylinder of radius {tank.radius:g} m"
+    profile = getattr(tank, "profile", None)
+    name = repr(profile) if profile is not None else f"cylinder of radius {tank.radius:g} m"
     name = name if len(name) <= 60 else name[:57] + "..."
     fig.suptitle(f"{name}: linear parameters as the fill level drops ({sweep.n_modes}-mode model)", fontsize=10)
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    return path
+    return _written(fig, path, dpi=110)

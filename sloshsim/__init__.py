@@ -64,7 +64,7 @@ from .pendulum import PendulumModel
 from .periodic import PeriodicOrbit, ShootingError
 from .regimes import classify
 from .stability import Floquet, Regime, RegimeMap, floquet, regime_map
-from .tank import CylindricalTank, bessel_roots
+from .tank import CylindricalTank, Tank, bessel_roots
 from .trajectory import Trajectory
 
 try:  # the one place the version lives is pyproject.toml; read it back from the metadata
@@ -115,6 +115,7 @@ __all__ = [
     "ShootingError",
     "SloshDivergence",
     "Still",
+    "Tank",
     "TankMotion",
     "Trajectory",
     "analog",

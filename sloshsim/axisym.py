@@ -2,12 +2,12 @@
 
 :class:`AxisymmetricTank` is a tank of revolution — a sphere, a cylinder with
 elliptical domes, a cone, or any wall given as radius versus height — partly
-filled with liquid.  Its parameters have the names and meanings of
-:class:`sloshsim.CylindricalTank` (the tank protocol :data:`sloshsim.model.TANK_METHODS`),
-so :meth:`sloshsim.BauerModel.from_tank` takes either kind.  Where the cylinder
-has closed forms, this tank solves, by quadratic finite elements on the
-liquid's meridian section, the two linear potential-flow problems of azimuthal
-wavenumber 1 (the fields a lateral or pitching motion excites):
+filled with liquid.  It is a :class:`sloshsim.Tank`, as
+:class:`sloshsim.CylindricalTank` is, so :meth:`sloshsim.BauerModel.from_tank`
+takes either kind.  Where the cylinder has closed forms, this tank solves, by
+quadratic finite elements on the liquid's meridian section, the two linear
+potential-flow problems of azimuthal wavenumber 1 (the fields a lateral or
+pitching motion excites):
 
 * the sloshing modes F_n(r, z) cos θ: harmonic, ∂F_n/∂n = 0 on the wetted wall,
   ∂F_n/∂z = κ_n F_n on the free surface; ω_n² = g κ_n;
@@ -22,9 +22,10 @@ free surface 0 ≤ r ≤ a:
     m_n = ρπ N_n κ_n b_n²,   H_n = c_n / b_n,   C_n = a κ_n,
     I_lid = ρπ ∫∫ (Ψ_r² + Ψ_z² + Ψ²/r²) r dr dz,
 
-and m0, H0, I0 and I_s follow as for the cylinder.  One solve per tank serves
-every parameter (it is cached on the frozen instance); :func:`fill_sweep`
-gives the set as the fill level drops.
+and m0, H0, I0, I_s and the wave conversions follow as for any
+:class:`sloshsim.Tank`, from the per-mode numbers and K_n = 1 / (κ_n b_n F_n(a)).
+One solve per tank serves every parameter (it is cached on the frozen
+instance); :func:`fill_sweep` gives the set as the fill level drops.
 """
 
 from __future__ import annotations
@@ -33,21 +34,21 @@ import math
 import numbers
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import KW_ONLY, dataclass, replace
+from dataclasses import KW_ONLY, dataclass, fields, is_dataclass, replace
 from functools import cached_property
-from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypedDict, Unpack, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _validate as v
 from ._typing import ArrayLike, FloatArray
-from .tank import ModeNumber, ModeNumbers, RealArray
+from .tank import ModeArray, RealArray, Tank
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from ._axisym_fem import Solution
-    from ._typing import Tank
 
 __all__ = ["AxisymmetricTank", "FillSweep", "fill_sweep", "DEFAULT_RESOLUTION", "MAX_MODES"]
 
@@ -77,11 +78,6 @@ class TankOptions(TypedDict, total=False):
     density: float
     gravity: float
     resolution: int
-
-
-def _scalar_or_array(out: ArrayLike) -> float | FloatArray:
-    out = np.asarray(out, dtype=float)
-    return float(out) if out.ndim == 0 else out
 
 
 # -- the wall ------------------------------------------------------------------------
@@ -236,7 +232,7 @@ def _check_wetted(wall: _Wall, h: float) -> None:
 
 
 @dataclass(frozen=True)
-class AxisymmetricTank:
+class AxisymmetricTank(Tank):
     """A tank of revolution partly filled with liquid (SI units).
 
     Parameters
@@ -429,94 +425,34 @@ class AxisymmetricTank:
             breaks=self._wall.breaks,
         )
 
-    @staticmethod
-    def _modes(n: ModeNumber | ModeNumbers) -> npt.NDArray[np.integer[Any]]:
-        """0-based indices of the modes ``n`` (1-based, int or integer array, <= MAX_MODES)."""
-        arr = np.asarray(n)
-        k: int | npt.NDArray[np.integer[Any]]
-        if arr.ndim == 0:
-            k = v.integer_at_least("n", arr.item(), 1)
-        elif arr.size == 0 or not np.issubdtype(arr.dtype, np.integer) or np.any(arr < 1):
-            raise ValueError(f"n must be integers >= 1 (got {n!r})")
-        else:
-            k = arr
-        if np.any(np.asarray(k) > MAX_MODES):
-            raise ValueError(f"n must be <= {MAX_MODES}, the modes an AxisymmetricTank gives (got {n!r})")
-        return np.asarray(k) - 1
+    # -- the per-mode primitives of a Tank, from the solution ----------------------------------
+    max_modes = MAX_MODES
 
-    def _upto(self, n_modes: int) -> npt.NDArray[np.integer[Any]]:
-        k = v.integer_at_least("n_modes", n_modes, 1)
-        if k > MAX_MODES:
-            raise ValueError(f"n_modes must be an integer in [1, {MAX_MODES}] (got {n_modes!r})")
-        return np.arange(1, k + 1)
+    def _omega(self, n: ModeArray) -> FloatArray:
+        """ω_n = sqrt(g κ_n), rad/s."""
+        return np.sqrt(self.gravity * self._solution.kappa[n - 1])
 
-    # -- modes ----------------------------------------------------------------------------
-    @overload
-    def omega(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def omega(self, n: ModeNumbers) -> FloatArray: ...
-    def omega(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
-        """Natural circular frequency ω_n = sqrt(g κ_n), rad/s."""
-        return _scalar_or_array(np.sqrt(self.gravity * self._solution.kappa[self._modes(n)]))
-
-    @overload
-    def frequency_hz(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def frequency_hz(self, n: ModeNumbers) -> FloatArray: ...
-    def frequency_hz(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
-        """Natural frequency ω_n / 2π, Hz."""
-        return self.omega(n) / (2.0 * np.pi)
-
-    @overload
-    def period(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def period(self, n: ModeNumbers) -> FloatArray: ...
-    def period(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
-        """Natural period 2π / ω_n, s."""
-        return 2.0 * np.pi / self.omega(n)
-
-    @overload
-    def slosh_mass(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def slosh_mass(self, n: ModeNumbers) -> FloatArray: ...
-    def slosh_mass(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
+    def _slosh_mass(self, n: ModeArray) -> FloatArray:
         """m_n = ρπ N_n κ_n b_n², kg."""
-        s, i = self._solution, self._modes(n)
-        return _scalar_or_array(self.density * np.pi * s.norm[i] * s.kappa[i] * s.moment[i] ** 2)
+        s, i = self._solution, n - 1
+        return self.density * np.pi * s.norm[i] * s.kappa[i] * s.moment[i] ** 2
 
-    @overload
-    def mass_ratio(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def mass_ratio(self, n: ModeNumbers) -> FloatArray: ...
-    def mass_ratio(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
-        """m_n / m."""
-        return self.slosh_mass(n) / self.liquid_mass
-
-    @overload
-    def slosh_height(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def slosh_height(self, n: ModeNumbers) -> FloatArray: ...
-    def slosh_height(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
+    def _slosh_height(self, n: ModeArray) -> FloatArray:
         """H_n = c_n / b_n, m above the quiescent liquid's c.g. (positive up)."""
-        s, i = self._solution, self._modes(n)
-        return _scalar_or_array(s.pitch[i] / s.moment[i])
+        s, i = self._solution, n - 1
+        return s.pitch[i] / s.moment[i]
 
-    @overload
-    def pendulum_length(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def pendulum_length(self, n: ModeNumbers) -> FloatArray: ...
-    def pendulum_length(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
-        """Pendulum-analog length L_n = g / ω_n², m."""
-        return self.gravity / self.omega(n) ** 2
+    def _paraboloid_parameter(self, n: ModeArray) -> FloatArray:
+        """C_n = a κ_n = a ω_n²/g: the paraboloid of mode n whose rise (C_n/2a) x² carries
+        the potential energy ½ρg∫δ_n² dA of the mode's free surface (docs/axisymmetric.md);
+        for the cylinder ε_n tanh(ε_n h/a)."""
+        return self.radius * self._solution.kappa[n - 1]
 
-    def nonsloshing_mass(self, n_modes: int = 1) -> float:
-        """m0 = m − Σ_{n ≤ n_modes} m_n, kg."""
-        return self.liquid_mass - float(np.sum(self.slosh_mass(self._upto(n_modes))))
-
-    def nonsloshing_height(self, n_modes: int = 1) -> float:
-        """H0 with m0 H0 + Σ m_n H_n = 0, m above the quiescent c.g. (negative: below)."""
-        n = self._upto(n_modes)
-        return -float(np.sum(self.slosh_mass(n) * self.slosh_height(n))) / self.nonsloshing_mass(n_modes)
+    def _wave_factor(self, n: ModeArray) -> FloatArray:
+        """K_n = 1 / (κ_n b_n F_n(a)): slosh-mass displacement per wall wave amplitude of
+        mode n (the analog of eq. 2.7)."""
+        s, i = self._solution, n - 1
+        return 1.0 / (s.kappa[i] * s.moment[i] * s.wall[i])
 
     # -- pitch ---------------------------------------------------------------------------
     @cached_property
@@ -524,79 +460,6 @@ class AxisymmetricTank:
         """I_lid = ρπ ∫∫ (Ψ_r² + Ψ_z² + Ψ²/r²) r dr dz, kg m²: the liquid's pitch inertia
         about its c.g. with the free surface held flat (Stokes–Zhukovsky)."""
         return float(self.density * np.pi * self._solution.lid)
-
-    @property
-    def sphere_inertia(self) -> float:
-        """I_s = frozen_inertia − lid_inertia, kg m² (independent of the number of modes)."""
-        return self.frozen_inertia - self.lid_inertia
-
-    def rigid_inertia(self, n_modes: int = 1) -> float:
-        """I0 = I_lid − m0 H0² − Σ_{n ≤ n_modes} m_n H_n², kg m²: the nonsloshing mass's
-        moment of inertia about the pitch axis through its own centre."""
-        n = self._upto(n_modes)
-        m0, h0 = self.nonsloshing_mass(n_modes), self.nonsloshing_height(n_modes)
-        return float(self.lid_inertia - m0 * h0 * h0 - np.sum(self.slosh_mass(n) * self.slosh_height(n) ** 2))
-
-    # -- Bauer's model parameters ----------------------------------------------------------
-    @cached_property
-    def paraboloid_parameter(self) -> float:
-        """Default C_s = a ω1²/g of mode 1, for which g C_s / a = ω1²."""
-        return float(self.mode_paraboloid_parameter(1))
-
-    @overload
-    def mode_paraboloid_parameter(self, n: ModeNumber = 1) -> float: ...
-    @overload
-    def mode_paraboloid_parameter(self, n: ModeNumbers) -> FloatArray: ...
-    def mode_paraboloid_parameter(self, n: ModeNumber | ModeNumbers = 1) -> float | FloatArray:
-        """C_n = a κ_n = a ω_n²/g: the paraboloid of mode n whose rise (C_n/2a) x² carries
-        the potential energy ½ρg∫δ_n² dA of the mode's free surface (docs/axisymmetric.md);
-        for the cylinder ε_n tanh(ε_n h/a)."""
-        return _scalar_or_array(self.radius * self._solution.kappa[self._modes(n)])
-
-    @cached_property
-    def wave_factor(self) -> float:
-        """K in r_s = K x̄_w: slosh-mass displacement per wall wave amplitude of mode 1,
-        1 / (κ_1 b_1 F_1(a)) (the analog of eq. 2.7)."""
-        s = self._solution
-        return float(1.0 / (s.kappa[0] * s.moment[0] * s.wall[0]))
-
-    @overload
-    def wave_to_displacement(self, wave_height: float) -> float: ...
-    @overload
-    def wave_to_displacement(self, wave_height: RealArray) -> FloatArray: ...
-    def wave_to_displacement(self, wave_height: float | RealArray) -> float | FloatArray:
-        """Slosh-mass radial displacement r_s (m) for a wall wave amplitude x̄_w (m)."""
-        return _scalar_or_array(np.asarray(wave_height, dtype=float) * self.wave_factor)
-
-    @overload
-    def displacement_to_wave(self, displacement: float) -> float: ...
-    @overload
-    def displacement_to_wave(self, displacement: RealArray) -> FloatArray: ...
-    def displacement_to_wave(self, displacement: float | RealArray) -> float | FloatArray:
-        """Wall wave amplitude x̄_w (m) for a slosh-mass radial displacement r_s (m)."""
-        return _scalar_or_array(np.asarray(displacement, dtype=float) / self.wave_factor)
-
-    @overload
-    def wall_wave_amplitude(self, amplitude: float, frequency: float, n_modes: int = 1) -> float: ...
-    @overload
-    def wall_wave_amplitude(self, amplitude: float, frequency: RealArray, n_modes: int = 1) -> FloatArray: ...
-    def wall_wave_amplitude(
-        self, amplitude: float, frequency: float | RealArray, n_modes: int = 1
-    ) -> float | FloatArray:
-        """Linear-theory wall wave amplitude x̄_w at θ = 0 for y_T = y0 cos Ωt, m.
-
-        Σ_n κ_n b_n F_n(a) Ω² y0 / (ω_n² − Ω²) over ``n_modes`` modes; ``frequency``
-        is Ω in rad/s (scalar or array).  Positive: in phase with the tank displacement.
-        """
-        y0 = v.nonnegative("amplitude", amplitude)
-        Om = np.asarray(frequency, dtype=float)
-        if np.any(~np.isfinite(Om)) or np.any(Om <= 0):
-            raise ValueError(f"frequency must be finite and > 0 rad/s (got {frequency!r})")
-        i = self._upto(n_modes) - 1
-        s = self._solution
-        om2 = self.gravity * s.kappa[i]
-        terms = s.kappa[i] * s.moment[i] * s.wall[i] / (om2 - Om[..., None] ** 2)
-        return _scalar_or_array(Om**2 * y0 * np.sum(terms, axis=-1))
 
 
 # -- the parameters as the fill level drops -------------------------------------------------
@@ -654,11 +517,14 @@ class FillSweep:
             )
         return {"tank": repr(self.tank), "n_modes": self.n_modes, "levels": rows}
 
-    def plot(self, path: str | os.PathLike[str]) -> Path:
-        """Write a PNG of the parameters against the fill level; returns the path."""
-        from ._sweep_plot import plot_sweep
+    def plot(self, path: str | os.PathLike[str] | None = None) -> Figure:
+        """The parameters against the fill level; the matplotlib Figure.
 
-        return plot_sweep(self, path)
+        ``path``: also write it there (PNG).  Drawn by :func:`sloshsim.figures.plot_fill_sweep`.
+        """
+        from . import figures
+
+        return figures.plot_fill_sweep(self, path)
 
 
 def fill_sweep(tank: Tank, levels: int | RealArray = 50, *, n_modes: int = 3, lowest: float | None = None) -> FillSweep:
@@ -666,9 +532,11 @@ def fill_sweep(tank: Tank, levels: int | RealArray = 50, *, n_modes: int = 3, lo
 
     Parameters
     ----------
-    tank : AxisymmetricTank or CylindricalTank
-        Any frozen-dataclass tank with a ``fill_height`` field and the tank
-        protocol's methods; its fill height is the first level.
+    tank : Tank
+        An :class:`AxisymmetricTank`, a :class:`~sloshsim.CylindricalTank`, or any
+        :class:`~sloshsim.Tank` that is a frozen dataclass with a ``fill_height``
+        field (each level is ``dataclasses.replace(tank, fill_height=h)``); its
+        fill height is the first level.
     levels : int or sequence of float
         The number of levels (>= 2), evenly spaced from ``tank.fill_height`` down
         to ``lowest`` (default ``tank.fill_height / levels``), or the fill heights
@@ -680,6 +548,11 @@ def fill_sweep(tank: Tank, levels: int | RealArray = 50, *, n_modes: int = 3, lo
     -------
     FillSweep
     """
+    if not (isinstance(tank, Tank) and is_dataclass(tank) and "fill_height" in {f.name for f in fields(tank)}):
+        raise ValueError(
+            f"tank must be a Tank that is a dataclass with a fill_height field, such as CylindricalTank "
+            f"or AxisymmetricTank (got {type(tank).__name__})"
+        )
     n_modes = v.integer_at_least("n_modes", n_modes, 1)
     if isinstance(levels, numbers.Integral) and not isinstance(levels, bool):
         count = v.integer_at_least("levels", levels, 2)

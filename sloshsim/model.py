@@ -18,37 +18,17 @@ from . import _validate as v
 if TYPE_CHECKING:
     from ._typing import Tank
 
-__all__ = ["BauerModel", "kappa", "check_tank", "TANK_METHODS"]
-
-#: What a tank must provide to parameterize the models (CylindricalTank, and any
-#: other tank kind with the same methods).
-TANK_METHODS = (
-    "radius",
-    "fill_height",
-    "gravity",
-    "liquid_mass",
-    "omega",
-    "slosh_mass",
-    "slosh_height",
-    "mode_paraboloid_parameter",
-    "nonsloshing_mass",
-    "nonsloshing_height",
-    "rigid_inertia",
-    "sphere_inertia",
-    "polar_inertia",
-    "cg_height",
-)
+__all__ = ["BauerModel", "kappa", "check_tank"]
 
 _T = TypeVar("_T")
 
 
 def check_tank(tank: _T) -> _T:
-    """``tank`` itself; ValueError unless it has every attribute of :data:`TANK_METHODS`."""
-    missing = [name for name in TANK_METHODS if not hasattr(tank, name)]
-    if missing:
-        raise ValueError(
-            f"tank must be a tank such as CylindricalTank (got {type(tank).__name__}, which lacks {', '.join(missing)})"
-        )
+    """``tank`` itself; ValueError unless it is a :class:`sloshsim.Tank`."""
+    from .tank import Tank
+
+    if not isinstance(tank, Tank):
+        raise ValueError(f"tank must be a Tank such as CylindricalTank or AxisymmetricTank (got {type(tank).__name__})")
     return tank
 
 

@@ -11,7 +11,7 @@ import sloshsim
 from sloshsim import AxisymmetricTank, BauerModel, CylindricalTank, LiquidModel
 from sloshsim import _axisym_fem as fem
 from sloshsim.axisym import MAX_MODES, fill_sweep
-from sloshsim.model import TANK_METHODS, check_tank
+from sloshsim.model import check_tank
 
 N3 = np.arange(1, 4)
 
@@ -284,8 +284,7 @@ def test_wall_midpoints_lie_on_the_wall():
 def test_models_from_an_axisymmetric_tank_match_the_cylinder():
     a, h = 0.15, 0.3
     c, t = CylindricalTank(a, h), _cylinder(a, h)
-    assert check_tank(t) is t
-    assert all(hasattr(t, name) for name in TANK_METHODS)
+    assert check_tank(t) is t and isinstance(t, sloshsim.Tank)
     for mode in (1, 2):
         mc, mt = BauerModel.from_tank(c, mode=mode), BauerModel.from_tank(t, mode=mode)
         for name in ("omega", "C", "mass"):
@@ -370,9 +369,9 @@ def test_public_names_are_documented():
         obj = getattr(mod, name)
         if callable(obj):
             assert obj.__doc__ and obj.__doc__.strip(), name
-    for name in TANK_METHODS:
-        attr = getattr(AxisymmetricTank, name, None)
-        if attr is not None and not isinstance(attr, (int, float)):
+    for name in dir(AxisymmetricTank):
+        attr = getattr(AxisymmetricTank, name)
+        if not name.startswith("_") and not isinstance(attr, (int, float)):
             assert attr.__doc__, name
 
 

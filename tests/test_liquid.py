@@ -125,7 +125,7 @@ def test_bad_liquid_fields_name_the_field():
         good.replace(modes=())
     with pytest.raises(ValueError, match="modes must share one tank radius"):
         good.replace(modes=(good.modes[0], good.modes[1].replace(radius=0.2)))
-    with pytest.raises(ValueError, match="tank must be a tank such as CylindricalTank"):
+    with pytest.raises(ValueError, match=r"^tank must be a Tank such as CylindricalTank or AxisymmetricTank"):
         LiquidModel.from_tank("a glass")
 
 

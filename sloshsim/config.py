@@ -462,13 +462,10 @@ def simulate(
     duration = settings.duration if duration is None else v.positive("duration", duration)
     initial = settings.initial if initial is None else initial
     model, excitation = settings.system, settings.motion
-    if engine == "reference":
-        from . import reference as mod
-
-        run = mod.simulate
-    else:
-        run = require("analog", "the mujoco engine").simulate
+    from . import engines
     from ._progress import bar
+
+    run = engines.lookup(engine)
 
     # The engines integrate in one call, so the bar only says a run is going on.
     with bar(total=1, desc=f"{engine} run, {duration:g} s", unit="run", progress=progress) as b:

@@ -44,6 +44,7 @@ from . import _validate as v
 from ._typing import ArrayLike, FloatArray
 from .liquid import LiquidModel
 from .model import BauerModel
+from .system import System
 from .tank import RealArray
 
 if TYPE_CHECKING:
@@ -215,11 +216,9 @@ def _det(m: npt.NDArray[np.complex128]) -> complex:
 
 
 def _liquid(model: LiquidModel | BauerModel) -> LiquidModel:
-    if isinstance(model, LiquidModel):
-        return model
-    if isinstance(model, BauerModel):
-        return LiquidModel.from_bauer(model)
-    raise ValueError(f"liquid_model must be a LiquidModel or a BauerModel (got {type(model).__name__})")
+    if not isinstance(model, System):
+        raise ValueError(f"liquid_model must be a LiquidModel or a BauerModel (got {type(model).__name__})")
+    return model.as_liquid()
 
 
 def _names(kind: str, given: _S | Iterable[_S], allowed: Sequence[str]) -> tuple[_S, ...]:

@@ -18,9 +18,11 @@ tests/test_pendulum.py).  To third order this is Bauer's model with C = λ,
 α = λ²/2, p = 2 (see :func:`sloshsim.response.hb_equivalent`).  The domain is
 |q| < min(1, 1/λ): the bob must stay inside the tank and below the hinge.
 
-Two engines return :class:`sloshsim.Trajectory` with the same meaning of every
-field as for Bauer's model: :func:`simulate_reference` (scipy) and
-:func:`simulate_mujoco` (a MuJoCo ball joint, no callback).
+:class:`PendulumModel` is a :class:`~sloshsim.system.System`: the reference
+driver runs it (:func:`simulate_reference` is that run), and so does MuJoCo's
+ball joint (:func:`simulate_mujoco`, no callback); both return
+:class:`sloshsim.Trajectory` with the same meaning of every field as for Bauer's
+model.
 """
 
 from __future__ import annotations
@@ -28,23 +30,23 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any, Literal, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
-from . import engines
+from ._integrate import Initial, check_run, check_t_eval, default_t_eval, preset_state
 from ._typing import ArrayLike, FloatArray
 from .dynamics import _check_start
 from .errors import SloshDivergence
 from .excitation import Excitation, Harmonic, Still, as_excitation
-from .reference import check_t_eval, default_t_eval, initial_state, integrate
-from .trajectory import MODEL_TYPES, Trajectory
+from .model import BauerModel
+from .system import System
+from .trajectory import Trajectory
 
 if TYPE_CHECKING:
-    from .model import BauerModel
-    from .reference import Initial
+    from .motion import TankMotion
 
 #: What :func:`_accel` computes on: floats (the right-hand side), complex numbers
 #: (complex-step derivatives) or arrays (vectorized over states).
@@ -64,7 +66,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class PendulumModel:
+class PendulumModel(System):
     """A spherical pendulum analog of the first slosh mode.
 
     Parameters
@@ -96,7 +98,7 @@ class PendulumModel:
     @classmethod
     def from_bauer(cls, model: BauerModel) -> PendulumModel:
         """The pendulum the paper compares with: L = g/ω_s², same a, m_s, g, γ."""
-        if getattr(model, "kind", None) != "bauer":
+        if not isinstance(model, BauerModel):
             raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
         return cls(
             radius=model.radius,
@@ -109,9 +111,10 @@ class PendulumModel:
     def replace(self, **changes: float) -> PendulumModel:
         return replace(self, **changes)
 
-    @property
-    def kind(self) -> str:
-        return "pendulum"
+    kind: ClassVar[str] = "pendulum"
+    methods: ClassVar[tuple[Literal["DOP853"], ...]] = ("DOP853",)
+    wall_message: ClassVar[str] = "the bob reached the tank wall or the hinge's horizontal plane"
+    reference_name: ClassVar[str] = "pendulum-reference"
 
     @property
     def omega(self) -> float:
@@ -132,7 +135,7 @@ class PendulumModel:
         """Largest |q| in the domain: min(1, L/a)."""
         return min(1.0, 1.0 / self.ratio)
 
-    def to_dict(self) -> dict[str, str | float]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "type": "PendulumModel",
             "radius": self.radius,
@@ -142,8 +145,75 @@ class PendulumModel:
             "gamma": self.gamma,
         }
 
+    # -- the System (the equations below) ---------------------------------------------------------
+    @property
+    def state_size(self) -> int:
+        """(η, ζ, η̇, ζ̇): 4."""
+        return 4
 
-MODEL_TYPES["PendulumModel"] = PendulumModel
+    @property
+    def fastest_frequency(self) -> float:
+        """ω_s, rad/s."""
+        return self.omega
+
+    def initial_state(self, initial: Initial = None) -> FloatArray:
+        """(η, ζ, η̇, ζ̇) as for a BauerModel, inside min(1, L/a) (the tank and below the hinge)."""
+        return preset_state(initial, self.omega, limit=self.max_displacement)
+
+    def prepare(self, motion: Excitation | TankMotion | None) -> tuple[System, Any]:
+        """The lateral excitation (the pendulum's tank does not pitch)."""
+        return self, as_excitation(motion)  # type: ignore[arg-type]  # as_excitation names a TankMotion in its error
+
+    def rhs(self, motion: Excitation) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
+        return make_rhs(self, motion)
+
+    def wall(self, motion: Excitation) -> Callable[[float, FloatArray], float]:
+        # The reference run stops a hair inside the domain (WALL_MARGIN).
+        lim2 = (self.max_displacement * (1.0 - WALL_MARGIN)) ** 2
+
+        def event(t: float, s: FloatArray) -> float:
+            return lim2 - (s[0] * s[0] + s[1] * s[1])
+
+        return event
+
+    def fields(self, motion: Excitation, t: FloatArray, states: FloatArray, **reported: Any) -> dict[str, Any]:
+        """The bob's rise and its force on the tank from the equations (the rise unless reported: ``vertical``)."""
+        (vertical,) = self._reported(reported, ("vertical",))
+        return _fields(self, motion, t, states, vertical=vertical)
+
+    def equivalent_bauer(self) -> BauerModel:
+        """The third-order equivalent: C = a/L, α = ½ (a/L)², p = 2 (:func:`sloshsim.response.hb_equivalent`)."""
+        lam = self.radius / self.length
+        return BauerModel(
+            radius=self.radius,
+            omega=self.omega,
+            C=lam,
+            alpha=0.5 * lam * lam,
+            gamma=self.gamma,
+            order=2,
+            mass=self.mass,
+            gravity=self.gravity,
+        )
+
+    def exact_rotary_backbone(self, amplitude: FloatArray) -> FloatArray:
+        """The conical pendulum: ν² = 1/sqrt(1 − (a/L)² A²) (NaN beyond the hinge's plane)."""
+        lam2 = self.ratio**2
+        A = np.asarray(amplitude, dtype=float)
+        with np.errstate(invalid="ignore"):
+            return np.asarray(np.sqrt(1.0 / np.sqrt(1.0 - lam2 * A * A)))
+
+    def flow_with_monodromy(
+        self,
+        excitation: Excitation,
+        state0: ArrayLike,
+        t0: float,
+        t1: float,
+        *,
+        rtol: float = 1e-11,
+        atol: float = 1e-13,
+    ) -> tuple[FloatArray, FloatArray]:
+        """:func:`flow_with_monodromy` of this model."""
+        return flow_with_monodromy(self, excitation, state0, t0, t1, rtol=rtol, atol=atol)
 
 
 def _check_model(model: PendulumModel) -> None:
@@ -269,17 +339,15 @@ def energy(model: PendulumModel, state: ArrayLike) -> FloatArray:
     return 0.5 * (de * de + dz * dz + lam2 / s2 * qqd * qqd) + w2 * (1.0 - np.sqrt(s2)) / lam2
 
 
-def _assemble(
+def _fields(
     model: PendulumModel,
     excitation: Excitation,
     t: ArrayLike,
     states: ArrayLike,
     *,
-    engine: str,
     vertical: FloatArray | None = None,
-    meta: dict[str, Any] | None = None,
-) -> Trajectory:
-    """A Trajectory; force on the tank from the equations at the engine's states."""
+) -> dict[str, Any]:
+    """A Trajectory's fields; force on the tank from the equations at the engine's states."""
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), 4)
     a, m, lam = model.radius, model.mass, model.ratio
@@ -294,31 +362,36 @@ def _assemble(
     # ḧ = aλ [(|q̇|² + q·q̈)/s + λ² (q·q̇)²/s³]
     hdd = a * lam * ((np.sum(dq * dq, axis=1) + np.sum(q * qdd, axis=1)) / s + lam * lam * qqd**2 / s**3)
     force = np.column_stack([-m * (ydd + a * qdd[:, 0]), -m * a * qdd[:, 1], -m * (hdd + model.gravity)])
-    return Trajectory(
-        t=t,
-        eta=states[:, 0],
-        zeta=states[:, 1],
-        eta_dot=states[:, 2],
-        zeta_dot=states[:, 3],
-        vertical=vertical,
-        force=force,
-        energy=m * a * a * energy(model, states),
-        tank=np.asarray(excitation.displacement(t), dtype=float) * np.ones_like(t),
-        model=model,
-        excitation=excitation,
-        engine=engine,
-        meta=meta or {},
-    )
+    return {
+        "t": t,
+        "eta": states[:, 0],
+        "zeta": states[:, 1],
+        "eta_dot": states[:, 2],
+        "zeta_dot": states[:, 3],
+        "vertical": vertical,
+        "force": force,
+        "energy": m * a * a * energy(model, states),
+        "tank": np.asarray(excitation.displacement(t), dtype=float) * np.ones_like(t),
+    }
+
+
+def _assemble(
+    model: PendulumModel,
+    excitation: Excitation,
+    t: ArrayLike,
+    states: ArrayLike,
+    *,
+    engine: str,
+    vertical: FloatArray | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Trajectory:
+    """A Trajectory of an engine's samples (:func:`_fields`)."""
+    got = _fields(model, excitation, t, states, vertical=vertical)
+    return Trajectory(**got, model=model, excitation=excitation, engine=engine, meta=meta or {})
 
 
 def _check_initial(model: PendulumModel, initial: Initial) -> FloatArray:
-    s0 = initial_state(model, initial)
-    if math.hypot(s0[0], s0[1]) >= model.max_displacement:
-        raise ValueError(
-            f"initial displacement |q| = {math.hypot(s0[0], s0[1]):g} must be < "
-            f"{model.max_displacement:g} (inside the tank and below the hinge)"
-        )
-    return s0
+    return model.initial_state(initial)
 
 
 def simulate_reference(
@@ -358,29 +431,9 @@ def simulate_reference(
         If |q| reaches min(1, L/a) (to :data:`WALL_MARGIN`) or the state becomes non-finite.
     """
     _check_model(model)
-    if method != "DOP853":
-        raise ValueError(f"method must be 'DOP853' for a PendulumModel (got {method!r})")
-    excitation = as_excitation(excitation)
-    if duration is None:
-        raise ValueError("duration must be given, a finite number > 0 (s)")
-    duration = v.positive("duration", duration)
-    v.positive("rtol", rtol)
-    v.positive("atol", atol)
-    s0 = _check_initial(model, initial)
-    t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
-    return integrate(
-        make_rhs(model, excitation),
-        s0,
-        duration,
-        t_eval,
-        rtol=rtol,
-        atol=atol,
-        method="DOP853",
-        limit=model.max_displacement * (1.0 - WALL_MARGIN),
-        assemble=lambda t, states: _assemble(model, excitation, t, states, engine="pendulum-reference"),
-        wall="the bob reached the tank wall or the hinge's horizontal plane",
-        breaks=excitation.breakpoints,
-    )
+    from .reference import simulate
+
+    return simulate(model, excitation, duration, initial=initial, t_eval=t_eval, rtol=rtol, atol=atol, method=method)
 
 
 # -- MuJoCo engine --------------------------------------------------------------------
@@ -517,9 +570,7 @@ def simulate_mujoco(
             f"excitation must be Harmonic, Still or None for the MuJoCo pendulum (got {type(given).__name__})"
         )
     excitation = given
-    if duration is None:
-        raise ValueError("duration must be given, a finite number > 0 (s)")
-    duration = v.positive("duration", duration)
+    duration = check_run(duration, 1.0, 1.0)
     if timestep is not None:
         fastest = max(model.omega, float(getattr(excitation, "max_frequency", 0.0) or 0.0))
         steps_per_period = max(20, math.ceil(2.0 * math.pi / fastest / v.positive("timestep", timestep)))
@@ -592,7 +643,3 @@ def simulate_mujoco(
         vertical=vertical,
         meta={"tank_error": tank_err, "steps_per_period": steps_per_period},
     )
-
-
-engines.register("reference", "pendulum", simulate_reference)
-engines.register("mujoco", "pendulum", simulate_mujoco)

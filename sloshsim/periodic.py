@@ -18,7 +18,7 @@ and :class:`sloshsim.pendulum.PendulumModel` (its own equations).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
@@ -27,9 +27,9 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
-from . import dynamics
 from ._typing import ArrayLike, FloatArray
 from .excitation import Excitation, Harmonic
+from .system import check_model
 
 if TYPE_CHECKING:
     from .model import BauerModel
@@ -39,8 +39,6 @@ if TYPE_CHECKING:
     OrbitModel: TypeAlias = BauerModel | PendulumModel
 
 #: A model's ``make_rhs(model, excitation)`` and ``flow_with_monodromy(model, excitation, s0, t0, t1, *, rtol, atol)``.
-_MakeRhs: TypeAlias = Callable[..., Callable[[float, FloatArray], Sequence[float]]]
-_FlowWithMonodromy: TypeAlias = Callable[..., tuple[FloatArray, FloatArray]]
 
 __all__ = ["PeriodicOrbit", "ShootingError", "shoot", "fourier_amplitudes", "state_from_amplitudes"]
 
@@ -140,15 +138,11 @@ class PeriodicOrbit:
         return _sample(self.model, self.excitation, self.state0, self.period, n)
 
 
-def _engine(model: OrbitModel) -> tuple[_MakeRhs, _FlowWithMonodromy]:
-    """(make_rhs, flow_with_monodromy) of the model's own equations."""
-    if getattr(model, "kind", None) == "pendulum":
-        from . import pendulum
-
-        return pendulum.make_rhs, pendulum.flow_with_monodromy
-    if getattr(model, "kind", None) == "bauer":
-        return dynamics.make_rhs, dynamics.flow_with_monodromy
-    raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
+def _check_orbit_model(model: OrbitModel) -> OrbitModel:
+    """``model`` if it is one mass of four states with its own period map (a BauerModel or a PendulumModel)."""
+    if check_model(model).state_size != 4:
+        raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
+    return model
 
 
 def _sample(
@@ -160,10 +154,9 @@ def _sample(
     rtol: float = 1e-12,
     atol: float = 1e-14,
 ) -> tuple[FloatArray, FloatArray]:
-    make_rhs, _ = _engine(model)
     t = np.arange(n, dtype=float) * (period / n)
     sol = solve_ivp(
-        make_rhs(model, excitation),
+        _check_orbit_model(model).rhs(excitation),
         (0.0, period),
         np.asarray(state0, float),
         method="DOP853",
@@ -288,7 +281,7 @@ def shoot(
         planar = bool(s[1] == 0.0 and s[3] == 0.0)
     if planar:
         s[[1, 3]] = 0.0
-    _, flow_mono = _engine(model)
+    _check_orbit_model(model)
     exc = Harmonic.from_ratio(model, nu, forcing)
     Om = nu * model.omega
     T = 2.0 * math.pi / Om
@@ -299,7 +292,7 @@ def shoot(
         if state[0] ** 2 + state[1] ** 2 >= 1.0:
             return None
         try:
-            sT, Phi = flow_mono(model, exc, state, 0.0, T, rtol=rtol, atol=atol)
+            sT, Phi = model.flow_with_monodromy(exc, state, 0.0, T, rtol=rtol, atol=atol)
         except (RuntimeError, FloatingPointError, ValueError):
             return None
         r = sT - state

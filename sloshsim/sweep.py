@@ -26,7 +26,7 @@ from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +35,7 @@ from . import _validate as v
 from ._typing import ArrayLike, FloatArray
 from .excitation import Harmonic
 from .regimes import classify
+from .system import check_model
 
 if TYPE_CHECKING:
     from .liquid import LiquidModel
@@ -211,14 +212,12 @@ def frequency_sweep(
     if engine == "mujoco":
         if threads is not None:
             threads = v.integer_at_least("threads", threads, 1)
-        from .pendulum import PendulumModel
-
-        if isinstance(model, PendulumModel):
-            # What the MuJoCo analog says of a model it has no engine for, before any run starts.
-            raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
+        # The batch runs the slosh analog: a model without a total liquid system is refused
+        # before any run starts.
+        check_model(model).as_liquid()
         run = partial(
             _mujoco_chunk,
-            model,
+            cast("BauerModel | LiquidModel", model),
             forcing=forcing,
             duration_periods=duration_periods,
             initial=initial,

@@ -20,25 +20,32 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 
 from . import _total_eqs as eqs
-from . import _validate as v
 from ._motionfn import scalar_motion
 from ._typing import ArrayLike, FloatArray
 from .dynamics import energy as mode_energy
-from .engines import register
 from .excitation import Excitation
-from .liquid import LiquidModel
-from .model import BauerModel
 from .motion import TankMotion, as_motion
-from .reference import Initial, IVPMethod, check_t_eval, default_t_eval, integrate
-from .reference import initial_state as mode_initial
 from .trajectory import Trajectory
 
-__all__ = ["initial_state", "make_rhs", "mode_accelerations", "reactions", "assemble", "simulate"]
+if TYPE_CHECKING:
+    from ._integrate import Initial, IVPMethod
+    from .model import BauerModel, LiquidModel
+
+__all__ = [
+    "state_size",
+    "initial_state",
+    "make_rhs",
+    "mode_accelerations",
+    "reactions",
+    "fields",
+    "assemble",
+    "simulate",
+]
 
 #: A mode's parameters in the argument order of :mod:`sloshsim._total_eqs`: (a, C, H, z_P, ω, α, γ, p, g).
 _Params: TypeAlias = tuple[float, float, float, float, float, float, float, int, float]
@@ -59,30 +66,13 @@ def _has_sphere(liquid: LiquidModel) -> bool:
 
 
 def state_size(liquid: LiquidModel) -> int:
-    """4 per mode, plus 1 for the sphere's rate when I_s > 0."""
-    return 4 * liquid.n_modes + (1 if _has_sphere(liquid) else 0)
+    """4 per mode, plus 1 for the sphere's rate when I_s > 0 (``liquid.state_size``)."""
+    return liquid.state_size
 
 
 def initial_state(liquid: LiquidModel, initial: Initial = None) -> FloatArray:
-    """The start of every mode (and the sphere, at rest relative to the tank).
-
-    ``initial``: a preset or (η, ζ, η̇, ζ̇) of :func:`sloshsim.reference.initial_state`
-    for the first mode (the others at rest), or an (N, 4) array for every mode.
-    """
-    N = liquid.n_modes
-    s = np.zeros(state_size(liquid))
-    arr = None if initial is None or isinstance(initial, str) else np.asarray(initial, dtype=float)
-    if arr is not None and arr.ndim == 2:
-        if arr.shape != (N, 4):
-            raise ValueError(
-                f"initial must be a preset, 4 numbers for the first mode or an ({N}, 4) array, "
-                f"one row per mode (got shape {arr.shape})"
-            )
-        for n in range(N):
-            s[4 * n : 4 * n + 4] = mode_initial(liquid.modes[n], arr[n])
-        return s
-    s[:4] = mode_initial(liquid.modes[0], initial)
-    return s
+    """The start of every mode and the sphere (:meth:`sloshsim.LiquidModel.initial_state`)."""
+    return liquid.initial_state(initial)
 
 
 def _drive(motion: TankMotion) -> Callable[[float], _Drive]:
@@ -177,17 +167,10 @@ def reactions(
         force += m.mass * np.column_stack(r[:3])
         moment += m.mass * np.column_stack(r[3:])
     if liquid.rigid_mass > 0.0:
-        # m0 is a mass point held at (0, 0, H0) of the tank frame: the slosh-mass kinematics at rest.
-        rigid = BauerModel(
-            radius=liquid.radius,
-            omega=1.0,
-            C=0.0,
-            alpha=0.0,
-            mass=liquid.rigid_mass,
-            gravity=liquid.gravity,
-            height=liquid.rigid_height,
-        )
-        r = eqs.reactions(*_params(rigid, motion.pivot), zero, zero, zero, zero, ydd, c, sn, phd, phdd, zero, zero)
+        # m0 is a mass point held at (0, 0, H0) of the tank frame: the kinematics of a slosh
+        # mass at rest on a flat paraboloid (C = 0; ω, α, γ, p do not enter the reactions).
+        rigid: _Params = (liquid.radius, 0.0, liquid.rigid_height, motion.pivot, 1.0, 0.0, 0.0, 2, liquid.gravity)
+        r = eqs.reactions(*rigid, zero, zero, zero, zero, ydd, c, sn, phd, phdd, zero, zero)
         force += liquid.rigid_mass * np.column_stack(r[:3])
         moment += liquid.rigid_mass * np.column_stack(r[3:])
     # The rotation of m0 (inertia I0 about its own transverse axis) and the sphere's damper.
@@ -197,20 +180,18 @@ def reactions(
     return force, moment
 
 
-def assemble(
+def fields(
     liquid: LiquidModel,
     motion: _Motion,
     t: ArrayLike,
     states: ArrayLike,
     *,
-    engine: str = "reference",
-    meta: dict[str, Any] | None = None,
     force: FloatArray | None = None,
     moment: FloatArray | None = None,
     mode_vertical: FloatArray | None = None,
-) -> Trajectory:
-    """A :class:`~sloshsim.Trajectory` from states (n, 4N[+1]); force, moment and rises from
-    the equations unless given (an engine reports its own)."""
+) -> dict[str, Any]:
+    """The :class:`~sloshsim.Trajectory` fields from states (n, 4N[+1]); force, moment and
+    rises from the equations unless given (an engine reports its own)."""
     motion = as_motion(motion)
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), state_size(liquid))
@@ -228,35 +209,40 @@ def assemble(
     rate = states[:, -1] if _has_sphere(liquid) else np.zeros(len(t))
     e = e + 0.5 * liquid.sphere_inertia * rate**2
     ones = np.ones_like(t)
-    return Trajectory(
-        t=t,
-        eta=modes[:, 0, 0],
-        zeta=modes[:, 0, 1],
-        eta_dot=modes[:, 0, 2],
-        zeta_dot=modes[:, 0, 3],
-        vertical=mode_vertical[:, 0],
-        force=force,
-        energy=e,
-        tank=np.asarray(motion.lateral.displacement(t), dtype=float) * ones,
-        model=liquid,
-        excitation=motion,
-        engine=engine,
-        meta=meta or {},
-        moment=moment,
-        pitch=np.asarray(motion.pitch.displacement(t), dtype=float) * ones,
-        modes=modes,
-        mode_vertical=mode_vertical,
-        sphere_rate=rate,
-    )
+    return {
+        "t": t,
+        "eta": modes[:, 0, 0],
+        "zeta": modes[:, 0, 1],
+        "eta_dot": modes[:, 0, 2],
+        "zeta_dot": modes[:, 0, 3],
+        "vertical": mode_vertical[:, 0],
+        "force": force,
+        "energy": e,
+        "tank": np.asarray(motion.lateral.displacement(t), dtype=float) * ones,
+        "moment": moment,
+        "pitch": np.asarray(motion.pitch.displacement(t), dtype=float) * ones,
+        "modes": modes,
+        "mode_vertical": mode_vertical,
+        "sphere_rate": rate,
+    }
 
 
-def _wall_event(liquid: LiquidModel) -> Callable[[float, FloatArray], float]:
-    N = liquid.n_modes
-
-    def event(t: float, s: FloatArray) -> float:
-        return 1.0 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(N))
-
-    return event
+def assemble(
+    liquid: LiquidModel,
+    motion: _Motion,
+    t: ArrayLike,
+    states: ArrayLike,
+    *,
+    engine: str = "reference",
+    meta: dict[str, Any] | None = None,
+    force: FloatArray | None = None,
+    moment: FloatArray | None = None,
+    mode_vertical: FloatArray | None = None,
+) -> Trajectory:
+    """A :class:`~sloshsim.Trajectory` from states (n, 4N[+1]) (:func:`fields`)."""
+    motion = as_motion(motion)
+    got = fields(liquid, motion, t, states, force=force, moment=moment, mode_vertical=mode_vertical)
+    return Trajectory(**got, model=liquid, excitation=motion, engine=engine, meta=meta or {})
 
 
 def simulate(
@@ -299,30 +285,6 @@ def simulate(
         If a slosh mass reaches the tank wall (|q_n| = 1) or the state turns
         non-finite; the trajectory up to then is attached.
     """
-    if not isinstance(liquid, LiquidModel):
-        raise ValueError(f"liquid must be a LiquidModel (got {type(liquid).__name__})")
-    motion = as_motion(motion)
-    if duration is None:
-        raise ValueError("duration must be given, a finite number > 0 (s)")
-    duration = v.positive("duration", duration)
-    v.positive("rtol", rtol)
-    v.positive("atol", atol)
-    s0 = initial_state(liquid, initial)
-    fastest = max(liquid.modes, key=lambda m: m.omega)
-    t_eval = default_t_eval(fastest, motion, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
-    return integrate(
-        make_rhs(liquid, motion),
-        s0,
-        duration,
-        t_eval,
-        rtol=rtol,
-        atol=atol,
-        method=method,
-        event=_wall_event(liquid),
-        assemble=lambda t, states: assemble(liquid, motion, t, states),
-        wall="a slosh mass reached the tank wall (|r| = a)",
-        breaks=motion.breakpoints,
-    )
+    from .reference import simulate as run
 
-
-register("reference", "liquid", simulate)
+    return run(liquid, motion, duration, initial=initial, t_eval=t_eval, rtol=rtol, atol=atol, method=method)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -15,6 +15,7 @@ import numpy.typing as npt
 from ._io import atomic_path
 from ._typing import FloatArray
 from .excitation import excitation_from_dict
+from .system import System
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from .motion import TankMotion
     from .pendulum import PendulumModel
 
-#: The models a run comes from (and a saved trajectory names, :data:`MODEL_TYPES`).
+#: The models a run comes from (any :class:`~sloshsim.system.System`; these are the built-in ones).
 TrajectoryModel: TypeAlias = "BauerModel | LiquidModel | PendulumModel"
 
 __all__ = ["Trajectory"]
@@ -404,15 +405,29 @@ class Trajectory:
         )
 
 
+def _model_classes() -> dict[str, type[System]]:
+    """Every :class:`~sloshsim.system.System` class defined so far, by class name."""
+    found: dict[str, type[System]] = {}
+    todo = list(System.__subclasses__())
+    while todo:
+        cls = todo.pop()
+        found.setdefault(cls.__name__, cls)
+        todo.extend(cls.__subclasses__())
+    return found
+
+
 def model_from_dict(d: Mapping[str, Any] | None) -> TrajectoryModel | None:
-    """Rebuild a saved model by its ``type`` (models register in ``MODEL_TYPES``)."""
+    """Rebuild a saved model by its ``type``: the name of a System class (with a ``from_dict``
+    classmethod, else its keywords); None for a type not defined in this process."""
     if not d:
         return None
-    kind = d.get("type")
-    factory = None if kind is None else MODEL_TYPES.get(kind)
-    if factory is None:
+    cls = _model_classes().get(str(d.get("type")))
+    if cls is None:
         return None
-    return factory(**{k: v for k, v in d.items() if k != "type"})
+    from_dict = getattr(cls, "from_dict", None)
+    if callable(from_dict):
+        return cast("TrajectoryModel", from_dict(d))
+    return cast("TrajectoryModel", cls(**{k: v for k, v in d.items() if k != "type"}))
 
 
 def _excitation_from_dict(d: Mapping[str, Any] | None) -> Excitation | TankMotion | None:
@@ -421,19 +436,3 @@ def _excitation_from_dict(d: Mapping[str, Any] | None) -> Excitation | TankMotio
 
         return TankMotion.from_dict(d)
     return excitation_from_dict(d)
-
-
-def _bauer(**kw: Any) -> BauerModel:
-    from .model import BauerModel
-
-    return BauerModel(**kw)
-
-
-def _liquid(**kw: Any) -> LiquidModel:
-    from .liquid import LiquidModel
-
-    return LiquidModel.from_dict(kw)
-
-
-#: Model classes that a saved trajectory can name; comparison models add themselves.
-MODEL_TYPES: dict[str, Callable[..., TrajectoryModel]] = {"BauerModel": _bauer, "LiquidModel": _liquid}

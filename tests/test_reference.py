@@ -233,7 +233,7 @@ def test_pendulum_model_runs_through_the_same_entry_point(model):
     assert a.engine == "pendulum-reference"
     with pytest.raises(ValueError, match="method"):
         reference.simulate(pend, exc, 1.0, method="RK45")
-    with pytest.raises(ValueError, match="registered reference engine, of kind bauer, liquid, pendulum"):
+    with pytest.raises(ValueError, match="model must be a System: a BauerModel, a LiquidModel, a PendulumModel"):
         reference.simulate("tank", exc, 1.0)
 
 

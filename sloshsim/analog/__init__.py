@@ -28,11 +28,15 @@ Public entry points: :func:`build` / :func:`simulate` (one tank, prescribed
 motion; a BauerModel or a LiquidModel; returns a :class:`~sloshsim.Trajectory`
 like ``sloshsim.reference``), and :func:`build_many` (several tanks in one
 model, each prescribed or riding on a user's vehicle MJCF at a named body or
-site).  Both engines are registered with :mod:`sloshsim.engines`.
+site).  :func:`simulate` is the ``"mujoco"`` engine of :mod:`sloshsim.engines`: it
+hands each model kind to its builder (:data:`_SIMULATORS`: the slosh analog for
+``bauer`` and ``liquid``, the ball-joint pendulum for ``pendulum``, and any kind a
+user adds with :func:`register_engine`).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeAlias, TypedDict, Unpack, overload
@@ -40,13 +44,11 @@ from typing import TYPE_CHECKING, Any, TypeAlias, TypedDict, Unpack, overload
 import mujoco
 
 from .. import _validate as v
-from .. import engines
 from .._typing import ArrayLike
 from ..excitation import Excitation
-from ..liquid import LiquidModel
-from ..model import BauerModel
+from ..model import BauerModel, LiquidModel
 from ..motion import TankMotion
-from ..reference import EngineModel
+from ..system import System
 from ..trajectory import Trajectory
 from . import _native
 from ._batch import simulate_batch
@@ -95,7 +97,31 @@ Builder: TypeAlias = Callable[..., Any]
 #: timestep=...)`` returns a :class:`~sloshsim.Trajectory`.
 Simulator: TypeAlias = Callable[..., Trajectory]
 
+#: The builders of the model kinds a user added (:func:`register_engine`).
 _BUILDERS: dict[str, Builder | None] = {}
+#: Model kind → its one-call MuJoCo engine (``"module:function"`` until first use).
+_SIMULATORS: dict[str, Simulator | str] = {
+    "bauer": "sloshsim.analog:_simulate_slosh",
+    "liquid": "sloshsim.analog:_simulate_slosh",
+    "pendulum": "sloshsim.pendulum:simulate_mujoco",
+}
+
+
+def _simulator(model: object) -> Simulator:
+    """The MuJoCo engine of ``model``'s kind; a ValueError naming the kinds that have one."""
+    # A comparison model need not be a System: a ``kind`` with a registered builder is enough.
+    kind = getattr(model, "kind", None)
+    fn = _SIMULATORS.get(kind) if isinstance(kind, str) and kind else None
+    if fn is None:
+        kinds = ", ".join(sorted(_SIMULATORS))
+        got = f"{type(model).__name__}" + (f" of kind {kind!r}" if kind else "")
+        raise ValueError(f"model must be one with a MuJoCo engine, of kind {kinds} (got {got})")
+    if isinstance(fn, str):
+        module, name = fn.split(":")
+        fn = getattr(importlib.import_module(module), name)
+        assert callable(fn)
+        _SIMULATORS[str(kind)] = fn
+    return fn
 
 
 def load_plugin() -> str:
@@ -119,10 +145,8 @@ def register_engine(kind: str, *, builder: Builder | None = None, simulator: Sim
     ``model``, ``data`` and ``run(duration, *, t_eval=None, initial=None)``
     like :class:`Simulation`; :func:`simulate` uses ``simulator(model,
     excitation, duration, t_eval=..., initial=..., timestep=...)`` if given,
-    else the builder.  (This registers the ``"mujoco"`` engine of
-    :mod:`sloshsim.engines` for the kind.)  The spherical pendulum
-    (``sloshsim.pendulum``, kind ``"pendulum"``) registers its ball-joint
-    engine itself.
+    else the builder.  The spherical pendulum
+    (kind ``"pendulum"``) has its ball-joint engine built in.
     """
     if not isinstance(kind, str) or not kind or kind in ("bauer", "liquid"):
         raise ValueError(f"kind must be a non-empty string other than 'bauer' and 'liquid' (got {kind!r})")
@@ -150,7 +174,7 @@ def register_engine(kind: str, *, builder: Builder | None = None, simulator: Sim
                 duration, t_eval=t_eval, initial=initial
             )
 
-    engines.register("mujoco", kind, simulator)
+    _SIMULATORS[kind] = simulator
 
 
 @overload
@@ -166,7 +190,7 @@ def build(
 ) -> Simulation: ...
 @overload
 def build(
-    model: EngineModel,
+    model: System,
     excitation: Excitation | TankMotion | None = None,
     *,
     timestep: float | None = None,
@@ -176,7 +200,7 @@ def build(
     callback: Callback | None = None,
 ) -> Any: ...
 def build(
-    model: BauerModel | LiquidModel | EngineModel,
+    model: BauerModel | LiquidModel | System,
     excitation: Excitation | TankMotion | None = None,
     *,
     timestep: float | None = None,
@@ -217,10 +241,10 @@ def build(
     Simulation
     """
     if not isinstance(model, (BauerModel, LiquidModel)):
-        kind = getattr(model, "kind", None)
-        builder = _BUILDERS.get(kind) if isinstance(kind, str) else None
+        _simulator(model)  # the error naming the kinds that have an engine
+        kind = getattr(model, "kind", "")
+        builder = _BUILDERS.get(kind)
         if builder is None:
-            engines.lookup("mujoco", model)  # the error naming what is registered
             raise ValueError(f"model of kind {kind!r} has a one-call MuJoCo engine only: use sloshsim.analog.simulate")
         return builder(model, excitation, timestep=timestep, integrator=integrator)
     return Simulation(
@@ -302,7 +326,7 @@ class AnalogOptions(TypedDict, total=False):
 
 
 def simulate(
-    model: EngineModel,
+    model: System,
     excitation: Excitation | TankMotion | None = None,
     duration: float | None = None,
     **options: Unpack[AnalogOptions],
@@ -320,8 +344,4 @@ def simulate(
     """
     if duration is None:
         raise ValueError("duration must be given, a finite number > 0 (s)")
-    return engines.simulate("mujoco", model, excitation, v.positive("duration", duration), **options)
-
-
-engines.register("mujoco", "bauer", _simulate_slosh)
-engines.register("mujoco", "liquid", _simulate_slosh)
+    return _simulator(model)(model, excitation, v.positive("duration", duration), **options)

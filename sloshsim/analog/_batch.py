@@ -22,12 +22,12 @@ import mujoco.batch
 import numpy as np
 
 from .. import _validate as v
+from .._integrate import Initial, check_t_eval, default_t_eval
 from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation, Harmonic
 from ..liquid import LiquidModel
 from ..model import BauerModel
 from ..motion import TankMotion, as_motion
-from ..reference import Initial, check_t_eval, default_t_eval
 from ..trajectory import Trajectory
 from . import _native
 from ._sim import Simulation, _native_params, default_timestep, fastest_frequency, native_motion, trajectory_of
@@ -330,8 +330,7 @@ def _on_executor(
         timestep = min(default_timestep(model, mo) for mo in motions)
     if t_eval is None:
         fastest = max(range(n), key=lambda i: fastest_frequency(model, motions[i]))
-        top = max(model.modes, key=lambda m: m.omega) if isinstance(model, LiquidModel) else model
-        t_eval = default_t_eval(top, motions[fastest], duration)
+        t_eval = default_t_eval(model, motions[fastest], duration)
     bounds = np.linspace(0, n, chunks + 1).round().astype(int)
     futures = [
         executor.submit(_chunk_run, model, motions[lo:hi], inits[lo:hi], duration, threads, t_eval, tank, timestep)

@@ -13,8 +13,9 @@ from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 import mujoco
 import numpy as np
 
-from .. import _passive, total
+from .. import _passive
 from .. import _validate as v
+from .._integrate import Initial, check_t_eval, default_t_eval
 from .._motionfn import scalar_motion
 from .._passive import PassiveCallback
 from .._typing import ArrayLike, FloatArray
@@ -23,8 +24,7 @@ from ..excitation import Chirp, Excitation, Harmonic, Still
 from ..liquid import LiquidModel
 from ..model import BauerModel
 from ..motion import TankMotion, as_motion
-from ..reference import Initial, check_t_eval, default_t_eval
-from ..reference import assemble as assemble_bauer
+from ..system import System, check_model
 from ..trajectory import Trajectory
 from . import _native, _spec
 from ._handler import DriveRow, Handler, MassRow, block_pattern, single_tank_handler
@@ -154,11 +154,7 @@ _INTEGRATOR_ENUM = {
 
 
 def _as_liquid(model: BauerModel | LiquidModel) -> LiquidModel:
-    if isinstance(model, LiquidModel):
-        return model
-    if isinstance(model, BauerModel):
-        return LiquidModel.from_bauer(model)
-    raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
+    return check_model(model).as_liquid()
 
 
 def fastest_frequency(model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | None = None) -> float:
@@ -240,7 +236,7 @@ def derive(
     """
     a = liq.radius
     n = len(qpos)
-    state = np.empty((n, total.state_size(liq)))
+    state = np.empty((n, liq.state_size))
     rise = np.empty((n, liq.n_modes))
     residuals = np.empty((n, liq.n_modes))
     for k, ((qx, dx, _sensor), bm) in enumerate(zip(ix.modes, liq.modes)):
@@ -294,29 +290,17 @@ def trajectory_of(
 ) -> tuple[Trajectory, RunRecord]:
     """(Trajectory, RunRecord) of one tank from raw samples (see :func:`derive`)."""
     b = derive(ix, liq, qpos, qvel, sens, lam)
-    if isinstance(mount.model, BauerModel):
-        tr = assemble_bauer(
-            mount.model,
-            motion.lateral,
-            t,
-            b["state"][:, :4],
-            engine="mujoco",
-            vertical=b["rise"][:, 0],
-            force=b["slosh_force"],
-            meta=meta,
-        )
+    # What the sensors report, in the fields of the mount's own model (rule 8 of System).
+    system: System
+    run_motion: Any
+    if mount.model.kind == "bauer":
+        system, run_motion, states = mount.model, motion.lateral, b["state"][:, :4]
+        reported = {"vertical": b["rise"][:, 0], "force": b["slosh_force"]}
     else:
-        tr = total.assemble(
-            liq,
-            motion,
-            t,
-            b["state"],
-            engine="mujoco",
-            meta=meta,
-            force=b["force"],
-            moment=b["moment"],
-            mode_vertical=b["rise"],
-        )
+        system, run_motion, states = liq, motion, b["state"]
+        reported = {"force": b["force"], "moment": b["moment"], "mode_vertical": b["rise"]}
+    got = system.fields(run_motion, np.asarray(t, dtype=float), states, **reported)
+    tr = Trajectory(**got, model=system, excitation=run_motion, engine="mujoco", meta=meta)
     record = RunRecord(
         t=np.array(t, dtype=float),
         drive_force=b["drive"],
@@ -576,7 +560,7 @@ class MultiSimulation:
         m.opt.timestep = self.timestep
         for mt, ix, liq, mo in zip(self.mounts, self.index, self.liquids, self.motions):
             spec = initial.get(mt.prefix) if isinstance(initial, dict) else initial
-            s = total.initial_state(liq, spec)
+            s = liq.initial_state(spec)
             a = liq.radius
             for n, ((qx, dx, _sensor), bm) in enumerate(zip(ix.modes, liq.modes)):
                 eta, zeta, de, dz = (float(x) for x in s[4 * n : 4 * n + 4])

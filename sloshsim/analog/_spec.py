@@ -155,11 +155,9 @@ class Mount:
 def liquid_of(mount: Mount) -> LiquidModel:
     """The total system the mount's model stands for (a BauerModel: one mode, m0 from the tank)."""
     model = mount.model
-    if isinstance(model, LiquidModel):
-        return model
     tank = mount.tank
-    if tank is None:
-        return LiquidModel.from_bauer(model)
+    if not isinstance(model, BauerModel) or tank is None:
+        return model.as_liquid()
     return LiquidModel.from_bauer(
         model, rigid_mass=tank.nonsloshing_mass(1), rigid_height=tank.nonsloshing_height(1), tank=tank
     )

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 import numpy as np
 
 from .. import _validate as v
-from .. import periodic, response
+from .. import engines, periodic, response
 from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation
 from ..model import BauerModel
@@ -310,7 +310,7 @@ def synthetic_record(
     dict with ``t_s``, ``y_m`` and ``force_N``/``wave_m``; readable by
     :func:`sloshsim.calibrate.fit_record` as it is.
     """
-    from .. import analog, linear, reference
+    from .. import linear
 
     duration = v.positive("duration", duration)
     rate = v.positive("rate", rate)
@@ -328,11 +328,7 @@ def synthetic_record(
     t = np.arange(0.0, duration, 1.0 / rate)
     ts = np.unique(np.concatenate([t, t - delay]))
     ts = ts[(ts >= 0) & (ts <= duration)]
-    v.choice("engine", engine, ("mujoco", "reference"))
-    if engine == "mujoco":
-        run = analog.simulate(model, motion, duration, t_eval=ts, initial="rest")
-    else:
-        run = reference.simulate(model, motion, float(ts[-1]), t_eval=ts, initial="rest")
+    run = engines.simulate(engines.check(engine), model, motion, duration, t_eval=ts, initial="rest")
 
     def at(values: FloatArray, times: FloatArray) -> FloatArray:
         out = np.interp(times, run.t, values)

@@ -17,13 +17,14 @@ import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, overload
+from typing import TYPE_CHECKING, Any, cast, overload
 
 import numpy as np
 
 from .. import _validate as v
 from ..liquid import LiquidModel
 from ..model import BauerModel
+from ..system import check_model
 from ._optimize import MIN_JERK_PEAK_ACCELERATION, MIN_JERK_PEAK_VELOCITY
 from ._path import min_jerk
 from ._rest import rest_to_rest
@@ -46,11 +47,7 @@ def linearized(model: BauerModel) -> BauerModel: ...
 def linearized(model: LiquidModel) -> LiquidModel: ...
 def linearized(model: Model) -> Model:
     """The model with its modes' nonlinearity removed (C = α = 0): linear theory's slosh masses."""
-    if isinstance(model, BauerModel):
-        return model.replace(C=0.0, alpha=0.0)
-    if isinstance(model, LiquidModel):
-        return model.with_modes(C=0.0, alpha=0.0)
-    raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
+    return cast(Model, check_model(model).linearized())
 
 
 def min_jerk_move(distance: float, duration: float) -> Move:

@@ -304,13 +304,9 @@ def simulate(
         from ._planar import simulate_planar
 
         return simulate_planar(model, move, duration, engine=engine, t_eval=t_eval, **options)
-    if engine == "reference":
-        from .. import reference
+    from .. import engines
 
-        return reference.simulate(model, move, duration, initial=initial, t_eval=t_eval, **options)
-    from .. import analog
-
-    return analog.simulate(model, move, duration, initial=initial, t_eval=t_eval, **options)
+    return engines.simulate(engine, model, move, duration, initial=initial, t_eval=t_eval, **options)
 
 
 def predict(model: Model, move: PlannedMove, *, engine: Engine = "reference", tank: Tank | None = None) -> PlannedMove:

@@ -28,11 +28,9 @@ from scipy.optimize import fsolve
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ..excitation import ArrayTimes
-from ..liquid import LiquidModel
-from ..model import BauerModel
 from ..motion import TankMotion
 from ._path import Path, as_path
-from ._wave import Model
+from ._wave import Model, modes_of
 
 if TYPE_CHECKING:
     from ._path import PathSource
@@ -301,13 +299,7 @@ def shaper(
     Shaper
     """
     kind = v.choice("kind", kind, KINDS)
-    all_modes: tuple[BauerModel, ...]
-    if isinstance(model, BauerModel):
-        all_modes = (model,)
-    elif isinstance(model, LiquidModel):
-        all_modes = model.modes
-    else:
-        raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
+    all_modes = modes_of(model)
     if modes is None:
         picked = list(range(1, len(all_modes) + 1))
     else:

@@ -12,14 +12,14 @@ largest excursion r_n solves V_n(r_n) = E_n (its energy, eq. of MODEL.md §4), s
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, TypeAlias, overload
+from typing import TYPE_CHECKING, TypeAlias, cast, overload
 
 import numpy as np
 
 from .._typing import ArrayLike, FloatArray
 from ..excitation import ArrayTimes
-from ..liquid import LiquidModel
-from ..model import BauerModel
+from ..model import BauerModel, LiquidModel
+from ..system import check_model
 from ..tank import bessel_roots
 
 if TYPE_CHECKING:
@@ -33,20 +33,15 @@ __all__ = ["modes_of", "wave_factors", "wave_height", "free_amplitude", "measure
 
 
 def modes_of(model: Model) -> tuple[BauerModel, ...]:
-    """The slosh modes (BauerModel objects) of a BauerModel or a LiquidModel."""
-    if isinstance(model, BauerModel):
-        return (model,)
-    if isinstance(model, LiquidModel):
-        return tuple(model.modes)
-    raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(model).__name__})")
+    """The slosh modes (BauerModel objects) of a BauerModel or a LiquidModel (``model.slosh_modes``)."""
+    return check_model(model).slosh_modes
 
 
 def _run_model(run: Trajectory, model: Model | None) -> Model:
-    """``model``, or else the run's own model (a ValueError if it is neither model kind)."""
+    """``model``, or else the run's own model (a ValueError unless it has slosh modes)."""
     m = run.model if model is None else model
-    if not isinstance(m, (BauerModel, LiquidModel)):
-        raise ValueError(f"model must be a BauerModel or a LiquidModel (got {type(m).__name__})")
-    return m
+    modes_of(cast(Model, m))
+    return cast(Model, m)
 
 
 def wave_factors(model: Model, tank: Tank | None = None) -> FloatArray:

@@ -9,7 +9,7 @@ import numpy as np
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ..linear import LinearResponse, spring_mass_response
-from ..model import BauerModel, kappa
+from ..model import kappa
 from ._ritz import _order, _wave, hb_equivalent
 
 if TYPE_CHECKING:
@@ -76,12 +76,9 @@ def backbone(
         raise ValueError(f"amplitude must be finite and >= 0 (got {amplitude!r})")
     A = amp / _wave(model, tank) if wave_height else amp
     if exact:
-        # (a BauerModel's kind is "bauer": the isinstance test only tells the type checker so)
-        if getattr(model, "kind", None) != "pendulum" or kind != "rotary" or isinstance(model, BauerModel):
+        if kind != "rotary":
             raise ValueError("exact=True is for the rotary backbone of a PendulumModel")
-        lam2 = (model.radius / model.length) ** 2
-        with np.errstate(invalid="ignore"):
-            out = np.sqrt(1.0 / np.sqrt(1.0 - lam2 * A * A))
+        out = np.asarray(model.exact_rotary_backbone(A), dtype=float)
     elif kind == "planar":
         out = np.sqrt((1.0 + bm.alpha * kappa(p) * A ** (2 * p - 2)) / (1.0 + 0.5 * bm.C**2 * A * A))
     else:

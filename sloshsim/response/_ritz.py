@@ -20,6 +20,7 @@ from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ..linear import wave_factor
 from ..model import BauerModel
+from ..system import check_model
 
 if TYPE_CHECKING:
     from ..pendulum import PendulumModel
@@ -47,21 +48,7 @@ def hb_equivalent(model: HBModel) -> BauerModel:
     the quartic (α ω_s²/4) r⁴; the kinetic energy's extra term
     (a/L)⁴ |q|² (q·q̇)² is of fifth order in the equations (docs/harmonic_balance.md §5).
     """
-    if isinstance(model, BauerModel):
-        return model
-    if getattr(model, "kind", None) == "pendulum":
-        lam = model.radius / model.length
-        return BauerModel(
-            radius=model.radius,
-            omega=model.omega,
-            C=lam,
-            alpha=0.5 * lam * lam,
-            gamma=model.gamma,
-            order=2,
-            mass=model.mass,
-            gravity=model.gravity,
-        )
-    raise ValueError(f"model must be a BauerModel or a PendulumModel (got {type(model).__name__})")
+    return check_model(model).equivalent_bauer()
 
 
 def _nu(nu: ArrayLike) -> FloatArray:

@@ -27,6 +27,7 @@ __all__ = [
 ]
 
 _S = TypeVar("_S", bound=str)
+_C = TypeVar("_C")
 
 
 def _as_float(name: str, value: object, range_text: str) -> float:
@@ -85,6 +86,13 @@ def integer_at_least(name: str, value: object, low: int) -> int:
     if v < low:
         raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
     return v
+
+
+def instance(name: str, value: object, cls: type[_C], what: str | None = None) -> _C:
+    """Return ``value``; it must be a ``cls`` (``what`` says so in the error; default "a <cls>")."""
+    if not isinstance(value, cls):
+        raise ValueError(f"{name} must be {what or 'a ' + cls.__name__} (got {type(value).__name__})")
+    return value
 
 
 def choice(name: str, value: _S, allowed: Iterable[str]) -> _S:

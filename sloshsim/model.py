@@ -295,6 +295,11 @@ class BauerModel(System):
         }
 
     @property
+    def summary(self) -> str:
+        """``a = …, α = …, C = …, γ = …``."""
+        return f"a = {self.radius:g} m, α = {self.alpha:.3g}, C = {self.C:.3g}, γ = {self.gamma:g}"
+
+    @property
     def slosh_modes(self) -> tuple[BauerModel, ...]:
         """(self,): the one slosh mass."""
         return (self,)
@@ -644,6 +649,11 @@ class LiquidModel(System):
         equations unless reported."""
         force, moment, mode_vertical = self._reported(reported, ("force", "moment", "mode_vertical"))
         return total.fields(self, motion, t, states, force=force, moment=moment, mode_vertical=mode_vertical)
+
+    @property
+    def summary(self) -> str:
+        """The first mode's parameters and the number of modes."""
+        return f"{self.modes[0].summary}, {self.n_modes} modes"
 
     @property
     def slosh_modes(self) -> tuple[BauerModel, ...]:

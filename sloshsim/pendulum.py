@@ -145,6 +145,11 @@ class PendulumModel(System):
             "gamma": self.gamma,
         }
 
+    @property
+    def summary(self) -> str:
+        """``a = …, L = …, γ = …`` (a pendulum has no spring and no paraboloid)."""
+        return f"a = {self.radius:g} m, L = {self.length:g} m, γ = {self.gamma:g}"
+
     # -- the System (the equations below) ---------------------------------------------------------
     @property
     def state_size(self) -> int:

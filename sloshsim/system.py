@@ -112,6 +112,16 @@ class System(abc.ABC):
     def fields(self, motion: Any, t: FloatArray, states: FloatArray, **reported: Any) -> dict[str, Any]:
         """The Trajectory's fields from samples (rule 8)."""
 
+    @property
+    def n_modes(self) -> int:
+        """The number of slosh masses (1 unless the model has several modes)."""
+        return 1
+
+    @property
+    def summary(self) -> str:
+        """The model's parameters in one short line, for plot titles and overlays."""
+        return type(self).__name__
+
     # -- what the theory may ask; a model that has not got it says so ---------------------------
     def _lacks(self, what: str) -> ValueError:
         return ValueError(f"model must be one that has {what} (got {type(self).__name__} of kind {self.kind!r})")

@@ -9,6 +9,7 @@ from typing import Any, TypeAlias
 import numpy as np
 import numpy.typing as npt
 
+from .. import _validate as v
 from .. import linear
 from .._typing import FloatArray
 from ..model import BauerModel
@@ -58,12 +59,12 @@ def start_from(
             raise ValueError(f"tank must be a CylindricalTank or None (got {type(tank).__name__})")
         if isinstance(tank_or_model, CylindricalTank):
             raise ValueError("give the tank once: as tank_or_model, or as tank= beside a model")
-        model = getattr(tank_or_model, "model", tank_or_model)
-        if not isinstance(model, BauerModel):
-            raise ValueError(
-                f"tank_or_model must be a BauerModel or a fit result when tank= is given "
-                f"(got {type(tank_or_model).__name__})"
-            )
+        model = v.instance(
+            "tank_or_model",
+            getattr(tank_or_model, "model", tank_or_model),
+            BauerModel,
+            "a BauerModel or a fit result when tank= is given",
+        )
         if abs(model.radius - tank.radius) > 1e-12 * tank.radius:
             raise ValueError(f"the model's radius {model.radius:g} m is not the tank's {tank.radius:g} m")
         base = start_from(model, start=start)
@@ -73,26 +74,17 @@ def start_from(
         model = BauerModel.from_tank(tank, gamma=0.01)
         K = tank.wave_factor
         m0 = tank.nonsloshing_mass(1)
-    elif isinstance(tank_or_model, BauerModel):
-        tank = None
-        model = tank_or_model
-        try:
-            K = linear.wave_factor(model)
-        except ValueError:
-            K = math.nan
-        m0 = 0.0
-    elif hasattr(tank_or_model, "model") and isinstance(tank_or_model.model, BauerModel):
-        # A previous fit's result: start where it ended.
-        prev = tank_or_model
-        tank = getattr(prev, "tank", None)
-        model = prev.model
+    else:
+        # A model, or a previous fit's result: start where it ended (on its tank, if it had one).
+        model = v.instance(
+            "tank_or_model",
+            getattr(tank_or_model, "model", tank_or_model),
+            BauerModel,
+            "a CylindricalTank, a BauerModel or a fit result",
+        )
+        tank = getattr(tank_or_model, "tank", None) if model is not tank_or_model else None
         K = tank.wave_factor if tank is not None else _wave_factor_or_nan(model)
         m0 = tank.nonsloshing_mass(1) if tank is not None else 0.0
-    else:
-        raise ValueError(
-            f"tank_or_model must be a CylindricalTank, a BauerModel or a fit result "
-            f"(got {type(tank_or_model).__name__})"
-        )
     if start:
         if not isinstance(start, dict):
             raise ValueError(f"start must be a dict of parameter name to value (got {type(start).__name__})")

@@ -3,14 +3,14 @@
 ``FloatArray`` is a float64 array of any shape (the package's state vectors,
 time grids and results); ``ArrayLike`` is anything numpy turns into one.
 ``Tank`` is the tank base class :class:`sloshsim.tank.Tank` (every tank kind
-subclasses it).  It is imported on first use, not with this module: the tank
-module imports this one, so the annotations can name ``Tank`` either under
-``typing.TYPE_CHECKING`` or at run time without an import cycle.
+subclasses it), for annotations only: the tank module imports this one, so
+modules name ``Tank`` from here under ``typing.TYPE_CHECKING`` and use
+:class:`sloshsim.tank.Tank` itself at run time.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
@@ -20,14 +20,6 @@ ArrayLike: TypeAlias = npt.ArrayLike
 
 if TYPE_CHECKING:
     from .tank import Tank as Tank
-
-
-def __getattr__(name: str) -> Any:
-    if name == "Tank":
-        from .tank import Tank
-
-        return Tank
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["ArrayLike", "FloatArray", "Tank"]

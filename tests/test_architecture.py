@@ -1,7 +1,10 @@
 """What docs/architecture.md claims of the package's layout, checked on its source.
 
 * no import circle at run time (every import not under ``if TYPE_CHECKING:``, those
-  inside functions included: a late import is still a circle when it runs);
+  inside functions included: a late import is still a circle when it runs), but for
+  the one upward call the design has: a result's ``plot`` delegate imports
+  ``sloshsim.figures`` when called (as python-control's ``LTI.bode_plot`` imports its
+  plotting module), and figures draws what the engines and the theory computed;
 * no module over MAX_LINES lines;
 * matplotlib imported at run time only under ``sloshsim/figures/`` (the result
   objects' ``plot`` methods delegate there);
@@ -48,8 +51,9 @@ def _is_type_checking(node: ast.If) -> bool:
     return "TYPE_CHECKING" in ast.unparse(node.test)
 
 
-def _runtime_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
-    """Every import statement that runs, at module level or inside a function, but not under TYPE_CHECKING."""
+def _runtime_imports(tree: ast.Module, *, late: bool = True) -> list[ast.Import | ast.ImportFrom]:
+    """Every import statement that runs, at module level or (``late``) inside a function,
+    but not under TYPE_CHECKING."""
     found: list[ast.Import | ast.ImportFrom] = []
 
     def visit(node: ast.AST) -> None:
@@ -57,6 +61,8 @@ def _runtime_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
             if isinstance(child, ast.If) and _is_type_checking(child):
                 for other in child.orelse:
                     visit_one(other)
+                continue
+            if not late and isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
                 continue
             visit_one(child)
 
@@ -68,6 +74,10 @@ def _runtime_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
 
     visit(tree)
     return found
+
+
+def _is_figures(name: str) -> bool:
+    return name == "sloshsim.figures" or name.startswith("sloshsim.figures.")
 
 
 def _targets(name: str, path: Path, node: ast.Import | ast.ImportFrom) -> set[str]:
@@ -97,6 +107,12 @@ def _graph() -> dict[str, set[str]]:
         edges: set[str] = set()
         for node in _runtime_imports(tree):
             edges |= _targets(name, path, node)
+        if not _is_figures(name):
+            # the plot delegates' late imports of figures: the one upward call
+            top: set[str] = set()
+            for node in _runtime_imports(tree, late=False):
+                top |= _targets(name, path, node)
+            edges -= {m for m in edges - top if _is_figures(m)}
         graph[name] = edges - {name}
     return graph
 
@@ -161,10 +177,22 @@ def test_no_module_is_over_the_line_limit(name):
     assert lines <= MAX_LINES, f"{name} has {lines} lines (limit {MAX_LINES}): split it by concern"
 
 
+def test_only_the_plot_delegates_reach_up_to_figures():
+    # outside figures/, nothing imports it at module level (a delegate imports it when called)
+    offenders = []
+    for name, path in MODULES.items():
+        if _is_figures(name) or name in ("sloshsim", "sloshsim.cli") or name.startswith("sloshsim.cli."):
+            continue
+        for node in _runtime_imports(ast.parse(path.read_text(encoding="utf-8")), late=False):
+            if any(_is_figures(m) for m in _targets(name, path, node)):
+                offenders.append(f"{name}:{node.lineno}")
+    assert offenders == []
+
+
 def test_matplotlib_only_under_figures():
     offenders = []
     for name, path in MODULES.items():
-        if name == "sloshsim.figures" or name.startswith("sloshsim.figures."):
+        if _is_figures(name):
             continue
         for node in _runtime_imports(ast.parse(path.read_text(encoding="utf-8"))):
             mods = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]

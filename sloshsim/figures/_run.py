@@ -9,8 +9,6 @@ from typing import TYPE_CHECKING, NotRequired, Protocol, TypedDict, overload, ru
 import numpy as np
 
 from ..config import Unavailable, require
-from ..liquid import LiquidModel
-from ..model import BauerModel
 from ._common import _figure, _written
 
 if TYPE_CHECKING:
@@ -199,7 +197,7 @@ def plot_trajectory(
     title : str, optional
         Default: the model's parameters and the excitation.
     ax : sequence of Axes, optional
-        Draw into these (3, or 4 for a run of a LiquidModel) instead of a new figure.
+        Draw into these (3, or 4 for a run with a moment: a LiquidModel's) instead of a new figure.
 
     Returns
     -------
@@ -207,7 +205,7 @@ def plot_trajectory(
         The figure holding the axes (a SubFigure if ``ax`` lie in one).
     """
     m = traj.model
-    liquid = isinstance(m, LiquidModel)
+    liquid = traj.moment is not None  # a run of the total liquid system: its force and moment too
     rows = 4 if liquid else 3
     fig: Figure | SubFigure
     if ax is None:
@@ -248,18 +246,11 @@ def plot_trajectory(
         a.legend(loc="upper left", fontsize=8)
     if title is None:
         ex = traj.excitation
-        first = m.first if isinstance(m, LiquidModel) else m
-        if isinstance(first, BauerModel):
-            title = f"a = {first.radius:g} m, α = {first.alpha:.3g}, C = {first.C:.3g}, γ = {first.gamma:g}"
-        elif first is not None:  # a spherical pendulum: no spring, no paraboloid
-            title = f"a = {first.radius:g} m, L = {first.length:g} m, γ = {first.gamma:g}"
-        else:  # a run loaded without its model
-            title = f"{traj.engine} run"
-        if isinstance(m, LiquidModel):
-            title += f", {m.n_modes} modes"
+        # the model's own summary (a run loaded without its model: the engine's name)
+        title = m.summary if m is not None else f"{traj.engine} run"
         lateral = getattr(ex, "lateral", ex)
-        if isinstance(lateral, _Tone) and lateral.frequency and first is not None:
-            title += f", y0/a = {lateral.amplitude / first.radius:.3g}, ν = {lateral.frequency / first.omega:.4g}"
+        if isinstance(lateral, _Tone) and lateral.frequency and m is not None:
+            title += f", y0/a = {lateral.amplitude / m.radius:.3g}, ν = {lateral.frequency / m.omega:.4g}"
         pitch = getattr(ex, "pitch", None)
         if isinstance(pitch, _Tone) and pitch.frequency:
             title += f", pitch {pitch.amplitude:.3g} rad"

@@ -15,7 +15,6 @@ from .. import _validate as v
 from .._io import atomic_path
 from .._progress import bar
 from .._typing import FloatArray
-from ..liquid import LiquidModel
 from ..tank import CylindricalTank
 from ._geometry import FrameState, state_at
 from ._tankscene import TankScene, View
@@ -107,7 +106,7 @@ def _overlay_text(
     pitch = getattr(ex, "pitch", None)
     if isinstance(pitch, _Tone) and pitch.frequency and m is not None:
         lines.append(f"pitch: nu = {pitch.frequency / m.omega:.3f}, {math.degrees(pitch.amplitude):.2g} deg")
-    if isinstance(m, LiquidModel) and m.n_modes > 1:
+    if m is not None and m.n_modes > 1:
         lines.append(f"{m.n_modes} modes")
     if regime:
         lines.append(f"regime: {regime}")

@@ -10,14 +10,18 @@ and M⁻¹ = I − C² q qᵀ / (1 + C²|q|²) (Sherman–Morrison).
 
 This module is the single place where the equations live: the reference ODE,
 the periodic-orbit shooting, the Floquet analysis and the tests all call it.
-The Jacobian is analytic (derivation in ``docs/derivations.md``).
+The Jacobian is analytic (derivation in ``docs/derivations.md``) and written
+once, in component arithmetic (``_tangent_entries``): :func:`tangent` evaluates
+it over any batch of states, with coefficients per mode and forcing on both
+axes (the period map, the planner's shooting), and
+:func:`make_variational_rhs` on plain floats, one state at a time.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -33,6 +37,8 @@ __all__ = [
     "mass_matrix_inverse",
     "acceleration",
     "make_rhs",
+    "Coefficients",
+    "tangent",
     "jacobian",
     "energy",
     "flow",
@@ -103,37 +109,155 @@ def make_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, Sequ
     return rhs
 
 
-def jacobian(model: BauerModel, state: ArrayLike, forcing: float) -> FloatArray:
-    """∂ṡ/∂s (4×4) at one ``state`` with forcing F = −ÿ_T/a.
+class Coefficients(Protocol):
+    """What the equations read of a model: one slosh mass's C, ω, α, γ and order p.
 
-    With w = M⁻¹ g:  ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ and
-    ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·w) I + q wᵀ)], where
-    ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ), ∇σ = α (2p−2) |q|^(2p−4) q.
+    A :class:`~sloshsim.BauerModel` has them as numbers; the planner's modes
+    (:class:`sloshsim.plan._shoot.ModeArrays`) as arrays, one entry per mode, that
+    broadcast with the states' leading axes.
+    """
+
+    @property
+    def C(self) -> float | FloatArray: ...
+    @property
+    def omega(self) -> float | FloatArray: ...
+    @property
+    def alpha(self) -> float | FloatArray: ...
+    @property
+    def gamma(self) -> float | FloatArray: ...
+    @property
+    def order(self) -> int | FloatArray: ...
+
+
+def _spring(alpha: float, order: int) -> Callable[[Any], tuple[Any, Any]]:
+    """r2 ↦ (σ, s) of one slosh mass: σ = 1 + α|q|^(2p−2) and ∇σ = s q, s = α (2p−2) |q|^(2p−4).
+
+    Elementwise in r2 = |q|² (plain floats stay floats).
+    """
+    p = int(order)
+    if p == 1:
+        return lambda r2: (1.0 + alpha + 0.0 * r2, 0.0 * r2)
+    coef = alpha * (2 * p - 2)
+    return lambda r2: (1.0 + alpha * r2 ** (p - 1), coef * r2 ** (p - 2))
+
+
+def _spring_terms(alpha: Any, order: Any, r2: Any) -> tuple[Any, Any]:
+    """(σ, s) of :func:`_spring` for one order or for an array of orders (one per mode) that broadcasts with r2."""
+    if np.ndim(order) == 0:
+        return _spring(alpha, order)(r2)
+    pm1 = np.asarray(order, dtype=float) - 1.0
+    sig = 1.0 + alpha * np.where(pm1 > 0, r2 ** np.maximum(pm1, 0.0), 1.0)
+    gs = alpha * 2.0 * pm1 * np.where(pm1 > 1, r2 ** np.maximum(pm1 - 1.0, 0.0), 1.0)
+    return sig, gs
+
+
+def _tangent_entries(
+    c2: Any, w2: Any, d: Any, sig: Any, gs: Any, e: Any, z: Any, de: Any, dz: Any, f1: Any, f2: Any
+) -> tuple[Any, ...]:
+    """The rates' entries and their derivatives, the one place the Jacobian is written.
+
+    Component arithmetic: it takes plain floats (the variational equations' inner
+    loop) or arrays that broadcast (batches of states, one coefficient per mode).
+    ``c2`` = C², ``w2`` = ω², ``d`` = 2ωγ, ``sig`` and ``gs`` from
+    :func:`_spring_terms`, the state (e, z, de, dz) = (η, ζ, η̇, ζ̇) and the forcing
+    (f1, f2) on (η, ζ).  With g = F − (C²|q̇|² + ω²σ) q and w = M⁻¹ g:
+
+    * q̈ = w − 2ωγ q̇: (w1 − d·de, w2 − d·dz) returned as (u1, u2) = w;
+    * M⁻¹ = I − C² q qᵀ / (1 + C²|q|²): (m00, m01, m11);
+    * ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·w) I + q wᵀ)], ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ):
+      (a00, a01, a10, a11);
+    * ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ, with M⁻¹ q = q / (1 + C²|q|²): (b00, b01, b10, b11).
+
+    Returns (u1, u2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11).
+    """
+    r2 = e * e + z * z
+    k = c2 * (de * de + dz * dz) + w2 * sig
+    g1 = f1 - k * e
+    g2 = f2 - k * z
+    den = 1.0 + c2 * r2
+    proj = c2 * (e * g1 + z * g2) / den
+    u1 = g1 - proj * e
+    u2 = g2 - proj * z
+    m00 = 1.0 - c2 * e * e / den
+    m01 = -c2 * e * z / den
+    m11 = 1.0 - c2 * z * z / den
+    qw = e * u1 + z * u2
+    diag = -k - c2 * qw
+    e00 = diag - w2 * gs * e * e - c2 * e * u1
+    e01 = -w2 * gs * e * z - c2 * e * u2
+    e10 = -w2 * gs * z * e - c2 * z * u1
+    e11 = diag - w2 * gs * z * z - c2 * z * u2
+    a00 = m00 * e00 + m01 * e10
+    a01 = m00 * e01 + m01 * e11
+    a10 = m01 * e00 + m11 * e10
+    a11 = m01 * e01 + m11 * e11
+    f = 2.0 * c2 / den
+    b00 = -d - f * e * de
+    b01 = -f * e * dz
+    b10 = -f * z * de
+    b11 = -d - f * z * dz
+    return u1, u2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11
+
+
+def tangent(
+    model: Coefficients, state: ArrayLike, forcing: ArrayLike = 0.0, cross: ArrayLike = 0.0
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The rates ṡ, their Jacobian ∂ṡ/∂s and ∂ṡ/∂F at ``state`` (..., 4), vectorized over its leading axes.
+
+    ``forcing`` is F = −ÿ_T/a on η and ``cross`` the same across the excitation
+    axis, on ζ (1/s², each broadcast to the leading axes; a move in the plane has
+    both).  ``model``'s coefficients may be arrays that broadcast with the leading
+    axes (:class:`Coefficients`).
+
+    Returns
+    -------
+    rates : (..., 4) ṡ = (η̇, ζ̇, η̈, ζ̈).
+    jacobian : (..., 4, 4) ∂ṡ/∂s (docs/derivations.md).
+    forcing_gain : (..., 4, 2) ∂ṡ/∂(F_η, F_ζ): zero over M⁻¹.
     """
     s = np.asarray(state, dtype=float)
-    q = s[:2]
-    dq = s[2:]
-    C = model.C
-    c2 = C * C
-    w2 = model.omega**2
-    p = model.order
-    r2 = float(q @ q)
-    v2 = float(dq @ dq)
-    sig = float(_spring_factor(model.alpha, p, r2))
-    g = np.array([forcing, 0.0]) - (c2 * v2 + w2 * sig) * q
-    Minv = mass_matrix_inverse(C, q)
-    w = Minv @ g
-    if p == 1:
-        grad_sig = np.zeros(2)
-    else:
-        grad_sig = model.alpha * (2 * p - 2) * r2 ** (p - 2) * q
-    dg_dq = -(c2 * v2 + w2 * sig) * np.eye(2) - w2 * np.outer(q, grad_sig)
-    dM_w = c2 * (float(q @ w) * np.eye(2) + np.outer(q, w))
-    J = np.zeros((4, 4))
-    J[0, 2] = J[1, 3] = 1.0
-    J[2:, :2] = Minv @ (dg_dq - dM_w)
-    J[2:, 2:] = -2.0 * model.omega * model.gamma * np.eye(2) - 2.0 * c2 * Minv @ np.outer(q, dq)
-    return J
+    e, z, de, dz = s[..., 0], s[..., 1], s[..., 2], s[..., 3]
+    c2 = np.asarray(model.C, dtype=float) ** 2
+    omega = np.asarray(model.omega, dtype=float)
+    d = 2.0 * omega * np.asarray(model.gamma, dtype=float)
+    sig, gs = _spring_terms(np.asarray(model.alpha, dtype=float), model.order, e * e + z * z)
+    f1 = np.asarray(forcing, dtype=float)
+    f2 = np.asarray(cross, dtype=float)
+    u1, u2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11 = _tangent_entries(
+        c2, omega * omega, d, sig, gs, e, z, de, dz, f1, f2
+    )
+    lead = np.broadcast_shapes(e.shape, np.shape(u1), np.shape(a00), np.shape(b00))
+    rates = np.empty(lead + (4,))
+    rates[..., 0] = de
+    rates[..., 1] = dz
+    rates[..., 2] = u1 - d * de
+    rates[..., 3] = u2 - d * dz
+    J = np.zeros(lead + (4, 4))
+    J[..., 0, 2] = J[..., 1, 3] = 1.0
+    J[..., 2, 0] = a00
+    J[..., 2, 1] = a01
+    J[..., 3, 0] = a10
+    J[..., 3, 1] = a11
+    J[..., 2, 2] = b00
+    J[..., 2, 3] = b01
+    J[..., 3, 2] = b10
+    J[..., 3, 3] = b11
+    gain = np.zeros(lead + (4, 2))
+    gain[..., 2, 0] = m00
+    gain[..., 2, 1] = gain[..., 3, 0] = m01
+    gain[..., 3, 1] = m11
+    return rates, J, gain
+
+
+def jacobian(model: Coefficients, state: ArrayLike, forcing: ArrayLike = 0.0, cross: ArrayLike = 0.0) -> FloatArray:
+    """∂ṡ/∂s at ``state`` (..., 4) with forcing F = −ÿ_T/a (broadcast): shape (..., 4, 4).
+
+    One state gives one 4×4 matrix, n states (n, 4) a batch (n, 4, 4).  With w = M⁻¹ g:
+    ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ and ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·w) I + q wᵀ)],
+    where ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ), ∇σ = α (2p−2) |q|^(2p−4) q.
+    ``cross`` is the forcing on ζ (a move in the plane).  See :func:`tangent`.
+    """
+    return tangent(model, state, forcing, cross)[1]
 
 
 def energy(model: BauerModel, state: ArrayLike) -> FloatArray:
@@ -203,52 +327,23 @@ def _forcing_function(model: BauerModel, excitation: Excitation) -> Callable[[fl
 def make_variational_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, FloatArray], FloatArray]:
     """``f(t, y)`` for y = (s, Φ row-major) (20,): ṡ and Φ̇ = J(s, t) Φ.
 
-    The Jacobian of :func:`jacobian` written in scalar arithmetic, using
-    M⁻¹ q = q / (1 + C²|q|²) so that ∂q̈/∂q̇ = −2ωγ I − 2C² q q̇ᵀ / (1 + C²|q|²):
-    a few times faster than building 4×4 arrays at every evaluation, which is
-    what shooting and Floquet analysis spend their time on.
+    The Jacobian of :func:`jacobian` in scalar arithmetic (the same entries, one
+    state at a time): a few times faster than building 4×4 arrays at every
+    evaluation, which is what shooting and Floquet analysis spend their time on.
     """
     c2 = model.C**2
     w2 = model.omega**2
     d = 2.0 * model.omega * model.gamma
-    alpha = model.alpha
-    p = model.order
-    pm1 = p - 1
-    gs_coef = alpha * (2 * p - 2)
+    spring = _spring(model.alpha, model.order)
     forcing = _forcing_function(model, excitation)
+    entries = _tangent_entries
 
     def rhs(t: float, y: FloatArray) -> FloatArray:
         eta, zeta, de, dz = y[0], y[1], y[2], y[3]
-        r2 = eta * eta + zeta * zeta
-        sig = 1.0 + alpha * r2**pm1
-        k = c2 * (de * de + dz * dz) + w2 * sig
-        g1 = forcing(t) - k * eta
-        g2 = -k * zeta
-        den = 1.0 + c2 * r2
-        proj = c2 * (eta * g1 + zeta * g2) / den
-        u1 = g1 - proj * eta
-        u2 = g2 - proj * zeta
-        # M⁻¹ entries
-        m00 = 1.0 - c2 * eta * eta / den
-        m01 = -c2 * eta * zeta / den
-        m11 = 1.0 - c2 * zeta * zeta / den
-        # ∂g/∂q − C²((q·w) I + q wᵀ)
-        gs = gs_coef * r2 ** (p - 2) if p >= 2 else 0.0
-        qw = eta * u1 + zeta * u2
-        diag = -k - c2 * qw
-        e00 = diag - w2 * gs * eta * eta - c2 * eta * u1
-        e01 = -w2 * gs * eta * zeta - c2 * eta * u2
-        e10 = -w2 * gs * zeta * eta - c2 * zeta * u1
-        e11 = diag - w2 * gs * zeta * zeta - c2 * zeta * u2
-        a00 = m00 * e00 + m01 * e10
-        a01 = m00 * e01 + m01 * e11
-        a10 = m01 * e00 + m11 * e10
-        a11 = m01 * e01 + m11 * e11
-        f = 2.0 * c2 / den
-        b00 = -d - f * eta * de
-        b01 = -f * eta * dz
-        b10 = -f * zeta * de
-        b11 = -d - f * zeta * dz
+        sig, gs = spring(eta * eta + zeta * zeta)
+        u1, u2, _, _, _, a00, a01, a10, a11, b00, b01, b10, b11 = entries(
+            c2, w2, d, sig, gs, eta, zeta, de, dz, forcing(t), 0.0
+        )
         P0, P1, P2, P3 = y[4:8], y[8:12], y[12:16], y[16:20]
         out = np.empty(20)
         out[0] = de

@@ -19,14 +19,15 @@ Internally everything is nondimensional: τ = ω_s t, θ = Ω t = ν τ, and the
 state u = (η, ζ, η̇/ω_s, ζ̇/ω_s) at θ = 0.  The equations are not re-derived
 here: the state is advanced by :func:`sloshsim.dynamics.make_rhs` on the same
 model with ω_s = 1 (which *is* the nondimensional form, since ω_s only scales
-time), and :func:`jacobian_batch` is a vectorized copy of
-:func:`sloshsim.dynamics.jacobian` (tests compare the two exactly).  Public
+time), and the rates and Jacobian at every Runge–Kutta stage come from
+:func:`sloshsim.dynamics.tangent` at once (``jacobian_batch`` is
+:func:`sloshsim.dynamics.jacobian`, which is vectorized over states).  Public
 results carry physical states (rates in 1/s).
 
 Layout (private submodules, everything public re-exported here):
 
 * ``_periodmap`` — :class:`PeriodMap` (the map and its exact derivatives),
-  :func:`jacobian_batch`, :func:`to_physical` / :func:`to_unit`;
+  ``jacobian_batch``, :func:`to_physical` / :func:`to_unit`;
 * ``_branch`` — the results: :class:`Branch`, :class:`Event`, the kinds,
   :class:`ContinuationError`, :data:`STABILITY_TOL`;
 * ``_tracer`` — the corrector and the tracer of one branch, with event location;

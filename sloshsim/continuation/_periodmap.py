@@ -2,7 +2,8 @@
 
 A fixed-step 8th-order Runge–Kutta integration over one forcing period whose
 variational part is the exact derivative of the discrete map (the monodromy
-∂P/∂u0 and ∂P/∂ν), with the vectorized analytic Jacobian it needs, and the
+∂P/∂u0 and ∂P/∂ν), from the rates and the analytic Jacobian at every stage at
+once (:func:`sloshsim.dynamics.tangent`, vectorized over states), and the
 conversion between physical and nondimensional states.
 """
 
@@ -16,7 +17,7 @@ import numpy as np
 
 from .. import _dop853 as _dop
 from .._typing import ArrayLike, FloatArray
-from ..dynamics import acceleration, make_rhs
+from ..dynamics import jacobian, make_rhs, tangent
 from ..excitation import Harmonic
 from ..model import BauerModel
 
@@ -34,71 +35,9 @@ _A_SPARSE = [[(j, float(_A[i, j])) for j in range(i) if _A[i, j] != 0.0] for i i
 _B_SPARSE = [(j, float(_B[j])) for j in range(_S) if _B[j] != 0.0]
 
 
-# -- vectorized analytic Jacobian ----------------------------------------------
-
-
-def jacobian_batch(model: BauerModel, states: ArrayLike, forcing: ArrayLike) -> FloatArray:
-    """∂ṡ/∂s at many states at once: shape (n, 4, 4) for ``states`` (n, 4).
-
-    The same formula as :func:`sloshsim.dynamics.jacobian` (docs/derivations.md),
-    written with component arrays so that the Jacobian at every Runge–Kutta
-    stage of a period costs one numpy pass instead of one call per stage.
-    ``forcing`` is F = −ÿ_T/a (1/s², shape (n,) or scalar).
-    """
-    s = np.asarray(states, dtype=float)
-    e, z, de, dz = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
-    F = np.broadcast_to(np.asarray(forcing, dtype=float), e.shape)
-    c2 = model.C**2
-    w2 = model.omega**2
-    p = model.order
-    r2 = e * e + z * z
-    v2 = de * de + dz * dz
-    if p == 1:
-        sig = (1.0 + model.alpha) + 0.0 * r2
-        gs = 0.0 * r2
-    else:
-        sig = 1.0 + model.alpha * r2 ** (p - 1)
-        gs = model.alpha * (2 * p - 2) * r2 ** (p - 2)  # ∇σ = gs · q
-    k = c2 * v2 + w2 * sig
-    g1 = F - k * e
-    g2 = -k * z
-    den = 1.0 + c2 * r2
-    # M⁻¹ = I − c2 q qᵀ / den
-    m11 = 1.0 - c2 * e * e / den
-    m12 = -c2 * e * z / den
-    m22 = 1.0 - c2 * z * z / den
-    w1 = m11 * g1 + m12 * g2
-    wz = m12 * g1 + m22 * g2
-    qw = e * w1 + z * wz
-    # ∂g/∂q − c2((q·w) I + q wᵀ)
-    b11 = -k - w2 * gs * e * e - c2 * (qw + e * w1)
-    b12 = -w2 * gs * e * z - c2 * e * wz
-    b21 = -w2 * gs * z * e - c2 * z * w1
-    b22 = -k - w2 * gs * z * z - c2 * (qw + z * wz)
-    n = e.shape[0]
-    J = np.zeros((n, 4, 4))
-    J[:, 0, 2] = 1.0
-    J[:, 1, 3] = 1.0
-    J[:, 2, 0] = m11 * b11 + m12 * b21
-    J[:, 2, 1] = m11 * b12 + m12 * b22
-    J[:, 3, 0] = m12 * b11 + m22 * b21
-    J[:, 3, 1] = m12 * b12 + m22 * b22
-    # −2ωγ I − 2 c2 M⁻¹ q q̇ᵀ ; M⁻¹ q = q / den
-    d = 2.0 * model.omega * model.gamma
-    J[:, 2, 2] = -d - 2.0 * c2 * e * de / den
-    J[:, 2, 3] = -2.0 * c2 * e * dz / den
-    J[:, 3, 2] = -2.0 * c2 * z * de / den
-    J[:, 3, 3] = -d - 2.0 * c2 * z * dz / den
-    return J
-
-
-def _forcing_response(model: BauerModel, states: ArrayLike) -> FloatArray:
-    """∂q̈/∂F = M⁻¹ e_η, shape (n, 2)."""
-    s = np.asarray(states, dtype=float)
-    e, z = s[:, 0], s[:, 1]
-    c2 = model.C**2
-    den = 1.0 + c2 * (e * e + z * z)
-    return np.stack([1.0 - c2 * e * e / den, -c2 * e * z / den], axis=-1)
+#: ∂ṡ/∂s at many states at once, (n, 4, 4) for states (n, 4): :func:`sloshsim.dynamics.jacobian`,
+#: which is vectorized over states (kept under this name for the code that imports it from here).
+jacobian_batch = jacobian
 
 
 # -- the period map ----------------------------------------------------------
@@ -191,13 +130,10 @@ class PeriodMap:
         F = nu * nu * f0 * np.cos(theta)
         # In phase time θ: du/dθ = g = f/ν, ∂g/∂u = J/ν,
         # ∂g/∂ν = −g/ν + 2 f0 cos θ (0, 0, M⁻¹e_η)  (F = ν² f0 cos θ).
-        G = jacobian_batch(unit, flat, F) / nu
-        gval = np.empty_like(flat)
-        gval[:, :2] = flat[:, 2:]
-        gval[:, 2:] = acceleration(unit, flat, F)
-        gval /= nu
-        P: FloatArray = np.zeros((flat.shape[0], 4))
-        P[:, 2:] = 2.0 * f0 * np.cos(theta)[:, None] * _forcing_response(unit, flat)
+        rates, J, gain = tangent(unit, flat, F)
+        G = J / nu
+        gval = rates / nu
+        P: FloatArray = 2.0 * f0 * np.cos(theta)[:, None] * gain[:, :, 0]  # ∂ṡ/∂F = (0, 0, M⁻¹e_η)
         P -= gval / nu
         # Augmented 5×5 local propagators, vectorized over steps.
         G = G.reshape(n, _S, 4, 4)

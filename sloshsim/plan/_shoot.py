@@ -12,7 +12,8 @@ round-off.  Three sets of equations, all the reference engine's:
   x = (η, η̇): η̈ = (F − (C²η̇² + ω²σ)η)/(1 + C²η²) − 2ωγη̇, F = −ÿ/a,
   σ = 1 + α η^(2p−2) (sloshsim.dynamics with ζ ≡ 0, which a planar move keeps);
 * ``"planar"``: a move in the plane, x = (η, ζ, η̇, ζ̇), forcing (−ÿ/a, −ẍ/a)
-  on (η, ζ): the full equations (2.12–2.13) with a second forcing component;
+  on (η, ζ): the full equations (2.12–2.13) with a second forcing component, and
+  their Jacobian, from :func:`sloshsim.dynamics.tangent`;
 * ``"tilt"``: lateral move and pitch, x = (η, η̇), the total system's exact
   pitch kinematics (sloshsim._total_eqs), derivatives by complex step.
 """
@@ -27,6 +28,7 @@ import numpy as np
 
 from .. import _total_eqs as eqs
 from .._typing import ArrayLike, FloatArray
+from ..dynamics import tangent
 
 if TYPE_CHECKING:
     from ..model import BauerModel
@@ -69,6 +71,17 @@ class ModeArrays:
         self.w2 = self.w * self.w
         self.damp = 2.0 * self.w * self.gamma
 
+    # The names of sloshsim.dynamics.Coefficients, so that the equations' Jacobian takes every mode at once.
+    @property
+    def omega(self) -> FloatArray:
+        """ω of every mode, rad/s (N,)."""
+        return self.w
+
+    @property
+    def order(self) -> FloatArray:
+        """p of every mode (N,)."""
+        return self.p
+
 
 def _lateral(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
     """Broadcast over leading axes: x (..., N, 2), u (..., 1)."""
@@ -95,38 +108,9 @@ def _lateral(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
 
 
 def _planar(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
-    """(2.12–2.13) with forcing (F_η, F_ζ); the Jacobian of sloshsim.dynamics.jacobian, broadcast over
-    leading axes: x (..., N, 4), u (..., 2)."""
-    q = x[..., :2]
-    dq = x[..., 2:]
-    c2, w2, al, p = ma.c2, ma.w2, ma.alpha, ma.p
-    r2 = np.sum(q * q, axis=-1)
-    v2 = np.sum(dq * dq, axis=-1)
-    pm1 = p - 1.0
-    sig = 1.0 + al * np.where(pm1 > 0, r2 ** np.maximum(pm1, 0.0), 1.0)
-    k = c2 * v2 + w2 * sig
-    g = np.asarray(u, dtype=float)[..., None, :] - k[..., None] * q
-    den = 1.0 + c2 * r2
-    qg = np.sum(q * g, axis=-1)
-    w_ = g - (c2 * qg / den)[..., None] * q  # M⁻¹ g
-    acc = w_ - ma.damp[:, None] * dq
-    eye = np.eye(2)
-    Minv = eye - (c2 / den)[..., None, None] * q[..., :, None] * q[..., None, :]
-    gs = al * 2.0 * pm1 * np.where(pm1 > 1, r2 ** np.maximum(pm1 - 1.0, 0.0), 1.0)
-    grad_sig = np.where((pm1 > 0)[:, None], gs[..., None] * q, 0.0)
-    dg_dq = -k[..., None, None] * eye - w2[:, None, None] * q[..., :, None] * grad_sig[..., None, :]
-    qw = np.sum(q * w_, axis=-1)
-    dM_w = c2[:, None, None] * (qw[..., None, None] * eye + q[..., :, None] * w_[..., None, :])
-    fx = np.zeros(x.shape + (4,))
-    fx[..., 0, 2] = fx[..., 1, 3] = 1.0
-    fx[..., 2:, :2] = np.einsum("...ij,...jk->...ik", Minv, dg_dq - dM_w)
-    # ∂g/∂q̇ = −2C² q q̇ᵀ (from C²|q̇|² q); through M⁻¹.
-    fx[..., 2:, 2:] = -ma.damp[:, None, None] * eye - 2.0 * c2[:, None, None] * np.einsum(
-        "...ij,...j,...k->...ik", Minv, q, dq
-    )
-    f = np.concatenate([dq, acc], axis=-1)
-    fu = np.zeros(x.shape + (2,))
-    fu[..., 2:, :] = Minv
+    """(2.12–2.13) with forcing (F_η, F_ζ): :func:`sloshsim.dynamics.tangent` with every mode's
+    coefficients, broadcast over leading axes: x (..., N, 4), u (..., 2)."""
+    f, fx, fu = tangent(ma, x, u[..., None, 0], u[..., None, 1])
     return f, fx, fu
 
 

@@ -334,6 +334,15 @@ def test_move_in_the_plane_in_both_engines():
         assert got["residual_wave_m"] < 1e-5 * got["peak_wave_m"]  # measured 1.6e-6 and 4.0e-6
 
 
+def test_a_move_in_the_plane_that_reaches_the_wall_keeps_the_run_before_it():
+    fast = plan.PlanarMove(plan.Move.from_path(plan.min_jerk(0.6, 0.25)), plan.Move.from_path(plan.min_jerk(0.5, 0.25)))
+    with pytest.raises(sloshsim.SloshDivergence, match="tank wall") as err:
+        plan.simulate(MODEL, fast, engine="reference")
+    run = err.value.trajectory
+    assert run is not None and 0 < len(run.t) and run.t[-1] <= err.value.time < fast.duration
+    assert np.all(np.hypot(run.eta, run.zeta) < 1.0) and run.modes.shape == (len(run.t), 1, 4)
+
+
 def test_compare_moves_orders_the_four_ways(tmp_path):
     cmp = plan.compare_moves(MODEL, 0.3, max_velocity=1.0, max_acceleration=3.0, engines=("reference",))
     rows = {r["method"]: r for r in cmp.rows}

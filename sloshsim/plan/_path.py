@@ -24,12 +24,21 @@ from ..excitation import ArrayTimes, Excitation, Prescribed
 from ..motion import TankMotion
 
 if TYPE_CHECKING:
+    from ._result import Move
+
     #: What a shaper shapes: a Path, a planned Move or an excitation with its displacement, or
     #: samples ``(t, y)`` (two arrays or an (n, 2) array).  (A planned TiltedMove, a TankMotion,
     #: gives its lateral path too.)
     PathSource: TypeAlias = "Path | Excitation | ArrayLike"
 
 __all__ = ["Path", "min_jerk", "spline_path", "sampled_path", "as_path", "REST_RATE", "REST_ACCELERATION"]
+
+
+def _path_of(move: Move) -> Path:
+    """A Move's path (one made without it has none: it cannot be sampled, timed or predicted)."""
+    if move.path is None:
+        raise ValueError(f"the move must have its path (got a {type(move).__name__} without one: use Move.from_path)")
+    return move.path
 
 
 def _taylor_shift(c: FloatArray, dx: FloatArray) -> FloatArray:

@@ -1,17 +1,22 @@
 """Moves in the plane in both engines: the tank translates along y and across it.
 
-The engines' prescribed tank slides along the excitation axis only, so a move in
-the plane runs here:
+The engines' models take a tank motion along the excitation axis (and pitch),
+not a second translation, so a move in the plane runs here:
 
 * reference: every mode's (2.12–2.13) with both forcing components,
   −(ÿ, ẍ)/a on (η, ζ) (the tank frame translates, so that is all a second axis
-  adds), integrated by DOP853 at rtol 1e-10;
+  adds), through the one reference driver (:func:`sloshsim._integrate.integrate`:
+  DOP853 at rtol 1e-10, restarted at the paths' knots, the wall as its event and
+  a divergence that keeps the run up to it);
 * MuJoCo: the tank rides (``analog.build_many``, free mode) on a carriage with
   two slide joints whose mass is CARRIAGE_MASS times the liquid's; a feedforward
   force, (carriage + tank + liquid mass) times the path's acceleration at the
   middle of each step, drives it (the liquid's reaction moves it by 1e-6 of its
   own force), so the MuJoCo tank follows the path to second order in the step.
   The step is a quarter of the analog's default.
+
+The types (:class:`~sloshsim.plan.PlanarMove`) live in ``_result``, which calls
+:func:`simulate_planar`; this module imports it only for type checking.
 """
 
 from __future__ import annotations
@@ -20,13 +25,13 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
+from .._integrate import integrate
 from .._typing import ArrayLike, FloatArray
-from ..dynamics import energy
-from ..errors import SloshDivergence
+from ..dynamics import energy, tangent
+from ..system import check_model
 from ..trajectory import Trajectory, _moment_of
-from ._result import _path_of
+from ._path import _path_of
 from ._shoot import ModeArrays, _forward_planar
 from ._wave import Model, modes_of
 
@@ -51,6 +56,7 @@ def _rigid(model: Model) -> tuple[float, float]:
 def _reference(
     model: Model, move: PlanarMove, duration: float, t_eval: FloatArray, rtol: float = 1e-10, atol: float = 1e-12
 ) -> Trajectory:
+    """The move from rest by the reference driver; a SloshDivergence at the wall carries the run before it."""
     modes = modes_of(model)
     ma = ModeArrays(modes)
     f = _forward_planar(ma)
@@ -66,20 +72,22 @@ def _reference(
     def wall(t: float, s: FloatArray) -> float:
         return 1.0 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(N))
 
-    # solve_ivp reads this attribute of the event function; mypy does not model attributes set on a function.
-    wall.terminal = True  # type: ignore[attr-defined]
-    sol = solve_ivp(
-        rhs, (0.0, duration), np.zeros(4 * N), method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol, events=wall
+    def build(t: FloatArray, states: FloatArray) -> Trajectory:
+        return _assemble(model, move, t, states.reshape(len(t), N, 4), "reference")
+
+    return integrate(
+        rhs,
+        np.zeros(4 * N),
+        duration,
+        t_eval,
+        rtol=rtol,
+        atol=atol,
+        method="DOP853",
+        event=wall,
+        assemble=build,
+        wall=check_model(model).wall_message,
+        breaks=(*move.lateral.breakpoints, *move.cross.breakpoints),
     )
-    if sol.status != 0:
-        raise SloshDivergence(
-            "a slosh mass reached the tank wall (|r| = a)" if sol.status == 1 else sol.message,
-            float(sol.t[-1]) if len(sol.t) else 0.0,
-            None,
-        )
-    t = sol.t
-    states = sol.y.T.reshape(len(t), N, 4)
-    return _assemble(model, move, t, states, "reference")
 
 
 def _assemble(
@@ -100,10 +108,7 @@ def _assemble(
     lateral, cross = _path_of(move.lateral), _path_of(move.cross)
     ydd = np.asarray(lateral.acceleration(t), dtype=float)
     xdd = np.asarray(cross.acceleration(t), dtype=float)
-    f = _forward_planar(ma)
-    acc = np.array(
-        [[row[2:] for row in f([tuple(s) for s in st], (-yy / a, -xx / a))] for st, yy, xx in zip(states, ydd, xdd)]
-    )  # (n, N, 2)
+    acc = tangent(ma, states, -ydd[:, None] / a, -xdd[:, None] / a)[0][..., 2:]  # (n, N, 2)
     if rise is None:
         rise = np.stack([0.5 * m.C * a * np.sum(states[:, n, :2] ** 2, axis=1) for n, m in enumerate(modes)], 1)
     if force is None or moment is None:
@@ -213,6 +218,9 @@ def simulate_planar(
     if t_eval is None:
         fastest = max(m.omega for m in modes_of(model))
         t_eval = np.linspace(0.0, duration, int(math.ceil(duration * fastest / (2 * math.pi) * 60)) + 1)
+    # Not engines.simulate: neither engine's models take a second translation axis (a TankMotion
+    # has the lateral one and pitch), and MuJoCo's run needs the carriage and its feedforward
+    # controller, which analog.simulate cannot be given.  Both runs are written here instead.
     if engine == "reference":
         return _reference(model, move, duration, np.asarray(t_eval, float), **options)
     return _mujoco(model, move, duration, np.asarray(t_eval, float), **options)

@@ -23,7 +23,8 @@ from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation, Prescribed
 from ..motion import TankMotion
-from ._path import Path
+from ._path import Path, _path_of
+from ._planar import simulate_planar
 from ._wave import Model, measure, modes_of, wave_height
 
 if TYPE_CHECKING:
@@ -262,13 +263,6 @@ class PlanarMove:
 PlannedMove = TypeVar("PlannedMove", bound="Move | TiltedMove | PlanarMove")
 
 
-def _path_of(move: Move) -> Path:
-    """A Move's path (one made without it has none: it cannot be sampled, timed or predicted)."""
-    if move.path is None:
-        raise ValueError(f"the move must have its path (got a {type(move).__name__} without one: use Move.from_path)")
-    return move.path
-
-
 def _t_eval(model: Model, duration: float) -> FloatArray:
     fastest = max(m.omega for m in modes_of(model))
     n = int(math.ceil(duration * fastest / (2 * math.pi) * SAMPLES_PER_PERIOD)) + 1
@@ -301,8 +295,6 @@ def simulate(
     duration = v.positive("duration", duration)
     t_eval = _t_eval(model, duration) if t_eval is None else t_eval
     if isinstance(move, PlanarMove):
-        from ._planar import simulate_planar
-
         return simulate_planar(model, move, duration, engine=engine, t_eval=t_eval, **options)
     from .. import engines
 

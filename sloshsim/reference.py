@@ -33,7 +33,7 @@ from ._integrate import (
     solve_piecewise,
 )
 from ._typing import ArrayLike, FloatArray
-from .system import System, check_model
+from .system import System, check_bauer, check_model
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -182,6 +182,4 @@ def simulate_bauer(
     **options: Unpack[ReferenceOptions],
 ) -> Trajectory:
     """:func:`simulate` of a :class:`~sloshsim.BauerModel` (a ValueError for any other model)."""
-    if check_model(model).kind != "bauer":
-        raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
-    return simulate(model, excitation, duration, **options)
+    return simulate(check_bauer(model), excitation, duration, **options)

@@ -36,11 +36,13 @@ from .continuation import STABILITY_TOL, Branch, BranchKind, PeriodMap, continue
 from .continuation._branch import ComplexArray
 from .continuation._continue import ContinuationOptions
 from .continuation._periodmap import _derivatives
-from .model import BauerModel
+from .system import check_bauer
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure, SubFigure
+
+    from .model import BauerModel
 
 __all__ = [
     "Floquet",
@@ -125,11 +127,6 @@ def _sorted(mu: ArrayLike) -> ComplexArray:
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
-def _check_model(model: BauerModel) -> None:
-    if not isinstance(model, BauerModel):
-        raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
-
-
 def floquet(model: BauerModel, nu: float, forcing: float, orbit: _HasState0 | ArrayLike, *, steps: int = 64) -> Floquet:
     """Floquet multipliers of the periodic orbit ``orbit`` of ``model`` at (ν, f).
 
@@ -155,7 +152,7 @@ def floquet(model: BauerModel, nu: float, forcing: float, orbit: _HasState0 | Ar
     ValueError
         If ``orbit`` is not T-periodic to PERIODICITY_TOL.
     """
-    _check_model(model)
+    check_bauer(model)
     nu = v.positive("nu", nu)
     forcing = v.nonnegative("forcing", forcing)
     steps = v.integer_at_least("steps", steps, 8)
@@ -203,7 +200,7 @@ def planar_harmonic_balance(model: BauerModel, nu: float, forcing: float) -> Flo
     Q = 2γνR(1 + ¼C²R²) = ν² f sin φ, so P² + Q² = ν⁴ f², a cubic in R².
     Only p = 2 (cubic spring).  Returns the real roots, ascending.
     """
-    _check_model(model)
+    check_bauer(model)
     if model.order != 2:
         raise ValueError(f"planar_harmonic_balance needs order 2 (got {model.order})")
     nu = v.positive("nu", nu)
@@ -272,7 +269,7 @@ def mathieu_edges(
     tongue margin is followed along each and its zeros located by Brent's
     method.  Returns the sorted edges in ``nu_range``.
     """
-    _check_model(model)
+    check_bauer(model)
     f = v.positive("forcing", forcing)
     lo, hi = (v.positive("nu_range[0]", nu_range[0]), v.positive("nu_range[1]", nu_range[1]))
     C2, al, g = model.C**2, model.alpha, model.gamma
@@ -534,7 +531,7 @@ def regime_map(
     sloshsim.continuation.ContinuationError
         A branch could not be continued; the message states the last point reached.
     """
-    _check_model(model)
+    check_bauer(model)
     t0 = time.perf_counter()
     forcing = _grid("forcing", forcing)
     nu = _grid("nu", nu)

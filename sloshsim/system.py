@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 from ._integrate import IVP_METHODS, Initial, IVPMethod, Rhs, default_t_eval
 
@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from .model import BauerModel, LiquidModel
     from .motion import TankMotion
 
-__all__ = ["System", "Motion", "check_model"]
+__all__ = ["System", "Motion", "check_model", "check_bauer"]
 
 #: A tank motion as the models take it: an Excitation (lateral only), a TankMotion, or None (still).
 Motion = Any
@@ -179,3 +179,14 @@ def check_model(model: object) -> System:
             f"your own that implements sloshsim.system.System (got {type(model).__name__})"
         )
     return model
+
+
+def check_bauer(model: object, name: str = "model") -> BauerModel:
+    """``model`` if it is one Bauer slosh mass (a System of kind ``"bauer"``), else a ValueError naming ``name``.
+
+    For the theory written for eqs. (2.12–2.13) alone (Floquet analysis, continuation,
+    the exact free orbits): a model of another kind is refused rather than converted.
+    """
+    if not isinstance(model, System) or model.kind != "bauer":
+        raise ValueError(f"{name} must be a BauerModel (got {type(model).__name__})")
+    return cast("BauerModel", model)

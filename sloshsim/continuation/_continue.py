@@ -3,23 +3,25 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import Literal, TypedDict, Unpack
+from typing import TYPE_CHECKING, Literal, TypedDict, Unpack
 
 import numpy as np
 
 from .. import _validate as v
 from .._typing import FloatArray
-from ..model import BauerModel
+from ..system import check_bauer
 from ._branch import Branch, BranchEnd, BranchKind, ContinuationError, Event, EventKind
 from ._periodmap import _derivatives, to_unit
 from ._tracer import _correct, _Point, _solve_fixed_nu, _Tracer
+
+if TYPE_CHECKING:
+    from ..model import BauerModel
 
 # -- public API ------------------------------------------------------------------
 
 
 def _check_common(model: BauerModel, forcing: float, nu_range: tuple[float, float]) -> tuple[float, float, float]:
-    if not isinstance(model, BauerModel):
-        raise ValueError(f"model must be a BauerModel (got {type(model).__name__})")
+    check_bauer(model)
     forcing = v.positive("forcing", forcing)
     if len(nu_range) != 2:
         raise ValueError(f"nu_range must be (low, high) (got {nu_range!r})")

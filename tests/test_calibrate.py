@@ -18,8 +18,8 @@ import pytest
 import sloshsim
 from sloshsim import calibrate, cli, response, stability
 from sloshsim.calibrate import _hb
-from sloshsim.calibrate._backbone import FreeOrbits
 from sloshsim.calibrate._data import write_csv
+from sloshsim.response import FreeOrbits
 
 ROOT = Path(__file__).resolve().parents[1]
 TANK = sloshsim.CylindricalTank(radius=0.15, fill_height=0.3)

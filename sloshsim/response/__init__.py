@@ -31,11 +31,14 @@ Layout (private submodules, everything public re-exported here):
 * ``_damped`` — continuation of the damped nonplanar solutions;
 * ``_nonplanar`` — :func:`nonplanar`, over both;
 * ``_backbone`` — :func:`backbone` and :func:`linear`;
+* ``_free`` — :func:`exact_backbone` and :class:`FreeOrbits`, the exact free planar
+  orbits (the backbone of the full equations, not of harmonic balance);
 * ``_orbit`` — :func:`periodic_orbit`, the exact orbit by shooting.
 """
 
 from ._backbone import backbone, linear
 from ._damped import _newton_fixed  # noqa: F401  (tests drive the damped Newton directly)
+from ._free import FreeOrbits, exact_backbone
 from ._nonplanar import NonplanarResponse, nonplanar
 from ._orbit import periodic_orbit
 from ._planar import Fold, PlanarCurve, PlanarResponse, planar, planar_curve, planar_folds
@@ -57,6 +60,8 @@ __all__ = [
     "NonplanarCurve",
     "nonplanar_curve",
     "backbone",
+    "exact_backbone",
+    "FreeOrbits",
     "linear",
     "periodic_orbit",
 ]

@@ -15,6 +15,7 @@ from .. import _validate as v
 from .. import response
 from .._typing import ArrayLike, FloatArray
 from ..model import BauerModel
+from ..response import FreeOrbits
 from ..tank import CylindricalTank
 from ._common import FitResult, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
@@ -31,8 +32,6 @@ __all__ = [
     "BackboneFit",
     "measure_backbone",
     "MeasuredBackbone",
-    "exact_backbone",
-    "FreeOrbits",
     "FIT_BACKBONE",
 ]
 

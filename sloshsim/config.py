@@ -465,6 +465,8 @@ def simulate(
     from . import engines
     from ._progress import bar
 
+    # The engine's module, imported through require: a missing part is one clear line.
+    require(engines.ENGINES[engine].split(":")[0].removeprefix("sloshsim."), f"the {engine} engine")
     run = engines.lookup(engine)
 
     # The engines integrate in one call, so the bar only says a run is going on.

@@ -19,7 +19,6 @@ from ..response import FreeOrbits
 from ..tank import CylindricalTank
 from ._common import FitResult, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
-from ._free import FreeOrbits, exact_backbone
 from ._lsq import PARAMETERS, check_fit, interval_stats, model_with, solve
 from ._motion import MeasuredMotion, tank_acceleration
 from ._search import Alternative, alternatives, global_start

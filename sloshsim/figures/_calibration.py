@@ -169,7 +169,7 @@ def plot_backbone_fit(
     -------
     matplotlib.figure.Figure
     """
-    from ..calibrate._free import FreeOrbits
+    from ..response import FreeOrbits
 
     if fig is None:
         fig = _figure(10.0, 4.2)

@@ -195,8 +195,9 @@ def main(argv=None) -> int:
             f"{o.hb_error:10.2e}"
         )
 
+    from sloshsim import analog
     from sloshsim.excitation import Harmonic
-    from sloshsim.pendulum import simulate_mujoco, simulate_reference
+    from sloshsim.pendulum import simulate_reference
 
     pend = pend.replace(gamma=0.01)
     exc = Harmonic.from_ratio(pend, 0.97, 0.01)
@@ -208,7 +209,7 @@ def main(argv=None) -> int:
     print(f"\npendulum engines, 20 forcing periods, gamma = 0.01 (reference {t_ref * 1e3:.0f} ms)")
     for spp in (100, 200, 400, 800):
         t0 = time.perf_counter()
-        mj = simulate_mujoco(pend, exc, T, initial=s0, steps_per_period=spp)
+        mj = analog.simulate(pend, exc, T, initial=s0, steps_per_period=spp)
         dt = time.perf_counter() - t0
         err = np.max(np.abs(mj.state - ref.state) / np.max(np.abs(ref.state), axis=0))
         print(f"  MuJoCo RK4 {spp:4d} steps/period: max relative state difference {err:.2e}  ({dt * 1e3:.0f} ms)")

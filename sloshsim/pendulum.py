@@ -20,9 +20,10 @@ tests/test_pendulum.py).  To third order this is Bauer's model with C = λ,
 
 :class:`PendulumModel` is a :class:`~sloshsim.system.System`: the reference
 driver runs it (:func:`simulate_reference` is that run), and so does MuJoCo's
-ball joint (:func:`simulate_mujoco`, no callback); both return
-:class:`sloshsim.Trajectory` with the same meaning of every field as for Bauer's
-model.
+ball joint (``sloshsim.analog.simulate(model, ...)``, no callback; the engine is
+:mod:`sloshsim.analog._pendulum`, so this module does not import MuJoCo); both
+return :class:`sloshsim.Trajectory` with the same meaning of every field as for
+Bauer's model.
 """
 
 from __future__ import annotations
@@ -36,11 +37,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
-from ._integrate import Initial, check_run, check_t_eval, default_t_eval, preset_state
+from ._integrate import Initial, preset_state
 from ._typing import ArrayLike, FloatArray
 from .dynamics import _check_start
-from .errors import SloshDivergence
-from .excitation import Excitation, Harmonic, Still, as_excitation
+from .excitation import Excitation, Harmonic, as_excitation
 from .model import BauerModel
 from .system import System
 from .trajectory import Trajectory
@@ -60,8 +60,6 @@ __all__ = [
     "energy",
     "acceleration",
     "simulate_reference",
-    "simulate_mujoco",
-    "mjcf",
 ]
 
 
@@ -375,25 +373,6 @@ def _fields(
     }
 
 
-def _assemble(
-    model: PendulumModel,
-    excitation: Excitation,
-    t: ArrayLike,
-    states: ArrayLike,
-    *,
-    engine: str,
-    vertical: FloatArray | None = None,
-    meta: dict[str, Any] | None = None,
-) -> Trajectory:
-    """A Trajectory of an engine's samples (:func:`_fields`)."""
-    got = _fields(model, excitation, t, states, vertical=vertical)
-    return Trajectory(**got, model=model, excitation=excitation, engine=engine, meta=meta or {})
-
-
-def _check_initial(model: PendulumModel, initial: Initial) -> FloatArray:
-    return model.initial_state(initial)
-
-
 def simulate_reference(
     model: PendulumModel,
     excitation: Excitation | None = None,
@@ -434,212 +413,3 @@ def simulate_reference(
     from .reference import simulate
 
     return simulate(model, excitation, duration, initial=initial, t_eval=t_eval, rtol=rtol, atol=atol, method=method)
-
-
-# -- MuJoCo engine --------------------------------------------------------------------
-
-#: Effective mass of the tank slide joint relative to the bob (joint armature).
-#: The bob's reaction changes the tank's acceleration by ~1/TANK_MASS_RATIO of
-#: the prescribed one, far below the RK4 error.
-TANK_MASS_RATIO = 1e10
-#: Rotational inertia of the MuJoCo bob about its centre, relative to m_s L².
-#: A body needs some inertia, and explicit RK4 on the ball joint's damping
-#: about the rod axis needs it not tiny (step·damping/inertia must stay small).
-#: The bob is then a rigid body of mass m_c = m_s/(1 − ε) with its centre at
-#: L_c = (1 − ε) L: m_c L_c = m_s L (gravity and tank forcing) and
-#: m_c L_c² + ε m_s L² = m_s L² (inertia), so the rod's motion is exactly the
-#: point-mass pendulum's.  Its isotropic inertia and the absence of torque
-#: about the rod keep the spin about the rod at zero.
-BOB_INERTIA_RATIO = 0.1
-
-
-def mjcf(model: PendulumModel, *, stiffness: float = 0.0, timestep: float = 1e-3) -> str:
-    """MJCF text of the pendulum on a tank slide (MuJoCo axes: Z up, excitation along Y).
-
-    The paper's (x, y, z) map to MuJoCo's (−Z, Y, X): η is the bob's Y / a and
-    ζ its X / a.  The tank is a slide joint ``tank`` along Y with armature
-    TANK_MASS_RATIO · m_s and the given stiffness (N/m); the bob hangs from
-    the ball joint ``swing`` at the tank's origin, a rigid body equivalent to the
-    point mass L below (see BOB_INERTIA_RATIO).
-    Ball-joint damping 2 m_s ω_s γ L² equals the force −2 m_s ω_s γ v_rel on
-    the bob (v_rel = ω × p with no spin about the rod).
-    """
-    _check_model(model)
-    m, L, g = model.mass, model.length, model.gravity
-    damping = 2.0 * m * model.omega * model.gamma * L * L
-    eps = BOB_INERTIA_RATIO
-    inertia = eps * m * L * L
-    m_c, L_c = m / (1.0 - eps), (1.0 - eps) * L
-    arm = TANK_MASS_RATIO * m
-    return f"""<mujoco model="spherical_pendulum">
-  <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="{timestep!r}" integrator="RK4" gravity="0 0 {-g!r}">
-    <flag contact="disable" constraint="disable"/>
-  </option>
-  <worldbody>
-    <body name="tank" pos="0 0 0">
-      <joint name="tank" type="slide" axis="0 1 0" armature="{arm!r}" stiffness="{stiffness!r}" damping="0"/>
-      <inertial pos="0 0 0" mass="{m * 1e-6!r}" diaginertia="{1e-6 * inertia!r} {1e-6 * inertia!r} {1e-6 * inertia!r}"/>
-      <body name="bob" pos="0 0 0">
-        <joint name="swing" type="ball" damping="{damping!r}"/>
-        <inertial pos="0 0 {-L_c!r}" mass="{m_c!r}" diaginertia="{inertia!r} {inertia!r} {inertia!r}"/>
-        <geom name="rod" type="capsule" fromto="0 0 0 0 0 {-L!r}" size="{0.01 * L!r}" contype="0" conaffinity="0"/>
-        <geom name="bob" type="sphere" pos="0 0 {-L!r}" size="{0.05 * L!r}" contype="0" conaffinity="0"/>
-      </body>
-    </body>
-  </worldbody>
-</mujoco>
-"""
-
-
-def _quat_from_to(d0: FloatArray, d1: FloatArray) -> FloatArray:
-    """Unit quaternion (w, x, y, z) of the smallest rotation taking unit d0 to unit d1."""
-    c = float(np.dot(d0, d1))
-    axis = np.cross(d0, d1)
-    sn = float(np.linalg.norm(axis))
-    if sn < 1e-300:
-        return np.array([1.0, 0.0, 0.0, 0.0])
-    ang = math.atan2(sn, c)
-    return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * axis / sn])
-
-
-def _quat_to_mat(qt: FloatArray) -> FloatArray:
-    w, x, y, z = qt
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def simulate_mujoco(
-    model: PendulumModel,
-    excitation: Harmonic | Still | None = None,
-    duration: float | None = None,
-    *,
-    initial: Initial = None,
-    t_eval: ArrayLike | None = None,
-    steps_per_period: int = 400,
-    timestep: float | None = None,
-) -> Trajectory:
-    """The pendulum in MuJoCo: a ball joint on a tank slide, RK4, no callback.
-
-    How the tank motion reaches the bob at every RK4 stage: the tank is a
-    slide joint whose motion is not driven but *is* the prescribed one.  For
-    y_T = y0 cos Ωt it is a harmonic oscillator of stiffness k = M Ω² (M the
-    total mass on the slide, dominated by an armature TANK_MASS_RATIO · m_s)
-    started at y_T = y0, ẏ_T = 0, so MuJoCo integrates y_T(t) with the same RK4
-    stages as the bob, and the bob's reaction perturbs it by a relative
-    1/TANK_MASS_RATIO.  The error is then that of RK4 on the whole system,
-    O(h⁴) (about 1e-7 relative after 20 periods at 400 steps per period),
-    instead of the O(h) of a force held constant over each step.
-    A mocap tank would transmit no acceleration, and a force set between
-    steps is constant over the RK4 stages, so neither is used.
-
-    Parameters
-    ----------
-    model : PendulumModel
-    excitation : Harmonic, Still or None
-        Other excitations are refused (ValueError): their acceleration cannot
-        be generated by a passive element without a callback.
-    duration : float
-        s (> 0).
-    initial : preset name or (η, ζ, η̇, ζ̇)
-    t_eval : array, optional
-        Output times in [0, duration] (default 50 per shortest period); the
-        step is adjusted so that every output time is a step end.
-    steps_per_period : int
-        RK4 steps per shortest period (natural or forcing), >= 20.
-    timestep : float, optional
-        Longest step, s, instead of ``steps_per_period`` (the analog's option):
-        converted to steps per shortest period (at least 20).
-
-    Returns
-    -------
-    Trajectory (engine ``"pendulum-mujoco"``); ``vertical`` from MuJoCo's bob
-    height, ``meta["tank_error"]`` the largest |y_T(MuJoCo) − y_T(exact)| / a.
-    """
-    import mujoco
-
-    _check_model(model)
-    given = as_excitation(excitation)
-    if not isinstance(given, (Harmonic, Still)):
-        raise ValueError(
-            f"excitation must be Harmonic, Still or None for the MuJoCo pendulum (got {type(given).__name__})"
-        )
-    excitation = given
-    duration = check_run(duration, 1.0, 1.0)
-    if timestep is not None:
-        fastest = max(model.omega, float(getattr(excitation, "max_frequency", 0.0) or 0.0))
-        steps_per_period = max(20, math.ceil(2.0 * math.pi / fastest / v.positive("timestep", timestep)))
-    steps_per_period = v.integer_at_least("steps_per_period", steps_per_period, 20)
-    s0 = _check_initial(model, initial)
-    t_eval = default_t_eval(model, excitation, duration) if t_eval is None else check_t_eval(t_eval, 0.0, duration)
-    if isinstance(excitation, Harmonic) and excitation.amplitude > 0:
-        Om, y0 = excitation.frequency, excitation.amplitude
-    else:
-        Om, y0 = 0.0, 0.0
-    m_total = TANK_MASS_RATIO * model.mass + model.mass * 1e-6 + model.mass / (1.0 - BOB_INERTIA_RATIO)
-    from . import _passive
-
-    # Compiled through the callback owner: compiling raises while a Python
-    # passive callback is installed (e.g. inside a Bauer analog run).
-    mj = _passive.compile_spec(mujoco.MjSpec.from_string(mjcf(model, stiffness=m_total * Om * Om)))
-    d = mujoco.MjData(mj)
-    jt = mj.joint("tank")
-    js = mj.joint("swing")
-    bob = mj.body("bob").id
-    a, L = model.radius, model.length
-    # Initial state: bob at p = (aζ, aη, −sqrt(L² − a²|q|²)) relative to the hinge.
-    X, Y = a * s0[1], a * s0[0]
-    Zp = -math.sqrt(L * L - X * X - Y * Y)
-    p = np.array([X, Y, Zp])
-    vel = np.array([a * s0[3], a * s0[2], -(X * a * s0[3] + Y * a * s0[2]) / Zp])
-    quat = _quat_from_to(np.array([0.0, 0.0, -1.0]), p / L)
-    omega_world = np.cross(p, vel) / (L * L)
-    d.qpos[jt.qposadr[0]] = y0
-    d.qvel[jt.dofadr[0]] = 0.0
-    d.qpos[js.qposadr[0] : js.qposadr[0] + 4] = quat
-    # Ball-joint velocity is the angular velocity in the bob's own frame.
-    d.qvel[js.dofadr[0] : js.dofadr[0] + 3] = _quat_to_mat(quat).T @ omega_world
-    mujoco.mj_forward(mj, d)
-    fastest = max(model.omega, Om)
-    h_max = 2.0 * math.pi / fastest / steps_per_period
-    states = np.empty((len(t_eval), 4))
-    vertical = np.empty(len(t_eval))
-    tank_err = 0.0
-    dof = js.dofadr[0]
-    for i, te in enumerate(t_eval):
-        gap = te - d.time
-        if gap > 0:
-            n = max(1, int(math.ceil(gap / h_max - 1e-9)))
-            mj.opt.timestep = gap / n
-            for _ in range(n):
-                mujoco.mj_step(mj, d)
-            mujoco.mj_forward(mj, d)
-        # The rod's direction (not the MuJoCo centre of mass, at L_c) gives the bob.
-        rel = d.xmat[bob].reshape(3, 3) @ np.array([0.0, 0.0, -L])
-        w_world = d.xmat[bob].reshape(3, 3) @ d.qvel[dof : dof + 3]
-        vrel = np.cross(w_world, rel)
-        states[i] = (rel[1] / a, rel[0] / a, vrel[1] / a, vrel[0] / a)
-        vertical[i] = rel[2] + L
-        if not np.all(np.isfinite(states[i])) or math.hypot(states[i, 0], states[i, 1]) >= model.max_displacement:
-            partial = _assemble(
-                model, excitation, t_eval[:i], states[:i], engine="pendulum-mujoco", vertical=vertical[:i]
-            )
-            raise SloshDivergence(
-                "the bob reached the tank wall or the hinge's plane, or the state is non-finite", float(te), partial
-            )
-        tank_err = max(tank_err, abs(d.qpos[jt.qposadr[0]] - float(excitation.displacement(te))) / a)
-    # d.time accumulates rounding; the output times are the requested ones.
-    return _assemble(
-        model,
-        excitation,
-        t_eval,
-        states,
-        engine="pendulum-mujoco",
-        vertical=vertical,
-        meta={"tank_error": tank_err, "steps_per_period": steps_per_period},
-    )

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from sloshsim import BauerModel, Chirp, CylindricalTank, Harmonic, Trajectory
+from sloshsim import BauerModel, Chirp, CylindricalTank, Harmonic, Trajectory, analog
 from sloshsim import pendulum as P
 from sloshsim import response as R
 
@@ -118,7 +118,7 @@ def test_mujoco_engine_agrees_with_reference(initial, gamma):
     exc = Harmonic.from_ratio(model, 0.97, 0.01)
     T = 15 * model.natural_period
     ref = P.simulate_reference(model, exc, T, initial=initial, rtol=1e-12, atol=1e-14)
-    mj = P.simulate_mujoco(model, exc, T, initial=initial, steps_per_period=400)
+    mj = analog.simulate(model, exc, T, initial=initial, steps_per_period=400)
     assert mj.engine == "pendulum-mujoco" and len(mj) == len(ref)
     scale = np.max(np.abs(ref.state), axis=0)
     assert np.max(np.abs(mj.state - ref.state) / scale) < 1e-6
@@ -134,20 +134,20 @@ def test_mujoco_error_is_fourth_order_in_the_step():
     ref = P.simulate_reference(PEND, exc, T, initial=[0.05, 0.02, 0.0, 0.1], rtol=1e-13, atol=1e-15)
     errs = []
     for n in (50, 100):
-        mj = P.simulate_mujoco(PEND, exc, T, initial=[0.05, 0.02, 0.0, 0.1], steps_per_period=n)
+        mj = analog.simulate(PEND, exc, T, initial=[0.05, 0.02, 0.0, 0.1], steps_per_period=n)
         errs.append(np.max(np.abs(mj.state[:, :2] - ref.state[:, :2])))
     assert 10 < errs[0] / errs[1] < 24  # 2⁴ = 16
 
 
 def test_still_tank_and_refusals():
     free = PEND.replace(gamma=0.0)
-    mj = P.simulate_mujoco(free, None, 2 * free.natural_period, initial=[0.1, 0.0, 0.0, 0.0])
+    mj = analog.simulate(free, None, 2 * free.natural_period, initial=[0.1, 0.0, 0.0, 0.0])
     ref = P.simulate_reference(
         free, None, 2 * free.natural_period, initial=[0.1, 0.0, 0.0, 0.0], rtol=1e-12, atol=1e-14
     )
     assert np.max(np.abs(mj.eta - ref.eta)) < 1e-7 and np.max(np.abs(mj.zeta)) < 1e-12
     with pytest.raises(ValueError, match="excitation"):
-        P.simulate_mujoco(PEND, Chirp(0.01, 5.0, 7.0, 10.0), 1.0)
+        analog.simulate(PEND, Chirp(0.01, 5.0, 7.0, 10.0), 1.0)
     with pytest.raises(ValueError, match="initial"):
         P.simulate_reference(PEND, None, 1.0, initial=[0.6, 0.0, 0.0, 0.0])  # beyond L/a = 0.57
     with pytest.raises(ValueError, match="duration"):
@@ -187,9 +187,9 @@ def test_mujoco_engine_inside_an_installed_passive_callback():
     from sloshsim import _passive
 
     exc = Harmonic.from_ratio(PEND, 0.9, 0.01)
-    plain = P.simulate_mujoco(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
+    plain = analog.simulate(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
     with _passive.installed():
-        inside = P.simulate_mujoco(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
+        inside = analog.simulate(PEND, exc, PEND.natural_period, initial=[0.05, 0.0, 0.0, 0.1])
     np.testing.assert_array_equal(inside.state, plain.state)
 
 
@@ -215,3 +215,24 @@ def test_third_order_expansion_is_bauers_model_with_c_lambda_alpha_half_lambda_s
         )
         assert np.max(np.abs(cubic)) > 10 * diffs[-1]
         assert diffs[0] / diffs[1] == pytest.approx(32.0, rel=0.1)
+
+
+def test_pendulum_module_has_no_mujoco_and_its_file_is_set_by_name():
+    """The model's module runs without MuJoCo; the engine sets mjcf/pendulum.xml element by element."""
+    import subprocess
+    import sys
+
+    code = "import sys, sloshsim.pendulum; print('mujoco' in sys.modules)"
+    assert (
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+        == "False"
+    )
+    from sloshsim.analog import _pendulum
+
+    mj = _pendulum.pendulum_spec(PEND, stiffness=3.0).compile()
+    eps = _pendulum.BOB_INERTIA_RATIO
+    assert mj.jnt_stiffness[mj.joint("tank").id] == 3.0
+    assert mj.dof_armature[mj.joint("tank").dofadr[0]] == _pendulum.TANK_MASS_RATIO * PEND.mass
+    assert mj.body("bob").mass[0] == pytest.approx(PEND.mass / (1 - eps), rel=1e-15)
+    assert mj.body("bob").ipos[2] == pytest.approx(-(1 - eps) * PEND.length, rel=1e-15)
+    assert mj.opt.gravity[2] == -PEND.gravity

@@ -103,7 +103,7 @@ _BUILDERS: dict[str, Builder | None] = {}
 _SIMULATORS: dict[str, Simulator | str] = {
     "bauer": "sloshsim.analog:_simulate_slosh",
     "liquid": "sloshsim.analog:_simulate_slosh",
-    "pendulum": "sloshsim.pendulum:simulate_mujoco",
+    "pendulum": "sloshsim.analog._pendulum:simulate",
 }
 
 

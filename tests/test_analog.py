@@ -1115,3 +1115,39 @@ def test_any_excitation_object_drives_the_tank(kind):
     ref = _reference(MODEL, ex, 3.0, "perturbed")
     mj = analog.simulate(MODEL, ex, 3.0, t_eval=ref.t, initial="perturbed")
     _compare(mj, ref, rel_zeta=1e-12)  # measured 2.2e-9 and 1.6e-9, ζ 1.2e-13 and 2.9e-13
+
+
+def test_the_plugin_configuration_records_mirror_the_c_structs():
+    """Each record of _config.py is a struct of sloshsim_passive.c with the same fields in the same order."""
+    import re
+
+    from sloshsim.analog import _config, _native
+
+    source = _native.SOURCE.read_text()
+    structs = {
+        name: re.findall(r"^\s*(?:int|double|MotionKind)\s+(\w+);", body, re.M)
+        for body, name in re.findall(r"typedef struct \{(.*?)\} (\w+);", source, re.S)
+    }
+    counts = dict(re.findall(r"#define (\w+)_FIELDS (\d+)", source))
+    for record, prefix in (
+        (_config.MassConfig, "MASS"),
+        (_config.DriveConfig, "DRIVE"),
+        (_config.MotionConfig, "MOTION"),
+    ):
+        assert structs[record.__name__] == list(_config.plugin_fields(record))
+        assert int(counts[prefix]) == len(_config.plugin_fields(record))
+    assert _config.MotionConfig.SIZE == int(counts["MOTION"])
+    enum = re.search(r"typedef enum \{(.*?)\} MotionKind;", source, re.S)
+    assert enum is not None
+    assert dict(re.findall(r"MOTION_(\w+) = (\d+)", enum.group(1))) == {
+        k.name: str(k.value) for k in _config.MotionKind
+    }
+    # What a Simulation hands the plugin is those records, by name.
+    sim = analog.build(MODEL, Harmonic.from_ratio(MODEL, 0.9, FORCING), callback="python")
+    (mass,) = sim._config.masses
+    x = sim.model.joint("slosh_x")
+    assert (mass.qposadr, mass.dofadr) == (x.qposadr[0], x.dofadr[0])
+    assert mass.curvature == MODEL.curvature and mass.exponent == MODEL.order - 1
+    (drive,) = sim._config.drives
+    assert drive.dofadr == sim.model.joint("tank_slide").dofadr[0] and drive.row == 1
+    assert sim._config.attributes()["motions"].split()[0] == str(float(_config.MotionKind.HARMONIC))

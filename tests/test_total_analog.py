@@ -81,8 +81,8 @@ def _floating(gamma, sphere_damping, duration=6.0):
         P.append(d.subtree_linvel[0] * m.body_subtreemass[0])
         L.append(d.subtree_angmom[0].copy())
         e = d.energy[1]
-        for (qx, _dx, _s), mode in zip(sim.index[0].modes, liquid.modes):
-            r2 = d.qpos[qx] ** 2 + d.qpos[qx + 1] ** 2
+        for ix, mode in zip(sim.index[0].modes, liquid.modes):
+            r2 = d.qpos[ix.qposadr] ** 2 + d.qpos[ix.qposadr + 1] ** 2
             e += 0.5 * mode.correction_stiffness * r2 + mode.spring_constant * r2**mode.order / (2 * mode.order)
         E.append(e)
 
@@ -133,7 +133,7 @@ def test_the_sphere_locked_to_the_tank_restores_the_frozen_liquids_inertia():
     schur = M[h, h] - M[h, ball] @ np.linalg.solve(M[np.ix_(ball, ball)], M[ball, h])
     assert schur - container == pytest.approx(TANK.lid_inertia, abs=token)
     # Freeing the slosh masses too leaves I0 + m0 H0² (their H_n² share goes with them).
-    free = ball + [sim.index[0].modes[k][1] + j for k in range(3) for j in range(3)]
+    free = ball + [sim.index[0].modes[k].dofadr + j for k in range(3) for j in range(3)]
     schur = M[h, h] - M[h, free] @ np.linalg.solve(M[np.ix_(free, free)], M[free, h])
     assert schur - container == pytest.approx(
         liquid.rigid_inertia + liquid.rigid_mass * liquid.rigid_height**2, abs=token

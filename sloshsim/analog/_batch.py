@@ -3,7 +3,7 @@
 :func:`simulate_batch` runs members — a list of excitations and/or of initial
 states — of one model through :class:`mujoco.batch.Batch` on several threads.
 Every member shares one compiled MuJoCo model; its own motion lives in the
-plugin's state (six numbers a drive: kind and parameters), its own start in
+plugin's state (a :class:`~sloshsim.analog._config.MotionConfig` a drive), its own start in
 qpos/qvel, so the members need no model of their own.  The output is one
 :class:`~sloshsim.Trajectory` per member, the same (to rounding) as running
 them one by one; tests hold it to 1e-12.  With ``executor=``, the members are
@@ -30,7 +30,8 @@ from ..model import BauerModel
 from ..motion import TankMotion, as_motion
 from ..trajectory import Trajectory
 from . import _native
-from ._sim import Simulation, _native_params, default_timestep, fastest_frequency, native_motion, trajectory_of
+from ._config import MotionConfig
+from ._sim import Simulation, default_timestep, fastest_frequency, trajectory_of
 
 if TYPE_CHECKING:
     from .._typing import Tank
@@ -68,7 +69,7 @@ def _members(
             raise ValueError(f"excitations[{i}] must be an Excitation, a TankMotion or None (got {type(ex).__name__})")
         mo = as_motion(ex)
         for part, e in (("lateral", mo.lateral), ("pitch", mo.pitch)):
-            if native_motion(e) is None:
+            if MotionConfig.of(e) is None:
                 raise ValueError(
                     f"excitations[{i}] must be Harmonic, Chirp or Still to run in a batch (its {part} "
                     f"motion is a {type(e).__name__}); run it with analog.simulate"
@@ -178,11 +179,12 @@ def _start_rows(
         for mo, init in zip(motions, inits):
             sim.motions = (mo,)
             sim.reset(init)
-            rows: list[float] = []
-            if ix.slide is not None:
-                rows += _native_params(mo.lateral)
-            if ix.pitch is not None:
-                rows += _native_params(mo.pitch)
+            own: dict[int, Excitation] = {}
+            if ix.slide_row is not None:
+                own[ix.slide_row] = mo.lateral
+            if ix.pitch_row is not None:
+                own[ix.pitch_row] = mo.pitch
+            rows = sim._config.state(own)
             state = d.plugin_state.copy()
             state[: len(rows)] = rows
             qpos.append(d.qpos.copy())
@@ -223,8 +225,8 @@ def _run(
         "sens": np.empty((n, ns, m.nsensordata)),
         "lam": np.empty((n, ns, len(sim._lam))),
     }
-    out = int(sim._plugin_config["output"])
-    k = len(sim._lam)
+    out = sim._config.output
+    k = sim._config.rows
     alive = np.ones(n, bool)
     done = np.zeros(n, int)
     why: list[tuple[float, str] | None] = [None] * n
@@ -255,8 +257,8 @@ def _run(
             qp, qv = qpos[j], qvel[j]
             bad = not (np.all(np.isfinite(qp)) and np.all(np.isfinite(qv)))
             if not bad:
-                for qx, _dx, _s in ix.modes:
-                    if qp[qx] ** 2 + qp[qx + 1] ** 2 > a2:
+                for mode in ix.modes:
+                    if qp[mode.qposadr] ** 2 + qp[mode.qposadr + 1] ** 2 > a2:
                         bad = True
                         why[j] = (float(ti), "a slosh mass passed the tank wall (|r| > a)")
                         break

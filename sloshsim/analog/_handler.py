@@ -15,21 +15,14 @@ unit rows).  One ``mj_solveM`` on the rows of G, E and f gives every product.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import TypeAlias
-
 import mujoco
 import numpy as np
 
-from .._motionfn import MotionFn
+from .._motionfn import scalar_motion
 from .._passive import PassiveCallback
+from ._config import PassiveConfig
 
 __all__ = ["Handler", "single_tank_handler", "block_pattern"]
-
-#: One slosh mass: (qpos_x, dof_x, row, κ, k_s, p − 1, k_c, c̄).
-MassRow: TypeAlias = tuple[int, int, int, float, float, int, float, float]
-#: One drive joint: (qpos, dof, row, motion), ``motion(t)`` = (x, ẋ, ẍ) of its coordinate.
-DriveRow: TypeAlias = tuple[int, int, int, MotionFn]
 
 
 class Handler:
@@ -38,45 +31,34 @@ class Handler:
     Parameters
     ----------
     nv, nu : the model's sizes.
-    masses : list of (qpos_x, dof_x, row, κ, k_s, p − 1, k_c, c̄) per slosh mass.
-    drives : list of (qpos, dof, row, motion) per drive joint; ``motion(t)`` gives
-        (x, ẋ, ẍ) of the prescribed coordinate (NaN components are left out of
-        its Baumgarte terms).
-    beta : Baumgarte rate, 1/s.
-    blocks : lists of rows that couple (one per kinematic tree; default all).
+    config : the rows (:class:`~sloshsim.analog._config.PassiveConfig`).  Each
+        drive's coordinate follows ``scalar_motion(excitation)(t)`` = (x, ẋ, ẍ)
+        (NaN components are left out of its Baumgarte terms).
 
     Holds no reference to the MjModel (so that the model can be collected and
     its registration dropped).  Buffers are allocated once.
     """
 
-    def __init__(
-        self,
-        nv: int,
-        nu: int,
-        masses: Sequence[MassRow],
-        drives: Sequence[DriveRow],
-        beta: float,
-        *,
-        blocks: Sequence[Sequence[int]] | None = None,
-    ) -> None:
-        n_p = len(masses)
-        self.k = k = n_p + len(drives)
+    def __init__(self, nv: int, nu: int, config: PassiveConfig) -> None:
+        n_p = len(config.masses)
+        self.k = k = config.rows
+        beta = config.beta
         R = np.zeros((k + n_p + 1, nv))  # rows: G (k), e_z of each mass (n_p), then f
         Y = np.zeros_like(R)
         GY = np.zeros((k, k + n_p + 1))
         bias = np.zeros(nv)
-        for n, (_qx, dx, row, *_rest) in enumerate(masses):
-            if row != n:
+        for n, mc in enumerate(config.masses):
+            if mc.row != n:
                 raise ValueError("paraboloid rows must come first, in the order of the masses")
-            R[row, dx + 2] = 1.0
-            R[k + n, dx + 2] = 1.0
-        for _q, dof, row, _m in drives:
-            R[row, dof] = 1.0
+            R[mc.row, mc.dofadr + 2] = 1.0
+            R[k + n, mc.dofadr + 2] = 1.0
+        for dc in config.drives:
+            R[dc.row, dc.dofadr] = 1.0
         self.lam: list[float] = [0.0] * k
         lam = self.lam
         b = [0.0] * k
         stab = [0.0] * k
-        row_blocks = [sorted(blk) for blk in blocks] if blocks is not None else [list(range(k))]
+        row_blocks = [sorted(blk) for blk in config.blocks] if config.blocks else [list(range(k))]
         # Per block: its rows, and the unknowns of the Baumgarte stage (e_z columns of its
         # paraboloid rows, drive rows), in the same order as the rows.
         plans = []
@@ -89,8 +71,12 @@ class Handler:
         b2 = beta * beta
         # Per mass, set by each call before it is read: (w0, w1, w2, gx, gy).
         work: list[tuple[float, float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0, 0.0)] * n_p
-        masses = tuple(masses)
-        drives = tuple(drives)
+        # The records' fields as flat tuples, for the loops below (unpacking beats attribute access).
+        masses = tuple(
+            (mc.qposadr, mc.dofadr, mc.row, mc.curvature, mc.spring, mc.exponent, mc.correction, mc.damping)
+            for mc in config.masses
+        )
+        drives = tuple((dc.qposadr, dc.dofadr, dc.row, scalar_motion(dc.excitation)) for dc in config.drives)
         rne = mujoco.mj_rne
         solveM = mujoco.mj_solveM
         fwd_actuation = mujoco.mj_fwdActuation
@@ -194,9 +180,7 @@ class Handler:
         self.call: PassiveCallback = handler
 
 
-def single_tank_handler(
-    mass: MassRow, drive: DriveRow, beta: float, general: Handler
-) -> tuple[PassiveCallback, list[float]]:
+def single_tank_handler(config: PassiveConfig, general: Handler) -> tuple[PassiveCallback, list[float]]:
     """The handler of :func:`~sloshsim.analog.build`'s translating one-mass model, dofs (T, x, y, z) = 0..3.
 
     Same equations as :class:`Handler`, specialised for speed (it is what the
@@ -214,8 +198,11 @@ def single_tank_handler(
     handed to ``general``, which maps them with ``mj_applyFT``, and its
     multipliers are copied.  The check costs a fraction of a microsecond.
     """
-    _qx, _dx, _row, kap, ks, pm1, kc, c = mass
-    _qT, _dT, _drow, motion = drive
+    (mass,) = config.masses
+    (drive,) = config.drives
+    kap, ks, pm1, kc, c = mass.curvature, mass.spring, mass.exponent, mass.correction, mass.damping
+    motion = scalar_motion(drive.excitation)
+    beta = config.beta
     R = np.zeros((5, 4))
     R[:4] = np.eye(4)  # constant rows: M⁻¹ e_j, j = T, x, y, z
     bias = R[4]  # mj_rne writes the bias forces straight into the last row

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
@@ -20,14 +20,15 @@ from .._motionfn import scalar_motion
 from .._passive import PassiveCallback
 from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
-from ..excitation import Chirp, Excitation, Harmonic, Still
+from ..excitation import Excitation
 from ..liquid import LiquidModel
 from ..model import BauerModel
 from ..motion import TankMotion, as_motion
 from ..system import System, check_model
 from ..trajectory import Trajectory
 from . import _native, _spec
-from ._handler import DriveRow, Handler, MassRow, block_pattern, single_tank_handler
+from ._config import DriveConfig, MassConfig, MotionConfig, PassiveConfig, UserdataView
+from ._handler import Handler, block_pattern, single_tank_handler
 
 if TYPE_CHECKING:
     from .._typing import Tank
@@ -43,7 +44,6 @@ __all__ = [
     "MultiSimulation",
     "Simulation",
     "fastest_frequency",
-    "native_motion",
 ]
 
 #: Default-timestep rule: RK4 steps per period of the fastest motion in the run
@@ -76,73 +76,6 @@ CALLBACKS: tuple[Callback, ...] = get_args(Callback)
 RunInitial: TypeAlias = Initial | dict[str, Initial]
 #: ``f(model, data)``: a user's hook into a run (controller, prepare).
 ModelDataFn: TypeAlias = Callable[[mujoco.MjModel, mujoco.MjData], object]
-#: A drive row of the plan: (qpos, dof, row, prescribed excitation).
-_PlanDrive: TypeAlias = tuple[int, int, int, Excitation]
-#: (masses, drives, blocks, β) of the constraint rows (see :meth:`MultiSimulation._plan`).
-_Plan: TypeAlias = tuple[list[MassRow], list[_PlanDrive], list[list[int]], float]
-
-
-def native_motion(ex: Excitation) -> list[float] | None:
-    """The plugin's 6 numbers (kind, parameters) for excitation ``ex``, or None if it has none."""
-    if isinstance(ex, Still):
-        return [0.0] * 6
-    if isinstance(ex, Harmonic):
-        return [1.0, ex.amplitude, ex.frequency, 0.0, 0.0, 0.0]
-    if isinstance(ex, Chirp):
-        return [2.0, ex.amplitude, ex.start_frequency, ex.end_frequency, ex.sweep_time, 0.0]
-    return None
-
-
-def _native_motion(ex: Excitation) -> bool:
-    return native_motion(ex) is not None
-
-
-def _native_params(ex: Excitation) -> list[float]:
-    """:func:`native_motion` of a motion the compiled physics runs; ValueError for any other."""
-    params = native_motion(ex)
-    if params is None:
-        raise ValueError(f"the compiled physics runs Harmonic, Chirp and Still motions only (got {type(ex).__name__})")
-    return params
-
-
-def _native_config(plan: _Plan, userdata_start: int) -> dict[str, str]:
-    """The plugin instance's attributes for the rows of ``plan``."""
-    masses, drives, blocks, beta = plan
-
-    def fmt(xs: Iterable[float]) -> str:
-        return " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in xs)
-
-    return {
-        "masses": fmt([x for m in masses for x in m]),
-        "drives": fmt([x for q, dof, row, _ex in drives for x in (q, dof, row)]),
-        "motions": fmt([x for *_a, ex in drives for x in _native_params(ex)]),
-        "beta": repr(float(beta)),
-        "blocks": fmt([x for blk in blocks for x in (len(blk), *blk)]),
-        "output": str(int(userdata_start)),
-        "_rows": str(len(masses) + len(drives)),
-    }
-
-
-def _add_plugin(spec: mujoco.MjSpec, config: Mapping[str, str]) -> None:
-    spec.activate_plugin(_native.PLUGIN)
-    plugin = spec.add_plugin(name="sloshsim_passive", plugin_name=_native.PLUGIN, active=True)
-    plugin.config = {k: val for k, val in config.items() if not k.startswith("_")}
-    spec.nuserdata = int(config["output"]) + int(config["_rows"])
-
-
-class _UserdataView:
-    """The plugin's multipliers in ``data.userdata``, indexed like the Python handler's list."""
-
-    def __init__(self, data: mujoco.MjData, start: int, k: int) -> None:
-        self._data, self._start, self._k = data, start, k
-
-    def __getitem__(self, i: int) -> float:
-        if not 0 <= i < self._k:
-            raise IndexError(i)
-        return float(self._data.userdata[self._start + i])
-
-    def __len__(self) -> int:
-        return self._k
 
 
 _INTEGRATOR_ENUM = {
@@ -239,24 +172,25 @@ def derive(
     state = np.empty((n, liq.state_size))
     rise = np.empty((n, liq.n_modes))
     residuals = np.empty((n, liq.n_modes))
-    for k, ((qx, dx, _sensor), bm) in enumerate(zip(ix.modes, liq.modes)):
+    for k, (mode, bm) in enumerate(zip(ix.modes, liq.modes)):
+        qx, dx = mode.qposadr, mode.dofadr
         x, y, z = qpos[:, qx], qpos[:, qx + 1], qpos[:, qx + 2]
         state[:, 4 * k : 4 * k + 4] = np.column_stack([y / a, x / a, qvel[:, dx + 1] / a, qvel[:, dx] / a])
         rise[:, k] = z
         residuals[:, k] = z - bm.curvature * (x * x + y * y)
-    fs = sens[:, ix.modes[0][2] : ix.modes[0][2] + 3]
+    fs = sens[:, ix.modes[0].force : ix.modes[0].force + 3]
     # The sensors give the force of the tank on the mass (the liquid); the Trajectory wants
     # the force on the tank, columns (paper y, paper z, up).
     slosh_force = np.column_stack([-fs[:, 1], -fs[:, 0], -fs[:, 2]])
     if ix.sphere is not None:
         # Ball-joint velocity: the relative angular velocity in the sphere's frame; its pitch
         # component in the tank frame, about −X, is −(R(q) ω)_X.
-        qa, da = ix.sphere
+        qa, da = ix.sphere.qposadr, ix.sphere.dofadr
         w, x, y, z = (qpos[:, qa + j] for j in range(4))
         om = qvel[:, da : da + 3]
         row0 = np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)])
         state[:, -1] = -np.sum(row0 * om, axis=1)
-    fa, ta = ix.liquid
+    fa, ta = ix.liquid_force, ix.liquid_torque
     f = sens[:, fa : fa + 3]
     tq = sens[:, ta : ta + 3]
     force = np.column_stack([-f[:, 1], -f[:, 0], -f[:, 2]])
@@ -392,22 +326,22 @@ class MultiSimulation:
         self._spec = parent
         self.callback = self._choose_callback(chosen)
         self._call: PassiveCallback | None
-        self._lam: list[float] | _UserdataView
-        plan = self._plan(pitches)
+        self._lam: list[float] | UserdataView
+        config = self._plan(pitches)
         if self.callback == "compiled":
             # The addresses are known once compiled; the plugin adds no dofs, so a second
             # compile with its instance keeps them.
-            self._plugin_config = _native_config(plan, self.model.nuserdata)
-            _add_plugin(parent, self._plugin_config)
+            config = replace(config, output=self.model.nuserdata)
+            config.add_to(parent)
             self.model = _passive.compile_spec(parent)
             self.data = mujoco.MjData(self.model)
-            plan = self._plan(pitches)
+            self._plan(pitches)  # self.index of the model that runs
             self._call = None
-            k = len(plan[0]) + len(plan[1])
-            out = int(self._plugin_config["output"])
-            self._lam = _UserdataView(self.data, out, k)
+            self._lam = UserdataView(self.data, config.output, config.rows)
         else:
-            self._python_handler(plan)
+            self._python_handler(config)
+        #: The rows the passive physics runs on (what the plugin instance was given).
+        self._config = config
         self.records: dict[str, RunRecord] = {}
         self.observed: FloatArray | None = None
 
@@ -420,7 +354,7 @@ class MultiSimulation:
             for mt, mo in zip(self.mounts, self.motions)
             if not mt.free
             for name, ex in (("lateral", mo.lateral), ("pitch", mo.pitch))
-            if not _native_motion(ex)
+            if MotionConfig.of(ex) is None
         ]
         if unsupported:
             if callback == "compiled":
@@ -437,12 +371,12 @@ class MultiSimulation:
         return "python"
 
     # -- set-up ---------------------------------------------------------------------------------
-    def _plan(self, pitches: Sequence[bool]) -> _Plan:
-        """(masses, drives, blocks, beta) of the constraint rows, and self.index."""
+    def _plan(self, pitches: Sequence[bool]) -> PassiveConfig:
+        """The constraint rows of the compiled model, and self.index (both by element name)."""
         mjm = self.model
         n_rows = sum(liq.n_modes for liq in self.liquids)
-        masses: list[MassRow] = []
-        drives: list[_PlanDrive] = []
+        masses: list[MassConfig] = []
+        drives: list[DriveConfig] = []
         index: list[_spec.TankIndex] = []
         row = 0
         drive_row = n_rows
@@ -457,55 +391,53 @@ class MultiSimulation:
                     pitch_row, drive_row = drive_row, drive_row + 1
             ix = _spec.index(mjm, mt, liq, rows, slide_row, pitch_row)
             index.append(ix)
-            for (qx, dx, _sensor), r, bm in zip(ix.modes, rows, liq.modes):
+            for mode, r, bm in zip(ix.modes, rows, liq.modes):
                 masses.append(
-                    (
-                        qx,
-                        dx,
-                        r,
-                        bm.curvature,
-                        bm.spring_constant,
-                        bm.order - 1,
-                        bm.correction_stiffness,
-                        bm.damping_coefficient,
+                    MassConfig(
+                        qposadr=mode.qposadr,
+                        dofadr=mode.dofadr,
+                        row=r,
+                        curvature=bm.curvature,
+                        spring=bm.spring_constant,
+                        exponent=bm.order - 1,
+                        correction=bm.correction_stiffness,
+                        damping=bm.damping_coefficient,
                     )
                 )
-            if ix.slide is not None and slide_row is not None:
-                drives.append((*ix.slide, slide_row, mo.lateral))
-            if ix.pitch is not None and pitch_row is not None:
-                drives.append((*ix.pitch, pitch_row, mo.pitch))
+            for joint, drive, ex in ((ix.slide, slide_row, mo.lateral), (ix.pitch, pitch_row, mo.pitch)):
+                if joint is not None and drive is not None:
+                    drives.append(DriveConfig(qposadr=joint.qposadr, dofadr=joint.dofadr, row=drive, excitation=ex))
         self.index = tuple(index)
         beta = BAUMGARTE * max(fastest_frequency(mt.model, mt.excitation) for mt in self.mounts)
         # Constraint rows grouped by kinematic tree: rows in different trees are
         # decoupled in G M⁻¹ Gᵀ (the mass matrix is block diagonal by tree).
         row_tree: dict[int, int] = {}
-        for _qx, dx, r, *_rest in masses:
-            row_tree[r] = int(mjm.body_rootid[mjm.dof_bodyid[dx]])
-        for _q, dof, r, _m in drives:
-            row_tree[r] = int(mjm.body_rootid[mjm.dof_bodyid[dof]])
+        for mc in masses:
+            row_tree[mc.row] = int(mjm.body_rootid[mjm.dof_bodyid[mc.dofadr]])
+        for dc in drives:
+            row_tree[dc.row] = int(mjm.body_rootid[mjm.dof_bodyid[dc.dofadr]])
         blocks: dict[int, list[int]] = {}
         for r in sorted(row_tree):
             blocks.setdefault(row_tree[r], []).append(r)
-        return masses, drives, list(blocks.values()), beta
+        return PassiveConfig(tuple(masses), tuple(drives), tuple(tuple(b) for b in blocks.values()), beta)
 
-    def _python_handler(self, plan: _Plan) -> None:
+    def _python_handler(self, config: PassiveConfig) -> None:
         """The readable reference: the passive physics as a Python mjcb_passive (sloshsim._passive)."""
         mjm = self.model
-        masses, plan_drives, blocks, beta = plan
-        drives: list[DriveRow] = [(q, dof, row, scalar_motion(ex)) for q, dof, row, ex in plan_drives]
-        generic = Handler(mjm.nv, mjm.nu, masses, drives, beta, blocks=blocks)
+        generic = Handler(mjm.nv, mjm.nu, config)
         call, lam = generic.call, generic.lam
+        masses, drives = config.masses, config.drives
         if (
             len(masses) == 1
             and len(drives) == 1
             and mjm.nv == 4
             and mjm.nq == 4
             and mjm.nu == 0
-            and masses[0][:2] == (1, 1)
-            and drives[0][:2] == (0, 0)
+            and (masses[0].qposadr, masses[0].dofadr) == (1, 1)
+            and (drives[0].qposadr, drives[0].dofadr) == (0, 0)
             and block_pattern(mjm)
         ):
-            call, lam = single_tank_handler(masses[0], drives[0], beta, generic)
+            call, lam = single_tank_handler(config, generic)
         self._call = call
         self._lam = lam
         _passive.register(mjm, call)
@@ -562,15 +494,16 @@ class MultiSimulation:
             spec = initial.get(mt.prefix) if isinstance(initial, dict) else initial
             s = liq.initial_state(spec)
             a = liq.radius
-            for n, ((qx, dx, _sensor), bm) in enumerate(zip(ix.modes, liq.modes)):
+            for n, (mode, bm) in enumerate(zip(ix.modes, liq.modes)):
+                qx, dx = mode.qposadr, mode.dofadr
                 eta, zeta, de, dz = (float(x) for x in s[4 * n : 4 * n + 4])
                 d.qpos[qx : qx + 3] = (a * zeta, a * eta, 0.5 * bm.C * a * (eta * eta + zeta * zeta))
                 d.qvel[dx : dx + 3] = (a * dz, a * de, bm.C * a * (eta * de + zeta * dz))
             for joint, ex in ((ix.slide, mo.lateral), (ix.pitch, mo.pitch)):
                 if joint is not None:
                     x0, v0, _ = scalar_motion(ex)(0.0)
-                    d.qpos[joint[0]] = x0 if math.isfinite(x0) else 0.0
-                    d.qvel[joint[1]] = v0 if math.isfinite(v0) else 0.0
+                    d.qpos[joint.qposadr] = x0 if math.isfinite(x0) else 0.0
+                    d.qvel[joint.dofadr] = v0 if math.isfinite(v0) else 0.0
         self._start = {ix.prefix: self._pose(ix) for ix in self.index}
 
     def _pose(self, ix: _spec.TankIndex) -> tuple[float, float]:
@@ -628,8 +561,6 @@ class MultiSimulation:
                 dict(meta, prefix=mt.prefix),
             )
             if mt.free:
-                from dataclasses import replace
-
                 tr = replace(tr, tank=raw["pose"][sl, n, 0], pitch=raw["pose"][sl, n, 1])
             out[mt.prefix] = tr
             self.records[mt.prefix] = record
@@ -643,8 +574,8 @@ class MultiSimulation:
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return "non-finite state"
         for mt, ix, liq in zip(self.mounts, self.index, self.liquids):
-            for k, (qx, _dx, _s) in enumerate(ix.modes):
-                x, y = d.qpos[qx], d.qpos[qx + 1]
+            for k, mode in enumerate(ix.modes):
+                x, y = d.qpos[mode.qposadr], d.qpos[mode.qposadr + 1]
                 if x * x + y * y > liq.radius**2:
                     which = "slosh mass" if liq.n_modes == 1 else f"slosh mass of mode {k + 1}"
                     return f"the {which} of tank {mt.prefix!r} passed the tank wall (|r| > a)"

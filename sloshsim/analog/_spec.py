@@ -43,6 +43,8 @@ __all__ = [
     "copy_options",
     "names",
     "find_target",
+    "JointIndex",
+    "ModeIndex",
     "TankIndex",
     "index",
     "container_mass",
@@ -405,22 +407,50 @@ def find_target(spec: mujoco.MjSpec, name: str) -> mujoco.MjsFrame | mujoco.MjsS
 
 
 @dataclass(frozen=True)
+class JointIndex:
+    """Where a joint's coordinates sit: ``qpos[qposadr:]`` and ``qvel[dofadr:]``."""
+
+    qposadr: int
+    dofadr: int
+
+    @classmethod
+    def named(cls, mjm: mujoco.MjModel, name: str) -> JointIndex:
+        """The joint ``name`` of ``mjm``."""
+        j = mjm.joint(name)
+        return cls(int(j.qposadr[0]), int(j.dofadr[0]))
+
+
+@dataclass(frozen=True)
+class ModeIndex:
+    """One slosh mass in the compiled model.
+
+    ``qposadr``/``dofadr``: of its x joint (the y and z joints follow);
+    ``force``: the sensordata address of its force sensor (3 numbers).
+    """
+
+    qposadr: int
+    dofadr: int
+    force: int
+
+
+@dataclass(frozen=True)
 class TankIndex:
     """Addresses of one tank's elements in the compiled model, looked up by name.
 
-    ``modes``: per mode (qpos address, dof address, slosh-force sensor address) of its
-    x joint (y and z follow); ``slide``/``pitch``: (qpos, dof) of the drive joints or
-    None; ``sphere``: (qpos, dof) of the ball joint or None; ``liquid``: sensor
-    addresses (force, torque); ``rows``: the paraboloid constraint row of each mode;
-    ``slide_row``/``pitch_row``: drive rows or None.
+    ``modes``: one :class:`ModeIndex` per mode; ``slide``/``pitch``: the drive
+    joints or None; ``sphere``: the ball joint or None; ``liquid_force``/
+    ``liquid_torque``: sensordata addresses of the liquid's force and torque at
+    the pivot; ``body_tank``/``body_rigid``: body ids; ``rows``: the paraboloid
+    constraint row of each mode; ``slide_row``/``pitch_row``: drive rows or None.
     """
 
     prefix: str
-    modes: tuple[tuple[int, int, int], ...]
-    slide: tuple[int, int] | None
-    pitch: tuple[int, int] | None
-    sphere: tuple[int, int] | None
-    liquid: tuple[int, int]
+    modes: tuple[ModeIndex, ...]
+    slide: JointIndex | None
+    pitch: JointIndex | None
+    sphere: JointIndex | None
+    liquid_force: int
+    liquid_torque: int
     body_tank: int
     body_rigid: int
     rows: tuple[int, ...]
@@ -439,36 +469,39 @@ def index(
     """Where the tank of ``mount`` sits in ``mjm``."""
     p = mount.prefix
 
-    def joint(name: str) -> tuple[int, int]:
-        j = mjm.joint(p + name)
-        return int(j.qposadr[0]), int(j.dofadr[0])
+    def joint(name: str) -> JointIndex:
+        return JointIndex.named(mjm, p + name)
+
+    def sensor(name: str) -> int:
+        return int(mjm.sensor(p + name).adr[0])
 
     modes = []
     for n in range(1, liquid.n_modes + 1):
         name = mode_name(n)
-        qx, dx = joint(f"{name}_x")
-        qy, dy = joint(f"{name}_y")
-        qz, dz = joint(f"{name}_z")
+        x, y, z = (joint(f"{name}_{axis}") for axis in "xyz")
         # The three slide joints of a mode are consecutive (declared so, x, y, z).
-        if not (qy == qx + 1 and qz == qx + 2 and dy == dx + 1 and dz == dx + 2):
+        consecutive = (y.qposadr, z.qposadr, y.dofadr, z.dofadr) == (
+            x.qposadr + 1,
+            x.qposadr + 2,
+            x.dofadr + 1,
+            x.dofadr + 2,
+        )
+        if not consecutive:
             raise ValueError(f"the joints {name}_x, _y, _z must be consecutive")
-        modes.append((qx, dx, int(mjm.sensor(f"{p}{name}_force").adr[0])))
-    slide = joint("tank_slide") if slide_row is not None else None
-    pitch = joint("tank_pitch") if pitch_row is not None else None
-    sphere = joint("sphere") if liquid.sphere_inertia > 0.0 else None
-    sensors = (int(mjm.sensor(p + "liquid_force").adr[0]), int(mjm.sensor(p + "liquid_torque").adr[0]))
+        modes.append(ModeIndex(x.qposadr, x.dofadr, sensor(f"{name}_force")))
     return TankIndex(
-        p,
-        tuple(modes),
-        slide,
-        pitch,
-        sphere,
-        sensors,
-        int(mjm.body(p + "tank").id),
-        int(mjm.body(p + "rigid").id),
-        tuple(rows),
-        slide_row,
-        pitch_row,
+        prefix=p,
+        modes=tuple(modes),
+        slide=joint("tank_slide") if slide_row is not None else None,
+        pitch=joint("tank_pitch") if pitch_row is not None else None,
+        sphere=joint("sphere") if liquid.sphere_inertia > 0.0 else None,
+        liquid_force=sensor("liquid_force"),
+        liquid_torque=sensor("liquid_torque"),
+        body_tank=int(mjm.body(p + "tank").id),
+        body_rigid=int(mjm.body(p + "rigid").id),
+        rows=tuple(rows),
+        slide_row=slide_row,
+        pitch_row=pitch_row,
     )
 
 

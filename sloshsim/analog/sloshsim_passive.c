@@ -9,20 +9,20 @@
 // and every applied force; Baumgarte's correction along the rise joints with the
 // drives kept exact.
 //
-// Configuration (plugin instance attributes, whitespace-separated numbers):
-//   masses   8 per slosh mass: qpos address of its x joint, dof address, row,
-//            kappa = C/2a, k_s, p - 1, k_c, c (damping coefficient)
-//   drives   3 per drive: qpos address, dof address, row
-//   motions  6 per drive: the default motion (kind, p1..p5), copied into the
-//            instance's plugin state at reset; kind 0 still, 1 harmonic
-//            (x0, Omega), 2 chirp (x0, w_start, w_end, T: the linear sweep, then
-//            the end frequency held, the corner rounded over tau = min(2pi/w_end, T))
+// Configuration: the plugin instance's attributes, whitespace-separated numbers, per record
+// its fields in the order of its struct below.  sloshsim/analog/_config.py writes them from
+// dataclasses of the same names with the same fields in the same order (tests/test_analog.py
+// holds the declarations equal); config_from_model is the one place that reads them.
+//   masses   a MassConfig per slosh mass
+//   drives   a DriveConfig per prescribed coordinate
+//   motions  a MotionConfig per drive: the default motions, copied into the instance's
+//            plugin state at reset
 //   beta     Baumgarte rate, 1/s
 //   blocks   rows that couple, by block: a count, then that many rows, repeated
 //   output   userdata address where the k multipliers are written (-1: none)
 // Rows: the masses' paraboloid rows first (0 .. nmass-1), then the drives'.
 //
-// The plugin state (6 per drive) holds each drive's motion, so that the
+// The plugin state (a MotionConfig per drive) holds each drive's motion, so that the
 // simulations of a batch sharing one model can each follow their own.
 
 #include <math.h>
@@ -32,19 +32,59 @@
 #include <mujoco/mjplugin.h>
 #include <mujoco/mujoco.h>
 
-#define SLOSH_MOTION 6
+// How a drive's prescribed coordinate x(t) is generated (sloshsim: MotionKind).
+typedef enum { MOTION_STILL = 0, MOTION_HARMONIC = 1, MOTION_CHIRP = 2 } MotionKind;
+
+// One slosh mass (sloshsim: MassConfig).
+typedef struct {
+  int qposadr;        // qpos address of the mass's x joint (y and z follow)
+  int dofadr;         // dof address of its x joint (y and z follow)
+  int row;            // its paraboloid row
+  double curvature;   // kappa = C/2a, 1/m
+  double spring;      // k_s of the radial spring k_s r^(2p-1), N/m^(2p-1)
+  int exponent;       // p - 1
+  double correction;  // k_c = m(w^2 - gC/a) of the linear correction spring, N/m
+  double damping;     // c of the damping -c v_rel, N s/m
+} MassConfig;
+#define MASS_FIELDS 8
+
+// One prescribed coordinate (sloshsim: DriveConfig).
+typedef struct {
+  int qposadr;  // qpos address of the joint
+  int dofadr;   // dof address of the joint
+  int row;      // its drive row
+} DriveConfig;
+#define DRIVE_FIELDS 3
+
+// One drive's motion, in the plugin state (sloshsim: MotionConfig): still; harmonic
+// x0 cos(Omega t); chirp, the linear sweep from frequency to end_frequency over sweep_time,
+// then the end frequency held, the corner rounded over tau = min(2pi/end_frequency, T).
+typedef struct {
+  MotionKind kind;
+  double amplitude;      // x0, m or rad
+  double frequency;      // Omega of a harmonic, the start frequency of a chirp, rad/s
+  double end_frequency;  // a chirp's end frequency, rad/s
+  double sweep_time;     // a chirp's sweep time T, s
+} MotionConfig;
+#define MOTION_FIELDS 5
+
+// The whole configuration of one instance (sloshsim: PassiveConfig).
+typedef struct {
+  int nmass, ndrive;
+  MassConfig* masses;
+  DriveConfig* drives;
+  double beta;
+  int nblock, maxblock;
+  int *bstart, *brows;  // block b is rows brows[bstart[b] .. bstart[b+1]-1]
+  int output;
+} SloshConfig;
 
 typedef struct {
-  int nmass, ndrive, k, nv, nrow, output;
-  int *mq, *md, *mrow, *mpm1;
-  double *kap, *ks, *kc, *cd;
-  int *dq, *dd, *drow;
-  int nblock, *bstart, *brows;
-  double beta;
+  SloshConfig cfg;
+  int k, nv, nrow;
   // work buffers
   double *R, *Y, *GY, *bias, *b, *stab, *lam, *extra, *work, *A, *rhs;
   int *piv;
-  int maxblock;
 } Slosh;
 
 // Whitespace-separated numbers of attribute `name`; returns their count (0 if absent).
@@ -70,87 +110,134 @@ static int parse(const mjModel* m, int instance, const char* name, double** out)
   return n;
 }
 
-static void slosh_free(Slosh* s) {
-  if (!s) return;
-  void* ptrs[] = {s->mq, s->md, s->mrow, s->mpm1, s->kap, s->ks, s->kc, s->cd, s->dq, s->dd, s->drow,
-                  s->bstart, s->brows, s->R, s->Y, s->GY, s->bias, s->b, s->stab, s->lam, s->extra,
-                  s->work, s->A, s->rhs, s->piv};
-  for (size_t i = 0; i < sizeof(ptrs) / sizeof(ptrs[0]); i++) free(ptrs[i]);
-  free(s);
+// The next number of a record: the fields are read one by one, in their struct's order.
+static double take(const double** p) { return *(*p)++; }
+
+static MassConfig read_mass(const double** p) {
+  MassConfig c;
+  c.qposadr = (int)take(p);
+  c.dofadr = (int)take(p);
+  c.row = (int)take(p);
+  c.curvature = take(p);
+  c.spring = take(p);
+  c.exponent = (int)take(p);
+  c.correction = take(p);
+  c.damping = take(p);
+  return c;
 }
 
-static Slosh* slosh_create(const mjModel* m, int instance) {
+static DriveConfig read_drive(const double** p) {
+  DriveConfig c;
+  c.qposadr = (int)take(p);
+  c.dofadr = (int)take(p);
+  c.row = (int)take(p);
+  return c;
+}
+
+static MotionConfig read_motion(const double* state) {
+  const double* p = state;
+  MotionConfig c;
+  c.kind = (MotionKind)(int)take(&p);
+  c.amplitude = take(&p);
+  c.frequency = take(&p);
+  c.end_frequency = take(&p);
+  c.sweep_time = take(&p);
+  return c;
+}
+
+static void config_free(SloshConfig* c) {
+  free(c->masses); free(c->drives); free(c->bstart); free(c->brows);
+  memset(c, 0, sizeof(*c));
+}
+
+// Read and check the instance's attributes into `c`; 0 on success, -1 (with a warning) if bad.
+static int config_from_model(const mjModel* m, int instance, SloshConfig* c) {
   double *masses, *drives, *beta, *blocks, *output;
   int nm = parse(m, instance, "masses", &masses);
   int nd = parse(m, instance, "drives", &drives);
   int nb = parse(m, instance, "beta", &beta);
   int nk = parse(m, instance, "blocks", &blocks);
   int no = parse(m, instance, "output", &output);
-  Slosh* s = NULL;
-  if (nm <= 0 || nm % 8 || nd % 3 || nb != 1 || nk <= 0) {
+  int ok = -1;
+  memset(c, 0, sizeof(*c));
+  if (nm <= 0 || nm % MASS_FIELDS || nd % DRIVE_FIELDS || nb != 1 || nk <= 0) {
     mju_warning("sloshsim.passive: bad configuration (masses %d, drives %d, beta %d, blocks %d numbers)",
                 nm, nd, nb, nk);
     goto done;
   }
-  s = (Slosh*)calloc(1, sizeof(Slosh));
-  s->nmass = nm / 8;
-  s->ndrive = nd / 3;
-  s->k = s->nmass + s->ndrive;
-  s->nv = m->nv;
-  s->nrow = s->k + s->nmass + 1;
-  s->beta = beta[0];
-  s->output = no == 1 ? (int)output[0] : -1;
-  if (s->output >= 0 && s->output + s->k > m->nuserdata) {
-    mju_warning("sloshsim.passive: output needs %d userdata slots from %d (the model has %d)", s->k,
-                s->output, (int)m->nuserdata);
-    slosh_free(s);
-    s = NULL;
+  const int N = nm / MASS_FIELDS, D = nd / DRIVE_FIELDS, k = N + D;
+  c->nmass = N;
+  c->ndrive = D;
+  c->beta = beta[0];
+  c->output = no == 1 ? (int)output[0] : -1;
+  if (c->output >= 0 && c->output + k > m->nuserdata) {
+    mju_warning("sloshsim.passive: output needs %d userdata slots from %d (the model has %d)", k,
+                c->output, (int)m->nuserdata);
     goto done;
   }
-  int N = s->nmass, D = s->ndrive, k = s->k, nv = s->nv;
-  s->mq = malloc(N * sizeof(int)); s->md = malloc(N * sizeof(int));
-  s->mrow = malloc(N * sizeof(int)); s->mpm1 = malloc(N * sizeof(int));
-  s->kap = malloc(N * sizeof(double)); s->ks = malloc(N * sizeof(double));
-  s->kc = malloc(N * sizeof(double)); s->cd = malloc(N * sizeof(double));
+  c->masses = (MassConfig*)malloc(N * sizeof(MassConfig));
+  const double* p = masses;
   for (int n = 0; n < N; n++) {
-    const double* r = masses + 8 * n;
-    s->mq[n] = (int)r[0]; s->md[n] = (int)r[1]; s->mrow[n] = (int)r[2];
-    s->kap[n] = r[3]; s->ks[n] = r[4]; s->mpm1[n] = (int)r[5]; s->kc[n] = r[6]; s->cd[n] = r[7];
-    if (s->mrow[n] != n || s->md[n] < 0 || s->md[n] + 2 >= nv || s->mq[n] < 0 || s->mq[n] + 2 >= m->nq) {
+    const MassConfig mc = c->masses[n] = read_mass(&p);
+    if (mc.row != n || mc.dofadr < 0 || mc.dofadr + 2 >= m->nv || mc.qposadr < 0 || mc.qposadr + 2 >= m->nq) {
       mju_warning("sloshsim.passive: mass %d has bad addresses or row", n);
-      slosh_free(s); s = NULL; goto done;
+      goto done;
     }
   }
-  s->dq = malloc((D ? D : 1) * sizeof(int)); s->dd = malloc((D ? D : 1) * sizeof(int));
-  s->drow = malloc((D ? D : 1) * sizeof(int));
+  c->drives = (DriveConfig*)malloc((D ? D : 1) * sizeof(DriveConfig));
+  p = drives;
   for (int j = 0; j < D; j++) {
-    s->dq[j] = (int)drives[3 * j]; s->dd[j] = (int)drives[3 * j + 1]; s->drow[j] = (int)drives[3 * j + 2];
-    if (s->drow[j] != N + j || s->dd[j] < 0 || s->dd[j] >= nv || s->dq[j] < 0 || s->dq[j] >= m->nq) {
+    const DriveConfig dc = c->drives[j] = read_drive(&p);
+    if (dc.row != N + j || dc.dofadr < 0 || dc.dofadr >= m->nv || dc.qposadr < 0 || dc.qposadr >= m->nq) {
       mju_warning("sloshsim.passive: drive %d has bad addresses or row", j);
-      slosh_free(s); s = NULL; goto done;
+      goto done;
     }
   }
   // blocks: count, rows..., repeated
-  s->bstart = malloc((k + 1) * sizeof(int));
-  s->brows = malloc(k * sizeof(int));
+  c->bstart = (int*)malloc((k + 1) * sizeof(int));
+  c->brows = (int*)malloc(k * sizeof(int));
   int pos = 0, used = 0;
-  s->nblock = 0;
-  s->maxblock = 0;
   while (pos < nk) {
-    int c = (int)blocks[pos++];
-    if (c <= 0 || pos + c > nk || used + c > k) {
+    int count = (int)blocks[pos++];
+    if (count <= 0 || pos + count > nk || used + count > k) {
       mju_warning("sloshsim.passive: bad block list");
-      slosh_free(s); s = NULL; goto done;
+      goto done;
     }
-    s->bstart[s->nblock++] = used;
-    for (int i = 0; i < c; i++) s->brows[used++] = (int)blocks[pos++];
-    if (c > s->maxblock) s->maxblock = c;
+    c->bstart[c->nblock++] = used;
+    for (int i = 0; i < count; i++) c->brows[used++] = (int)blocks[pos++];
+    if (count > c->maxblock) c->maxblock = count;
   }
-  s->bstart[s->nblock] = used;
+  c->bstart[c->nblock] = used;
   if (used != k) {
     mju_warning("sloshsim.passive: blocks cover %d of %d rows", used, k);
-    slosh_free(s); s = NULL; goto done;
+    goto done;
   }
+  ok = 0;
+done:
+  if (ok) config_free(c);
+  free(masses); free(drives); free(beta); free(blocks); free(output);
+  return ok;
+}
+
+static void slosh_free(Slosh* s) {
+  if (!s) return;
+  config_free(&s->cfg);
+  void* ptrs[] = {s->R, s->Y, s->GY, s->bias, s->b, s->stab, s->lam, s->extra, s->work, s->A, s->rhs, s->piv};
+  for (size_t i = 0; i < sizeof(ptrs) / sizeof(ptrs[0]); i++) free(ptrs[i]);
+  free(s);
+}
+
+static Slosh* slosh_create(const mjModel* m, int instance) {
+  Slosh* s = (Slosh*)calloc(1, sizeof(Slosh));
+  if (config_from_model(m, instance, &s->cfg)) {
+    free(s);
+    return NULL;
+  }
+  const SloshConfig* c = &s->cfg;
+  const int N = c->nmass, nv = m->nv;
+  const int k = s->k = c->nmass + c->ndrive;
+  s->nv = nv;
+  s->nrow = k + N + 1;
   s->R = calloc((size_t)s->nrow * nv, sizeof(double));
   s->Y = calloc((size_t)s->nrow * nv, sizeof(double));
   s->GY = calloc((size_t)k * s->nrow, sizeof(double));
@@ -158,24 +245,21 @@ static Slosh* slosh_create(const mjModel* m, int instance) {
   s->b = calloc(k, sizeof(double)); s->stab = calloc(k, sizeof(double));
   s->lam = calloc(k, sizeof(double)); s->extra = calloc(k, sizeof(double));
   s->work = calloc(3 * N, sizeof(double));
-  s->A = calloc((size_t)s->maxblock * s->maxblock, sizeof(double));
-  s->rhs = calloc(s->maxblock, sizeof(double));
-  s->piv = calloc(s->maxblock, sizeof(int));
+  s->A = calloc((size_t)c->maxblock * c->maxblock, sizeof(double));
+  s->rhs = calloc(c->maxblock, sizeof(double));
+  s->piv = calloc(c->maxblock, sizeof(int));
   // Constant rows: e_z of each mass (rows k .. k+N-1).
-  for (int n = 0; n < N; n++) s->R[(size_t)(k + n) * nv + s->md[n] + 2] = 1.0;
-done:
-  free(masses); free(drives); free(beta); free(blocks); free(output);
+  for (int n = 0; n < N; n++) s->R[(size_t)(k + n) * nv + c->masses[n].dofadr + 2] = 1.0;
   return s;
 }
 
 // x, xdot, xddot of a motion at time t.
-static void motion(const double* p, double t, double* x, double* v, double* a) {
-  int kind = (int)p[0];
-  if (kind == 1) {  // harmonic: x0 cos(Omega t)
-    double x0 = p[1], W = p[2], c = cos(W * t), s = sin(W * t);
+static void motion(const MotionConfig* mc, double t, double* x, double* v, double* a) {
+  if (mc->kind == MOTION_HARMONIC) {  // x0 cos(Omega t)
+    double x0 = mc->amplitude, W = mc->frequency, c = cos(W * t), s = sin(W * t);
     *x = x0 * c; *v = -x0 * W * s; *a = -x0 * W * W * c;
-  } else if (kind == 2) {  // chirp, as sloshsim.Chirp.motion
-    double x0 = p[1], w0 = p[2], w1e = p[3], T = p[4];
+  } else if (mc->kind == MOTION_CHIRP) {  // as sloshsim.Chirp.motion
+    double x0 = mc->amplitude, w0 = mc->frequency, w1e = mc->end_frequency, T = mc->sweep_time;
     double r = (w1e - w0) / T;
     double tau = 2.0 * M_PI / w1e < T ? 2.0 * M_PI / w1e : T;
     double t1 = T - 0.5 * tau, w, dw, ph;
@@ -223,23 +307,25 @@ static void solve_small(int n, double* A, double* r, int* piv) {
 }
 
 static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* state) {
-  const int N = s->nmass, D = s->ndrive, k = s->k, nv = s->nv, nrow = s->nrow;
-  const double beta = s->beta, b2 = beta * beta;
+  const SloshConfig* c = &s->cfg;
+  const int N = c->nmass, D = c->ndrive, k = s->k, nv = s->nv, nrow = s->nrow;
+  const double beta = c->beta, b2 = beta * beta;
   double* qfrc = d->qfrc_passive;
   double* R = s->R;
   // Zero the G rows (their nonzeros move with the state) and set them.
   memset(R, 0, (size_t)k * nv * sizeof(double));
   for (int n = 0; n < N; n++) {
-    const int q = s->mq[n], v = s->md[n], row = s->mrow[n];
+    const MassConfig* mc = c->masses + n;
+    const int q = mc->qposadr, v = mc->dofadr, row = mc->row;
     const double x = d->qpos[q], y = d->qpos[q + 1], z = d->qpos[q + 2];
     const double vx = d->qvel[v], vy = d->qvel[v + 1], vz = d->qvel[v + 2];
-    const double r2 = x * x + y * y, kap = s->kap[n];
+    const double r2 = x * x + y * y, kap = mc->curvature;
     // Radial spring k_s r^(2p-1) plus the linear correction spring m(w^2 - gC/a), both
     // horizontal toward the axis; damping -c v_rel on all three relative velocities.
-    const double sp = s->kc[n] + (s->mpm1[n] ? s->ks[n] * pow(r2, s->mpm1[n]) : s->ks[n]);
-    qfrc[v] -= sp * x + s->cd[n] * vx;
-    qfrc[v + 1] -= sp * y + s->cd[n] * vy;
-    qfrc[v + 2] -= s->cd[n] * vz;
+    const double sp = mc->correction + (mc->exponent ? mc->spring * pow(r2, mc->exponent) : mc->spring);
+    qfrc[v] -= sp * x + mc->damping * vx;
+    qfrc[v + 1] -= sp * y + mc->damping * vy;
+    qfrc[v + 2] -= mc->damping * vz;
     const double gx = -2.0 * kap * x, gy = -2.0 * kap * y;
     R[(size_t)row * nv + v] = gx;
     R[(size_t)row * nv + v + 1] = gy;
@@ -251,11 +337,13 @@ static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* s
     s->stab[row] = -2.0 * beta * phid - b2 * phi;
   }
   for (int j = 0; j < D; j++) {
+    const DriveConfig* dc = c->drives + j;
+    const MotionConfig mo = read_motion(state + MOTION_FIELDS * j);
     double xT, vT, aT;
-    motion(state + SLOSH_MOTION * j, d->time, &xT, &vT, &aT);
-    const int row = s->drow[j];
-    R[(size_t)row * nv + s->dd[j]] = 1.0;
-    s->b[row] = aT - 2.0 * beta * (d->qvel[s->dd[j]] - vT) - b2 * (d->qpos[s->dq[j]] - xT);
+    motion(&mo, d->time, &xT, &vT, &aT);
+    const int row = dc->row;
+    R[(size_t)row * nv + dc->dofadr] = 1.0;
+    s->b[row] = aT - 2.0 * beta * (d->qvel[dc->dofadr] - vT) - b2 * (d->qpos[dc->qposadr] - xT);
     s->stab[row] = 0.0;
   }
   // f = passive + applied (+ actuator, + Cartesian) - bias; qfrc_bias is stale here.
@@ -277,34 +365,34 @@ static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* s
   for (int i = 0; i < k; i++) {
     double* out = s->GY + (size_t)i * nrow;
     if (i < N) {
-      const int v = s->md[i];
+      const int v = c->masses[i].dofadr;
       const double gx = s->work[3 * i], gy = s->work[3 * i + 1];
       for (int j = 0; j < nrow; j++) {
         const double* yj = s->Y + (size_t)j * nv;
         out[j] = gx * yj[v] + gy * yj[v + 1] + yj[v + 2];
       }
     } else {
-      const int v = s->dd[i - N];
+      const int v = c->drives[i - N].dofadr;
       for (int j = 0; j < nrow; j++) out[j] = s->Y[(size_t)j * nv + v];
     }
   }
   // Per block: the multipliers, then the Baumgarte unknowns (s along e_z for paraboloid
   // rows, a drive adjustment for drive rows) with the drives kept exact.
-  for (int blk = 0; blk < s->nblock; blk++) {
-    const int* rows = s->brows + s->bstart[blk];
-    const int n = s->bstart[blk + 1] - s->bstart[blk];
+  for (int blk = 0; blk < c->nblock; blk++) {
+    const int* rows = c->brows + c->bstart[blk];
+    const int n = c->bstart[blk + 1] - c->bstart[blk];
     for (int a = 0; a < n; a++) {
       const double* g = s->GY + (size_t)rows[a] * nrow;
-      for (int c = 0; c < n; c++) s->A[a * n + c] = g[rows[c]];
+      for (int col = 0; col < n; col++) s->A[a * n + col] = g[rows[col]];
       s->rhs[a] = s->b[rows[a]] - g[nrow - 1];
     }
     solve_small(n, s->A, s->rhs, s->piv);
     for (int a = 0; a < n; a++) s->lam[rows[a]] = s->rhs[a];
     for (int a = 0; a < n; a++) {
       const double* g = s->GY + (size_t)rows[a] * nrow;
-      for (int c = 0; c < n; c++) {
-        const int r = rows[c];
-        s->A[a * n + c] = g[r < N ? k + r : r];
+      for (int col = 0; col < n; col++) {
+        const int r = rows[col];
+        s->A[a * n + col] = g[r < N ? k + r : r];
       }
       s->rhs[a] = s->stab[rows[a]];
     }
@@ -312,26 +400,26 @@ static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* s
     for (int a = 0; a < n; a++) s->extra[rows[a]] = s->rhs[a];
   }
   for (int n = 0; n < N; n++) {
-    const int v = s->md[n], row = s->mrow[n];
+    const int v = c->masses[n].dofadr, row = c->masses[n].row;
     const double l = s->lam[row];
     qfrc[v] += l * s->work[3 * n];
     qfrc[v + 1] += l * s->work[3 * n + 1];
     qfrc[v + 2] += l + s->extra[row];
   }
   for (int j = 0; j < D; j++) {
-    const int row = s->drow[j];
+    const int row = c->drives[j].row;
     s->lam[row] += s->extra[row];
-    qfrc[s->dd[j]] += s->lam[row];
+    qfrc[c->drives[j].dofadr] += s->lam[row];
   }
-  if (s->output >= 0)
-    for (int i = 0; i < k; i++) d->userdata[s->output + i] = s->lam[i];
+  if (c->output >= 0)
+    for (int i = 0; i < k; i++) d->userdata[c->output + i] = s->lam[i];
 }
 
 static int slosh_nstate(const mjModel* m, int instance) {
   double* drives;
   int nd = parse(m, instance, "drives", &drives);
   free(drives);
-  return SLOSH_MOTION * (nd / 3);
+  return MOTION_FIELDS * (nd / DRIVE_FIELDS);
 }
 
 static void slosh_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {

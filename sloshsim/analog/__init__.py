@@ -52,6 +52,7 @@ from ..system import System
 from ..trajectory import Trajectory
 from . import _native
 from ._batch import simulate_batch
+from ._samples import RunRecord
 from ._sim import (
     BAUMGARTE,
     CALLBACKS,
@@ -62,7 +63,6 @@ from ._sim import (
     Integrator,
     MultiSimulation,
     RunInitial,
-    RunRecord,
     Simulation,
     default_timestep,
 )

@@ -31,7 +31,8 @@ from ..motion import TankMotion, as_motion
 from ..trajectory import Trajectory
 from . import _native
 from ._config import MotionConfig
-from ._sim import Simulation, default_timestep, fastest_frequency, trajectory_of
+from ._samples import trajectory_of
+from ._sim import Simulation, default_timestep, fastest_frequency
 
 if TYPE_CHECKING:
     from .._typing import Tank

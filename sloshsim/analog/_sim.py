@@ -6,7 +6,7 @@ import math
 import os
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
@@ -24,11 +24,12 @@ from ..excitation import Excitation
 from ..liquid import LiquidModel
 from ..model import BauerModel
 from ..motion import TankMotion, as_motion
-from ..system import System, check_model
+from ..system import check_model
 from ..trajectory import Trajectory
 from . import _native, _spec
 from ._config import DriveConfig, MassConfig, MotionConfig, PassiveConfig, UserdataView
 from ._handler import Handler, block_pattern, single_tank_handler
+from ._samples import RunRecord, trajectory_of
 
 if TYPE_CHECKING:
     from .._typing import Tank
@@ -40,7 +41,6 @@ __all__ = [
     "INTEGRATORS",
     "CALLBACKS",
     "default_timestep",
-    "RunRecord",
     "MultiSimulation",
     "Simulation",
     "fastest_frequency",
@@ -126,124 +126,6 @@ def _check_timestep(mounts: Sequence[_spec.Mount], timestep: float | None) -> fl
             f"timestep must be in (0, {limit:.6g}] s, at most 1/20 of the shortest natural period (got {timestep!r} s)"
         )
     return timestep
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """What MuJoCo reports about one tank beyond the Trajectory, at the same times.
-
-    Attributes
-    ----------
-    t : (n,) s.
-    drive_force : (n,) force the drive applies to the tank's slide to make it
-        follow y(t), N: the slide's constraint multiplier.  It moves the
-        container (``tank_mass``) and the liquid: m_c ÿ minus the liquid's
-        lateral force on the tank (world frame).  NaN for a tank on a vehicle.
-    drive_torque : (n,) torque of the pitch drive, N m (NaN without one).
-    constraint_residual : (n,) z − (C/2a)(x² + y²) of the first mode, m (MuJoCo's joints).
-    multiplier : (n,) the first paraboloid's multiplier, N (the force along its
-        gradient (−2κx, −2κy, 1)).
-    residuals : (n, N) every mode's residual, m.
-    """
-
-    t: FloatArray
-    drive_force: FloatArray
-    drive_torque: FloatArray
-    constraint_residual: FloatArray
-    multiplier: FloatArray
-    residuals: FloatArray
-
-
-def derive(
-    ix: _spec.TankIndex,
-    liq: LiquidModel,
-    qpos: FloatArray,
-    qvel: FloatArray,
-    sens: FloatArray,
-    lam: FloatArray,
-) -> dict[str, FloatArray]:
-    """One tank's samples from raw MuJoCo arrays (a leading sample axis): states, rises, forces.
-
-    ``qpos`` (n, nq), ``qvel`` (n, nv), ``sens`` (n, nsensordata), ``lam`` (n, k): what
-    :meth:`MultiSimulation.run_all` (or a batch) recorded at the output samples.
-    """
-    a = liq.radius
-    n = len(qpos)
-    state = np.empty((n, liq.state_size))
-    rise = np.empty((n, liq.n_modes))
-    residuals = np.empty((n, liq.n_modes))
-    for k, (mode, bm) in enumerate(zip(ix.modes, liq.modes)):
-        qx, dx = mode.qposadr, mode.dofadr
-        x, y, z = qpos[:, qx], qpos[:, qx + 1], qpos[:, qx + 2]
-        state[:, 4 * k : 4 * k + 4] = np.column_stack([y / a, x / a, qvel[:, dx + 1] / a, qvel[:, dx] / a])
-        rise[:, k] = z
-        residuals[:, k] = z - bm.curvature * (x * x + y * y)
-    fs = sens[:, ix.modes[0].force : ix.modes[0].force + 3]
-    # The sensors give the force of the tank on the mass (the liquid); the Trajectory wants
-    # the force on the tank, columns (paper y, paper z, up).
-    slosh_force = np.column_stack([-fs[:, 1], -fs[:, 0], -fs[:, 2]])
-    if ix.sphere is not None:
-        # Ball-joint velocity: the relative angular velocity in the sphere's frame; its pitch
-        # component in the tank frame, about −X, is −(R(q) ω)_X.
-        qa, da = ix.sphere.qposadr, ix.sphere.dofadr
-        w, x, y, z = (qpos[:, qa + j] for j in range(4))
-        om = qvel[:, da : da + 3]
-        row0 = np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)])
-        state[:, -1] = -np.sum(row0 * om, axis=1)
-    fa, ta = ix.liquid_force, ix.liquid_torque
-    f = sens[:, fa : fa + 3]
-    tq = sens[:, ta : ta + 3]
-    force = np.column_stack([-f[:, 1], -f[:, 0], -f[:, 2]])
-    # Liquid on tank = −(tank on liquid); pitch is about −X', yaw about +Y', roll about +Z'.
-    moment = np.column_stack([tq[:, 0], -tq[:, 1], -tq[:, 2]])
-    nan = np.full(n, np.nan)
-    return {
-        "state": state,
-        "rise": rise,
-        "residuals": residuals,
-        "slosh_force": slosh_force,
-        "force": force,
-        "moment": moment,
-        "multiplier": lam[:, ix.rows[0]].copy(),
-        "drive": lam[:, ix.slide_row].copy() if ix.slide_row is not None else nan,
-        "torque": lam[:, ix.pitch_row].copy() if ix.pitch_row is not None else nan.copy(),
-    }
-
-
-def trajectory_of(
-    mount: _spec.Mount,
-    ix: _spec.TankIndex,
-    liq: LiquidModel,
-    motion: TankMotion,
-    t: FloatArray,
-    qpos: FloatArray,
-    qvel: FloatArray,
-    sens: FloatArray,
-    lam: FloatArray,
-    meta: dict[str, Any],
-) -> tuple[Trajectory, RunRecord]:
-    """(Trajectory, RunRecord) of one tank from raw samples (see :func:`derive`)."""
-    b = derive(ix, liq, qpos, qvel, sens, lam)
-    # What the sensors report, in the fields of the mount's own model (rule 8 of System).
-    system: System
-    run_motion: Any
-    if mount.model.kind == "bauer":
-        system, run_motion, states = mount.model, motion.lateral, b["state"][:, :4]
-        reported = {"vertical": b["rise"][:, 0], "force": b["slosh_force"]}
-    else:
-        system, run_motion, states = liq, motion, b["state"]
-        reported = {"force": b["force"], "moment": b["moment"], "mode_vertical": b["rise"]}
-    got = system.fields(run_motion, np.asarray(t, dtype=float), states, **reported)
-    tr = Trajectory(**got, model=system, excitation=run_motion, engine="mujoco", meta=meta)
-    record = RunRecord(
-        t=np.array(t, dtype=float),
-        drive_force=b["drive"],
-        drive_torque=b["torque"],
-        constraint_residual=b["residuals"][:, 0].copy(),
-        multiplier=b["multiplier"],
-        residuals=b["residuals"],
-    )
-    return tr, record
 
 
 class MultiSimulation:
@@ -518,7 +400,7 @@ class MultiSimulation:
         return self.mounts[self.index.index(ix)].moment_point
 
     def _sample(self, raw: dict[str, FloatArray], i: int) -> None:
-        """Record the raw state at sample i (what :func:`derive` turns into trajectories)."""
+        """Record the raw state at sample i (what :func:`~sloshsim.analog._samples.derive` turns into trajectories)."""
         d = self.data
         raw["qpos"][i] = d.qpos
         raw["qvel"][i] = d.qvel

@@ -1,4 +1,4 @@
-"""The equations of motion of one Bauer slosh mass (MODEL.md §4, eqs. 2.12–2.13).
+"""The equations of motion of one Bauer slosh mass (docs/model.md §4, eqs. 2.12–2.13).
 
 State ``s = (η, ζ, η̇, ζ̇)`` in physical time (rates in 1/s), q = (η, ζ) = (y, z)/a
 in the tank frame.  With M(q) = I + C² q qᵀ and F(t) = −ÿ_T(t)/a,

@@ -2,7 +2,7 @@
 
 Every excitation gives the tank displacement, velocity and acceleration at any
 time (scalar or array), in m, m/s and m/s².  The slosh mass feels the inertial
-force −m_s ÿ_T in the tank frame (MODEL.md §2).  Engines call only
+force −m_s ÿ_T in the tank frame (docs/model.md §2).  Engines call only
 :meth:`Excitation.acceleration`; the other two are for plots, renders and the
 force reported on the tank.
 """

@@ -1,13 +1,13 @@
 """Linear theory: the potential-flow free surface (eq. 2.1) and the linear spring-mass analog.
 
-MODEL.md §6.  The free surface of a flat-bottomed circular cylinder shaken
+docs/model.md §6.  The free surface of a flat-bottomed circular cylinder shaken
 laterally, y_T = y0 cos Ωt, is (elevation positive upward, θ from the
 excitation axis)
 
     x̄(r, θ, t) = (2Ω²y0 / (g/a)) cos θ cos Ωt Σ_n J1(ε_n r/a) / ((ε_n² − 1) J1(ε_n) (1 − ν_n²)),
 
 ν_n = Ω/ω_n.  Its first-mode term is the linear spring-mass analog (the
-linearized equations of MODEL.md §4), η = ν² f cos Ωt / (1 − ν²), through the
+linearized equations of docs/model.md §4), η = ν² f cos Ωt / (1 − ν²), through the
 conversion (2.7) between slosh-mass displacement and wall wave amplitude,
 r_s = K x̄_w with K = (ε1² − 1) / (2 ε1 tanh(ε1 h/a)) (``CylindricalTank.wave_factor``).
 
@@ -193,7 +193,7 @@ def slosh_surface(
 
     The surface is x̄_w J1(ε1 r/a)/J1(ε1) cos(θ − θ_s), with the mass at
     r_s = a |q| and azimuth θ_s = atan2(ζ, η), and x̄_w = r_s / K (eq. 2.7):
-    high on the side where the mass is (MODEL.md §6).
+    high on the side where the mass is (docs/model.md §6).
 
     ``eta``, ``zeta`` (nondimensional) broadcast against ``r`` (m, in [0, a]) and ``theta`` (rad).
     """
@@ -262,7 +262,7 @@ class LinearResponse:
 def spring_mass_response(
     model: BauerModel | PendulumModel, nu: ArrayLike, forcing: float, *, tank: CylindricalTank | None = None
 ) -> LinearResponse:
-    """Linear spring-mass analog (the linearized equations of MODEL.md §4).
+    """Linear spring-mass analog (the linearized equations of docs/model.md §4).
 
     η̈ + 2ω_sγ η̇ + ω_s² η = Ω² f cos Ωt gives, with D = (1 − ν²)² + (2γν)²,
     A = ν² f (1 − ν²) / D and B = 2γν · ν² f / D.

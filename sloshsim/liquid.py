@@ -1,4 +1,4 @@
-"""The total liquid system of Bauer's model (§2.1.4, eqs. 2.23–2.33; MODEL.md §8).
+"""The total liquid system of Bauer's model (§2.1.4, eqs. 2.23–2.33; docs/model.md §8).
 
 A :class:`LiquidModel` is the mechanical model of the whole liquid in a tank
 that translates and pitches:

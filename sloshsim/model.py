@@ -1,4 +1,4 @@
-"""Bauer's mechanical model of the liquid: one slosh mass, and the total liquid system (MODEL.md §3, §8).
+"""Bauer's mechanical model of the liquid: one slosh mass, and the total liquid system (docs/model.md §3, §8).
 
 A :class:`BauerModel` is one slosh mass m_s on the paraboloid
 z_rise = (C/2a) r² fixed in the tank, with a radial spring of force

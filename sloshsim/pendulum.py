@@ -1,4 +1,4 @@
-"""The spherical-pendulum comparison model (MODEL.md §7; Berlot, Freed, Miles 1962).
+"""The spherical-pendulum comparison model (docs/model.md §7; Berlot, Freed, Miles 1962).
 
 A point mass m_s on a massless rod of length L = g/ω_s² hinged on the tank
 axis, in the translating tank frame.  It is written in the horizontal

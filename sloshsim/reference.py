@@ -1,4 +1,4 @@
-"""The reference engine: any model's equations integrated by scipy (MODEL.md §4).
+"""The reference engine: any model's equations integrated by scipy (docs/model.md §4).
 
 Independent of MuJoCo: it is what every MuJoCo result is checked against.
 :func:`simulate` is the one reference driver.  It runs any

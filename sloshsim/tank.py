@@ -6,7 +6,7 @@ a kind of tank gives its whole-liquid properties and a few numbers per sloshing
 mode, and the base derives the rest once for every kind (the nonsloshing mass
 and its height, the pitch inertias of the model, the wave conversions).
 
-:class:`CylindricalTank` gives them in closed form, by the formulas of MODEL.md §6
+:class:`CylindricalTank` gives them in closed form, by the formulas of docs/model.md §6
 (Bauer 1966, eqs. 2.1–2.7): natural frequencies, modal slosh masses and their
 heights, and the conversion between the wave amplitude at the wall and the
 displacement of a slosh mass; and, for the total liquid system of §2.1.4, the

@@ -85,7 +85,7 @@ class Trajectory:
         system (:class:`~sloshsim.LiquidModel`) that of every mass, m0 and the
         sphere.  The last column includes the weight (−m g at rest, untilted).
     energy : (n,) relative energy of the slosh masses, ½ m_n |v_rel|² plus the
-        potentials of MODEL.md §4 in the untilted tank frame, and of the
+        potentials of docs/model.md §4 in the untilted tank frame, and of the
         sphere, ½ I_s ψ̇², J.
     tank : (n,) tank (pivot) lateral displacement y, m.
     moment : (n, 3) moment of the liquid on the tank about the pivot, N m, tank
@@ -235,7 +235,7 @@ class Trajectory:
     def angular_momentum(self) -> np.ndarray:
         """η ζ̇ − ζ η̇ (1/s): positive for a clockwise swirl seen from above.
 
-        With η = Y/a, ζ = X/a and Z up (MODEL.md §2) the mass's angular momentum
+        With η = Y/a, ζ = X/a and Z up (docs/model.md §2) the mass's angular momentum
         about the upward tank axis is m_s a² (ζ η̇ − η ζ̇), −m_s a² times this;
         about the paper's x axis, which points down, it is +m_s a² times this.
         """

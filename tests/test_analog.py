@@ -612,7 +612,7 @@ def test_tank_riding_a_free_cart_matches_the_coupled_equations():
     # Free mode against an independent ODE of the whole system: a cart of rigid mass
     # M_r (cart, tank body, nonsloshing mass) sliding freely along Y, carrying the
     # slosh mass.  The tank's acceleration is no longer given: the slosh force moves
-    # the cart, (M_r + m_s) Ÿ + m_s a η̈ = 0, and the mass feels −Ÿ as in MODEL.md §4.
+    # the cart, (M_r + m_s) Ÿ + m_s a η̈ = 0, and the mass feels −Ÿ as in docs/model.md §4.
     # q̈ is affine in that forcing, so each right-hand side solves for Ÿ exactly.
     model = MODEL
     sim = analog.build_many([analog.Mount(model, "t_", target="cart_deck", tank=TANK)], vehicle=VEHICLE)

@@ -3,7 +3,7 @@
 * the committed ``sloshsim/_total_eqs.py`` is what the derivation produces today;
 * the exact kinematics reduce to the paper's T (2.24) and V (2.26) for small φ;
 * linearized, the equations are the linear spring-mass model of a tank in
-  translation and pitch (MODEL.md §8);
+  translation and pitch (docs/model.md §8);
 * the force and moment from Newton's law equal Lagrange's −Q_y and −Q_φ;
 * one mode in a translating tank is exactly today's equations (sloshsim.dynamics).
 """

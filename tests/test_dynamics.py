@@ -1,4 +1,4 @@
-"""The equations of motion in sloshsim.dynamics against MODEL.md §4 written out."""
+"""The equations of motion in sloshsim.dynamics against docs/model.md §4 written out."""
 
 import numpy as np
 import pytest
@@ -29,7 +29,7 @@ def test_sherman_morrison_inverse(C, eta, zeta):
 @settings(max_examples=150, deadline=None)
 @given(coord, coord, rate, rate, st.floats(-50, 50), st.sampled_from([1, 2, 3]), st.floats(0, 0.2))
 def test_acceleration_solves_written_out_equations(eta, zeta, de, dz, F, order, gamma):
-    # MODEL.md §4, eqs. (2.12)-(2.13) term by term, with q̈ from dynamics.acceleration.
+    # docs/model.md §4, eqs. (2.12)-(2.13) term by term, with q̈ from dynamics.acceleration.
     m = model(order=order, gamma=gamma)
     C2, w, a, p = m.C**2, m.omega, m.alpha, order
     ee, zz = dynamics.acceleration(m, [eta, zeta, de, dz], F)

@@ -197,7 +197,7 @@ def test_shortest_move_at_large_amplitude_verified_in_both_engines():
             run = plan.simulate(MODEL, mv, horizon, engine=engine)
             out[name, engine] = plan.measure(run, mv.duration, MODEL)
             if name == "min-jerk":
-                # Large amplitude: r/a 0.6, where the planar frequency is down 8 % (MODEL.md §5).
+                # Large amplitude: r/a 0.6, where the planar frequency is down 8 % (docs/model.md §5).
                 assert np.max(np.abs(run.eta)) > 0.55
     for engine, measured in (("reference", 7.8e-7), ("mujoco", 1.6e-6)):
         ratio = out["optimized", engine]["residual_wave_m"] / out["min-jerk", engine]["residual_wave_m"]

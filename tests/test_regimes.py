@@ -104,7 +104,7 @@ def test_swirl_direction_follows_the_seed(rmap):
         c = classify(_run(nu, FORCING[i], initial=seed, periods=300), periods=WINDOW)
         assert c.motion == Motion.ROTARY and c.swirl == sign
     # from rest with a 1e-6 out-of-plane displacement the swirl grows out of the
-    # unstable planar motion; the swirl is not preferred (MODEL.md §9): the
+    # unstable planar motion; the swirl is not preferred (docs/model.md §9): the
     # mirrored perturbation gives the mirrored swirl
     swirls = []
     for zeta0 in (reference.PERTURBATION, -reference.PERTURBATION):

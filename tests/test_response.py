@@ -358,7 +358,7 @@ def test_nonplanar_solutions_satisfy_ritz_conditions_and_model_md_formulas():
                 assert _ritz_max(model, nu, f, X) < 1e-12
                 if p == 2:
                     A, E, x = npr.A[i, j], npr.E[i, j], nu * nu
-                    # MODEL.md §5: E² = A² + ν² f / (A (C²ν² − α/2)) and the quadratic in ν².
+                    # docs/model.md §5: E² = A² + ν² f / (A (C²ν² − α/2)) and the quadratic in ν².
                     assert E**2 == pytest.approx(A**2 + x * f / (A * (C2 * x - 0.5 * al)), rel=1e-9)
                     quad = (
                         C2 * (2 * A + f) * x**2
@@ -665,7 +665,7 @@ def test_planar_gap_law_over_the_resonance(f):
 
 
 def _model_md_nonplanar(model, nu, f):
-    """Undamped p = 2 nonplanar solutions (A, E > 0) of MODEL.md §5, by numpy's roots: its quadratic
+    """Undamped p = 2 nonplanar solutions (A, E > 0) of docs/model.md §5, by numpy's roots: its quadratic
     in ν² read as a cubic in A, then E² = A² + ν² f / (A (C²ν² − ½α))."""
     C2, al, x = model.C**2, model.alpha, nu * nu
     roots = np.roots(
@@ -678,7 +678,7 @@ def _model_md_nonplanar(model, nu, f):
 
 def test_every_small_nonplanar_solution_against_exact():
     """All nonplanar solutions with |q| ≤ 0.2 on a grid through the rotary range, each found
-    independently from MODEL.md's formulas: the nearly circular ones (rotary) are within 0.1 %;
+    independently from docs/model.md's formulas: the nearly circular ones (rotary) are within 0.1 %;
     the nearly planar motion across the excitation (E ≫ |A|, next to the planar backbone in
     the ζ direction) has the planar gap near a backbone (reported, not hidden)."""
     rotary, across = [], []

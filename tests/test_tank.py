@@ -1,4 +1,4 @@
-"""Closed forms of the cylindrical tank (MODEL.md §6) and their identities."""
+"""Closed forms of the cylindrical tank (docs/model.md §6) and their identities."""
 
 import math
 

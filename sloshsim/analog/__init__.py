@@ -1,4 +1,4 @@
-"""Bauer's slosh analog as a MuJoCo model (MODEL.md §2–§4, §8; derivation in docs/analog.md).
+"""Bauer's slosh analog as a MuJoCo model (docs/model.md §2–§4, §8; derivation in docs/analog.md).
 
 The tank of ``mjcf/tank.xml`` carries the liquid's mechanical model: the
 nonsloshing mass m0 with its inertia I0 (body ``rigid``, welded to the tank),
@@ -13,7 +13,7 @@ RK4 stage:
   bias forces (``mj_rne``, recomputed because ``qfrc_bias`` is stale in the
   passive stage) and all applied forces, with Baumgarte stabilization;
 * the radial springs k r^(2p−1) toward the axis, plus the linear correction
-  spring m(ω² − gC/a) of MODEL.md §3 where C ≠ aω²/g;
+  spring m(ω² − gC/a) of docs/model.md §3 where C ≠ aω²/g;
 * damping −c̄ v_rel on all three components of each mass's velocity relative
   to its paraboloid (the joint velocities);
 * in the prescribed mode, the tank's slide made to follow y(t) and its pitch

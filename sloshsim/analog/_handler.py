@@ -95,7 +95,7 @@ class Handler:
                 q0, q1, q2 = qfrc[dx : dx + 3].tolist()
                 r2 = x * x + y * y
                 # Radial spring k_s r^(2p-1) plus the linear correction spring m(ω² − gC/a) of
-                # MODEL.md §3 (zero when C = aω²/g), both horizontal toward the axis; damping
+                # docs/model.md §3 (zero when C = aω²/g), both horizontal toward the axis; damping
                 # −c̄ v_rel on all three relative velocities.
                 s = kc + (ks * r2**pm1 if pm1 else ks)
                 w0 = q0 - s * x - c * vx
@@ -226,7 +226,7 @@ def single_tank_handler(config: PassiveConfig, general: Handler) -> tuple[Passiv
         p0, p1, p2, p3 = d.qfrc_applied.tolist()
         yT, vT, aT = motion(d.time)
         # Radial spring k_s r^(2p-1) and the linear correction spring m_s(ω² − gC/a)
-        # of MODEL.md §3 (nonzero whenever C ≠ aω²/g), horizontal toward the axis;
+        # of docs/model.md §3 (nonzero whenever C ≠ aω²/g), horizontal toward the axis;
         # damping −c̄ v_rel on all three relative velocities.
         r2 = x * x + y * y
         s = kc + (ks * r2**pm1 if pm1 else ks)

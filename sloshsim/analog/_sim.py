@@ -94,7 +94,7 @@ def fastest_frequency(model: BauerModel | LiquidModel, excitation: Excitation | 
     """ω_max of the timestep rule, rad/s (see :func:`default_timestep`)."""
     liquid = _as_liquid(model)
     # The hardening spring raises the frequency of large motions: at r = a the rotary
-    # backbone gives ν² = 1 + α (MODEL.md §5), so that is the bound used per mode.
+    # backbone gives ν² = 1 + α (docs/model.md §5), so that is the bound used per mode.
     w = max(m.omega * math.sqrt(1.0 + m.alpha) for m in liquid.modes)
     if liquid.sphere_inertia > 0.0:
         # The sphere's relative rotation decays at c_s/I_s (and c_s/J about the axis).

@@ -83,7 +83,7 @@ def _params_text(r: Mapping[str, Any]) -> str:
         (
             "modes (linear theory, P2 finite elements, docs/axisymmetric.md):"
             if fe
-            else "modes (linear theory, MODEL.md section 6):"
+            else "modes (linear theory, docs/model.md section 6):"
         ),
         "  n   eps_n     omega_n rad/s   f_n Hz    m_n/m     m_n kg     H_n m      L_n m",
     ]

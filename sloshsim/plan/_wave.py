@@ -5,7 +5,7 @@ by x̄_n = a |q_n| / K_n (eq. 2.7 for mode n, ``CylindricalTank.mode_wave_factor
 in the direction of q_n.  The wall wave at azimuth θ is Σ_n (a/K_n) q_n·(cos θ, sin θ),
 so its largest value round the wall is |Σ_n (a/K_n) q_n|: that is the wave height
 of a state.  After the move the tank is at rest and each mode swings freely; its
-largest excursion r_n solves V_n(r_n) = E_n (its energy, eq. of MODEL.md §4), so
+largest excursion r_n solves V_n(r_n) = E_n (its energy, eq. of docs/model.md §4), so
 Σ_n (a/K_n) r_n bounds every later wave height (damping only lowers it).
 """
 

@@ -8,7 +8,7 @@ built here; what moves with the liquid is added to the scene every frame as
 user geoms:
 
 * the **free surface** as a triangle mesh: the sum of the modes' shapes
-  (MODEL.md §6), mode n contributing x̄_n J1(ε_n r/a)/J1(ε_n) cos(θ − θ_n), its
+  (docs/model.md §6), mode n contributing x̄_n J1(ε_n r/a)/J1(ε_n) cos(θ − θ_n), its
   wall amplitude x̄_n from its slosh mass's radial displacement by eq. (2.7)
   (:func:`sloshsim.linear.modal_surface`) and θ_n the mass's azimuth, so the
   surface is high on the side where the masses are; the liquid's side wall
@@ -21,7 +21,7 @@ user geoms:
   describe it.
 
 Axes: MuJoCo z up; the excitation (paper's y, η, ``Trajectory.tank``) is
-along MuJoCo Y; the paper's z (ζ) along MuJoCo X (MODEL.md §2 map
+along MuJoCo Y; the paper's z (ζ) along MuJoCo X (docs/model.md §2 map
 (x, y, z) → (−Z, Y, X)).
 
 Layout (private submodules, everything public re-exported here):

@@ -83,7 +83,7 @@ def surface_elevation(
 ) -> float | FloatArray:
     """Free-surface elevation x̄ (m, up) at tank-frame points (X, Y) (m) for masses at (η, ζ), ….
 
-    First mode (MODEL.md §6): x̄ = x̄_w J1(ε1 r/a)/J1(ε1) cos(θ − θ_s) with
+    First mode (docs/model.md §6): x̄ = x̄_w J1(ε1 r/a)/J1(ε1) cos(θ − θ_s) with
     x̄_w = (a |q|)/K (eq. 2.7), θ measured from the excitation axis Y toward X
     and θ_s = atan2(ζ, η); ``higher`` ((η_n, ζ_n), … for modes 2, 3, …) adds
     their shapes.  Evaluated by :func:`sloshsim.linear.modal_surface` (linear

@@ -1,6 +1,6 @@
-"""Frequency response by harmonic balance (Ritz), MODEL.md §5; derivations in docs/harmonic_balance.md.
+"""Frequency response by harmonic balance (Ritz), docs/model.md §5; derivations in docs/harmonic_balance.md.
 
-With τ = Ωt and the equation of MODEL.md §4 divided by ω_s², the residual of a
+With τ = Ωt and the equation of docs/model.md §4 divided by ω_s², the residual of a
 trial motion q(τ) is
 
     ρ = ν² M(q) q'' + 2γν M(q) q' + ν² C² |q'|² q + σ(q) q − ν² f cos τ e_η,

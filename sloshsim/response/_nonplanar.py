@@ -78,7 +78,7 @@ def nonplanar(
     forcing : float
         f = y0/a (>= 0).
     method : {"auto", "closed", "numeric"}
-        Undamped only: ``"closed"`` the p = 2 closed form (a cubic in A, MODEL.md §5),
+        Undamped only: ``"closed"`` the p = 2 closed form (a cubic in A, docs/model.md §5),
         ``"numeric"`` the general-p Ritz conditions solved numerically
         (:func:`nonplanar_curve` plus Newton), ``"auto"`` closed for p = 2.
         With damping the four conditions in (A, B, D, E) are always solved by

@@ -1,7 +1,7 @@
 """The undamped nonplanar response (B = D = 0): the p = 2 closed form and the exact curve ν(A) for any p.
 
 For η = A cos τ, ζ = E sin τ the two remaining Ritz conditions are solved for
-(A, w = E²): for p = 2 as a cubic in A (MODEL.md §5), for any p by
+(A, w = E²): for p = 2 as a cubic in A (docs/model.md §5), for any p by
 eliminating ν² (a polynomial of degree p in w for each A,
 :func:`nonplanar_curve`) and refining each crossing of a requested ν by
 Newton.
@@ -33,7 +33,7 @@ def _nonplanar_p2(bm: BauerModel, nus: ArrayLike, f: float) -> _AW:
     """Undamped p = 2 closed form: for each ν, list of (A, E²)."""
     C2, al = bm.C**2, bm.alpha
     x = np.asarray(nus, dtype=float) ** 2
-    # Cubic in A from eliminating E² (MODEL.md §5):
+    # Cubic in A from eliminating E² (docs/model.md §5):
     # (α² − 2C²αx) A³ + (2C²x² − 2C²x − αx + α) A + (C²x² − 3/2 αx) f = 0
     c = np.column_stack(
         [

@@ -106,6 +106,13 @@ class BauerModel(System):
         quiescent liquid's centre of gravity, m (positive up; any finite
         value).  It matters only where the tank pitches (the total liquid
         system, :class:`sloshsim.LiquidModel`) and for the moment on the tank.
+    drag : float
+        Quadratic damping coefficient δ_s (>= 0, dimensionless): beside the viscous
+        force −c̄_s v the mass feels −m_s (δ_s/a) |v| v, v its velocity relative to
+        the paraboloid (a drag, as of flow separating at the walls, a baffle or a
+        breaking crest).  Its damping grows with the amplitude: for planar motion of
+        amplitude A (in a) at ν = Ω/ω_s the equivalent damping ratio is
+        γ_s + (4/3π) δ_s ν A (docs/model.md §4).  0 (default) is Bauer's model.
 
     Use :meth:`from_tank` to derive the parameters of mode n of a tank and
     :func:`dataclasses.replace` (or :meth:`replace`) for variations.  The
@@ -122,6 +129,7 @@ class BauerModel(System):
     mass: float = 1.0
     gravity: float = 9.81
     height: float = 0.0
+    drag: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -134,6 +142,7 @@ class BauerModel(System):
         set_(self, "mass", v.positive("mass", self.mass))
         set_(self, "gravity", v.positive("gravity", self.gravity))
         set_(self, "height", v.finite("height", self.height))
+        set_(self, "drag", v.nonnegative("drag", self.drag))
 
     @classmethod
     def from_tank(
@@ -145,6 +154,7 @@ class BauerModel(System):
         order: int = 2,
         C: float | None = None,
         mode: int = 1,
+        drag: float = 0.0,
     ) -> BauerModel:
         """The slosh mass of mode ``mode`` (1-based) of ``tank``.
 
@@ -164,6 +174,7 @@ class BauerModel(System):
             mass=float(tank.slosh_mass(n)),
             gravity=tank.gravity,
             height=float(tank.slosh_height(n)),
+            drag=drag,
         )
 
     def replace(self, **changes: Any) -> BauerModel:
@@ -277,7 +288,8 @@ class BauerModel(System):
     @property
     def summary(self) -> str:
         """``a = …, α = …, C = …, γ = …``."""
-        return f"a = {self.radius:g} m, α = {self.alpha:.3g}, C = {self.C:.3g}, γ = {self.gamma:g}"
+        text = f"a = {self.radius:g} m, α = {self.alpha:.3g}, C = {self.C:.3g}, γ = {self.gamma:g}"
+        return text + (f", δ = {self.drag:g}" if self.drag else "")
 
     @property
     def slosh_modes(self) -> tuple[BauerModel, ...]:
@@ -321,6 +333,7 @@ class BauerModel(System):
             "mass": self.mass,
             "gravity": self.gravity,
             "height": self.height,
+            "drag": self.drag,
         }
 
 
@@ -422,6 +435,7 @@ class LiquidModel(System):
         gamma: PerMode[float] = 0.0,
         order: PerMode[int] = 2,
         C: PerMode[float] | None = None,
+        drag: PerMode[float] = 0.0,
         sphere_damping: float = 0.0,
     ) -> LiquidModel:
         """The linear-theory parameters of ``tank`` with ``n_modes`` slosh masses.
@@ -433,8 +447,9 @@ class LiquidModel(System):
             Number of slosh masses (>= 1).  The modes left out move rigidly with
             the tank: their masses are in m0 and their share of the pitch
             inertia in I0.
-        alpha, gamma, order, C : number or sequence of n_modes values
-            Per-mode α_n, γ_n, p_n and C_n; a number applies to every mode, a
+        alpha, gamma, order, C, drag : number or sequence of n_modes values
+            Per-mode α_n, γ_n, p_n, C_n and δ_n (the quadratic damping of
+            :class:`BauerModel`, default 0); a number applies to every mode, a
             sequence gives each mode its own (None in it: the default).
             Defaults: α_n = 2/3 (the paper's fit for the first mode; the higher
             modes are far smaller and far less excited, and nothing better is
@@ -455,6 +470,7 @@ class LiquidModel(System):
         n_modes = v.integer_at_least("n_modes", n_modes, 1)
         alphas = _per_mode("alpha", alpha, n_modes)
         gammas = _per_mode("gamma", gamma, n_modes)
+        drags = _per_mode("drag", drag, n_modes)
         orders = _per_mode("order", order, n_modes)
         Cs = _per_mode("C", C, n_modes)
         modes = tuple(
@@ -465,6 +481,7 @@ class LiquidModel(System):
                 gamma=0.0 if gammas[n] is None else gammas[n],
                 order=2 if orders[n] is None else orders[n],
                 C=Cs[n],
+                drag=0.0 if drags[n] is None else drags[n],
             )
             for n in range(n_modes)
         )

@@ -3,10 +3,14 @@
 State ``s = (η, ζ, η̇, ζ̇)`` in physical time (rates in 1/s), q = (η, ζ) = (y, z)/a
 in the tank frame.  With M(q) = I + C² q qᵀ and F(t) = −ÿ_T(t)/a,
 
-    M(q) (q̈ + 2ωγ q̇) + C² |q̇|² q + ω² [1 + α |q|^(2p−2)] q = F(t) e_η
+    M(q) (q̈ + 2ωγ q̇ + δ w q̇) + C² |q̇|² q + ω² [1 + α |q|^(2p−2)] q = F(t) e_η
 
-so q̈ = −2ωγ q̇ + M⁻¹ g with g = F e_η − C²|q̇|² q − ω² σ(q) q, σ = 1 + α|q|^(2p−2),
-and M⁻¹ = I − C² q qᵀ / (1 + C²|q|²) (Sherman–Morrison).
+so q̈ = −2ωγ q̇ − δ w q̇ + M⁻¹ g with g = F e_η − C²|q̇|² q − ω² σ(q) q,
+σ = 1 + α|q|^(2p−2), and M⁻¹ = I − C² q qᵀ / (1 + C²|q|²) (Sherman–Morrison).
+δ = ``model.drag`` is the quadratic damping: w = |v|/a = sqrt(|q̇|² + C² (q·q̇)²)
+is the mass's speed relative to the paraboloid, so the drag force is
+−m δ |v| v / a.  With δ = 0 every drag term is skipped (Bauer's equations, the
+same floating-point operations as without the option).
 
 This module is the single place where the equations live: the reference ODE,
 the periodic-orbit shooting, the Floquet analysis and the tests all call it.
@@ -84,7 +88,13 @@ def acceleration(model: BauerModel, state: ArrayLike, forcing: ArrayLike) -> Flo
     g2 = -c2 * v2 * zeta - w2 * sig * zeta
     proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * r2)
     d = 2.0 * model.omega * model.gamma
-    return np.stack([g1 - proj * eta - d * de, g2 - proj * zeta - d * dz], axis=-1)
+    q1 = g1 - proj * eta - d * de
+    q2 = g2 - proj * zeta - d * dz
+    if model.drag:
+        dw = model.drag * np.sqrt(v2 + c2 * (eta * de + zeta * dz) ** 2)
+        q1 = q1 - dw * de
+        q2 = q2 - dw * dz
+    return np.stack([q1, q2], axis=-1)
 
 
 def make_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
@@ -95,6 +105,7 @@ def make_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, Sequ
     alpha = model.alpha
     pm1 = model.order - 1
     forcing = _forcing_function(model, excitation)
+    drag = model.drag
 
     def rhs(t: float, s: Sequence[float] | FloatArray) -> list[float]:
         eta, zeta, de, dz = s
@@ -106,7 +117,20 @@ def make_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, Sequ
         proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * r2)
         return [de, dz, g1 - proj * eta - d * de, g2 - proj * zeta - d * dz]
 
-    return rhs
+    def rhs_drag(t: float, s: Sequence[float] | FloatArray) -> list[float]:
+        eta, zeta, de, dz = s
+        r2 = eta * eta + zeta * zeta
+        sig = 1.0 + alpha * r2**pm1
+        v2 = de * de + dz * dz
+        k = c2 * v2 + w2 * sig
+        g1 = forcing(t) - k * eta
+        g2 = -k * zeta
+        proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * r2)
+        qv = eta * de + zeta * dz
+        dd = d + drag * math.sqrt(v2 + c2 * qv * qv)
+        return [de, dz, g1 - proj * eta - dd * de, g2 - proj * zeta - dd * dz]
+
+    return rhs_drag if drag else rhs
 
 
 class Coefficients(Protocol):
@@ -114,7 +138,8 @@ class Coefficients(Protocol):
 
     A :class:`~sloshsim.BauerModel` has them as numbers; the planner's modes
     (:class:`sloshsim.plan._shoot.ModeArrays`) as arrays, one entry per mode, that
-    broadcast with the states' leading axes.
+    broadcast with the states' leading axes.  The quadratic damping δ is read as
+    an optional ``drag`` attribute (number or array; absent: 0).
     """
 
     @property
@@ -151,24 +176,39 @@ def _spring_terms(alpha: Any, order: Any, r2: Any) -> tuple[Any, Any]:
     return sig, gs
 
 
+def _inverse_or_zero(w: Any) -> Any:
+    """1/w where w > 0, 0 where w = 0 (a float for a float, else an array)."""
+    if np.ndim(w) == 0:
+        return 1.0 / w if w > 0.0 else 0.0
+    w = np.asarray(w, dtype=float)
+    return np.divide(1.0, w, out=np.zeros_like(w), where=w > 0.0)
+
+
 def _tangent_entries(
-    c2: Any, w2: Any, d: Any, sig: Any, gs: Any, e: Any, z: Any, de: Any, dz: Any, f1: Any, f2: Any
+    c2: Any, w2: Any, d: Any, sig: Any, gs: Any, e: Any, z: Any, de: Any, dz: Any, f1: Any, f2: Any, dr: Any = 0.0
 ) -> tuple[Any, ...]:
     """The rates' entries and their derivatives, the one place the Jacobian is written.
 
     Component arithmetic: it takes plain floats (the variational equations' inner
     loop) or arrays that broadcast (batches of states, one coefficient per mode).
     ``c2`` = C², ``w2`` = ω², ``d`` = 2ωγ, ``sig`` and ``gs`` from
-    :func:`_spring_terms`, the state (e, z, de, dz) = (η, ζ, η̇, ζ̇) and the forcing
-    (f1, f2) on (η, ζ).  With g = F − (C²|q̇|² + ω²σ) q and w = M⁻¹ g:
+    :func:`_spring_terms`, the state (e, z, de, dz) = (η, ζ, η̇, ζ̇), the forcing
+    (f1, f2) on (η, ζ) and ``dr`` = δ, the quadratic damping.  With
+    g = F − (C²|q̇|² + ω²σ) q, u = M⁻¹ g and the speed W = sqrt(|q̇|² + C²(q·q̇)²):
 
-    * q̈ = w − 2ωγ q̇: (w1 − d·de, w2 − d·dz) returned as (u1, u2) = w;
+    * q̈ = u − 2ωγ q̇ − δ W q̇: (h1, h2);
     * M⁻¹ = I − C² q qᵀ / (1 + C²|q|²): (m00, m01, m11);
-    * ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·w) I + q wᵀ)], ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ):
-      (a00, a01, a10, a11);
-    * ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ, with M⁻¹ q = q / (1 + C²|q|²): (b00, b01, b10, b11).
+    * ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·u) I + q uᵀ)] − δ C² (q·q̇)/W q̇ q̇ᵀ,
+      ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ): (a00, a01, a10, a11);
+    * ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ − δ (W I + q̇ (M q̇)ᵀ / W), with
+      M⁻¹ q = q / (1 + C²|q|²): (b00, b01, b10, b11).
 
-    Returns (u1, u2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11).
+    The drag −δ W q̇ is O(|q̇|²), so it is differentiable at q̇ = 0 too, with
+    derivative 0 (W itself is not: its gradient has no limit there); the entries
+    use the exact derivative where W > 0 and that 0 where W = 0.  With δ = 0
+    (a number) the drag terms are skipped, not added as zeros.
+
+    Returns (h1, h2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11).
     """
     r2 = e * e + z * z
     k = c2 * (de * de + dz * dz) + w2 * sig
@@ -196,7 +236,28 @@ def _tangent_entries(
     b01 = -f * e * dz
     b10 = -f * z * de
     b11 = -d - f * z * dz
-    return u1, u2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11
+    h1 = u1 - d * de
+    h2 = u2 - d * dz
+    if np.ndim(dr) or dr:
+        qv = e * de + z * dz
+        W = (de * de + dz * dz + c2 * qv * qv) ** 0.5
+        dW = dr * W
+        h1 = h1 - dW * de
+        h2 = h2 - dW * dz
+        inv = dr * _inverse_or_zero(W)
+        # ∂(δW q̇)/∂q = δ C² (q·q̇)/W q̇ q̇ᵀ; ∂(δW q̇)/∂q̇ = δ W I + δ q̇ (M q̇)ᵀ / W.
+        cq = inv * c2 * qv
+        a00 = a00 - cq * de * de
+        a01 = a01 - cq * de * dz
+        a10 = a10 - cq * dz * de
+        a11 = a11 - cq * dz * dz
+        p1 = inv * (de + c2 * qv * e)
+        p2 = inv * (dz + c2 * qv * z)
+        b00 = b00 - dW - de * p1
+        b01 = b01 - de * p2
+        b10 = b10 - dz * p1
+        b11 = b11 - dW - dz * p2
+    return h1, h2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11
 
 
 def tangent(
@@ -223,15 +284,17 @@ def tangent(
     sig, gs = _spring_terms(np.asarray(model.alpha, dtype=float), model.order, e * e + z * z)
     f1 = np.asarray(forcing, dtype=float)
     f2 = np.asarray(cross, dtype=float)
-    u1, u2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11 = _tangent_entries(
-        c2, omega * omega, d, sig, gs, e, z, de, dz, f1, f2
+    drag = getattr(model, "drag", 0.0)
+    dr = np.asarray(drag, dtype=float) if np.ndim(drag) else float(drag)
+    h1, h2, m00, m01, m11, a00, a01, a10, a11, b00, b01, b10, b11 = _tangent_entries(
+        c2, omega * omega, d, sig, gs, e, z, de, dz, f1, f2, dr
     )
-    lead = np.broadcast_shapes(e.shape, np.shape(u1), np.shape(a00), np.shape(b00))
+    lead = np.broadcast_shapes(e.shape, np.shape(h1), np.shape(a00), np.shape(b00))
     rates = np.empty(lead + (4,))
     rates[..., 0] = de
     rates[..., 1] = dz
-    rates[..., 2] = u1 - d * de
-    rates[..., 3] = u2 - d * dz
+    rates[..., 2] = h1
+    rates[..., 3] = h2
     J = np.zeros(lead + (4, 4))
     J[..., 0, 2] = J[..., 1, 3] = 1.0
     J[..., 2, 0] = a00
@@ -252,9 +315,10 @@ def tangent(
 def jacobian(model: Coefficients, state: ArrayLike, forcing: ArrayLike = 0.0, cross: ArrayLike = 0.0) -> FloatArray:
     """∂ṡ/∂s at ``state`` (..., 4) with forcing F = −ÿ_T/a (broadcast): shape (..., 4, 4).
 
-    One state gives one 4×4 matrix, n states (n, 4) a batch (n, 4, 4).  With w = M⁻¹ g:
-    ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ and ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·w) I + q wᵀ)],
-    where ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ), ∇σ = α (2p−2) |q|^(2p−4) q.
+    One state gives one 4×4 matrix, n states (n, 4) a batch (n, 4, 4).  With u = M⁻¹ g:
+    ∂q̈/∂q̇ = −2ωγ I − 2C² M⁻¹ q q̇ᵀ and ∂q̈/∂q = M⁻¹ [∂g/∂q − C² ((q·u) I + q uᵀ)],
+    where ∂g/∂q = −C²|q̇|² I − ω² (σ I + q ∇σᵀ), ∇σ = α (2p−2) |q|^(2p−4) q; the
+    drag's terms (δ > 0) are in :func:`_tangent_entries` (0 where q̇ = 0).
     ``cross`` is the forcing on ζ (a move in the plane).  See :func:`tangent`.
     """
     return tangent(model, state, forcing, cross)[1]
@@ -264,6 +328,7 @@ def energy(model: BauerModel, state: ArrayLike) -> FloatArray:
     """E = ½ q̇ᵀ M q̇ + ½ ω² |q|² + (α ω² / 2p) |q|^(2p), per unit m_s a² (1/s²).
 
     Multiply by m_s a² for joules.  Vectorized over leading axes of ``state``.
+    Unforced, dE/dt = −(2ωγ W² + δ W³) with W² = q̇ᵀ M q̇ (W = |v|/a, the speed).
     """
     s = np.asarray(state, dtype=float)
     eta, zeta, de, dz = s[..., 0], s[..., 1], s[..., 2], s[..., 3]
@@ -334,6 +399,7 @@ def make_variational_rhs(model: BauerModel, excitation: Excitation) -> Callable[
     c2 = model.C**2
     w2 = model.omega**2
     d = 2.0 * model.omega * model.gamma
+    dr = model.drag
     spring = _spring(model.alpha, model.order)
     forcing = _forcing_function(model, excitation)
     entries = _tangent_entries
@@ -341,15 +407,15 @@ def make_variational_rhs(model: BauerModel, excitation: Excitation) -> Callable[
     def rhs(t: float, y: FloatArray) -> FloatArray:
         eta, zeta, de, dz = y[0], y[1], y[2], y[3]
         sig, gs = spring(eta * eta + zeta * zeta)
-        u1, u2, _, _, _, a00, a01, a10, a11, b00, b01, b10, b11 = entries(
-            c2, w2, d, sig, gs, eta, zeta, de, dz, forcing(t), 0.0
+        h1, h2, _, _, _, a00, a01, a10, a11, b00, b01, b10, b11 = entries(
+            c2, w2, d, sig, gs, eta, zeta, de, dz, forcing(t), 0.0, dr
         )
         P0, P1, P2, P3 = y[4:8], y[8:12], y[12:16], y[16:20]
         out = np.empty(20)
         out[0] = de
         out[1] = dz
-        out[2] = u1 - d * de
-        out[3] = u2 - d * dz
+        out[2] = h1
+        out[3] = h2
         out[4:8] = P2
         out[8:12] = P3
         out[12:16] = a00 * P0 + a01 * P1 + b00 * P2 + b01 * P3

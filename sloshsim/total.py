@@ -8,8 +8,12 @@ c_s) ride along.  Under prescribed motion the modes do not couple (each sees
 only the tank's motion), so the state is (η_n, ζ_n, η̇_n, ζ̇_n) per mode, then
 the sphere's rate ψ̇ relative to the tank if I_s > 0:
 
-    M(q_n) q̈_n = G(q_n, q̇_n; ÿ, φ, φ̇, φ̈),      M = I + C_n² q_n q_nᵀ,
+    M(q_n) (q̈_n + δ_n W_n q̇_n) = G(q_n, q̇_n; ÿ, φ, φ̇, φ̈),      M = I + C_n² q_n q_nᵀ,
     I_s (φ̈ + ψ̈) = −c_s ψ̇.
+
+δ_n W_n q̇_n is mode n's quadratic damping (``drag``, docs/model.md §4), with
+W_n = sqrt(|q̇_n|² + C_n² (q_n·q̇_n)²) its speed relative to its paraboloid in
+the tank frame (whatever the tank does); skipped for δ_n = 0.
 
 The liquid's force and moment on the tank (tank frame, about the pivot) are
 Newton's −Σ m (r̈ − g) and −Σ ρ̃ × m (r̈ − g) over the masses, −I0 φ̈ for the
@@ -96,6 +100,7 @@ def make_rhs(liquid: LiquidModel, motion: _Motion) -> Callable[[float, Sequence[
     N = liquid.n_modes
     sphere = _has_sphere(liquid)
     cs_over_is = liquid.sphere_damping / liquid.sphere_inertia if sphere else 0.0
+    drags = [m.drag for m in liquid.modes]
 
     def rhs(t: float, s: Sequence[float] | FloatArray) -> list[float]:
         ydd, c, sn, phd, phdd = drive(t)
@@ -111,6 +116,11 @@ def make_rhs(liquid: LiquidModel, motion: _Motion) -> Callable[[float, Sequence[
             out[i + 1] = dz
             out[i + 2] = g1 - proj * eta
             out[i + 3] = g2 - proj * zeta
+            if drags[n]:
+                qv = eta * de + zeta * dz
+                dw = drags[n] * math.sqrt(de * de + dz * dz + c2 * qv * qv)
+                out[i + 2] -= dw * de
+                out[i + 3] -= dw * dz
         if sphere:
             out[-1] = -phdd - cs_over_is * s[-1]
         return out
@@ -141,6 +151,11 @@ def mode_accelerations(liquid: LiquidModel, motion: _Motion, t: ArrayLike, state
         proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * (eta * eta + zeta * zeta))
         out[:, n, 0] = g1 - proj * eta
         out[:, n, 1] = g2 - proj * zeta
+        if m.drag:
+            qv = eta * de + zeta * dz
+            dw = m.drag * np.sqrt(de * de + dz * dz + c2 * qv * qv)
+            out[:, n, 0] -= dw * de
+            out[:, n, 1] -= dw * dz
     return out
 
 

@@ -1,0 +1,164 @@
+"""The quadratic damping δ (``drag``) in the reference equations (docs/model.md §4).
+
+Independent checks: the energy balance dE/dt = −(2ωγ W² + δ W³) integrated along
+a free decay, the analytic Jacobian against central differences, the linear
+oscillator's decay envelope from first-order averaging, and the total liquid
+system (one mode, no pitch) against the one-mass equations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from sloshsim import BauerModel, CylindricalTank, Harmonic, LiquidModel, Prescribed, Still, dynamics, reference, total
+
+
+def model(C: float = 1.8, alpha: float = 2 / 3, gamma: float = 0.01, order: int = 2, drag: float = 0.3) -> BauerModel:
+    return BauerModel(radius=0.15, omega=11.0, C=C, alpha=alpha, gamma=gamma, order=order, mass=2.0, drag=drag)
+
+
+def speed(m: BauerModel, s: np.ndarray) -> np.ndarray:
+    """W = |v|/a = sqrt(q̇ᵀ M q̇)."""
+    qv = s[..., 0] * s[..., 2] + s[..., 1] * s[..., 3]
+    return np.sqrt(s[..., 2] ** 2 + s[..., 3] ** 2 + m.C**2 * qv**2)
+
+
+def test_acceleration_and_rhs_add_exactly_the_drag():
+    rng = np.random.default_rng(1)
+    m = model()
+    bare = m.replace(drag=0.0)
+    rhs = dynamics.make_rhs(m, Prescribed(lambda t: -7.0 * m.radius))
+    for _ in range(20):
+        s = np.concatenate([rng.uniform(-0.6, 0.6, 2), rng.uniform(-15, 15, 2)])
+        expected = dynamics.acceleration(bare, s, 7.0) - m.drag * speed(m, s) * s[2:]
+        np.testing.assert_allclose(dynamics.acceleration(m, s, 7.0), expected, rtol=1e-13, atol=1e-11)
+        np.testing.assert_allclose(rhs(0.0, s)[2:], expected, rtol=1e-13, atol=1e-11)
+        np.testing.assert_allclose(dynamics.tangent(m, s, 7.0)[0][2:], expected, rtol=1e-13, atol=1e-11)
+
+
+@pytest.mark.parametrize("gamma", [0.0, 0.02])
+def test_free_decay_loses_energy_at_the_drags_rate(gamma):
+    # E(t) + ∫ (2ωγ W² + δ W³) dt = E(0) along a nonplanar free decay of the full equations.
+    m = model(gamma=gamma, drag=0.4)
+    rhs = dynamics.make_rhs(m, Still())
+    d = 2 * m.omega * m.gamma
+
+    def augmented(t, y):
+        W = float(speed(m, y[:4]))
+        return [*rhs(t, y[:4]), d * W**2 + m.drag * W**3]
+
+    s0 = [0.45, 0.1, 0.0, 3.0]
+    sol = solve_ivp(augmented, (0, 6.0), [*s0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    t = np.linspace(0, 6.0, 400)
+    y = sol.sol(t)
+    E = dynamics.energy(m, y[:4].T)
+    assert E[-1] < 0.2 * E[0]  # the drag removed most of it
+    np.testing.assert_allclose(E + y[4], E[0], rtol=1e-9)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+@pytest.mark.parametrize("gamma", [0.0, 0.05])
+def test_jacobian_with_drag_against_central_differences(order, gamma):
+    rng = np.random.default_rng(order + int(100 * gamma))
+    m = model(order=order, gamma=gamma, drag=0.7)
+    states = [np.concatenate([rng.uniform(-0.6, 0.6, 2), rng.uniform(-15, 15, 2)]) for _ in range(10)]
+    states.append(np.array([0.3, -0.2, 0.0, 0.0]))  # q̇ = 0: the drag's derivative is 0 there
+    for s in states:
+        F = rng.uniform(-30, 30)
+        J = dynamics.jacobian(m, s, F)
+        fd = np.empty((4, 4))
+        for k in range(4):
+            h = 1e-6 * (1 + abs(s[k]))
+            sp, sm = s.copy(), s.copy()
+            sp[k] += h
+            sm[k] -= h
+            fp = np.concatenate([sp[2:], dynamics.acceleration(m, sp, F)])
+            fm = np.concatenate([sm[2:], dynamics.acceleration(m, sm, F)])
+            fd[:, k] = (fp - fm) / (2 * h)
+        np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(fd)))
+    # At q̇ = 0 the drag adds exactly nothing to the Jacobian.
+    np.testing.assert_array_equal(
+        dynamics.jacobian(m, states[-1], 3.0), dynamics.jacobian(m.replace(drag=0.0), states[-1], 3.0)
+    )
+
+
+def test_batched_tangent_and_variational_rhs_carry_the_drag():
+    rng = np.random.default_rng(5)
+    m = model(drag=0.5)
+    S = np.concatenate([rng.uniform(-0.6, 0.6, (8, 2)), rng.uniform(-15, 15, (8, 2))], axis=1)
+    S[0, 2:] = 0.0
+    J = dynamics.jacobian(m, S, 2.0)
+    for s, Js in zip(S, J, strict=True):
+        np.testing.assert_allclose(Js, dynamics.jacobian(m, s, 2.0), rtol=1e-14, atol=1e-12)
+    ex = Harmonic.from_ratio(m, 0.9, 0.01)
+    f = dynamics.make_variational_rhs(m, ex)
+    for s in S:
+        Phi = rng.normal(size=(4, 4))
+        t = rng.uniform(0, 1)
+        out = f(t, np.concatenate([s, Phi.ravel()]))
+        F = -ex.acceleration(t) / m.radius
+        np.testing.assert_allclose(out[2:4], dynamics.acceleration(m, s, F), rtol=1e-13, atol=1e-11)
+        np.testing.assert_allclose(out[4:].reshape(4, 4), dynamics.jacobian(m, s, F) @ Phi, rtol=1e-12, atol=1e-10)
+
+
+def test_monodromy_with_drag_against_perturbed_flows():
+    m = model(drag=0.5)
+    ex = Harmonic.from_ratio(m, 0.9, 0.01)
+    s0 = np.array([0.05, 0.02, 0.1, -0.3])
+    T = ex.period
+    _, Phi = dynamics.flow_with_monodromy(m, ex, s0, 0.0, T)
+    for k in range(4):
+        e = np.zeros(4)
+        e[k] = 1e-6
+        col = (dynamics.flow(m, ex, s0 + e, 0, T) - dynamics.flow(m, ex, s0 - e, 0, T)) / 2e-6
+        np.testing.assert_allclose(Phi[:, k], col, rtol=1e-5, atol=1e-6 * np.max(np.abs(Phi)))
+
+
+def _envelope_error(drag: float, A0: float) -> float:
+    """Largest relative gap of a linear free decay's amplitude to A0 / (1 + (4/3π) δ ω A0 t)."""
+    m = BauerModel(radius=0.15, omega=11.0, C=0.0, alpha=0.0, gamma=0.0, drag=drag)
+    w = m.omega
+    T = 3.0 / ((4 / (3 * math.pi)) * drag * w * A0)  # the amplitude falls to a quarter
+    sol = solve_ivp(
+        dynamics.make_rhs(m, Still()), (0, T), [A0, 0, 0, 0], method="DOP853", rtol=1e-11, atol=1e-14, dense_output=True
+    )
+    t = np.linspace(0, T, 20000)
+    eta, de = sol.sol(t)[[0, 2]]
+    amp = np.sqrt(eta**2 + (de / w) ** 2)  # the oscillator's amplitude, whose average the envelope is
+    closed = A0 / (1 + (4 / (3 * math.pi)) * drag * w * A0 * t)
+    return float(np.max(np.abs(amp / closed - 1)))
+
+
+def test_linear_free_decay_follows_the_averaged_envelope():
+    # q̈ + δ|q̇|q̇ + ω²q = 0: averaging gives dA/dt = −(4/3π) δ ω A², error O(δ A0).
+    e1 = _envelope_error(0.2, 0.1)
+    e2 = _envelope_error(0.1, 0.1)
+    assert e1 < 0.3 * 0.2 * 0.1 and e2 < 0.3 * 0.1 * 0.1  # measured: 0.26 δ A0
+    assert 1.9 < e1 / e2 < 2.1  # first order in δ A0, as averaging promises
+
+
+def test_one_mode_without_pitch_with_drag_is_the_one_mass_equations():
+    tank = CylindricalTank(radius=0.15, fill_height=0.3)
+    bauer = BauerModel.from_tank(tank, C=1.8, gamma=0.01, alpha=0.6, drag=0.4)
+    liquid = LiquidModel.from_bauer(bauer)
+    ex = Harmonic.from_ratio(bauer, 0.95, 0.005)
+    rhs_total = total.make_rhs(liquid, ex)
+    rhs_bauer = dynamics.make_rhs(bauer, ex)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        s = rng.normal(scale=0.2, size=4)
+        t = rng.uniform(0, 10)
+        np.testing.assert_allclose(rhs_total(t, s), rhs_bauer(t, s), rtol=1e-13, atol=1e-13)
+    a = reference.simulate(bauer, ex, 5.0, rtol=1e-12, atol=1e-14)
+    b = total.simulate(liquid, ex, 5.0, t_eval=a.t, rtol=1e-12, atol=1e-14)
+    assert np.max(np.abs(a.state)) > 0.05
+    np.testing.assert_allclose(b.state, a.state, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(b.force, a.force, rtol=0, atol=1e-9 * np.max(np.abs(a.force[:, 0])))
+    np.testing.assert_allclose(b.moment, a.moment, rtol=0, atol=1e-9 * np.max(np.abs(a.moment[:, 0])))
+    # and the drag matters: without it the run differs by far more than that
+    c = reference.simulate(bauer.replace(drag=0.0), ex, 5.0, t_eval=a.t)
+    assert np.max(np.abs(c.state - a.state)) > 1e-3

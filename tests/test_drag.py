@@ -162,3 +162,51 @@ def test_one_mode_without_pitch_with_drag_is_the_one_mass_equations():
     # and the drag matters: without it the run differs by far more than that
     c = reference.simulate(bauer.replace(drag=0.0), ex, 5.0, t_eval=a.t)
     assert np.max(np.abs(c.state - a.state)) > 1e-3
+
+
+# -- harmonic balance with the equivalent damping (docs/model.md §5) ------------------------------
+
+
+def hb_model(drag: float) -> BauerModel:
+    return BauerModel(radius=0.15, omega=11.0, C=1.8, alpha=2 / 3, gamma=0.005, drag=drag)
+
+
+@pytest.mark.parametrize("nu", [0.97, 1.0, 1.03])
+def test_planar_harmonic_balance_with_drag_against_the_exact_orbit(nu):
+    from sloshsim.response import periodic_orbit, planar
+
+    f = 0.001
+    # Measured: without drag hb_error = 1e-5 … 1.6e-3 here (largest at ν = 1); with δ = 0.5,
+    # 3e-5 … 4.4e-4; the drag halves the resonant amplitude.
+    free = periodic_orbit(hb_model(0.0), nu, f)
+    orbit = periodic_orbit(hb_model(0.5), nu, f)
+    assert free.hb_error < 2e-3
+    assert orbit.hb_error < 1e-3
+    R = float(np.nanmax(np.abs(planar(hb_model(0.5), nu, f).amplitude)))
+    assert R == pytest.approx(math.hypot(orbit.amplitudes["A"], orbit.amplitudes["B"]), rel=1e-3)
+    if nu == 1.0:
+        assert orbit.amplitudes["max_r"] < 0.6 * free.amplitudes["max_r"]
+
+
+def test_planar_curve_and_folds_with_drag_are_the_planar_solutions():
+    from sloshsim.response import planar, planar_curve, planar_folds
+
+    m = hb_model(0.1)
+    f = 0.02
+    R = np.linspace(0.02, 0.5, 60)
+    curve = planar_curve(m, f, R)
+    for j in (0, 1):
+        for r, nu, ps in zip(R, curve.nu[:, j], curve.phase[:, j], strict=True):
+            if np.isfinite(nu):
+                pr = planar(m, nu, f)
+                k = np.nanargmin(np.abs(pr.phase[0] - ps) + np.abs(np.abs(pr.amplitude[0]) - r))
+                assert abs(pr.amplitude[0, k]) == pytest.approx(r, rel=1e-9)
+                assert pr.phase[0, k] == pytest.approx(ps, abs=1e-9)
+    folds = planar_folds(m, f)
+    assert len(folds) == 2  # this forcing still jumps with the drag (δ = 0.3 would remove both folds)
+    dense = planar_curve(m, f, np.linspace(0.01, 0.99, 20001))
+    for fo in folds:
+        col = np.where(np.abs(dense.amplitude - fo.amplitude) < 0.05, dense.nu[:, fo.branch], np.nan)
+        i = np.nanargmax(col) if fo.kind == "max" else np.nanargmin(col)  # the local extremum
+        assert fo.nu == pytest.approx(col[i], abs=1e-7)
+        assert fo.amplitude == pytest.approx(dense.amplitude[i], abs=2e-3)

@@ -65,7 +65,7 @@ class FreeOrbits:
         from numpy.polynomial import Polynomial
         from scipy.integrate import solve_ivp
 
-        unit = check_bauer(model).replace(omega=1.0, gamma=0.0)
+        unit = check_bauer(model).replace(omega=1.0, gamma=0.0, drag=0.0)
         self.model = unit
         rhs = dynamics.make_rhs(unit, Still())
         C2 = unit.C**2

@@ -4,6 +4,12 @@ Damped or not and for any spring order p, the planar Ritz conditions give ν²
 as a root of a quadratic for each amplitude R (:func:`planar_curve`, folds
 included), and the amplitudes at a given ν as the real roots of one
 polynomial (:func:`planar`); :func:`planar_folds` locates the jump points.
+
+The quadratic damping δ (``drag``) enters as the equivalent viscous damping of
+its first harmonic, γ_eq = γ + (4/3π) δ ν R (docs/model.md §5), which depends on
+R and ν: at a given ν the amplitudes are then the positive roots of one
+polynomial in R (not in R²), and at a given R the frequencies those of a quartic
+in ν.  With δ = 0 the drag-free closed forms are used unchanged.
 """
 
 from __future__ import annotations
@@ -94,6 +100,44 @@ class PlanarResponse:
         return out
 
 
+#: The first harmonic of |sin τ| sin τ is (8/3π) sin τ: a planar drag's equivalent viscous damping is (4/3π) δ ν R.
+PLANAR_DRAG = 4.0 / (3.0 * math.pi)
+
+
+def _drag_solutions(bm: BauerModel, nus: FloatArray, f: float) -> list[list[tuple[float, float]]]:
+    """(R, ψ) at each ν with the drag: the positive roots of one polynomial in R.
+
+    R² P1(R²)² + 4ν² R² s3² (γ + kδνR)² − ν⁴ f² = 0, P1 = (1 − ν²) + ακ R^(2p−2) − ½ν²C²R²,
+    s3 = 1 + ¼C²R², k = 4/3π (the sine condition with γ_eq = γ + kδνR, squared and added
+    to the cosine one).
+    """
+    p = bm.order
+    C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(p)
+    kd = PLANAR_DRAG * bm.drag
+    s3 = [1.0, 0.0, 0.25 * C2]
+    out = []
+    for nu in nus:
+        x = nu * nu
+        p1 = np.zeros(max(3, 2 * p - 1))
+        p1[0] = 1.0 - x
+        p1[2] += -0.5 * x * C2
+        p1[2 * p - 2] += al * kap
+        spring = P.polymul([0.0, 0.0, 1.0], P.polymul(p1, p1))
+        damp = (
+            4.0 * x * P.polymul([0.0, 0.0, 1.0], P.polymul(P.polymul(s3, s3), P.polymul([ga, kd * nu], [ga, kd * nu])))
+        )
+        poly = P.polyadd(spring, damp)
+        poly[0] -= x * x * f * f
+        sols = []
+        for R in _roots_rows(poly)[0]:
+            if R > 0:
+                Pc = R * P.polyval(R, p1)
+                Qs = 2 * (ga + kd * nu * R) * nu * R * (1 + 0.25 * C2 * R * R)
+                sols.append((float(R), math.atan2(Qs, Pc)))
+        out.append(sols)
+    return out
+
+
 def _planar_solutions(bm: BauerModel, nus: ArrayLike, f: float) -> list[list[tuple[float, float]]]:
     """For each ν: list of (R, ψ) of the planar Ritz conditions."""
     p = bm.order
@@ -101,6 +145,8 @@ def _planar_solutions(bm: BauerModel, nus: ArrayLike, f: float) -> list[list[tup
     nus = np.asarray(nus, dtype=float)
     x = nus * nus
     n = len(x)
+    if bm.drag:
+        return _drag_solutions(bm, nus, f)
     if ga == 0.0:
         # A [ (1 − x) + ακ A^(2p−2) − ½ x C² A² ] − x f = 0, signed A.
         c = np.zeros((n, max(3, 2 * p - 1) + 1))
@@ -167,7 +213,8 @@ def planar(
     Undamped: the real roots of the polynomial (eq. 2.17)
     A[(1 − ν²) + ακ_p A^(2p−2) − ½ν²C²A²] = ν² f.  Damped: the positive roots
     u = R² of u P1(u)² + 4γ²ν² u (1 + ¼C²u)² = ν⁴f² (eqs. 2.15–2.16), then
-    tan ψ = 2γν(1 + ¼C²u) / P1(u).  ~20 µs per frequency.
+    tan ψ = 2γν(1 + ¼C²u) / P1(u).  ~20 µs per frequency.  With drag δ, γ is
+    γ_eq = γ + (4/3π) δ ν R and the condition a polynomial in R (its positive roots).
     """
     nus = _nu(nu)
     f = _forcing(forcing)
@@ -238,6 +285,89 @@ def _planar_quadratic(bm: BauerModel, f: float, u: FloatArray) -> tuple[FloatArr
     return a2, a1, a0
 
 
+def _drag_curve(bm: BauerModel, f: float, R: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(lower, upper) ν² at each amplitude R with the drag: the positive roots of a quartic in ν.
+
+    G(R, ν) = R² P1² + 4ν²R² s3² (γ + kδνR)² − ν⁴f² = 0 with P1 = s1 − ν² s2:
+    (u s2² − f² + 4k²δ²u² s3²) ν⁴ + 8γkδ u R s3² ν³ + u (4γ² s3² − 2 s1 s2) ν² + u s1² = 0.
+    """
+    p = bm.order
+    C2, ga, kd = bm.C**2, bm.gamma, PLANAR_DRAG * bm.drag
+    u = R * R
+    s1 = 1.0 + bm.alpha * kappa(p) * u ** (p - 1)
+    s2 = 1.0 + 0.5 * C2 * u
+    s3 = 1.0 + 0.25 * C2 * u
+    rows = np.stack(
+        [
+            u * s1 * s1,
+            0.0 * u,
+            u * (4.0 * ga * ga * s3 * s3 - 2.0 * s1 * s2),
+            8.0 * ga * kd * u * R * s3 * s3,
+            u * s2 * s2 - f * f + 4.0 * kd * kd * u * u * s3 * s3,
+        ],
+        axis=-1,
+    )
+    lo = np.full(len(R), np.nan)
+    hi = np.full(len(R), np.nan)
+    for i, roots in enumerate(_roots_rows(rows)):
+        pos = roots[roots > 0]
+        if u[i] > 0 and pos.size:
+            lo[i] = pos[0] ** 2
+            hi[i] = pos[-1] ** 2 if pos.size > 1 else np.nan
+    return lo, hi
+
+
+def _drag_residual(bm: BauerModel, f: float, R: complex, nu: float) -> complex:
+    """G(R, ν) of :func:`_drag_curve` (complex R allowed: its derivative by complex step)."""
+    p = bm.order
+    C2, kd = bm.C**2, PLANAR_DRAG * bm.drag
+    u = R * R
+    x = nu * nu
+    P1 = (1.0 - x) + bm.alpha * kappa(p) * u ** (p - 1) - 0.5 * x * C2 * u
+    s3 = 1.0 + 0.25 * C2 * u
+    geq = bm.gamma + kd * nu * R
+    return u * P1 * P1 + 4.0 * x * u * s3 * s3 * geq * geq - x * x * f * f
+
+
+def _drag_folds(bm: BauerModel, f: float, Rmax: float, n_grid: int) -> list[Fold]:
+    """:func:`planar_folds` with the drag: ∂G/∂R = 0 on the curve (complex-step derivative, Brent)."""
+
+    def col(R: float, j: int) -> float:
+        return float(_drag_curve(bm, f, np.array([R]))[j][0])
+
+    def dG(R: float, j: int) -> float:
+        x = col(R, j)
+        if not np.isfinite(x):
+            return math.nan
+        return _drag_residual(bm, f, complex(R, 1e-30), math.sqrt(x)).imag / 1e-30
+
+    R = np.linspace(Rmax / n_grid, Rmax, n_grid)
+    folds: list[Fold] = []
+    for j in (0, 1):
+        X = _drag_curve(bm, f, R)[j]
+        g = np.array([dG(float(r), j) for r in R])
+        for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) * np.sign(g[1:]) < 0)):
+            ends = {float(R[i]): float(g[i]), float(R[i + 1]): float(g[i + 1])}
+
+            def h(r: float, j: int = j, ends: dict[float, float] = ends) -> float:
+                return ends[r] if r in ends else dG(r, j)
+
+            try:
+                Rs = brentq(h, R[i], R[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)
+            except ValueError:
+                continue
+            xs = col(Rs, j)
+            if not np.isfinite(xs):
+                continue
+            nu_s = math.sqrt(xs)
+            us = Rs * Rs
+            P1 = (1 - xs) + bm.alpha * kappa(bm.order) * us ** (bm.order - 1) - 0.5 * xs * bm.C**2 * us
+            Q = 2 * (bm.gamma + PLANAR_DRAG * bm.drag * nu_s * Rs) * nu_s * (1 + 0.25 * bm.C**2 * us)
+            kind: Literal["min", "max"] = "max" if X[i] < xs and X[i + 1] < xs else "min"
+            folds.append(Fold(nu=nu_s, amplitude=Rs, phase=math.atan2(Q, P1), branch=j, kind=kind))
+    return sorted(folds, key=lambda fo: fo.amplitude)
+
+
 def _quadratic_roots(a2: ArrayLike, a1: ArrayLike, a0: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Both roots (lower, upper) of a2 x² + a1 x + a0, positive only, NaN otherwise (stable form)."""
     a2, a1, a0 = np.broadcast_arrays(*(np.asarray(z, dtype=float) for z in (a2, a1, a0)))
@@ -292,7 +422,9 @@ def planar_curve(
     -----
     Eliminating ψ from the Ritz conditions gives, with u = R², s1 = 1 + ακ u^(p−1),
     s2 = 1 + ½C²u, s3 = 1 + ¼C²u and x = ν²:
-    (u s2² − f²) x² + u(4γ² s3² − 2 s1 s2) x + u s1² = 0.
+    (u s2² − f²) x² + u(4γ² s3² − 2 s1 s2) x + u s1² = 0.  With drag δ, γ is
+    γ_eq = γ + kδνR (k = 4/3π) and this a quartic in ν (:func:`_drag_curve`);
+    its lowest and highest positive roots are the two columns.
     """
     f = _forcing(forcing)
     bm = hb_equivalent(model)
@@ -303,7 +435,9 @@ def planar_curve(
     inv_k = _wave(model, tank)
     R = amp / inv_k if wave_height else amp
     u = R * R
-    if bm.gamma == 0.0:
+    if bm.drag:
+        lo, hi = _drag_curve(bm, f, R)
+    elif bm.gamma == 0.0:
         # Undamped the quadratic factors: x (R s2 ± f) = R s1 (eq. 2.17), exact
         # even where the roots merge (f = 0: both are the backbone).
         s1 = 1.0 + bm.alpha * kappa(bm.order) * u ** (bm.order - 1)
@@ -319,7 +453,7 @@ def planar_curve(
     p = bm.order
     x = nu * nu
     P1 = (1 - x) + bm.alpha * kappa(p) * (u ** (p - 1))[:, None] - 0.5 * x * bm.C**2 * u[:, None]
-    Q = 2 * bm.gamma * nu * (1 + 0.25 * bm.C**2 * u[:, None])
+    Q = 2 * (bm.gamma + PLANAR_DRAG * bm.drag * nu * R[:, None]) * nu * (1 + 0.25 * bm.C**2 * u[:, None])
     phase = np.where(np.isfinite(nu), np.arctan2(Q, P1), np.nan)
     return PlanarCurve(model=model, forcing=f, amplitude=R, nu=nu, phase=phase, wave_height=R * inv_k)
 
@@ -345,13 +479,16 @@ def planar_folds(model: HBModel, forcing: float, *, max_amplitude: float = 0.99,
     A fold is where dν/dR = 0 along the exact curve (:func:`planar_curve`):
     F(u, x) = 0 and ∂F/∂u = 0.  Sign changes of ∂F/∂u along each column on a
     grid of ``n_grid`` amplitudes bracket them; Brent's method finds them.
-    Folds closer together than the grid spacing can be missed.
+    Folds closer together than the grid spacing can be missed.  With drag δ the
+    curve is G(R, ν) = 0 of :func:`_drag_curve` and a fold is where ∂G/∂R = 0.
     """
     f = _forcing(forcing)
     bm = hb_equivalent(model)
     _order(bm)
     Rmax = v.in_range("max_amplitude", max_amplitude, 0.0, 10.0, closed=False)
     n_grid = v.integer_at_least("n_grid", n_grid, 10)
+    if bm.drag:
+        return _drag_folds(bm, f, Rmax, n_grid)
     p = bm.order
     C2, al, ga, kap = bm.C**2, bm.alpha, bm.gamma, kappa(p)
 

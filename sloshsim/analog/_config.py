@@ -148,6 +148,9 @@ class MassConfig:
         k_c = m(ω² − gC/a) of the linear correction spring, N/m.
     damping : float
         c̄ of the damping −c̄ v_rel on all three relative velocities, N s/m.
+    drag : float
+        c_d = m δ/a of the quadratic damping −c_d |v_rel| v_rel on the same
+        three velocities, kg/m (0: none, and nothing is added).
     """
 
     qposadr: int
@@ -158,6 +161,7 @@ class MassConfig:
     exponent: int
     correction: float
     damping: float
+    drag: float
 
 
 @dataclass(frozen=True)

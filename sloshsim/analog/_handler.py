@@ -1,8 +1,8 @@
 """The passive-stage physics of the analog (docs/analog.md §2–§3): a Python callback.
 
 Per slosh mass: the radial spring k r^(2p−1) and the linear correction spring
-m(ω² − gC/a) toward the axis, damping −c v_rel on its three relative
-velocities, and its paraboloid z = κ(x² + y²) (κ = C/2a) as an exact bilateral
+m(ω² − gC/a) toward the axis, damping −(c + c_d |v_rel|) v_rel on its three
+relative velocities (viscous and quadratic), and its paraboloid z = κ(x² + y²) (κ = C/2a) as an exact bilateral
 constraint.  Per prescribed tank: drive rows that make its slide follow y(t)
 and its hinge φ(t), evaluated at the stage time ``d.time``.  With f every
 non-constraint force (passive, applied, actuator, external, minus the bias
@@ -14,6 +14,8 @@ unit rows).  One ``mj_solveM`` on the rows of G, E and f gives every product.
 """
 
 from __future__ import annotations
+
+from math import sqrt
 
 import mujoco
 import numpy as np
@@ -73,7 +75,7 @@ class Handler:
         work: list[tuple[float, float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0, 0.0)] * n_p
         # The records' fields as flat tuples, for the loops below (unpacking beats attribute access).
         masses = tuple(
-            (mc.qposadr, mc.dofadr, mc.row, mc.curvature, mc.spring, mc.exponent, mc.correction, mc.damping)
+            (mc.qposadr, mc.dofadr, mc.row, mc.curvature, mc.spring, mc.exponent, mc.correction, mc.damping, mc.drag)
             for mc in config.masses
         )
         drives = tuple((dc.qposadr, dc.dofadr, dc.row, scalar_motion(dc.excitation)) for dc in config.drives)
@@ -89,14 +91,17 @@ class Handler:
             qpos = d.qpos
             qvel = d.qvel
             qfrc = d.qfrc_passive
-            for n, (qx, dx, row, kap, ks, pm1, kc, c) in enumerate(masses):
+            for n, (qx, dx, row, kap, ks, pm1, kc, c, cd) in enumerate(masses):
                 x, y, z = qpos[qx : qx + 3].tolist()
                 vx, vy, vz = qvel[dx : dx + 3].tolist()
                 q0, q1, q2 = qfrc[dx : dx + 3].tolist()
                 r2 = x * x + y * y
                 # Radial spring k_s r^(2p-1) plus the linear correction spring m(ω² − gC/a) of
                 # docs/model.md §3 (zero when C = aω²/g), both horizontal toward the axis; damping
-                # −c̄ v_rel on all three relative velocities.
+                # −c̄ v_rel on all three relative velocities, and the drag −c_d |v_rel| v_rel
+                # (c_d = m δ/a) with it: c̄ + c_d |v_rel| (skipped when c_d = 0).
+                if cd:
+                    c = c + cd * sqrt(vx * vx + vy * vy + vz * vz)
                 s = kc + (ks * r2**pm1 if pm1 else ks)
                 w0 = q0 - s * x - c * vx
                 w1 = q1 - s * y - c * vy
@@ -200,7 +205,14 @@ def single_tank_handler(config: PassiveConfig, general: Handler) -> tuple[Passiv
     """
     (mass,) = config.masses
     (drive,) = config.drives
-    kap, ks, pm1, kc, c = mass.curvature, mass.spring, mass.exponent, mass.correction, mass.damping
+    kap, ks, pm1, kc, c0, cd = (
+        mass.curvature,
+        mass.spring,
+        mass.exponent,
+        mass.correction,
+        mass.damping,
+        mass.drag,
+    )
     motion = scalar_motion(drive.excitation)
     beta = config.beta
     R = np.zeros((5, 4))
@@ -227,7 +239,8 @@ def single_tank_handler(config: PassiveConfig, general: Handler) -> tuple[Passiv
         yT, vT, aT = motion(d.time)
         # Radial spring k_s r^(2p-1) and the linear correction spring m_s(ω² − gC/a)
         # of docs/model.md §3 (nonzero whenever C ≠ aω²/g), horizontal toward the axis;
-        # damping −c̄ v_rel on all three relative velocities.
+        # damping −(c̄ + c_d |v_rel|) v_rel on all three relative velocities (c_d: the drag).
+        c = c0 + cd * sqrt(vx * vx + vy * vy + vz * vz) if cd else c0
         r2 = x * x + y * y
         s = kc + (ks * r2**pm1 if pm1 else ks)
         fx = -s * x - c * vx

@@ -284,6 +284,7 @@ class MultiSimulation:
                         exponent=bm.order - 1,
                         correction=bm.correction_stiffness,
                         damping=bm.damping_coefficient,
+                        drag=bm.mass * bm.drag / bm.radius,
                     )
                 )
             for joint, drive, ex in ((ix.slide, slide_row, mo.lateral), (ix.pitch, pitch_row, mo.pitch)):

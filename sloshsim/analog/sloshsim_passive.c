@@ -2,12 +2,12 @@
 //
 // The same computation as sloshsim/analog/_handler.py (the readable reference,
 // docs/analog.md §2-§3), in C: per slosh mass the radial and correction springs,
-// the damping on its relative velocity and its paraboloid as an exact bilateral
-// constraint; per prescribed coordinate a drive row that makes it follow its
-// motion at the stage time; the multipliers from (G M^-1 G') lam = b - G M^-1 f
-// with MuJoCo's own factorized mass matrix (mj_solveM), recomputed bias (mj_rne)
-// and every applied force; Baumgarte's correction along the rise joints with the
-// drives kept exact.
+// the viscous and quadratic damping on its relative velocity and its paraboloid
+// as an exact bilateral constraint; per prescribed coordinate a drive row that
+// makes it follow its motion at the stage time; the multipliers from
+// (G M^-1 G') lam = b - G M^-1 f with MuJoCo's own factorized mass matrix
+// (mj_solveM), recomputed bias (mj_rne) and every applied force; Baumgarte's
+// correction along the rise joints with the drives kept exact.
 //
 // Configuration: the plugin instance's attributes, whitespace-separated numbers, per record
 // its fields in the order of its struct below.  sloshsim/analog/_config.py writes them from
@@ -45,8 +45,9 @@ typedef struct {
   int exponent;       // p - 1
   double correction;  // k_c = m(w^2 - gC/a) of the linear correction spring, N/m
   double damping;     // c of the damping -c v_rel, N s/m
+  double drag;        // c_d = m delta/a of the quadratic damping -c_d |v_rel| v_rel, kg/m
 } MassConfig;
-#define MASS_FIELDS 8
+#define MASS_FIELDS 9
 
 // One prescribed coordinate (sloshsim: DriveConfig).
 typedef struct {
@@ -123,6 +124,7 @@ static MassConfig read_mass(const double** p) {
   c.exponent = (int)take(p);
   c.correction = take(p);
   c.damping = take(p);
+  c.drag = take(p);
   return c;
 }
 
@@ -321,11 +323,14 @@ static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* s
     const double vx = d->qvel[v], vy = d->qvel[v + 1], vz = d->qvel[v + 2];
     const double r2 = x * x + y * y, kap = mc->curvature;
     // Radial spring k_s r^(2p-1) plus the linear correction spring m(w^2 - gC/a), both
-    // horizontal toward the axis; damping -c v_rel on all three relative velocities.
+    // horizontal toward the axis; damping -c v_rel on all three relative velocities, and the
+    // drag -c_d |v_rel| v_rel with it: c + c_d |v_rel| (skipped when c_d = 0).
     const double sp = mc->correction + (mc->exponent ? mc->spring * pow(r2, mc->exponent) : mc->spring);
-    qfrc[v] -= sp * x + mc->damping * vx;
-    qfrc[v + 1] -= sp * y + mc->damping * vy;
-    qfrc[v + 2] -= mc->damping * vz;
+    double cv = mc->damping;
+    if (mc->drag != 0.0) cv += mc->drag * sqrt(vx * vx + vy * vy + vz * vz);
+    qfrc[v] -= sp * x + cv * vx;
+    qfrc[v + 1] -= sp * y + cv * vy;
+    qfrc[v + 2] -= cv * vz;
     const double gx = -2.0 * kap * x, gy = -2.0 * kap * y;
     R[(size_t)row * nv + v] = gx;
     R[(size_t)row * nv + v + 1] = gy;

@@ -14,7 +14,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from scipy.integrate import simpson, solve_ivp
 
 from sloshsim import (
     BauerModel,
@@ -381,6 +381,37 @@ def test_energy_is_conserved_without_damping_and_forcing():
     assert abs(mujoco_energy() - e_start) <= 5e-9 * e[0]  # measured 2.2e-9
     assert np.max(np.abs(mj.zeta)) > 0.1  # it did move out of plane
     assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-10 * model.radius  # measured 4.6e-11 a
+
+
+def test_drag_alone_takes_the_energy_its_force_does():
+    # With the drag alone (γ = 0, no forcing) the mass loses, per unit m_s a², δ w³ per second,
+    # w = |v_rel|/a = (|q̇|² + C²(q·q̇)²)^½: the drag acts on the whole relative velocity,
+    # the rise included (docs/analog.md §2).  Simpson's rule on every step gives the integral.
+    model = MODEL.replace(gamma=0.0, drag=0.5)
+    sim = analog.build(model, None)
+    dt = sim.timestep
+    t = np.arange(2 * math.ceil(5 * model.natural_period / (2 * dt)) + 1) * dt
+    mj = sim.run(t[-1], t_eval=t, initial=[0.3, 0.0, 0.0, 0.2 * model.omega])
+    e = mj.energy / (model.mass * model.radius**2)
+    eta, zeta, de, dz = mj.state.T
+    w = np.sqrt(de * de + dz * dz + model.C**2 * (eta * de + zeta * dz) ** 2)
+    lost = model.drag * simpson(w**3, x=t)
+    assert 0.5 * e[0] < e[0] - e[-1] < e[0]  # the drag matters, and it only takes energy
+    assert np.all(np.diff(e) < 0.0)
+    assert abs((e[0] - e[-1]) - lost) <= 1e-8 * e[0]  # measured 1.1e-9 (without the rise in w: 1.1e-2)
+    assert np.max(np.abs(sim.record.constraint_residual)) <= 1e-10 * model.radius  # measured 5.0e-11 a
+
+
+def test_drag_at_resonance_matches_reference():
+    # δ = 0.5 at y0/a = 0.01 halves the resonant amplitude that γ = 0.01 alone would allow.
+    model = MODEL.replace(drag=0.5)
+    ex = Harmonic.from_ratio(model, 1.0, 0.01)
+    duration = 20 * ex.period
+    ref = _reference(model, ex, duration, "perturbed")
+    mj = analog.simulate(model, ex, duration, t_eval=ref.t, initial="perturbed")
+    free = _reference(MODEL, ex, duration, "perturbed")
+    assert np.max(np.abs(ref.eta)) < 0.7 * np.max(np.abs(free.eta))
+    _compare(mj, ref)
 
 
 def test_independent_C_with_correction_spring_matches_reference():

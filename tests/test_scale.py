@@ -55,6 +55,9 @@ def _rotary_start():
 
 
 _LIQUID = LiquidModel.from_tank(TANK, n_modes=3, gamma=0.01, C=[1.8, None, None], sphere_damping=0.05)
+_DRAG_LIQUID = LiquidModel.from_tank(
+    TANK, n_modes=3, gamma=0.01, C=[1.8, None, None], drag=[0.5, 0.3, 0.2], sphere_damping=0.05
+)
 _MOTION = TankMotion(
     lateral=Harmonic(0.005 * TANK.radius, 0.92 * _LIQUID.omega), pitch=Harmonic(0.02, 0.92 * _LIQUID.omega), pivot=0.03
 )
@@ -75,6 +78,8 @@ CASES = [
         5e-14,
     ),
     ("three modes, lateral and pitch", _LIQUID, _MOTION, 20, None, 5e-14),
+    ("drag", MODEL.replace(drag=0.5), Harmonic.from_ratio(MODEL, 1.0, 0.01), 20, "perturbed", 5e-14),
+    ("three modes with drags", _DRAG_LIQUID, _MOTION, 20, None, 5e-14),
 ]
 
 
@@ -198,6 +203,16 @@ def test_a_batch_gives_what_its_members_give_one_by_one():
         one = analog.simulate(_LIQUID, mo, 2.0, t_eval=tr.t, initial=start, timestep=tr.meta["timestep"])
         assert _rel(tr.modes, one.modes) <= 1e-12  # measured 2.6e-16
         assert _rel(tr.moment, one.moment) <= 1e-12
+    # With the drag: each member its own amplitude, so its own drag force.
+    model = MODEL.replace(drag=0.5)
+    exs = [Harmonic.from_ratio(model, 1.0, x0) for x0 in (0.002, 0.01)]
+    batch = analog.simulate_batch(model, exs, duration, initial="perturbed", threads=2)
+    for ex, tr in zip(exs, batch):
+        one = analog.simulate(model, ex, duration, t_eval=tr.t, initial="perturbed", timestep=tr.meta["timestep"])
+        assert _rel(tr.state, one.state) <= 1e-12
+        assert _rel(tr.force, one.force) <= 1e-12
+    # ... and the drag is there: the larger forcing's amplitude grows less than fivefold.
+    assert np.max(np.abs(batch[1].eta)) < 0.8 * 5 * np.max(np.abs(batch[0].eta))
 
 
 def test_a_member_that_diverges_does_not_lose_the_others():

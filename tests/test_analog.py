@@ -410,8 +410,8 @@ def test_drag_at_resonance_matches_reference():
     ref = _reference(model, ex, duration, "perturbed")
     mj = analog.simulate(model, ex, duration, t_eval=ref.t, initial="perturbed")
     free = _reference(MODEL, ex, duration, "perturbed")
-    assert np.max(np.abs(ref.eta)) < 0.7 * np.max(np.abs(free.eta))
-    _compare(mj, ref)
+    assert np.max(np.abs(ref.eta)) < 0.7 * np.max(np.abs(free.eta))  # 0.128 against 0.255
+    _compare(mj, ref, rel_zeta=2e-11)  # measured 4.9e-9, ζ 2.0e-12, force 5.4e-9
 
 
 def test_independent_C_with_correction_spring_matches_reference():

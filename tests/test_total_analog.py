@@ -56,6 +56,33 @@ def test_three_modes_lateral_and_pitch_near_resonance_match_the_reference():
     assert np.max(np.abs(sim.record.residuals)) <= 1e-10 * TANK.radius
 
 
+@pytest.mark.slow
+def test_three_modes_with_their_own_drags_match_the_reference():
+    # The case above with δ_n = 0.5, 0.3, 0.2: each mode's drag on its own velocity
+    # relative to its paraboloid, to the same tolerances.
+    liquid = LiquidModel.from_tank(
+        TANK, n_modes=3, gamma=0.01, C=[1.8, None, None], drag=[0.5, 0.3, 0.2], sphere_damping=0.05
+    )
+    assert [m.drag for m in liquid.modes] == [0.5, 0.3, 0.2]
+    Om = 0.92 * liquid.omega
+    mo = TankMotion(lateral=Harmonic(0.005 * TANK.radius, Om), pitch=Harmonic(0.02, Om), pivot=0.03)
+    duration = 20 * 2 * math.pi / Om
+    ref = total.simulate(liquid, mo, duration, rtol=1e-12, atol=1e-14)
+    free = total.simulate(liquid.with_modes(drag=0.0), mo, duration, rtol=1e-12, atol=1e-14)
+    # The drag matters: the first mode reaches 0.096 a, 0.126 a without it.
+    assert np.max(np.abs(ref.modes[:, 0, :2])) < 0.85 * np.max(np.abs(free.modes[:, 0, :2]))
+    sim = analog.build(liquid, mo, tank=TANK)
+    mj = sim.run(duration, t_eval=ref.t)
+    # Measured: modes 3.4e-10, lateral force 4.9e-10, pitch moment 3.7e-10, sphere 9e-11.
+    assert _rel(mj.modes[:, :, :2], ref.modes[:, :, :2]) <= 3e-9
+    assert _rel(mj.force[:, 0], ref.force[:, 0]) <= 5e-9
+    assert _rel(mj.moment[:, 0], ref.moment[:, 0]) <= 4e-9
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1e-9
+    assert np.max(np.abs(mj.force - ref.force)) <= 1.5e-7 * np.max(np.abs(ref.force[:, 0]))  # 1.8e-8
+    assert np.max(np.abs(mj.moment - ref.moment)) <= 4e-9 * np.max(np.abs(ref.moment[:, 0]))
+    assert np.max(np.abs(sim.record.residuals)) <= 1e-10 * TANK.radius
+
+
 _VEHICLE = """<mujoco><option gravity="0 0 0"/><worldbody>
 <body name="hull" pos="0.3 -0.2 0.5" euler="0.2 0.1 0"><freejoint name="float"/>
 <inertial pos="0.05 0 0" mass="40" diaginertia="2 3 4"/></body></worldbody></mujoco>"""

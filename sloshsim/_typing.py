@@ -22,4 +22,4 @@ if TYPE_CHECKING:
     from .tank import Tank as Tank
 
 
-__all__ = ["ArrayLike", "FloatArray", "Tank"]
+__all__ = ["ArrayLike", "FloatArray"]

@@ -93,7 +93,8 @@ CYLINDER = CylindricalTank(radius=0.15, fill_height=0.3, density=900.0)
 
 
 def test_the_package_tanks_are_tanks():
-    assert sloshsim.Tank is tank_module.Tank and sloshsim._typing.Tank is Tank
+    # (sloshsim._typing names Tank for the type checker only: the tank module imports it)
+    assert sloshsim.Tank is tank_module.Tank is Tank
     assert isinstance(CYLINDER, Tank) and issubclass(AxisymmetricTank, Tank)
     with pytest.raises(TypeError, match="abstract"):
         Tank()

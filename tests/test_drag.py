@@ -210,3 +210,28 @@ def test_planar_curve_and_folds_with_drag_are_the_planar_solutions():
         i = np.nanargmax(col) if fo.kind == "max" else np.nanargmin(col)  # the local extremum
         assert fo.nu == pytest.approx(col[i], abs=1e-7)
         assert fo.amplitude == pytest.approx(dense.amplitude[i], abs=2e-3)
+
+
+def test_nonplanar_harmonic_balance_refuses_a_drag_by_name():
+    # Harmonic balance carries the drag for planar motion only: a nonplanar answer
+    # without it would be silently wrong.
+    from sloshsim import response
+
+    m = BauerModel(radius=0.1, omega=10.0, C=1.0, gamma=0.01, drag=0.3)
+    for call in (
+        lambda: response.nonplanar(m, [1.0], 0.01),
+        lambda: response.nonplanar_curve(m, 0.01, [0.2]),
+        lambda: response.ritz_residual(m, 1.0, 0.01, np.array([0.1, 0.0, 0.0, 0.1])),
+    ):
+        with pytest.raises(ValueError, match="drag must be 0 for .* \\(got 0.3\\)"):
+            call()
+    # the drag-free model's answers are what they were
+    assert np.all(np.isfinite(response.ritz_residual(m.replace(drag=0.0), 1.0, 0.01, np.array([0.1, 0.0, 0.0, 0.1]))))
+
+
+def test_the_planner_refuses_a_drag_it_would_ignore():
+    from sloshsim import plan
+
+    m = BauerModel(radius=0.1, omega=10.0, C=1.0, gamma=0.01, drag=0.3)
+    with pytest.raises(ValueError, match="drag must be 0 for the planner's shooting \\(mode 1 has drag 0.3\\)"):
+        plan.rest_to_rest(m, 0.2, duration=1.0)

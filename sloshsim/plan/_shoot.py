@@ -55,6 +55,13 @@ class ModeArrays:
 
     def __init__(self, modes: Iterable[BauerModel], pivot: float = 0.0, linear: bool = False) -> None:
         self.modes = tuple(modes)
+        dragged = [n + 1 for n, m in enumerate(self.modes) if m.drag]
+        if dragged:
+            raise ValueError(
+                f"drag must be 0 for the planner's shooting (mode {dragged[0]} has drag "
+                f"{self.modes[dragged[0] - 1].drag:g}): plan on model.replace(drag=0) (or with_modes) "
+                "and judge the move with the drag in either engine (plan.simulate)"
+            )
         self.n = len(self.modes)
         self.a = float(self.modes[0].radius)
         self.g = float(self.modes[0].gravity)

@@ -12,7 +12,7 @@ import numpy.typing as npt
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ._damped import _nonplanar_damped
-from ._ritz import _forcing, _nu, _order, _wave, hb_equivalent
+from ._ritz import _forcing, _nu, _order, _planar_only, _wave, hb_equivalent
 from ._undamped import _nonplanar_general, _nonplanar_p2_or_general
 
 if TYPE_CHECKING:
@@ -96,7 +96,7 @@ def nonplanar(
     """
     nus = _nu(nu)
     f = _forcing(forcing)
-    bm = hb_equivalent(model)
+    bm = _planar_only(hb_equivalent(model), "nonplanar harmonic balance")
     p = _order(bm)
     v.choice("method", method, ("auto", "closed", "numeric"))
     if method == "closed" and p != 2:

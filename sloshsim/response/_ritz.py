@@ -51,6 +51,16 @@ def hb_equivalent(model: HBModel) -> BauerModel:
     return check_model(model).equivalent_bauer()
 
 
+def _planar_only(bm: BauerModel, what: str) -> BauerModel:
+    """``bm``; a ValueError if it has a drag, which harmonic balance carries for planar motion only."""
+    if bm.drag:
+        raise ValueError(
+            f"drag must be 0 for {what} (got {bm.drag:g}): harmonic balance carries the quadratic "
+            "damping for planar motion only; the engines and the exact orbits (sloshsim.periodic) carry it"
+        )
+    return bm
+
+
 def _nu(nu: ArrayLike) -> FloatArray:
     return v.positive_array("nu", nu)
 
@@ -140,7 +150,7 @@ def ritz_residual(
         averages are computed by an N-point rule exact for the trigonometric
         polynomials involved (N = 4p + 8 > 2p + 2, their degree).
     """
-    bm = hb_equivalent(model)
+    bm = _planar_only(hb_equivalent(model), "the Ritz conditions")
     p = _order(bm)
     C2, al, ga = bm.C**2, bm.alpha, bm.gamma
     X = np.asarray(X, dtype=float)

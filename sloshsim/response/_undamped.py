@@ -20,7 +20,7 @@ from numpy.polynomial import polynomial as P
 
 from .._typing import ArrayLike, FloatArray
 from ..model import BauerModel
-from ._ritz import _forcing, _order, _roots_rows, _spring_moments, hb_equivalent
+from ._ritz import _forcing, _order, _planar_only, _roots_rows, _spring_moments, hb_equivalent
 
 if TYPE_CHECKING:
     from ._ritz import HBModel
@@ -187,7 +187,7 @@ def nonplanar_curve(model: HBModel, forcing: float, A: ArrayLike) -> NonplanarCu
     A : array (n,), nonzero amplitudes of η (the cos Ωt part, signed).
     """
     f = _forcing(forcing)
-    bm = hb_equivalent(model)
+    bm = _planar_only(hb_equivalent(model), "nonplanar harmonic balance")
     _order(bm)
     A = np.atleast_1d(np.asarray(A, dtype=float))
     if np.any(~np.isfinite(A)):

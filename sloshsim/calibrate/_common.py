@@ -14,7 +14,7 @@ from .. import linear
 from .._typing import FloatArray
 from ..model import BauerModel
 from ..tank import CylindricalTank
-from ._lsq import PARAMETERS, correlation_dict
+from ._lsq import MODEL_FIELDS, PARAMETERS, correlation_dict
 
 __all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray"]
 
@@ -51,7 +51,7 @@ def start_from(
 
     A tank gives ``BauerModel.from_tank(tank)`` (α_s = 2/3, C_s = ε1 tanh(ε1 h/a),
     γ_s = 0.01: damping is never 0 in a real tank and a fit must not start on its bound).
-    ``start`` maps model fields (alpha, C, gamma, omega) to starting values.
+    ``start`` maps model fields (alpha, C, gamma, omega, drag) to starting values.
     ``tank``, with a model, is the tank it describes: its K (eq. 2.7) and m0.
     """
     if tank is not None:
@@ -88,7 +88,7 @@ def start_from(
     if start:
         if not isinstance(start, dict):
             raise ValueError(f"start must be a dict of parameter name to value (got {type(start).__name__})")
-        fields = {k: val for k, val in start.items() if k in ("alpha", "C", "gamma", "omega")}
+        fields = {k: val for k, val in start.items() if k in MODEL_FIELDS}
         bad = [k for k in start if k not in fields and k not in PARAMETERS]
         if bad:
             raise ValueError(f"start names unknown parameter {bad[0]!r}; known: {', '.join(PARAMETERS)}")

@@ -74,6 +74,12 @@ def _averaged(model: BauerModel, nu: ArrayLike, f: float, X: ArrayLike) -> Float
     proj = C2 * (eta * g1 + zeta * g2) / (1.0 + C2 * r2)
     m1 = -nu * nu * eta + 2 * ga * nu * de + g1 - proj * eta
     m2 = -nu * nu * zeta + 2 * ga * nu * dz + g2 - proj * zeta
+    if model.drag:
+        # The drag M δ w q̇ is, like the viscous term, inside M: M⁻¹ρ gains δ ν² w′ q′ with
+        # w′ = √(|q′|² + C²(q·q′)²) (docs/model.md §4), averaged here exactly, not by harmonic balance.
+        dw = model.drag * nu * nu * np.sqrt(v2 + C2 * (eta * de + zeta * dz) ** 2)
+        m1 = m1 + dw * de
+        m2 = m2 + dw * dz
     return np.stack(
         [np.mean(m1 * _COS, -1), np.mean(m1 * _SIN, -1), np.mean(m2 * _COS, -1), np.mean(m2 * _SIN, -1)], axis=-1
     )

@@ -63,6 +63,7 @@ PARAMETERS = {
     "C": Parameter("C", "C_s", "", 0.0, 1.0),
     "gamma": Parameter("gamma", "γ_s", "", 0.0, 0.01),
     "omega": Parameter("omega", "ω_s", "rad/s", 1e-12, 1.0),
+    "drag": Parameter("drag", "δ_s", "", 0.0, 0.1),
     "delay": Parameter("delay", "τ_d", "s", -math.inf, 0.01),
     "rigid_mass": Parameter("rigid_mass", "m_rigid", "kg", -math.inf, 1.0),
     "force_offset": Parameter("force_offset", "F_0", "N", -math.inf, 1.0),
@@ -70,7 +71,7 @@ PARAMETERS = {
 }
 
 #: Parameters that are fields of :class:`sloshsim.BauerModel`.
-MODEL_FIELDS = ("alpha", "C", "gamma", "omega")
+MODEL_FIELDS = ("alpha", "C", "gamma", "omega", "drag")
 
 
 def check_fit(fit: str | Iterable[str], allowed: tuple[str, ...], what: str) -> tuple[str, ...]:

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 __all__ = ["fit_response", "ResponseFit", "ExactCheck", "FIT_RESPONSE"]
 
 #: One of :data:`FIT_RESPONSE`.
-ResponseParameter: TypeAlias = Literal["alpha", "C", "gamma", "omega"]
+ResponseParameter: TypeAlias = Literal["alpha", "C", "gamma", "omega", "drag"]
 #: Parameters :func:`fit_response` may free.
 FIT_RESPONSE: tuple[ResponseParameter, ...] = get_args(ResponseParameter)
 
@@ -39,6 +39,11 @@ FIT_RESPONSE: tuple[ResponseParameter, ...] = get_args(ResponseParameter)
 #: and its step: margins are interpolated linearly between steps (docs/calibration.md §3).
 _REGIME_REACH = 0.06
 _REGIME_STEP = 0.001
+
+#: Where a fit of the drag starts when the start model has none: the bound 0 would leave the
+#: optimizer no gradient to leave it, and at δ_s = 0.1 the drag's equivalent damping
+#: (4/3π) δ_s ν A is ≈ 0.01 at a resonant amplitude A ≈ 0.25 a, as large as the start's γ_s.
+_DRAG_START = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -336,6 +341,17 @@ class _Problem:
         return np.column_stack(cols)
 
 
+def _refuse_nonplanar_with_drag(data: _Data, fitted: bool) -> None:
+    """Harmonic balance carries the drag for planar motion only: no rotary points, no rotary or erratic regimes."""
+    rows = np.flatnonzero((data.kind == "rotary") | np.isin(data.regime.astype(str), ("rotary", "erratic")))
+    if len(rows):
+        what = "fit 'drag'" if fitted else "a start model with drag > 0"
+        raise ValueError(
+            f"{data.source}: {what} needs planar points only (harmonic balance carries the drag for planar "
+            f"motion only); row {int(rows[0]) + 1} is {data.kind[rows[0]] or data.regime[rows[0]]}"
+        )
+
+
 def _distance_to_band(nu0: float, m0: float, grid: FloatArray, mg: FloatArray) -> float:
     """ν-distance from nu0 (margin m0 <= 0) to the nearest zero crossing of the margin into > 0."""
     best = math.inf
@@ -609,8 +625,12 @@ def fit_response(
         The start: a tank gives ``BauerModel.from_tank`` (α_s = 2/3, default C_s,
         γ_s = 0.01) and the wave-height conversion (2.7); a model is used as is.
     fit : sequence of str
-        The parameters freed, of "alpha", "C", "gamma", "omega"; the others keep
-        the start's values.
+        The parameters freed, of "alpha", "C", "gamma", "omega", "drag"; the
+        others keep the start's values.  "drag" (the quadratic damping δ_s,
+        whose equivalent damping γ_s + (4/3π) δ_s ν A grows with the planar
+        amplitude A) needs planar points only: no rotary points, no "rotary" or
+        "erratic" regimes (harmonic balance carries the drag for planar motion
+        only).  A start without drag starts it at 0.1.
     start : dict, optional
         Starting values of model fields, overriding the start model's.
     tank : CylindricalTank, optional
@@ -663,7 +683,11 @@ def fit_response(
     if "gamma" in names and st.model.gamma == 0.0:
         # The damping's bound: a start on it leaves the optimizer no gradient to leave it.
         st = replace(st, model=st.model.replace(gamma=0.01))
+    if "drag" in names and st.model.drag == 0.0:
+        st = replace(st, model=st.model.replace(drag=_DRAG_START))
     data = _resolve(points, st)
+    if "drag" in names or st.model.drag > 0:
+        _refuse_nonplanar_with_drag(data, "drag" in names)
     if "omega" in names and not np.any(data.kind != ""):
         raise ValueError("fit 'omega' needs measured amplitudes, not only regimes")
     biggest = np.nanmax(data.amp) if np.any(np.isfinite(data.amp)) else 1.0

@@ -180,7 +180,9 @@ def search_box(
     off the truth: γ_s from a tenth of the smaller to ten times the larger
     (log-uniform), ω_s from 0.9 of the smaller to 1.1 of the larger, α_s from 0 to
     max(3 α_s, 1.5) of either, C_s from 0 to 2 max(C_s, 1) of either; with α_s and
-    C_s both, β over the range they span (points with α_s < 0 are dropped).
+    C_s both, β over the range they span (points with α_s < 0 are dropped); δ_s
+    (drag) from 0 to max(3 δ_s, 1) of either, linear (0, no drag, is a value the
+    data may ask for; a log scale would never reach it).
     """
     nominal = model if nominal is None else nominal
     both = (model, nominal)
@@ -198,6 +200,8 @@ def search_box(
             span = (-0.5 * c_hi * c_hi, model.kappa * a_hi) if coords.beta else (0.0, a_hi)
         elif k == "C":
             span = (0.0, c_hi)
+        elif k == "drag":
+            span = (0.0, max(max(3 * m.drag for m in both), 1.0))
         else:
             raise ValueError(f"no search range for {k!r}")
         lo.append(span[0])

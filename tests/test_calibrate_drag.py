@@ -6,15 +6,18 @@ harmonic balance that fits them.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import sloshsim
 from sloshsim import calibrate
-from sloshsim.calibrate import _hb
+from sloshsim.calibrate import _batch, _compiled, _data, _hb
+from sloshsim.calibrate._record import tank_acceleration
 
 TANK = sloshsim.CylindricalTank(radius=0.15, fill_height=0.3)
+SAMPLE = Path(__file__).resolve().parents[1] / "examples" / "record.csv"
 TRUTH = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.004, drag=0.3)
 NU = np.array([0.88, 0.93, 0.96, 0.98, 1.0, 1.02, 1.05, 1.12])
 #: Three forcing levels: a damping that grows with amplitude is told from a constant one.
@@ -101,3 +104,99 @@ def test_drag_search_range_is_linear_from_zero():
     m = sloshsim.BauerModel.from_tank(TANK, gamma=0.01)
     lo, hi = search_box(("gamma", "drag"), m, Coordinates(("gamma", "drag"), m.kappa, m.order))
     assert lo[1] == 0.0 and hi[1] == 1.0  # linear from 0: "no drag" can be found
+
+
+# -- records: the batch engine with the drag, and fit_record -------------------------------------
+
+REC_TRUTH = TRUTH.replace(gamma=0.004, drag=0.3)
+MOVE = calibrate.ResonantMove(0.003, REC_TRUTH.omega * 0.97, cycles=5, start=0.5)
+
+
+@pytest.fixture(scope="module")
+def drive():
+    # The shipped sample's tank motion, as the drag-free batch-against-reference test drives it
+    # (a ResonantMove's window ends limit the fixed step to ~4e-6 with or without the drag).
+    rec = _data.read_record(SAMPLE)
+    motion = tank_acceleration(rec.t, rec.y, rest_before=3 * REC_TRUTH.natural_period)
+    t_rel = rec.t - rec.t[0]
+
+    def acc(tt):
+        return motion.acceleration(np.asarray(tt) + rec.t[0])
+
+    return acc, float(t_rel[-1]), t_rel, motion
+
+
+def test_batch_engine_with_drag_meets_the_reference(drive):
+    acc, dur, t, motion = drive
+    m = REC_TRUTH
+    ref = sloshsim.reference.simulate(
+        m, motion.excitation(m.omega), dur, initial="rest", t_eval=t, rtol=1e-12, atol=1e-14
+    )
+    scale = np.abs(ref.eta).max()
+    errors = {}
+    for steps in (32, 128):
+        b = _batch.PlanarBatch(acc, m.radius, dur, m.omega * 1.1, steps_per_period=steps)
+        eta, vel, ddot = b.sample(b.run(m.alpha, m.C, m.gamma, m.omega, m.order, drag=m.drag), t)
+        force = -m.mass * (acc(t) + m.radius * ddot[:, 0])
+        errors[steps] = (
+            np.abs(eta[:, 0] - ref.eta).max() / scale,
+            np.abs(vel[:, 0] - ref.eta_dot).max() / np.abs(ref.eta_dot).max(),
+            np.abs(force - ref.force[:, 0]).max() / np.abs(ref.force[:, 0]).max(),
+        )
+    # |η̇| η̇ is only C¹ where η̇ = 0, so the fixed 8th-order step converges as ~h^2.4 there:
+    # measured (η, η̇, force) 7.7e-7, 7.2e-7, 9.6e-7 at 32 steps per period (1.9e-8, 1.5e-7,
+    # 3.4e-8 without the drag) and 2.6e-8, 2.7e-8, 3.2e-8 at 128: there the drag-free
+    # test's tolerances hold.
+    assert all(e < 2e-6 for e in errors[32])
+    e_eta, e_vel, e_force = errors[128]
+    assert e_eta < 1e-7 and e_vel < 1e-6 and e_force < 2e-7
+    assert e_eta < errors[32][0] / 10  # converging to the reference: the same equation
+    # and the drag matters here: without it the run is far off
+    bare = b.sample(b.run(m.alpha, m.C, m.gamma, m.omega, m.order), t)[0]
+    assert np.abs(bare[:, 0] - ref.eta).max() > 0.05 * scale
+
+
+@pytest.mark.skipif(_compiled.kernel() is None, reason=f"no compiled engine: {_compiled.reason()}")
+def test_compiled_kernel_with_drag_is_the_numpy_loop(drive):
+    acc, dur, _, _ = drive
+    m = REC_TRUTH
+    b = _batch.PlanarBatch(acc, m.radius, dur, m.omega * 1.1, steps_per_period=16)
+    drag = np.array([0.3, 0.0, 1.5, 0.05])
+    a = b.run(m.alpha, m.C, m.gamma, m.omega, 2, drag=drag, compiled=False)
+    c = b.run(m.alpha, m.C, m.gamma, m.omega, 2, drag=drag)
+    np.testing.assert_array_equal(a.diverged, c.diverged)
+    scale = np.nanmax(np.abs(a.eta))
+    assert np.nanmax(np.abs(a.eta - c.eta)) < 1e-12 * scale
+    assert np.nanmax(np.abs(a.eta_ddot - c.eta_ddot)) < 1e-12 * np.nanmax(np.abs(a.eta_ddot))
+    # δ_s = 0 is the drag-free run to the bit, compiled and not ...
+    gam = np.array([0.004, 0.02])
+    for compiled in (True, False):
+        free = b.run(m.alpha, m.C, gam, m.omega, 2, compiled=compiled)
+        zero = b.run(m.alpha, m.C, gam, m.omega, 2, drag=np.zeros(2), compiled=compiled)
+        np.testing.assert_array_equal(free.eta, zero.eta)
+        np.testing.assert_array_equal(free.eta_ddot, zero.eta_ddot)
+    # ... and so is a compiled run with δ_s = 0 beside runs with drag (the kernel goes run by run)
+    free = b.run(m.alpha, m.C, m.gamma, m.omega, 2)
+    np.testing.assert_array_equal(free.eta[:, 0], c.eta[:, 1])
+
+
+@pytest.fixture(scope="module")
+def drag_record():
+    return calibrate.synthetic_record(
+        REC_TRUTH, MOVE, 12.0, tank=TANK, rate=50.0, force_noise=0.02, wave_noise=3e-4, seed=4, engine="reference"
+    )
+
+
+def test_record_fit_recovers_gamma_and_drag_within_intervals(drag_record):
+    start = REC_TRUTH.replace(drag=0.0, gamma=0.008)  # drag starts at 0.1, off its bound
+    window = (MOVE.end, 12.0)  # the free decay after the move
+    res = calibrate.fit_record(drag_record, start, tank=TANK, fit=("gamma", "drag"), window=window)
+    for name in ("gamma", "drag"):
+        assert inside(res, name, getattr(REC_TRUTH, name)), (name, res.params[name], res.intervals[name])
+    # Measured: δ_s 0.307 ± 0.023, γ_s 0.0038 ± 0.0007 (correlation −0.997: one decay, two rates).
+    assert res.half_width("drag") < 0.2 * REC_TRUTH.drag
+    assert res.model.drag == res.params["drag"]
+    # A constant damping cannot follow a decay whose rate falls with the amplitude:
+    # measured relative RMS 0.076 against 0.018 (γ_s runs to 0.015).
+    const = calibrate.fit_record(drag_record, start, tank=TANK, fit=("gamma",), window=window)
+    assert const.relative_rms > 3 * res.relative_rms

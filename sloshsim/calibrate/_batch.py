@@ -3,9 +3,10 @@
 A record is simulated from rest, where ζ stays 0, so its model is the planar
 equation of (2.12):
 
-    (1 + C²η²)(η̈ + 2ωγη̇) + C²η̇²η + ω²(1 + α η^(2p−2)) η = F(t),   F = −ÿ_T/a,
+    (1 + C²η²)(η̈ + 2ωγη̇ + δ w η̇) + C²η̇²η + ω²(1 + α η^(2p−2)) η = F(t),   F = −ÿ_T/a,
 
-for one forcing and many parameter sets.  :class:`PlanarBatch` integrates it
+w = |η̇| √(1 + C²η²) (the quadratic damping δ_s, ``drag``: its term is skipped
+where δ_s = 0, so those runs are the drag-free ones to the bit), for one forcing and many parameter sets.  :class:`PlanarBatch` integrates it
 for K parameter sets side by side with the 12-stage, 8th-order Dormand–Prince
 scheme at a fixed step (``steps_per_period`` per period of the fastest ω), the
 K runs as the components of numpy arrays, so K runs cost little more than one:
@@ -45,17 +46,27 @@ def _acceleration(
     w2: FloatArray,
     d: FloatArray,
     pm1: int,
+    dr: FloatArray | None = None,
 ) -> FloatArray:
-    """η̈ of the planar equation: (F − (C²η̇² + ω²(1 + αη^(2p−2))) η) / (1 + C²η²) − 2ωγ η̇ (d = 2ωγ)."""
+    """η̈ of the planar equation: (F − (C²η̇² + ω²(1 + αη^(2p−2))) η) / (1 + C²η²) − 2ωγ η̇ (d = 2ωγ),
+
+    and with the drag ``dr`` = δ_s also − δ_s |η̇| √(1 + C²η²) η̇ (skipped where every δ_s is 0).
+    """
     ee2 = eta * eta
     sig = 1.0 + al * (ee2 if pm1 == 1 else ee2**pm1)
     k = c2 * vel * vel + w2 * sig
-    return (F - k * eta) / (1.0 + c2 * ee2) - d * vel
+    acc = (F - k * eta) / (1.0 + c2 * ee2) - d * vel
+    if dr is not None and np.any(dr):
+        acc = acc - dr * np.abs(vel) * np.sqrt(1.0 + c2 * ee2) * vel
+    return acc
 
 
 @dataclass(frozen=True, eq=False)
 class Runs:
-    """K planar runs on the step grid: η, η̇, η̈ of shape (n + 1, K); ``diverged`` (K,) where |η| reached 1."""
+    """K planar runs on the step grid: η, η̇, η̈ of shape (n + 1, K); ``diverged`` (K,) where |η| reached 1.
+
+    ``drag`` (K,) is δ_s of each run (None: drag-free).
+    """
 
     t: FloatArray
     eta: FloatArray
@@ -67,6 +78,7 @@ class Runs:
     gamma: FloatArray
     omega: FloatArray
     order: int
+    drag: FloatArray | None = None
 
 
 class PlanarBatch:
@@ -115,25 +127,29 @@ class PlanarBatch:
         omega: FloatArray,
         order: int = 2,
         *,
+        drag: FloatArray | float = 0.0,
         F_stage: FloatArray | None = None,
         F_grid: FloatArray | None = None,
         compiled: bool = True,
     ) -> Runs:
         """Integrate from rest for each parameter set (arrays of one length K, or scalars).
 
+        ``drag``: δ_s of each run (default 0, the drag-free equation).
+
         ``F_stage`` (n, 12, K) and ``F_grid`` (n + 1, K) replace the forcing per run
         (the displacement bootstrap drives each run by its own acceleration).
         ``compiled``: use the C kernel (:mod:`~sloshsim.calibrate._compiled`) where it
         is available; False, or where it is not, the numpy loop (same arithmetic).
         """
-        al, c, g, w = np.broadcast_arrays(
-            *(np.atleast_1d(np.asarray(x, dtype=float)) for x in (alpha, C, gamma, omega))
+        al, c, g, w, dr = np.broadcast_arrays(
+            *(np.atleast_1d(np.asarray(x, dtype=float)) for x in (alpha, C, gamma, omega, drag))
         )
         K = al.shape[0]
         c2 = c * c
         w2 = w * w
         d = 2.0 * w * g
         pm1 = int(order) - 1
+        drag_or_none = dr if np.any(dr) else None
         Fs = self.F_stage if F_stage is None else F_stage
         Fg = self.F_grid if F_grid is None else F_grid
         h = self.h
@@ -145,8 +161,8 @@ class PlanarBatch:
 
             fn = kernel()
             if fn is not None:
-                self._run_compiled(fn, (al, c, g, w), int(order), Fs, eta, vel)
-                return self._runs(eta, vel, Fg, al, c, g, w, int(order))
+                self._run_compiled(fn, (al, c, g, w, dr), int(order), Fs, eta, vel)
+                return self._runs(eta, vel, Fg, al, c, g, w, int(order), dr)
         ke = np.zeros((_S, K))
         kv = np.zeros((_S, K))
         e = np.zeros(K)
@@ -164,12 +180,12 @@ class PlanarBatch:
                         es = e + h * (row @ ke[:s])
                         vs = v + h * (row @ kv[:s])
                     ke[s] = vs
-                    kv[s] = _acceleration(es, vs, Fi[s], al, c2, w2, d, pm1)
+                    kv[s] = _acceleration(es, vs, Fi[s], al, c2, w2, d, pm1, drag_or_none)
                 e = e + h * (B @ ke)
                 v = v + h * (B @ kv)
                 eta[i + 1] = e
                 vel[i + 1] = v
-        return self._runs(eta, vel, Fg, al, c, g, w, int(order))
+        return self._runs(eta, vel, Fg, al, c, g, w, int(order), dr)
 
     def _runs(
         self,
@@ -181,13 +197,14 @@ class PlanarBatch:
         g: FloatArray,
         w: FloatArray,
         order: int,
+        dr: FloatArray,
     ) -> Runs:
         """The runs with η̈ on the grid from the equation and the ones that reached the wall marked."""
         F = Fg if Fg.ndim == 2 else Fg[:, None]
         with np.errstate(over="ignore", invalid="ignore"):
-            ddot = _acceleration(eta, vel, F, al, c * c, w * w, 2.0 * w * g, order - 1)
+            ddot = _acceleration(eta, vel, F, al, c * c, w * w, 2.0 * w * g, order - 1, dr)
         bad = ~np.isfinite(eta) | (np.abs(eta) >= 1.0)
-        return Runs(self.t, eta, vel, ddot, np.any(bad, axis=0), al, c, g, w, order)
+        return Runs(self.t, eta, vel, ddot, np.any(bad, axis=0), al, c, g, w, order, dr)
 
     def _run_compiled(
         self, fn: object, params: tuple[FloatArray, ...], order: int, Fs: FloatArray, eta: FloatArray, vel: FloatArray
@@ -258,7 +275,15 @@ class PlanarBatch:
         else:  # each run's own forcing at tau, (m, K)
             F = np.asarray(F_tau, dtype=float)
         acc = _acceleration(
-            eta, vel, F, runs.alpha, runs.C * runs.C, runs.omega**2, 2.0 * runs.omega * runs.gamma, runs.order - 1
+            eta,
+            vel,
+            F,
+            runs.alpha,
+            runs.C * runs.C,
+            runs.omega**2,
+            2.0 * runs.omega * runs.gamma,
+            runs.order - 1,
+            runs.drag,
         )
         if np.any(outside):  # the model says nothing there: zero, as the fits compare it
             eta[outside] = 0.0

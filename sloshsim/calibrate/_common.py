@@ -16,7 +16,13 @@ from ..model import BauerModel
 from ..tank import CylindricalTank
 from ._lsq import MODEL_FIELDS, PARAMETERS, correlation_dict
 
-__all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray"]
+__all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray", "DRAG_START"]
+
+#: Where a fit of the drag δ_s starts when the start model has none: on the bound 0 the
+#: optimizer would have no gradient to leave it, and at δ_s = 0.1 the drag's equivalent
+#: damping (4/3π) δ_s ν A is ≈ 0.01 at a resonant amplitude A ≈ 0.25 a, as large as the
+#: tank start's γ_s: the start splits the damping between the two.
+DRAG_START = 0.1
 
 #: What a fit starts from: a tank, a model, or a previous fit's result (it starts where that ended).
 StartFrom: TypeAlias = "CylindricalTank | BauerModel | FitResult"

@@ -83,7 +83,7 @@ def kernel() -> Any:
         lib = ctypes.CDLL(str(_find()))
         fn = lib.sloshsim_planar_dop853
         dp = ctypes.POINTER(ctypes.c_double)
-        fn.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_double, dp, dp, dp, ctypes.c_int, dp, dp, dp, dp]
+        fn.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_double, dp, dp, dp, ctypes.c_int, dp, dp, dp, dp, dp]
         fn.argtypes += [ctypes.c_int, dp, dp]
         fn.restype = None
         _state["kernel"] = fn

@@ -11,7 +11,7 @@ import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
 
 import numpy as np
@@ -22,7 +22,7 @@ from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
 from ..model import BauerModel
 from ..tank import CylindricalTank
-from ._common import BoolArray, FitResult, Start, StartFrom, start_from
+from ._common import DRAG_START, BoolArray, FitResult, Start, StartFrom, start_from
 from ._data import Record, RecordSource, read_record
 from ._lsq import MODEL_FIELDS, PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
 from ._motion import MeasuredMotion, tank_acceleration
@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 __all__ = ["fit_record", "RecordFit", "FIT_RECORD"]
 
 #: One of :data:`FIT_RECORD`.
-RecordParameter: TypeAlias = Literal["gamma", "omega", "alpha", "C", "delay", "rigid_mass"]
+RecordParameter: TypeAlias = Literal["gamma", "omega", "alpha", "C", "drag", "delay", "rigid_mass"]
 #: Parameters :func:`fit_record` may free (the sensor offsets are always fitted).
 FIT_RECORD: tuple[RecordParameter, ...] = get_args(RecordParameter)
 
@@ -193,6 +193,7 @@ class _Fast:
             self._column(X, "gamma", m0.gamma),
             self._column(X, "omega", m0.omega),
             m0.order,
+            drag=self._column(X, "drag", m0.drag),
         )
 
     def window_acceleration(self, delay: float) -> tuple[FloatArray, BoolArray]:
@@ -267,6 +268,7 @@ def _bootstrap_streams(fast: _Fast, x: FloatArray, motions: Sequence[MeasuredMot
         np.full(len(motions), vals.get("gamma", m0.gamma)),
         vals.get("omega", m0.omega),
         m0.order,
+        drag=vals.get("drag", m0.drag),
         F_stage=F_stage,
         F_grid=F_grid,
     )
@@ -305,6 +307,7 @@ def _subset(runs: Any, cols: np.ndarray) -> Any:
         runs.gamma[cols],
         runs.omega[cols],
         runs.order,
+        None if runs.drag is None else runs.drag[cols],
     )
 
 
@@ -575,7 +578,8 @@ def fit_record(
         The start.  A tank also gives m0 and K; with a bare model m_rigid starts at 0
         (free ``"rigid_mass"`` or fit a window where the tank stands still).
     fit : sequence of str
-        Freed parameters, of "gamma", "omega", "alpha", "C", "delay" (s, the sensor
+        Freed parameters, of "gamma", "omega", "alpha", "C", "drag" (δ_s, the
+        quadratic damping; a start without it starts at 0.1), "delay" (s, the sensor
         streams lag the motion by it) and "rigid_mass" (kg).  The constant offsets
         F_0 and/or w_0 are always fitted.
     window : (t0, t1), optional
@@ -633,9 +637,9 @@ def fit_record(
     rec = read_record(record)
     st = start_from(tank_or_model, start=start, tank=tank)
     if "gamma" in names and st.model.gamma == 0.0:
-        from dataclasses import replace
-
         st = replace(st, model=st.model.replace(gamma=0.01))
+    if "drag" in names and st.model.drag == 0.0:  # off its bound, as fit_response's
+        st = replace(st, model=st.model.replace(drag=DRAG_START))
     if "wave" in rec.streams and not math.isfinite(st.wave_factor):
         raise ValueError(
             f"{rec.source}: wall wave heights (wave_m) need the tank's depth (eq. 2.7); "
@@ -656,7 +660,7 @@ def fit_record(
     extra = dict(start or {})
     starts: list[float] = []
     for k in problem.all_names:
-        if k in ("alpha", "C", "gamma", "omega"):
+        if k in MODEL_FIELDS:
             starts.append(getattr(st.model, k))
         elif k == "delay":
             starts.append(float(extra.get("delay", 0.0)))

@@ -20,7 +20,7 @@ from ..model import BauerModel
 from ..periodic import ShootingError
 from ..tank import CylindricalTank
 from . import _hb
-from ._common import BoolArray, FitResult, IntArray, ObjectArray, Start, StartFrom, start_from
+from ._common import DRAG_START, BoolArray, FitResult, IntArray, ObjectArray, Start, StartFrom, start_from
 from ._data import PointsSource, read_points
 from ._lsq import PARAMETERS, check_fit, model_with, solve
 from ._search import Alternative, alternatives, global_start
@@ -39,11 +39,6 @@ FIT_RESPONSE: tuple[ResponseParameter, ...] = get_args(ResponseParameter)
 #: and its step: margins are interpolated linearly between steps (docs/calibration.md §3).
 _REGIME_REACH = 0.06
 _REGIME_STEP = 0.001
-
-#: Where a fit of the drag starts when the start model has none: the bound 0 would leave the
-#: optimizer no gradient to leave it, and at δ_s = 0.1 the drag's equivalent damping
-#: (4/3π) δ_s ν A is ≈ 0.01 at a resonant amplitude A ≈ 0.25 a, as large as the start's γ_s.
-_DRAG_START = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -684,7 +679,7 @@ def fit_response(
         # The damping's bound: a start on it leaves the optimizer no gradient to leave it.
         st = replace(st, model=st.model.replace(gamma=0.01))
     if "drag" in names and st.model.drag == 0.0:
-        st = replace(st, model=st.model.replace(drag=_DRAG_START))
+        st = replace(st, model=st.model.replace(drag=DRAG_START))
     data = _resolve(points, st)
     if "drag" in names or st.model.drag > 0:
         _refuse_nonplanar_with_drag(data, "drag" in names)

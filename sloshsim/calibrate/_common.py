@@ -14,9 +14,15 @@ from .. import linear
 from .._typing import FloatArray
 from ..model import BauerModel
 from ..tank import CylindricalTank
-from ._lsq import PARAMETERS, correlation_dict
+from ._lsq import MODEL_FIELDS, PARAMETERS, correlation_dict
 
-__all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray"]
+__all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray", "DRAG_START"]
+
+#: Where a fit of the drag δ_s starts when the start model has none: on the bound 0 the
+#: optimizer would have no gradient to leave it, and at δ_s = 0.1 the drag's equivalent
+#: damping (4/3π) δ_s ν A is ≈ 0.01 at a resonant amplitude A ≈ 0.25 a, as large as the
+#: tank start's γ_s: the start splits the damping between the two.
+DRAG_START = 0.1
 
 #: What a fit starts from: a tank, a model, or a previous fit's result (it starts where that ended).
 StartFrom: TypeAlias = "CylindricalTank | BauerModel | FitResult"
@@ -51,7 +57,7 @@ def start_from(
 
     A tank gives ``BauerModel.from_tank(tank)`` (α_s = 2/3, C_s = ε1 tanh(ε1 h/a),
     γ_s = 0.01: damping is never 0 in a real tank and a fit must not start on its bound).
-    ``start`` maps model fields (alpha, C, gamma, omega) to starting values.
+    ``start`` maps model fields (alpha, C, gamma, omega, drag) to starting values.
     ``tank``, with a model, is the tank it describes: its K (eq. 2.7) and m0.
     """
     if tank is not None:
@@ -88,7 +94,7 @@ def start_from(
     if start:
         if not isinstance(start, dict):
             raise ValueError(f"start must be a dict of parameter name to value (got {type(start).__name__})")
-        fields = {k: val for k, val in start.items() if k in ("alpha", "C", "gamma", "omega")}
+        fields = {k: val for k, val in start.items() if k in MODEL_FIELDS}
         bad = [k for k in start if k not in fields and k not in PARAMETERS]
         if bad:
             raise ValueError(f"start names unknown parameter {bad[0]!r}; known: {', '.join(PARAMETERS)}")

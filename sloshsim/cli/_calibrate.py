@@ -49,7 +49,8 @@ def add_calibrate(sub: Subparsers) -> None:
         nargs="+",
         metavar="NAME",
         help="parameters to free (default: alpha C gamma for points, gamma for a record, omega alpha "
-        "for a backbone); of alpha, C, gamma, omega, and for a record delay (s), rigid_mass (kg)",
+        "for a backbone); of alpha, C, gamma, omega, drag (the quadratic damping; response points and "
+        "records), and for a record delay (s), rigid_mass (kg)",
     )
     cb.add_argument(
         "--window",

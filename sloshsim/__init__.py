@@ -62,6 +62,7 @@ from .model import BauerModel, kappa
 from .motion import PitchWarning, TankMotion
 from .pendulum import PendulumModel
 from .periodic import PeriodicOrbit, ShootingError
+from .rectangular import RectangularTank
 from .regimes import classify
 from .stability import Floquet, Regime, RegimeMap, floquet, regime_map
 from .tank import CylindricalTank, Tank, bessel_roots
@@ -110,6 +111,7 @@ __all__ = [
     "PeriodicOrbit",
     "PitchWarning",
     "Prescribed",
+    "RectangularTank",
     "Regime",
     "RegimeMap",
     "ShootingError",

@@ -2,6 +2,7 @@
 
 import dataclasses
 import doctest
+from typing import Any
 
 import numpy as np
 import pytest
@@ -127,7 +128,7 @@ def _torsion_fd(width: float, height: float, cells: int) -> float:
     nx, ny = cells, max(2, round(cells * height / width))
     hx, hy = width / nx, height / ny
 
-    def lap(m: int, d: float):  # noqa: ANN202
+    def lap(m: int, d: float) -> Any:
         return diags([1.0, -2.0, 1.0], [-1, 0, 1], shape=(m - 1, m - 1), dtype=float) / d**2
 
     A = kron(identity(ny - 1), lap(nx, hx)) + kron(lap(ny, hy), identity(nx - 1))

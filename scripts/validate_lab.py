@@ -20,7 +20,9 @@ Printed:
     :func:`sloshsim.calibrate.fit_response` can fit it;
 (c) leave-one-out: each amplitude predicted from a fit to the other two;
 (d) the free decays' frequency against amplitude (from zero crossings) beside the
-    fitted model's backbone.
+    fitted model's backbone;
+(e) the maximum wall elevation per centre-of-mass amplitude against linear theory's
+    mode 1 (the wave factor K1 of :class:`sloshsim.RectangularTank`).
 """
 
 from __future__ import annotations
@@ -193,6 +195,20 @@ def decays(lab: Lab) -> list[Decay]:
     return out
 
 
+def wall_pairs(data: Path = DATA) -> tuple[FloatArray, FloatArray]:
+    """The steady points measured in both files (same A/L, Ω/ω_ref within 2e-4): X and ζ_max, % of L."""
+    frc = _columns(data / "frc_centre_of_mass.csv")
+    wall = _columns(data / "frc_wall_elevation.csv")
+    com, zeta = [], []
+    for A, nu, X in zip(frc["A_percent_of_L"], frc["Omega_over_wref"], frc["X_com_percent_of_L"]):
+        s = np.nonzero(wall["A_percent_of_L"] == A)[0]
+        j = s[np.argmin(np.abs(wall["Omega_over_wref"][s] - nu))]
+        if abs(wall["Omega_over_wref"][j] - nu) < 2e-4:
+            com.append(X)
+            zeta.append(100 * wall["zeta_max_over_L"][j])
+    return np.array(com), np.array(zeta)
+
+
 def backbone_omega(model: sloshsim.BauerModel, com: FloatArray | float) -> FloatArray:
     """The fitted model's planar backbone frequency (rad/s) at centre-of-mass amplitude X (% of L)."""
     return np.asarray(response.backbone(model, com_to_eta(com)), dtype=float) * model.omega
@@ -284,6 +300,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(
         f"  decay rate of the tail (X < 0.5 %), 1/s: {rates}; the model's γω = {const.model.gamma * const.model.omega:.4f}"
     )
+
+    print("\n(e) wall elevation per centre-of-mass amplitude, ζ_max/X, against mode 1's 1/((m1/m) K1) = π²h/2L")
+    ratio = 1 / (MASS_RATIO * TANK.wave_factor)
+    com, wall = wall_pairs(args.data)
+    for lo, hi in zip(bins[:-1], bins[1:]):
+        s = (com >= lo) & (com < hi)
+        if np.any(s):
+            r = float(np.mean(wall[s] / com[s]))
+            print(
+                f"  X {lo:4.1f} – {hi:4.1f} %: {np.count_nonzero(s):3d} points, {r:.3f}  ({100 * (r / ratio - 1):+5.1f} %)"
+            )
+    print(f"  linear theory, mode 1: {ratio:.3f}")
 
     if args.figure:
         _figure(args.figure, lab, const, drag, all_decays)

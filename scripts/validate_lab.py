@@ -130,17 +130,21 @@ def predicted_peak(model: sloshsim.BauerModel, level: float) -> tuple[float, flo
     """The planar harmonic-balance response's maximum at A/L = ``level`` %: (X % of L, Ω/ω_ref).
 
     The curve ν(R) is closed-form (:func:`sloshsim.response.planar_curve`); its
-    two columns meet at the largest R that has a solution.
+    two columns meet at the largest R of the curve that rises from R = 0.
     """
     R = np.linspace(1e-5, 0.95, 40001)
     for _ in range(3):  # refine around the top
         nu = response.planar_curve(model, forcing(level), R).nu
-        ok = np.nonzero(np.isfinite(nu[:, 0]))[0]
-        j = int(ok.max())
+        # the top of the curve that rises from small R (with drag the quartic in ν has
+        # roots at larger R too, off that curve)
+        ok = np.abs(nu[:, 0] - 1) < 0.5  # NaN: False
+        first = int(np.argmax(ok))
+        gap = ~ok[first:]
+        j = first + (int(np.argmax(gap)) - 1 if np.any(gap) else len(gap) - 1)
         if j + 1 >= len(R):
             break
         R = np.linspace(R[max(j - 1, 0)], R[j + 1], 2001)
-    nu_top = float(np.nanmean(nu[j]))
+    nu_top = float(nu[j, 0])  # the lower root: with drag the other column may be a root off the curve
     return float(eta_to_com(R[j])), nu_top * model.omega / OMEGA_REF
 
 
@@ -225,6 +229,11 @@ def _peak_row(label: str, model: sloshsim.BauerModel, lab: Lab, level: float) ->
     return dX, dnu
 
 
+def cost(res: calibrate.ResponseFit) -> float:
+    """½‖r‖² of a fit's scaled residuals."""
+    return 0.5 * float(np.sum(res.residuals**2))
+
+
 def _params(res: calibrate.ResponseFit) -> str:
     return ", ".join(f"{k} {v:.4g}" for k, v in res.params.items()) + f"; rms {100 * res.relative_rms:.1f} %"
 
@@ -260,6 +269,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if HAS_DRAG:
         drag = fit(lab, (0.09, 0.17), drag=True)
         print(f"  {_params(drag)}  ({drag.elapsed:.1f} s)")
+        c_drag, c_const = cost(drag), cost(const)
+        print(f"  cost ½‖r‖² {c_drag:.4f} against constant damping's {c_const:.4f}", end="")
+        print(": above it, though δ = 0 is in the fit's range" if c_drag > c_const else "")
         print(HEADER)
         for level in LEVELS:
             _peak_row("γ + drag" + (" (held out)" if level == 0.32 else ""), drag.model, lab, level)
@@ -336,7 +348,8 @@ def _figure(
             c = response.planar_curve(res.model, forcing(level), R)
             X = eta_to_com(R)
             for col in (0, 1):
-                ax.plot(c.nu[:, col] * res.model.omega / OMEGA_REF, X, style, color=colour, lw=1)
+                nu = c.nu[:, col] * res.model.omega / OMEGA_REF
+                ax.plot(np.where(np.abs(nu - 1) < 0.2, nu, np.nan), X, style, color=colour, lw=1)
     ax.set(xlabel="Ω/ω_ref", ylabel="X, % of L", xlim=(0.92, 1.03), title="steady response; lines: fit to 0.09, 0.17 %")
     ax.legend(fontsize=7)
     for d in ds:

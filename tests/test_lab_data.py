@@ -92,8 +92,15 @@ def test_backbone_follows_the_free_decays(script: ModuleType, lab: Any, fits: di
     assert rate == pytest.approx(fits[0.32].model.gamma * fits[0.32].model.omega, rel=0.15)
 
 
-def test_drag_predicts_the_held_out_amplitude_better(script: ModuleType, lab: Any, fits: dict[float, Any]) -> None:
+@pytest.mark.xfail(
+    strict=True,
+    reason="fit_response's evaluation with drag > 0 drops the upper-branch solution of the 0.17 % point at "
+    "Ω/ω_ref 0.976 (δ = 1e-4 raises the cost from 0.028 to 0.227 at the constant-damping optimum), "
+    "so the drag fit ends above the nested model's optimum",
+)
+def test_drag_fit_is_at_least_as_good_as_constant_damping(script: ModuleType, lab: Any, fits: dict[float, Any]) -> None:
+    # δ = 0 is inside the drag fit's parameter space: its optimum cannot cost more.
     if not script.HAS_DRAG:
         pytest.skip("sloshsim.calibrate.fit_response cannot fit 'drag' in this version")
     drag = script.fit(lab, (0.09, 0.17), drag=True)
-    assert script.curve_error(drag.model, lab, 0.32) < script.curve_error(fits[0.32].model, lab, 0.32)
+    assert script.cost(drag) <= script.cost(fits[0.32]) * (1 + 1e-6)

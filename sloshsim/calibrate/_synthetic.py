@@ -42,7 +42,9 @@ def _exact_candidates(model: BauerModel, nu: float, f: float) -> list[tuple[str,
         except (ShootingError, ValueError, RuntimeError):
             continue
         out.append(("planar", orb, bool(np.all(np.abs(orb.multipliers) <= 1 + 1e-7))))
-    npr = response.nonplanar(model, nu, f)
+    # Nonplanar harmonic balance only seeds the shooting, which solves the full equations
+    # (a drag included): a drag-free seed is a seed all the same.
+    npr = response.nonplanar(model.replace(drag=0.0), nu, f)
     for j in range(int(npr.count[0])):
         X = npr.solution(0, j)
         try:

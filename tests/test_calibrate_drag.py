@@ -200,3 +200,56 @@ def test_record_fit_recovers_gamma_and_drag_within_intervals(drag_record):
     # measured relative RMS 0.076 against 0.018 (γ_s runs to 0.015).
     const = calibrate.fit_record(drag_record, start, tank=TANK, fit=("gamma",), window=window)
     assert const.relative_rms > 3 * res.relative_rms
+
+
+# The ZARM tank's constant-damping fit to 0.09 and 0.17 % (scripts/validate_lab.py), at
+# A/L = 0.17 % (y0/a = 0.0034): just above ν = 0.9759 the planar response has a small
+# solution and, past the fold, a middle one and an upper one (R ≈ 0.20).
+ZARM = sloshsim.BauerModel(
+    radius=0.25, omega=7.803348002594258, C=1.7861539490512972, alpha=0.5064676294977217, gamma=0.007985231704040884
+)
+ZARM_F = 0.0034
+
+
+@pytest.mark.parametrize("drag", [0.0, 1e-4])
+def test_upper_planar_solution_past_its_fold_is_in_plane_stable(drag):
+    # The slow flow of M⁻¹ρ is not at its fixed point at a harmonic-balance solution: there its
+    # in-plane growth was +9.8e-9 (drag 0) and +2.1e-4 (drag 1e-4), and fit_response dropped the
+    # upper solution a measured point lies on.  The flow of the Ritz conditions has it as a fixed point.
+    m = ZARM.replace(drag=drag)
+    nu = 0.9760011788366225
+    sol = _hb.solutions(m, ZARM_F, [nu], nonplanar=False)
+    R = np.hypot(sol.planar[0][:, 0], sol.planar[0][:, 1])
+    g = sol.planar_in_plane[0]
+    assert len(R) == 3
+    small, middle, upper = np.argsort(R)
+    assert R[upper] == pytest.approx(0.20, abs=0.002)
+    assert g[small] == pytest.approx(-m.gamma / nu, rel=0.01)
+    assert g[middle] > 1e-4
+    assert g[upper] < -1e-3
+
+
+def test_in_plane_flow_is_singular_at_the_harmonic_balance_folds():
+    m = ZARM.replace(drag=1e-4)
+    folds = sloshsim.response.planar_folds(m, ZARM_F)
+    assert len(folds) == 2
+    for fo in folds:
+        X = np.array([fo.amplitude * math.cos(fo.phase), fo.amplitude * math.sin(fo.phase), 0.0, 0.0])
+        J = _hb.planar_in_plane_matrix(m, fo.nu, ZARM_F, X)
+        assert abs(np.linalg.det(J)) < 1e-4 * np.max(np.abs(J)) ** 2
+
+
+@pytest.mark.parametrize("nu", [0.9765, 0.977, 0.978])
+def test_in_plane_verdict_agrees_with_floquet_near_the_fold(nu):
+    from sloshsim import periodic, stability
+
+    m = ZARM.replace(drag=1e-4)
+    pr = sloshsim.response.planar(m, nu, ZARM_F)
+    sol = _hb.solutions(m, ZARM_F, [nu], nonplanar=False)
+    for X, g in zip(sol.planar[0], sol.planar_in_plane[0]):
+        hb = {"A": X[0], "B": X[1], "D": 0.0, "E": 0.0}
+        orbit = periodic.shoot(m, nu, ZARM_F, periodic.state_from_amplitudes(m, nu, hb), planar=True)
+        floquet = stability.floquet(m, nu, ZARM_F, orbit)
+        exact = np.log(np.max(np.abs(floquet.in_plane))) / (2 * np.pi)
+        assert (g <= _hb.STABLE_TOL) == (exact <= 0), (X, g, exact)
+    assert pr.count[0] == 3

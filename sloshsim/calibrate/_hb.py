@@ -14,8 +14,9 @@ the residual of :mod:`sloshsim.response`,
 
 and a harmonic-balance solution X = (A, B, D, E) is stable when every
 eigenvalue of the Jacobian of this flow has a negative real part.  For planar
-solutions its in-plane block gives the jumps (folds) and its out-of-plane
-block the Mathieu tongue; for rotary ones it gives the torus point where the
+solutions its out-of-plane block gives the Mathieu tongue, and the jumps (folds)
+come from the same averaging of ρ itself (:func:`planar_in_plane_matrix`), whose
+fixed points are exactly the planar solutions; for rotary ones it gives the torus point where the
 swirl turns erratic.  Against the exact Floquet edges of the default tank's
 regime map (C = 1.8, α = 2/3, γ = 0.005) the edges agree within 4e-4 in ν
 (tests/test_calibrate.py).
@@ -30,6 +31,7 @@ import numpy as np
 
 from .. import response
 from .._typing import ArrayLike, FloatArray
+from ..response._planar import PLANAR_DRAG
 
 if TYPE_CHECKING:
     from ..model import BauerModel
@@ -38,6 +40,7 @@ if TYPE_CHECKING:
 __all__ = [
     "slow_flow_matrix",
     "slow_flow_growth",
+    "planar_in_plane_matrix",
     "Solutions",
     "solutions",
     "growths",
@@ -118,6 +121,50 @@ def slow_flow_matrix(model: BauerModel, nu: ArrayLike, f: float, X: ArrayLike) -
     return np.einsum("ij,...jk->...ik", S, J) / (nu * nu)[..., None, None]
 
 
+def planar_in_plane_matrix(model: BauerModel, nu: ArrayLike, f: float, X: ArrayLike) -> FloatArray:
+    """In-plane (A, B) Jacobian of the slow flow whose equilibria are the planar harmonic balance's, (..., 2, 2).
+
+    The averaged flow of :func:`slow_flow_matrix` projects M(q)⁻¹ρ; its equilibria
+    are not the Ritz solutions (which project ρ) and, with the drag, it averages the
+    exact |q̇| q̇ where the planar harmonic balance uses its equivalent
+    γ_eq = γ + (4/3π) δ ν R.  At a planar solution X the Jacobian is then taken off
+    the flow's fixed point: near a fold, where the two fixed points part most, its
+    verdict on the large-amplitude solution is arbitrary (0.976 of ω_s at 0.17 % of
+    the ZARM tank: Re λ ≈ 1e-8 without drag, 2e-4 with δ = 1e-4, while the exact orbit
+    nearest the fold is stable).  Here the same averaging projects ρ itself: with
+    q = a cos θ + b sin θ and a′ cos θ + b′ sin θ = 0,
+    ν² L (a′, b′) = −½ (R_c, R_s), L = 2[[−⟨M s c⟩, ⟨M c²⟩], [−⟨M s²⟩, ⟨M s c⟩]],
+    (R_c, R_s) the planar Ritz conditions of :func:`sloshsim.response.ritz_residual`
+    with γ → γ_eq.  For M = 1 this is the slow flow of :func:`slow_flow_matrix`; for
+    any M its fixed points are the harmonic-balance solutions and its determinant
+    vanishes at their folds (:func:`sloshsim.response.planar_folds`), so the middle
+    solution between two folds is the saddle and the others are nodes or foci.
+    """
+    X = np.asarray(X, dtype=float)
+    nu = np.broadcast_to(np.asarray(nu, dtype=float), X.shape[:-1])
+    base = model.replace(gamma=0.0, drag=0.0)
+    unit = model.replace(gamma=1.0, drag=0.0)
+    kd = PLANAR_DRAG * model.drag
+
+    def ritz(Y: FloatArray) -> FloatArray:
+        r0 = response.ritz_residual(base, nu, f, Y)[..., :2]
+        r1 = response.ritz_residual(unit, nu, f, Y)[..., :2]
+        geq = model.gamma + kd * nu * np.hypot(Y[..., 0], Y[..., 1])
+        return r0 + geq[..., None] * (r1 - r0)
+
+    h = 1e-7 * np.maximum(1.0, np.max(np.abs(X), axis=-1, keepdims=True))
+    dR = np.empty(X.shape[:-1] + (2, 2))
+    for k in range(2):
+        e = np.zeros(4)
+        e[k] = 1.0
+        dR[..., :, k] = (ritz(X + h * e) - ritz(X - h * e)) / (2 * h)
+    eta = X[..., 0, None] * _COS + X[..., 1, None] * _SIN
+    M = 1.0 + model.C**2 * eta * eta
+    msc, mcc, mss = (2.0 * np.mean(M * w, -1) for w in (_SIN * _COS, _COS * _COS, _SIN * _SIN))
+    L = np.stack([np.stack([-msc, mcc], -1), np.stack([-mss, msc], -1)], -2)
+    return -0.5 * np.linalg.solve(L, dR) / (nu * nu)[..., None, None]
+
+
 def _growth(mat: FloatArray) -> FloatArray:
     if mat.shape[0] == 0:
         return np.zeros(0)
@@ -154,7 +201,8 @@ class Solutions:
     nu : (n,)
     planar : list of (k_i, 4) arrays, the planar solutions (D = E = 0) at each ν.
     planar_growth : list of (k_i,) arrays, max Re λ of the slow flow (all four directions).
-    planar_in_plane : list of (k_i,) arrays, max Re λ of the in-plane block only.
+    planar_in_plane : list of (k_i,) arrays, max Re λ of the in-plane flow whose equilibria
+        the planar solutions are (:func:`planar_in_plane_matrix`).
     nonplanar : list of (m_i, 4) arrays (E > 0 of each mirror pair).
     nonplanar_growth : list of (m_i,) arrays.
     """
@@ -193,8 +241,8 @@ def _row_growths(
 ) -> list[FloatArray] | tuple[list[FloatArray], list[FloatArray]]:
     """max Re λ of every solution of every row in one vectorized call, split back per row.
 
-    Returns the list of (k_i,) arrays of the full slow flow and, with ``in_plane``,
-    also that of its in-plane (A, B) block.
+    Returns the list of (k_i,) arrays of the full slow flow and, with ``in_plane`` (planar
+    rows only), also that of the in-plane flow of :func:`planar_in_plane_matrix`.
     """
     counts = [len(r) for r in rows]
     if sum(counts) == 0:
@@ -207,7 +255,8 @@ def _row_growths(
     full = np.split(np.max(np.linalg.eigvals(mat).real, axis=-1), cuts)
     if not in_plane:
         return full
-    return full, np.split(np.max(np.linalg.eigvals(mat[:, :2, :2]).real, axis=-1), cuts)
+    inp = np.max(np.linalg.eigvals(planar_in_plane_matrix(model, nus, f, X)).real, axis=-1)
+    return full, np.split(inp, cuts)
 
 
 def growths(model: BauerModel, f: float, nu: ArrayLike, rows: Sequence[FloatArray]) -> list[FloatArray]:

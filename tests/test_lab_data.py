@@ -94,9 +94,9 @@ def test_backbone_follows_the_free_decays(script: ModuleType, lab: Any, fits: di
 
 @pytest.mark.xfail(
     strict=True,
-    reason="fit_response's evaluation with drag > 0 drops the upper-branch solution of the 0.17 % point at "
-    "Ω/ω_ref 0.976 (δ = 1e-4 raises the cost from 0.028 to 0.227 at the constant-damping optimum), "
-    "so the drag fit ends above the nested model's optimum",
+    reason="the constant-damping optimum (cost 0.0236) puts the planar fold of the 0.17 % response just below "
+    "the point at Ω/ω_ref 0.976, on the upper branch; δ = 1e-4 moves the fold past it (cost 0.226) unless ω "
+    "drops by 5e-5 with it (0.0237), a sliver the drag fit's local search does not reach (it ends at 0.221)",
 )
 def test_drag_fit_is_at_least_as_good_as_constant_damping(script: ModuleType, lab: Any, fits: dict[float, Any]) -> None:
     # δ = 0 is inside the drag fit's parameter space: its optimum cannot cost more.

@@ -38,6 +38,7 @@ __all__ = [
     "Rhs",
     "preset_state",
     "check_run",
+    "disc_wall",
     "check_t_eval",
     "default_t_eval",
     "solve_piecewise",
@@ -204,6 +205,23 @@ def solve_piecewise(
     return sol
 
 
+def disc_wall(limit: float, n_masses: int) -> Callable[[float, FloatArray], float]:
+    """The wall |q| = ``limit`` as an event function: limit² − max_n |q_n|² over the masses'
+    (η, ζ), the first two entries of each block of four (positive inside)."""
+    lim2 = limit * limit
+    if n_masses == 1:
+
+        def one(t: float, s: FloatArray) -> float:
+            return lim2 - (s[0] * s[0] + s[1] * s[1])
+
+        return one
+
+    def many(t: float, s: FloatArray) -> float:
+        return lim2 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(n_masses))
+
+    return many
+
+
 def integrate(
     rhs: Rhs,
     s0: FloatArray,
@@ -213,8 +231,7 @@ def integrate(
     rtol: float,
     atol: float,
     method: IVPMethod,
-    limit: float | None = None,
-    event: Callable[[float, FloatArray], float] | None = None,
+    event: Callable[[float, FloatArray], float],
     assemble: Callable[[FloatArray, FloatArray], Trajectory],
     wall: str,
     breaks: Sequence[float] = (),
@@ -224,20 +241,12 @@ def integrate(
     The integration restarts at ``breaks`` (the excitation's ``breakpoints``, see
     :func:`solve_piecewise`).
 
-    The wall is |q| = ``limit`` for the first two state components, or
-    ``event(t, s)`` crossing zero downward if given.  ``assemble(t, states)``
+    The wall is ``event(t, s)`` crossing zero downward (:func:`disc_wall` for slosh
+    masses on their discs).  ``assemble(t, states)``
     turns the samples into a Trajectory.  A run that reaches the wall
     (``wall`` says what that means) or turns non-finite raises
     :class:`SloshDivergence` carrying the finite samples before it.
     """
-    if event is None:
-        if limit is None:
-            raise ValueError("limit or event must be given (got neither)")
-        lim2 = limit * limit
-
-        def event(t: float, s: FloatArray) -> float:
-            return lim2 - (s[0] * s[0] + s[1] * s[1])
-
     # solve_ivp reads these attributes of the event function; mypy does not model attributes set on a function.
     event.terminal = True  # type: ignore[attr-defined]
     event.direction = -1  # type: ignore[attr-defined]

@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from . import _validate as v
 from . import dynamics, total
-from ._integrate import Initial, preset_state
+from ._integrate import Initial, disc_wall, preset_state
 from ._typing import ArrayLike, FloatArray
 from .excitation import Excitation, as_excitation
 from .motion import TankMotion, as_motion
@@ -61,22 +61,6 @@ def kappa(order: int) -> float:
     """
     p = v.integer_at_least("order", order, 1)
     return math.factorial(2 * p) / (2 ** (2 * p - 1) * math.factorial(p) ** 2)
-
-
-def _disc_wall(limit: float, n_masses: int) -> Callable[[float, FloatArray], float]:
-    """limit² − max_n |q_n|² over the masses' (η, ζ), the first two of each block of four."""
-    lim2 = limit * limit
-    if n_masses == 1:
-
-        def one(t: float, s: FloatArray) -> float:
-            return lim2 - (s[0] * s[0] + s[1] * s[1])
-
-        return one
-
-    def many(t: float, s: FloatArray) -> float:
-        return lim2 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(n_masses))
-
-    return many
 
 
 @dataclass(frozen=True)
@@ -251,7 +235,7 @@ class BauerModel(System):
         return dynamics.make_rhs(self, motion)
 
     def wall(self, motion: Excitation) -> Callable[[float, FloatArray], float]:
-        return _disc_wall(1.0, 1)
+        return disc_wall(1.0, 1)
 
     def fields(
         self,
@@ -633,7 +617,7 @@ class LiquidModel(System):
         return total.make_rhs(self, motion)
 
     def wall(self, motion: TankMotion) -> Callable[[float, FloatArray], float]:
-        return _disc_wall(1.0, self.n_modes)
+        return disc_wall(1.0, self.n_modes)
 
     def fields(
         self,

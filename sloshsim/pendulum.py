@@ -37,7 +37,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import _validate as v
-from ._integrate import Initial, preset_state
+from ._integrate import Initial, disc_wall, preset_state
 from ._typing import ArrayLike, FloatArray
 from .dynamics import _check_start
 from .excitation import Excitation, Harmonic, as_excitation
@@ -172,12 +172,7 @@ class PendulumModel(System):
 
     def wall(self, motion: Excitation) -> Callable[[float, FloatArray], float]:
         # The reference run stops a hair inside the domain (WALL_MARGIN).
-        lim2 = (self.max_displacement * (1.0 - WALL_MARGIN)) ** 2
-
-        def event(t: float, s: FloatArray) -> float:
-            return lim2 - (s[0] * s[0] + s[1] * s[1])
-
-        return event
+        return disc_wall(self.max_displacement * (1.0 - WALL_MARGIN), 1)
 
     def fields(self, motion: Excitation, t: FloatArray, states: FloatArray, **reported: Any) -> dict[str, Any]:
         """The bob's rise and its force on the tank from the equations (the rise unless reported: ``vertical``)."""

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._integrate import integrate
+from .._integrate import disc_wall, integrate
 from .._typing import ArrayLike, FloatArray
 from ..dynamics import energy, tangent
 from ..system import check_model
@@ -69,9 +69,6 @@ def _reference(
         out = f(states, (-ay(t) / a, -ax(t) / a))
         return [v for row in out for v in row]
 
-    def wall(t: float, s: FloatArray) -> float:
-        return 1.0 - max(s[4 * n] ** 2 + s[4 * n + 1] ** 2 for n in range(N))
-
     def build(t: FloatArray, states: FloatArray) -> Trajectory:
         return _assemble(model, move, t, states.reshape(len(t), N, 4), "reference")
 
@@ -83,7 +80,7 @@ def _reference(
         rtol=rtol,
         atol=atol,
         method="DOP853",
-        event=wall,
+        event=disc_wall(1.0, N),
         assemble=build,
         wall=check_model(model).wall_message,
         breaks=(*move.lateral.breakpoints, *move.cross.breakpoints),

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -317,8 +317,8 @@ def _drag_curve(bm: BauerModel, f: float, R: FloatArray) -> tuple[FloatArray, Fl
     return lo, hi
 
 
-def _drag_residual(bm: BauerModel, f: float, R: complex, nu: float) -> complex:
-    """G(R, ν) of :func:`_drag_curve` (complex R allowed: its derivative by complex step)."""
+def _drag_residual(bm: BauerModel, f: float, R: Any, nu: Any) -> Any:
+    """G(R, ν) of :func:`_drag_curve` (complex R allowed: its derivative by complex step), of scalars or arrays."""
     p = bm.order
     C2, kd = bm.C**2, PLANAR_DRAG * bm.drag
     u = R * R
@@ -343,9 +343,12 @@ def _drag_folds(bm: BauerModel, f: float, Rmax: float, n_grid: int) -> list[Fold
 
     R = np.linspace(Rmax / n_grid, Rmax, n_grid)
     folds: list[Fold] = []
+    curves = _drag_curve(bm, f, R)  # both columns in one batched root solve
     for j in (0, 1):
-        X = _drag_curve(bm, f, R)[j]
-        g = np.array([dG(float(r), j) for r in R])
+        X = curves[j]
+        # ∂G/∂R on the grid, all at once (the complex step of dG)
+        with np.errstate(invalid="ignore"):
+            g = _drag_residual(bm, f, R + 1e-30j, np.sqrt(X)).imag / 1e-30
         for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) * np.sign(g[1:]) < 0)):
             ends = {float(R[i]): float(g[i]), float(R[i + 1]): float(g[i + 1])}
 

@@ -255,7 +255,9 @@ def _roots_rows(C: ArrayLike) -> list[FloatArray]:
         for _ in range(3):
             d = P.polyval(x, dc.T, tensor=False)
             x = np.where(d != 0, x - P.polyval(x, c.T, tensor=False) / np.where(d != 0, d, 1.0), x)
+        x = np.sort(x, axis=0)  # NaN last
+        keep = np.isfinite(x)
+        keep[1:] &= x[1:] != x[:-1]  # distinct (np.unique per row, without its cost)
         for j, r in enumerate(rows):
-            xr = x[:, j]
-            out[r] = np.unique(xr[np.isfinite(xr)])
+            out[r] = x[keep[:, j], j]
     return out

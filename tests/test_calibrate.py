@@ -256,6 +256,9 @@ def test_response_fit_refuses_bad_options():
         calibrate.fit_response(pts, TANK, regime_scale=-1)
     with pytest.raises(ValueError, match="4 residuals for 4 parameters"):
         calibrate.fit_response(pts, TANK, fit=("alpha", "C", "gamma", "omega"), check=False)
+    still = {**pts, "mass_m": [0.0, 0.0, 0.0, 0.0], "nu": [0.9, 0.95, 1.05, 1.1]}
+    with pytest.raises(ValueError, match=r"every in-plane amplitude \(mass_m\) is 0"):
+        calibrate.fit_response(still, TANK, fit=("gamma",), check=False)
 
 
 # -- records ------------------------------------------------------------------------------------

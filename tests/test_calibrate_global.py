@@ -258,3 +258,34 @@ def test_backbone_window_ignores_the_splines_end():
     assert move.end < t0 < move.end + bb.natural_period and t1 == rec.t[-1]
     res = calibrate.fit_backbone(dec, TANK, signal="wave", start={"C": 2.0})
     assert _inside(res, "alpha", 0.55) and _inside(res, "omega", bb.omega)
+
+
+def test_response_cost_is_continuous_as_a_fold_passes_a_point():
+    """A planar point on the upper branch just above its fold (ν 0.9728 against 0.97245):
+    raising ω moves the point's ν = Ω/ω past the fold, where the upper branch ends.  The
+    point then belongs to the fold, at a cost growing with its ν-distance; without that it
+    jumps to the lower branch (amplitude 0.075 against 0.187: a cost step of about 0.18)."""
+    from sloshsim import response
+    from sloshsim.calibrate import _response
+
+    model = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.01)
+    f = 0.004
+    tip = min(response.planar_folds(model, f), key=lambda fo: fo.nu)  # the upper branch's end
+    nu_p = tip.nu + 3.5e-4
+    pr = response.planar(model, np.array([nu_p]), f)
+    amp = float(np.nanmax(np.hypot(pr.A[0], pr.B[0])))  # the upper, stable solution
+    st = _common.start_from(model)
+    data = _response._resolve({"forcing": [f], "nu": [nu_p], "mass_m": [amp * model.radius]}, st)
+    prob = _response._Problem(data, st, ("omega",), 0.1, 0.02 * amp, [model.omega])
+    scan = model.omega * (1.0 + np.linspace(0.0, 8e-4, 81))
+    cost = np.array([0.5 * float(r @ r) for r in (prob.fun(np.array([w])) for w in scan)])
+    # the far end of the scan is past the fold: only the lower branch is left at the point's ν
+    nu_end = nu_p * model.omega / scan[-1]
+    assert nu_end < tip.nu
+    left = response.planar(model, np.array([nu_end]), f)
+    assert np.nanmax(np.hypot(left.A[0], left.B[0])) < 0.6 * amp
+    ev = prob.evaluate(prob.model(np.array([scan[-1]])))
+    assert ev.defect[0] == pytest.approx(nu_end - tip.nu, rel=1e-9)  # matched with the fold
+    assert cost[0] < 1e-10  # the point is on the branch at the start
+    assert np.max(np.abs(np.diff(cost))) < 2e-3  # no step; a ν-step of 1e-5 past the fold costs 1e-3 at most
+    assert cost[-1] > 10 * np.max(np.abs(np.diff(cost)))  # and it does cost

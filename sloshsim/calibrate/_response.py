@@ -101,6 +101,9 @@ class _Evaluation:
     amp: FloatArray  # (n,) model in-plane amplitude at each point (NaN where not fitted)
     cross: FloatArray  # (n,) model out-of-plane amplitude
     X: list[FloatArray | None]  # per point the chosen (A, B, D, E) or None
+    # (n,) ν of the point minus ν of the chosen solution: 0 on a branch at the point's ν, ν − ν_fold
+    # where the point is matched with the end (fold) of a planar branch
+    defect: FloatArray
     distance: FloatArray  # (n,) ν-distance to the nearest band of the observed regime (NaN: no obs)
     margin: FloatArray  # (n,) stability margin of the observed regime at the point
     hb_label: ObjectArray  # (n,) the harmonic-balance regime at the point ("" where not evaluated)
@@ -116,13 +119,21 @@ class _Problem:
     """The residual vector of a response fit and its cheap finite-difference Jacobian."""
 
     def __init__(
-        self, data: _Data, start: Start, names: tuple[str, ...], regime_scale: float, floor: float, typical: ArrayLike
+        self,
+        data: _Data,
+        start: Start,
+        names: tuple[str, ...],
+        regime_scale: float,
+        floor: float,
+        typical: ArrayLike,
+        frequency_scale: float = 0.003,
     ) -> None:
         self.data = data
         self.typical = np.asarray(typical, dtype=float)
         self.start = start
         self.names = names
         self.regime_scale = regime_scale
+        self.frequency_scale = frequency_scale
         self.floor = floor
         d = data
         # Per y0/a: the points whose amplitudes are fitted and those with an observed regime.
@@ -133,6 +144,7 @@ class _Problem:
             obs_idx = idx[d.regime[idx] != ""]
             self.groups.append((float(fv), amp_idx, obs_idx))
         self.amp_rows = np.flatnonzero(d.kind != "")
+        self.planar_rows = np.flatnonzero(d.kind == "planar")
         self.cross_rows = np.flatnonzero((d.kind == "rotary") & np.isfinite(d.cross))
         self.obs_rows = np.flatnonzero(d.regime != "")
         self._cache: tuple[FloatArray, _Evaluation] | None = None
@@ -150,6 +162,7 @@ class _Problem:
             amp=np.full(n, np.nan),
             cross=np.full(n, np.nan),
             X=[None] * n,
+            defect=np.zeros(n),
             distance=np.full(n, np.nan),
             margin=np.full(n, np.nan),
             hb_label=np.full(n, "", dtype=object),
@@ -173,9 +186,10 @@ class _Problem:
         need_np = bool(len(obs_idx)) or bool(np.any(d.kind[amp_idx] == "rotary"))
         nu_all = np.concatenate([nu_pts, nu_obs, grid])
         sol = _hb.solutions(model, f, nu_all, nonplanar=need_np)
+        tips = self._tips(model, f, amp_idx)
         for k, i in enumerate(amp_idx):
-            X = self._choose(sol, k, d.kind[i], d.amp[i], d.cross[i])
-            self._store(ev, i, X)
+            X, defect = self._choose(sol, k, d.kind[i], d.amp[i], d.cross[i], tips)
+            self._store(ev, i, X, defect)
         if len(obs_idx):
             m0, k = len(amp_idx), len(obs_idx)
             ev.regime_np[f] = (grid, sol.nonplanar[m0 : m0 + k], sol.nonplanar[m0 + k :])
@@ -235,8 +249,41 @@ class _Problem:
             return rm
         return np.minimum(-pm, -rm)  # erratic: neither stable
 
-    def _choose(self, sol: _hb.Solutions, k: int, kind: str, amp: float, cross: float) -> FloatArray:
-        """The solution at row k that the measured point belongs to (the nearest stable one)."""
+    def _tips(self, model: BauerModel, f: float, amp_idx: IntArray) -> list[tuple[float, FloatArray]]:
+        """The folds of the planar response at y0/a = f, as (ν, (A, B, 0, 0)): the ends of its stable branches."""
+        if not np.any(self.data.kind[amp_idx] == "planar"):
+            return []
+        try:
+            folds = response.planar_folds(model, f, n_grid=1000)  # Brent refines: the grid only brackets
+        except ValueError:  # a curve the fold search cannot follow: no ends offered
+            return []
+        return [
+            (fo.nu, np.array([fo.amplitude * math.cos(fo.phase), fo.amplitude * math.sin(fo.phase), 0.0, 0.0]))
+            for fo in folds
+        ]
+
+    def _tip_cost(self, nu: float, amp: float, scale: float, tips: list[tuple[float, FloatArray]]) -> FloatArray:
+        """Each fold's squared distance from the point (ν, amp): relative amplitude and ν / frequency_scale."""
+        return np.array(
+            [((math.hypot(X[0], X[1]) - amp) / scale) ** 2 + ((nu - nt) / self.frequency_scale) ** 2 for nt, X in tips]
+        )
+
+    def _choose(
+        self,
+        sol: _hb.Solutions,
+        k: int,
+        kind: str,
+        amp: float,
+        cross: float,
+        tips: list[tuple[float, FloatArray]],
+    ) -> tuple[FloatArray, float]:
+        """The solution at row k that the measured point belongs to (the nearest stable one), and its ν defect.
+
+        A planar point may also belong to the end of a branch, a fold a little off its ν:
+        where a parameter change moves the fold past the point, the branch it was on
+        ends there, and the fold, at a cost growing with the ν-distance, takes over
+        from it continuously (instead of a jump to another branch).
+        """
         scale = max(amp, self.floor)
         if kind == "rotary" and len(sol.nonplanar[k]):
             cands = sol.nonplanar[k]
@@ -246,19 +293,29 @@ class _Problem:
             dist = ((np.hypot(cands[:, 0], cands[:, 1]) - amp) / scale) ** 2
             if math.isfinite(cross):
                 dist += ((np.hypot(cands[:, 2], cands[:, 3]) - cross) / max(cross, self.floor)) ** 2
-            return cands[int(np.argmin(dist))]
+            return cands[int(np.argmin(dist))], 0.0
         cands = sol.planar[k]
-        if not len(cands):
-            return np.zeros(4)
-        stable = sol.planar_in_plane[k] <= _hb.STABLE_TOL
-        if np.any(stable):
-            cands = cands[stable]
-        dist = np.abs(np.hypot(cands[:, 0], cands[:, 1]) - amp)
-        return cands[int(np.argmin(dist))]
+        nu = float(sol.nu[k])
+        tip_cost = self._tip_cost(nu, amp, scale, tips) if kind == "planar" else np.zeros(0)
+        if not len(cands) and not len(tips):
+            return np.zeros(4), 0.0
+        if len(cands):
+            stable = sol.planar_in_plane[k] <= _hb.STABLE_TOL
+            if np.any(stable):
+                cands = cands[stable]
+            dist = ((np.hypot(cands[:, 0], cands[:, 1]) - amp) / scale) ** 2
+        else:
+            dist = np.zeros(0)
+        j = int(np.argmin(np.concatenate([dist, tip_cost])))
+        if j < len(dist):
+            return cands[j], 0.0
+        nt, X = tips[j - len(dist)]
+        return X, nu - nt
 
     @staticmethod
-    def _store(ev: _Evaluation, i: int, X: FloatArray) -> None:
+    def _store(ev: _Evaluation, i: int, X: FloatArray, defect: float = 0.0) -> None:
         ev.X[i] = np.asarray(X, dtype=float)
+        ev.defect[i] = defect
         ev.amp[i] = math.hypot(X[0], X[1])
         ev.cross[i] = math.hypot(X[2], X[3])
 
@@ -281,14 +338,33 @@ class _Problem:
                 self._store(ev, i, X[k])
         planar = [i for i in amp_idx if i not in rot]
         if planar:
-            pr = response.planar(model, d.Omega[planar] / w, f)
+            nus = d.Omega[planar] / w
+            pr = response.planar(model, nus, f)
+            tips = self._tips(model, f, np.asarray(planar))
             for k, i in enumerate(planar):
+                # the solution nearest the base one: a root at the point's ν, or a fold (the end of the
+                # base's branch, when the change moved it past the point)
                 ok = np.isfinite(pr.A[k])
-                if not np.any(ok):
-                    return False
+                scale = max(d.amp[i], self.floor)
                 amps = np.hypot(pr.A[k][ok], pr.B[k][ok])
-                j = int(np.argmin(np.abs(amps - base.amp[i])))
-                self._store(ev, i, np.array([pr.A[k][ok][j], pr.B[k][ok][j], 0.0, 0.0]))
+                cost = np.concatenate(
+                    [
+                        ((amps - base.amp[i]) / scale) ** 2 + (base.defect[i] / self.frequency_scale) ** 2,
+                        [
+                            ((math.hypot(X[0], X[1]) - base.amp[i]) / scale) ** 2
+                            + ((nus[k] - nt - base.defect[i]) / self.frequency_scale) ** 2
+                            for nt, X in tips
+                        ],
+                    ]
+                )
+                if not len(cost):
+                    return False
+                j = int(np.argmin(cost))
+                if j < len(amps):
+                    self._store(ev, i, np.array([pr.A[k][ok][j], pr.B[k][ok][j], 0.0, 0.0]))
+                else:
+                    nt, X = tips[j - len(amps)]
+                    self._store(ev, i, X, float(nus[k] - nt))
         if not edges:
             for i in obs_idx:
                 ev.distance[i] = 0.0
@@ -306,7 +382,8 @@ class _Problem:
             d.cross[self.cross_rows], self.floor
         )
         r_reg = ev.distance[self.obs_rows] / self.regime_scale
-        return np.concatenate([r_amp, r_cross, r_reg])
+        r_end = ev.defect[self.planar_rows] / self.frequency_scale
+        return np.concatenate([r_amp, r_cross, r_reg, r_end])
 
     def fun(self, x: ArrayLike) -> FloatArray:
         x = np.asarray(x, dtype=float)
@@ -465,6 +542,7 @@ def fit_response(
     start: dict[str, float] | None = None,
     tank: CylindricalTank | None = None,
     regime_scale: float = 0.1,
+    frequency_scale: float = 0.003,
     amplitude_floor: float = 0.02,
     check: bool = True,
     max_nfev: int = 100,
@@ -499,6 +577,13 @@ def fit_response(
         ν-distance (> 0) that costs as much as a 100 % amplitude error when an
         observed regime lies outside the model's band for it (default 0.1:
         a band edge 0.001 in ν on the wrong side weighs like a 1 % amplitude error).
+    frequency_scale : float
+        ν-distance (> 0) that costs as much as a 100 % amplitude error when a
+        planar point lies beyond the end (fold) of the branch it belongs to
+        (default 0.003: 1e-4 in ν past the fold weighs like a 3 % amplitude
+        error, a rig's frequency resolution beside its amplitude scatter).  It
+        keeps the fit's cost continuous when a parameter change moves a fold
+        past a point near the top of the resonance (docs/calibration.md).
     amplitude_floor : float
         Relative residuals divide by max(data, floor × largest in-plane amplitude);
         in (0, 1], default 0.02.
@@ -533,6 +618,7 @@ def fit_response(
     t0 = time.perf_counter()
     names = check_fit(fit, FIT_RESPONSE, "fit_response")
     regime_scale = v.positive("regime_scale", regime_scale)
+    frequency_scale = v.positive("frequency_scale", frequency_scale)
     amplitude_floor = v.positive("amplitude_floor", amplitude_floor)
     if amplitude_floor > 1.0:
         raise ValueError(f"amplitude_floor must be a fraction in (0, 1] (got {amplitude_floor!r})")
@@ -551,8 +637,13 @@ def fit_response(
     if "omega" in names and not np.any(data.kind != ""):
         raise ValueError("fit 'omega' needs measured amplitudes, not only regimes")
     biggest = np.nanmax(data.amp) if np.any(np.isfinite(data.amp)) else 1.0
+    if biggest <= 0.0:
+        raise ValueError(
+            f"{data.source}: every in-plane amplitude ({data.unit}) is 0: the points show no response "
+            f"to fit (at least one must be > 0)"
+        )
     typical = np.array([st.model.omega if k == "omega" else PARAMETERS[k].typical for k in names])
-    problem = _Problem(data, st, names, regime_scale, amplitude_floor * biggest, typical)
+    problem = _Problem(data, st, names, regime_scale, amplitude_floor * biggest, typical, frequency_scale)
     lower = np.array([PARAMETERS[k].lower for k in names])
     x0 = np.array([getattr(st.model, k) for k in names], dtype=float)
     local: list[tuple[float, FloatArray]] = []

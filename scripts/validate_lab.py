@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -130,22 +131,33 @@ def predicted_peak(model: sloshsim.BauerModel, level: float) -> tuple[float, flo
     """The planar harmonic-balance response's maximum at A/L = ``level`` %: (X % of L, Ω/ω_ref).
 
     The curve ν(R) is closed-form (:func:`sloshsim.response.planar_curve`); its
-    two columns meet at the largest R of the curve that rises from R = 0.
+    two columns meet at the largest R of the curve that rises from R = 0, the end
+    of the first run of amplitudes with a real ν (with drag the quartic in ν has
+    roots at larger R too, off that curve): bracketed on a grid, then bisected.
     """
-    R = np.linspace(1e-5, 0.95, 40001)
-    for _ in range(3):  # refine around the top
-        nu = response.planar_curve(model, forcing(level), R).nu
-        # the top of the curve that rises from small R (with drag the quartic in ν has
-        # roots at larger R too, off that curve)
-        ok = np.abs(nu[:, 0] - 1) < 0.5  # NaN: False
-        first = int(np.argmax(ok))
-        gap = ~ok[first:]
-        j = first + (int(np.argmax(gap)) - 1 if np.any(gap) else len(gap) - 1)
-        if j + 1 >= len(R):
-            break
-        R = np.linspace(R[max(j - 1, 0)], R[j + 1], 2001)
-    nu_top = float(nu[j, 0])  # the lower root: with drag the other column may be a root off the curve
-    return float(eta_to_com(R[j])), nu_top * model.omega / OMEGA_REF
+    f = forcing(level)
+
+    def on_curve(nu: FloatArray) -> npt.NDArray[np.bool_]:
+        return np.abs(nu - 1.0) < 0.5  # NaN (no real root) and the far roots of the drag's quartic: False
+
+    def both(r: float) -> FloatArray:
+        return response.planar_curve(model, f, np.array([r])).nu[0]
+
+    R = np.linspace(1e-5, 0.95, 4001)
+    ok = on_curve(response.planar_curve(model, f, R).nu[:, 0])
+    first = int(np.argmax(ok))
+    gap = ~ok[first:]
+    if not np.any(gap):
+        raise ValueError(f"the response at A/L = {level} % does not close below R = {R[-1]}")
+    j = first + int(np.argmax(gap)) - 1
+    lo, hi = float(R[j]), float(R[j + 1])
+    # Bisect while both roots are real and on the curve; closer than ~1e-9 to the
+    # top the pair is nearly double and the root polish is not to be trusted.
+    while hi - lo > 1e-9 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if bool(np.all(on_curve(both(mid)))) else (lo, mid)
+    nu_top = float(np.mean(both(lo)))  # the columns meet at the top: their mean is second-order accurate
+    return float(eta_to_com(lo)), nu_top * model.omega / OMEGA_REF
 
 
 def measured_peak(lab: Lab, level: float) -> tuple[float, float]:
@@ -155,18 +167,32 @@ def measured_peak(lab: Lab, level: float) -> tuple[float, float]:
     return float(lab.com[k]), float(lab.nu_ref[k])
 
 
-def curve_error(model: sloshsim.BauerModel, lab: Lab, level: float) -> float:
-    """Relative rms of the model against the measured points at ``level``: each point
-    against the nearest planar solution at its frequency off the unstable middle branch."""
+def curve_error(model: sloshsim.BauerModel, lab: Lab, level: float, frequency_scale: float = 0.003) -> float:
+    """Relative rms of the model against the measured points at ``level``.
+
+    Each point against the nearest planar solution at its frequency off the unstable
+    middle branch, or against a fold of the curve (the end of a branch) where that is
+    nearer in the fit's metric: relative amplitude error plus ν-distance /
+    ``frequency_scale`` (:func:`sloshsim.calibrate.fit_response`).  The rms is of the
+    amplitude errors alone.
+    """
     s = lab.level == level
     nu = lab.nu_ref[s] * OMEGA_REF / model.omega
     sol = response.planar(model, nu, forcing(level))
     R = np.where(sol.branch == "middle", np.nan, np.abs(sol.amplitude))
     X = eta_to_com(R)
+    folds = response.planar_folds(model, forcing(level))
+    tip_X = np.array([float(eta_to_com(fo.amplitude)) for fo in folds])
+    tip_nu = np.array([fo.nu for fo in folds])
     data = lab.com[s]
-    best = np.array(
-        [row[np.nanargmin(np.abs(row - d))] if np.any(np.isfinite(row)) else 0.0 for row, d in zip(X, data)]
-    )
+    best = np.zeros(len(data))
+    for k, (row, d) in enumerate(zip(X, data)):
+        row = row[np.isfinite(row)]
+        cand = np.concatenate([row, tip_X])
+        cost = np.concatenate(
+            [((row - d) / d) ** 2, ((tip_X - d) / d) ** 2 + ((nu[k] - tip_nu) / frequency_scale) ** 2]
+        )
+        best[k] = cand[int(np.argmin(cost))] if len(cand) else 0.0
     return float(np.sqrt(np.mean((best - data) ** 2)) / np.sqrt(np.mean(data**2)))
 
 

@@ -2,7 +2,8 @@
 
 The core of scripts/validate_lab.py on the measurements in ../shared/data/lab_rect_zarm/
 (not part of the repository; skipped where absent).  The bounds are what the
-validation (docs/validation.md) claims, with a margin of about twice the measured error.
+validation (docs/validation.md) claims: the measured errors with a margin (6.5 % against 7 % for
+the largest peak, the one closest to its bound).
 """
 
 import importlib.util
@@ -64,7 +65,7 @@ def test_fitted_frequency_is_linear_theorys(fits: dict[float, Any]) -> None:
 
 @pytest.mark.parametrize("held", [0.09, 0.17, 0.32])
 def test_leave_one_out_predicts_the_peak(script: ModuleType, lab: Any, fits: dict[float, Any], held: float) -> None:
-    # Measured: within 3.2 % in amplitude and 0.4 % in frequency (docs/validation.md).
+    # Measured: within 6.5 % in amplitude and 0.7 % in frequency (docs/validation.md).
     X_pred, nu_pred = script.predicted_peak(fits[held].model, held)
     X_meas, nu_meas = script.measured_peak(lab, held)
     assert X_pred == pytest.approx(X_meas, rel=0.07)
@@ -72,7 +73,7 @@ def test_leave_one_out_predicts_the_peak(script: ModuleType, lab: Any, fits: dic
 
 
 def test_held_out_largest_amplitude_curve(script: ModuleType, lab: Any, fits: dict[float, Any]) -> None:
-    # The 0.32 % response predicted from 0.09 and 0.17 %: 1.6 % rms over its 33 points.
+    # The 0.32 % response predicted from 0.09 and 0.17 %: 1.1 % rms over its 33 points.
     assert script.curve_error(fits[0.32].model, lab, 0.32) < 0.05
 
 
@@ -92,12 +93,6 @@ def test_backbone_follows_the_free_decays(script: ModuleType, lab: Any, fits: di
     assert rate == pytest.approx(fits[0.32].model.gamma * fits[0.32].model.omega, rel=0.15)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the constant-damping optimum (cost 0.0236) puts the planar fold of the 0.17 % response just below "
-    "the point at Ω/ω_ref 0.976, on the upper branch; δ = 1e-4 moves the fold past it (cost 0.226) unless ω "
-    "drops by 5e-5 with it (0.0237), a sliver the drag fit's local search does not reach (it ends at 0.221)",
-)
 def test_drag_fit_is_at_least_as_good_as_constant_damping(script: ModuleType, lab: Any, fits: dict[float, Any]) -> None:
     # δ = 0 is inside the drag fit's parameter space: its optimum cannot cost more.
     if not script.HAS_DRAG:

@@ -1,24 +1,27 @@
-"""Many runs of one slosh model at once: MuJoCo's thread-pool batch with the compiled physics.
+"""Many runs of one slosh model at once: the compiled physics on several threads.
 
 :func:`simulate_batch` runs members — a list of excitations and/or of initial
-states — of one model through :class:`mujoco.batch.Batch` on several threads.
-Every member shares one compiled MuJoCo model; its own motion lives in the
-plugin's state (a :class:`~sloshsim.analog._config.MotionConfig` a drive), its own start in
+states — of one model on several threads, each stepping its members with the
+sampled loop in C (``sloshsim_run`` of the plugin library, which releases the
+GIL).  Every member shares one compiled MuJoCo model (a copy per thread); its
+own motion lives in the plugin's state (a
+:class:`~sloshsim.analog._config.MotionConfig` a drive), its own start in
 qpos/qvel, so the members need no model of their own.  The output is one
-:class:`~sloshsim.Trajectory` per member, the same (to rounding) as running
-them one by one; tests hold it to 1e-12.  With ``executor=``, the members are
+:class:`~sloshsim.Trajectory` per member, the same steps as running them one
+by one (bit-identical; tests hold it to 1e-12).  With ``executor=``, the members are
 split into chunks run by the executor's workers (processes, or a Dask cluster).
 """
 
 from __future__ import annotations
 
-import math
+import copy
+import os
+import threading
 from collections.abc import Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any, TypeAlias, TypeGuard, cast
 
 import mujoco
-import mujoco.batch
 import numpy as np
 
 from .. import _validate as v
@@ -207,18 +210,6 @@ def _run(
     m = sim.model
     n = len(motions)
     qpos0, qvel0, pstate0 = _start_rows(sim, motions, inits)
-    batch = mujoco.batch.Batch(m, nsim=n, nthread=0 if threads is None else threads)
-    batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE.value)
-    qpos, qvel, time = batch.bind("qpos"), batch.bind("qvel"), batch.bind("time")
-    pstate = batch.bind("plugin_state")
-    # Derived fields are filled by the calls after they are bound: bind before the first.
-    sens, user = batch.bind("sensordata"), batch.bind("userdata")
-    qpos[:] = qpos0
-    qvel[:] = qvel0
-    pstate[:] = pstate0
-    time[:] = 0.0
-    batch.forward()
-    steps = batch.expand("opt.timestep")
     ns = len(t_eval)
     raw = {
         "qpos": np.empty((n, ns, m.nq)),
@@ -227,52 +218,45 @@ def _run(
         "lam": np.empty((n, ns, len(sim._lam))),
     }
     out = sim._config.output
-    k = sim._config.rows
-    alive = np.ones(n, bool)
     done = np.zeros(n, int)
     why: list[tuple[float, str] | None] = [None] * n
     ix = sim.index[0]
     liq = sim.liquids[0]
-    a2 = liq.radius**2
+    walls = [(mode.qposadr, liq.radius**2) for mode in ix.modes]
     dt_max = sim.timestep
-    t_prev = 0.0
-    for i, ti in enumerate(t_eval):
-        gap = ti - t_prev
-        ids = np.flatnonzero(alive)
-        if not len(ids):
-            break
-        if gap > 0.0:
-            nstep = max(1, math.ceil(gap / dt_max * (1.0 - 1e-12)))
-            steps[:] = gap / nstep
-            try:
-                batch.step(ids, nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_ACC.value)
-            except mujoco.batch.SimulationError as err:
-                for j in err.ids:
-                    alive[j] = False
-                    why[j] = (float(ti), f"MuJoCo raised: {batch.error(int(j))}")
-            # Land exactly on the sample (the sum of nstep steps rounds), as a single run does.
-            time[ids] = float(ti)
-            batch.forward(np.flatnonzero(alive))
-        t_prev = float(ti)
-        for j in np.flatnonzero(alive):
-            qp, qv = qpos[j], qvel[j]
-            bad = not (np.all(np.isfinite(qp)) and np.all(np.isfinite(qv)))
-            if not bad:
-                for mode in ix.modes:
-                    if qp[mode.qposadr] ** 2 + qp[mode.qposadr + 1] ** 2 > a2:
-                        bad = True
-                        why[j] = (float(ti), "a slosh mass passed the tank wall (|r| > a)")
-                        break
-            elif why[j] is None:
-                why[j] = (float(ti), "non-finite state")
-            if bad:
-                alive[j] = False
-                continue
-            raw["qpos"][j, i] = qp
-            raw["qvel"][j, i] = qv
-            raw["sens"][j, i] = sens[j]
-            raw["lam"][j, i] = user[j, out : out + k]
-            done[j] = i + 1
+    reasons = {
+        1: "MuJoCo reported a non-finite acceleration (it resets the state then)",
+        2: "non-finite state",
+        3: "a slosh mass passed the tank wall (|r| > a)",
+    }
+    # Each thread steps its members one after the other on its own copy of the model (a run
+    # sets the model's timestep per interval) and its own data; the sampled loop runs in C
+    # without the GIL (sloshsim_run), so the threads run in parallel.
+    local = threading.local()
+
+    def member(j: int) -> None:
+        if not hasattr(local, "model"):
+            local.model = copy.deepcopy(m)
+            local.data = mujoco.MjData(local.model)
+        mj, dj = local.model, local.data
+        mujoco.mj_resetData(mj, dj)
+        dj.qpos[:] = qpos0[j]
+        dj.qvel[:] = qvel0[j]
+        dj.plugin_state[:] = pstate0[j]
+        dj.time = 0.0
+        rows = {key: raw[key][j] for key in raw}
+        got, code, _which = _native.sampled_run(mj, dj, t_eval, dt_max, 0, walls, out, rows)
+        done[j] = got
+        if code:
+            why[j] = (float(t_eval[got]), reasons[code])
+
+    nthread = max(1, min(n, threads if threads is not None else (os.cpu_count() or 1)))
+    if nthread == 1:
+        for j in range(n):
+            member(j)
+    else:
+        with ThreadPoolExecutor(nthread) as pool:
+            list(pool.map(member, range(n)))
     result = []
     meta: dict[str, Any] = {"timestep": dt_max, "integrator": sim.integrator, "batch": n, "callback": "compiled"}
     for j, mo in enumerate(motions):

@@ -20,6 +20,7 @@ and sloshsim uses the Python callback, saying so once (a :class:`UserWarning`).
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -28,9 +29,22 @@ import sys
 import tempfile
 import warnings
 from pathlib import Path
-from typing import TypedDict
+from typing import Any, TypedDict
 
-__all__ = ["PLUGIN", "SOURCE", "library_name", "build", "find", "load", "available", "reason", "warn_once"]
+import numpy as np
+
+__all__ = [
+    "PLUGIN",
+    "SOURCE",
+    "library_name",
+    "build",
+    "find",
+    "load",
+    "available",
+    "reason",
+    "warn_once",
+    "sampled_run",
+]
 
 #: The plugin's registered name.
 PLUGIN = "sloshsim.passive"
@@ -42,9 +56,11 @@ class _State(TypedDict):
     loaded: bool | None  # None until the first load()
     reason: str | None
     warned: bool
+    path: Path | None  # the library loaded
 
 
-_state: _State = {"loaded": None, "reason": None, "warned": False}
+_state: _State = {"loaded": None, "reason": None, "warned": False, "path": None}
+_run_fn: list[Any] = []  # the library's sloshsim_run, once looked up
 
 
 def _mujoco_paths() -> tuple[Path, Path | None, int]:
@@ -165,6 +181,7 @@ def load() -> bool:
         mujoco.mj_loadPluginLibrary(str(path))
         _check_registered()
         _state["loaded"] = True
+        _state["path"] = path
     except Exception as exc:  # any failure means: use the Python callback
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         _state["reason"] = text
@@ -201,3 +218,73 @@ def warn_once() -> None:
             UserWarning,
             stacklevel=3,
         )
+
+
+def _runner() -> Any:
+    """The library's ``sloshsim_run`` through ctypes (the library MuJoCo loaded, so one copy)."""
+    if not _run_fn:
+        path = _state["path"]
+        if not load() or path is None:
+            raise RuntimeError(f"the compiled passive physics is not available here: {reason()}")
+        fn = ctypes.CDLL(str(path)).sloshsim_run
+        dp, ip, i = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int), ctypes.c_int
+        vp = ctypes.c_void_p
+        fn.argtypes = [vp, vp, i, dp, ctypes.c_double, i, i, ip, dp, i, i, dp, dp, dp, dp, ip, ip]
+        fn.restype = i
+        _run_fn.append(fn)
+    return _run_fn[0]
+
+
+def _ptr(a: np.ndarray[Any, Any], kind: Any) -> Any:
+    return a.ctypes.data_as(ctypes.POINTER(kind))
+
+
+def sampled_run(
+    model: Any,
+    data: Any,
+    t_eval: np.ndarray[Any, Any],
+    dt_max: float,
+    badqacc: int,
+    walls: list[tuple[int, float]],
+    lam_adr: int,
+    out: dict[str, np.ndarray[Any, Any]],
+) -> tuple[int, int, int]:
+    """Step ``data`` through the samples ``t_eval`` in C, with no Python between them.
+
+    The loop of :meth:`sloshsim.analog.MultiSimulation.run_all` (the same steps,
+    the same arithmetic: bit-identical), for a model whose passive physics is
+    the plugin's.  ``walls``: (qpos address of a slosh mass's x joint, a²) per
+    mass; ``out``: C-contiguous float arrays "qpos", "qvel", "sens", "lam" of
+    one row per sample, filled up to the returned count.  Returns (good
+    samples, reason, which): reason 0 none, 1 MuJoCo's bad-acceleration
+    warning, 2 a non-finite state, 3 the wall of mass ``which``.
+    """
+    fn = _runner()
+    t = np.ascontiguousarray(t_eval, dtype=float)
+    adr = np.array([w[0] for w in walls] or [0], dtype=np.intc)
+    r2 = np.array([w[1] for w in walls] or [0.0], dtype=float)
+    for key in ("qpos", "qvel", "sens", "lam"):
+        arr = out[key]
+        if arr.dtype != np.float64 or not arr.flags.c_contiguous or len(arr) < len(t):
+            raise ValueError(f"out[{key!r}] must be a C-contiguous float array of one row per sample")
+    why, which = ctypes.c_int(0), ctypes.c_int(-1)
+    done = fn(
+        model._address,
+        data._address,
+        len(t),
+        _ptr(t, ctypes.c_double),
+        float(dt_max),
+        int(badqacc),
+        len(walls),
+        _ptr(adr, ctypes.c_int),
+        _ptr(r2, ctypes.c_double),
+        int(lam_adr),
+        out["lam"].shape[1],
+        _ptr(out["qpos"], ctypes.c_double),
+        _ptr(out["qvel"], ctypes.c_double),
+        _ptr(out["sens"], ctypes.c_double),
+        _ptr(out["lam"], ctypes.c_double),
+        ctypes.byref(why),
+        ctypes.byref(which),
+    )
+    return int(done), why.value, which.value

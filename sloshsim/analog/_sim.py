@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -350,7 +351,7 @@ class MultiSimulation:
     def step(self, nstep: int = 1) -> None:
         """Advance ``nstep`` steps of the current timestep with the callback installed."""
         nstep = v.integer_at_least("nstep", nstep, 1)
-        with _passive.installed():
+        with _passive.installed() if self._call is not None else contextlib.nullcontext():
             mujoco.mj_step(self.model, self.data, nstep)
 
     # -- state ----------------------------------------------------------------------------------
@@ -449,20 +450,55 @@ class MultiSimulation:
             self.records[mt.prefix] = record
         return out
 
+    def _walls(self) -> list[tuple[_spec.Mount, int, LiquidModel, int]]:
+        """(mount, mode index, liquid, qpos address of the mass's x joint) of every slosh mass, in order."""
+        return [
+            (mt, k, liq, mode.qposadr)
+            for mt, ix, liq in zip(self.mounts, self.index, self.liquids)
+            for k, mode in enumerate(ix.modes)
+        ]
+
+    @staticmethod
+    def _wall_text(mt: _spec.Mount, k: int, liq: LiquidModel) -> str:
+        which = "slosh mass" if liq.n_modes == 1 else f"slosh mass of mode {k + 1}"
+        return f"the {which} of tank {mt.prefix!r} passed the tank wall (|r| > a)"
+
+    _BADQACC = "MuJoCo reported a non-finite acceleration (it resets the state then)"
+
     def _divergence(self, i: int) -> str | None:
         """Reason the state at sample i is outside the model's domain, or None."""
         d = self.data
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._badqacc:
-            return "MuJoCo reported a non-finite acceleration (it resets the state then)"
+            return self._BADQACC
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return "non-finite state"
-        for mt, ix, liq in zip(self.mounts, self.index, self.liquids):
-            for k, mode in enumerate(ix.modes):
-                x, y = d.qpos[mode.qposadr], d.qpos[mode.qposadr + 1]
-                if x * x + y * y > liq.radius**2:
-                    which = "slosh mass" if liq.n_modes == 1 else f"slosh mass of mode {k + 1}"
-                    return f"the {which} of tank {mt.prefix!r} passed the tank wall (|r| > a)"
+        for mt, k, liq, adr in self._walls():
+            x, y = d.qpos[adr], d.qpos[adr + 1]
+            if x * x + y * y > liq.radius**2:
+                return self._wall_text(mt, k, liq)
         return None
+
+    def _compiled_samples(self, t_eval: FloatArray, buf: dict[str, FloatArray]) -> tuple[int, str | None]:
+        """The samples of a run whose physics is all the plugin's, taken in C (sloshsim_run): (done, reason)."""
+        walls = self._walls()
+        done, why, which = _native.sampled_run(
+            self.model,
+            self.data,
+            t_eval,
+            self.timestep,
+            self._badqacc,
+            [(adr, liq.radius**2) for _mt, _k, liq, adr in walls],
+            self._config.output,
+            buf,
+        )
+        if why == 0:
+            return done, None
+        if why == 1:
+            return done, self._BADQACC
+        if why == 2:
+            return done, "non-finite state"
+        mt, k, liq, _adr = walls[which]
+        return done, self._wall_text(mt, k, liq)
 
     def run_all(
         self,
@@ -537,9 +573,15 @@ class MultiSimulation:
         t_prev = 0.0
         done = 0
         reason = None
+        # The Python dispatcher only where a Python handler serves this model; with the plugin
+        # and nothing to call between the steps, the samples are taken in C.
+        python = self._call is not None
+        in_c = not python and controller is None and observe is None and not any(mt.free for mt in self.mounts)
         try:
-            with _passive.installed():
-                for i, ti in enumerate(t_eval):
+            if in_c:
+                done, reason = self._compiled_samples(t_eval, buf)
+            with _passive.installed() if python else contextlib.nullcontext():
+                for i, ti in enumerate([] if in_c else t_eval):
                     gap = ti - t_prev
                     if gap > 0.0:
                         nstep = max(1, math.ceil(gap / dt_max * (1.0 - 1e-12)))

@@ -460,6 +460,54 @@ static void slosh_plugin_compute(const mjModel* m, mjData* d, int instance, int 
   slosh_compute(m, d, s, d->plugin_state + m->plugin_stateadr[instance]);
 }
 
+// A run sampled at t_eval without Python between the samples (sloshsim: MultiSimulation.run_all).
+// The same loop as the Python one, step for step: each interval gap between samples is
+// covered by nstep = max(1, ceil(gap/dt_max (1 - 1e-12))) equal steps of gap/nstep, the time
+// is set to the sample's exactly, then mj_forward gives the sampled state's sensors and
+// multipliers, the state is checked (MuJoCo's bad-acceleration warnings beyond `badqacc`, a
+// non-finite qpos or qvel, a slosh mass beyond its wall: x^2 + y^2 > wall_r2 at qpos
+// wall_adr) and qpos, qvel, sensordata and userdata[lam_adr .. lam_adr+nlam-1] are copied
+// out.  Returns the number of good samples; *reason: 0 none, 1 bad acceleration,
+// 2 non-finite state, 3 a wall (*which: its index).  m->opt.timestep is restored to dt_max.
+int sloshsim_run(mjModel* m, mjData* d, int n, const double* t_eval, double dt_max, int badqacc, int nwall,
+                 const int* wall_adr, const double* wall_r2, int lam_adr, int nlam, double* out_qpos,
+                 double* out_qvel, double* out_sens, double* out_lam, int* reason, int* which) {
+  const int nq = m->nq, nv = m->nv, ns = m->nsensordata;
+  double t_prev = 0.0;
+  int done = 0;
+  *reason = 0;
+  *which = -1;
+  for (int i = 0; i < n; i++) {
+    const double ti = t_eval[i], gap = ti - t_prev;
+    if (gap > 0.0) {
+      double c = ceil(gap / dt_max * (1.0 - 1e-12));
+      long nstep = c < 1.0 ? 1 : (long)c;
+      m->opt.timestep = gap / (double)nstep;
+      for (long s = 0; s < nstep; s++) mj_step(m, d);
+      d->time = ti;
+    }
+    t_prev = ti;
+    mj_forward(m, d);
+    if (d->warning[mjWARN_BADQACC].number > badqacc) { *reason = 1; break; }
+    int finite = 1;
+    for (int j = 0; j < nq && finite; j++) finite = isfinite(d->qpos[j]);
+    for (int j = 0; j < nv && finite; j++) finite = isfinite(d->qvel[j]);
+    if (!finite) { *reason = 2; break; }
+    for (int w = 0; w < nwall; w++) {
+      const double x = d->qpos[wall_adr[w]], y = d->qpos[wall_adr[w] + 1];
+      if (x * x + y * y > wall_r2[w]) { *reason = 3; *which = w; break; }
+    }
+    if (*reason) break;
+    memcpy(out_qpos + (size_t)i * nq, d->qpos, nq * sizeof(double));
+    memcpy(out_qvel + (size_t)i * nv, d->qvel, nv * sizeof(double));
+    if (ns) memcpy(out_sens + (size_t)i * ns, d->sensordata, ns * sizeof(double));
+    if (nlam) memcpy(out_lam + (size_t)i * nlam, d->userdata + lam_adr, nlam * sizeof(double));
+    done = i + 1;
+  }
+  m->opt.timestep = dt_max;
+  return done;
+}
+
 // The MuJoCo version the library was compiled against (sloshsim checks it before loading).
 int sloshsim_passive_mujoco_version(void) { return mjVERSION_HEADER; }
 

@@ -9,6 +9,7 @@ force reported on the tank.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -334,6 +335,72 @@ class Chirp(Excitation):
             "end_frequency": self.end_frequency,
             "sweep_time": self.sweep_time,
         }
+
+
+@dataclass(frozen=True)
+class PiecewiseTable:
+    """One function of time as a piecewise polynomial: the form the compiled physics evaluates.
+
+    A :class:`Prescribed` whose three functions (acceleration, displacement,
+    velocity) each have a ``piecewise()`` method returning one of these — a
+    planned move's path, a measured record's spline — runs in the compiled
+    MuJoCo plugin; calling the table is what the plugin computes, to the bit.
+
+    Attributes
+    ----------
+    breaks : tuple of float
+        x_0 < … < x_n, s.
+    coefficients : tuple of tuples of float
+        Per piece i, its polynomial in u = t − x_i, highest power first
+        (Horner's rule from 0.0).
+    before, after : float
+        The value before x_0 and after x_n.
+    closed : bool
+        True: the pieces hold on [x_0, x_n] (the outside values for t < x_0,
+        t > x_n); False: on (x_0, x_n) only (the outside values at the ends too).
+    """
+
+    breaks: tuple[float, ...]
+    coefficients: tuple[tuple[float, ...], ...]
+    before: float
+    after: float
+    closed: bool
+
+    def __post_init__(self) -> None:
+        n = len(self.coefficients)
+        if n < 1 or len(self.breaks) != n + 1 or len({len(c) for c in self.coefficients}) != 1:
+            raise ValueError(
+                f"breaks must be one more than the pieces, all of one degree (got {len(self.breaks)} "
+                f"breaks for {n} pieces)"
+            )
+
+    def __call__(self, t: float) -> float:
+        x = self.breaks
+        if self.closed:
+            if t < x[0]:
+                return self.before
+            if t > x[-1]:
+                return self.after
+        else:
+            if t <= x[0]:
+                return self.before
+            if t >= x[-1]:
+                return self.after
+        n = len(self.coefficients)
+        i = min(max(bisect.bisect_right(x, t) - 1, 0), n - 1)
+        u = t - x[i]
+        acc = 0.0
+        for a in self.coefficients[i]:
+            acc = acc * u + a
+        return acc
+
+    def numbers(self) -> list[float]:
+        """closed, before, after, pieces, coefficients a piece, the breaks, the coefficients (C: ``table_eval``)."""
+        out = [float(self.closed), float(self.before), float(self.after)]
+        out += [float(len(self.coefficients)), float(len(self.coefficients[0]))]
+        out += [float(b) for b in self.breaks]
+        out += [float(a) for c in self.coefficients for a in c]
+        return out
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from ..model import BauerModel
 from ..motion import TankMotion, as_motion
 from ..trajectory import Trajectory
 from . import _native
-from ._config import MotionConfig
+from ._config import MotionConfig, piecewise_tables
 from ._samples import trajectory_of
 from ._sim import Simulation, default_timestep, fastest_frequency
 
@@ -75,8 +75,9 @@ def _members(
         for part, e in (("lateral", mo.lateral), ("pitch", mo.pitch)):
             if MotionConfig.of(e) is None:
                 raise ValueError(
-                    f"excitations[{i}] must be Harmonic, Chirp or Still to run in a batch (its {part} "
-                    f"motion is a {type(e).__name__}); run it with analog.simulate"
+                    f"excitations[{i}] must be Harmonic, Chirp or Still to run in a batch, or a Prescribed "
+                    f"of piecewise polynomials (its {part} motion is a {type(e).__name__} of Python "
+                    f"functions); run it with analog.simulate"
                 )
         motions.append(mo)
     pivots = {mo.pivot for mo in motions}
@@ -104,8 +105,9 @@ def simulate_batch(
     ----------
     model : BauerModel or LiquidModel
     excitations : Excitation, TankMotion, None, or a sequence of them
-        One per member (Harmonic, Chirp or Still motions: the compiled physics
-        runs them), or one for every member.
+        One per member (Harmonic, Chirp, Still, or Prescribed of piecewise
+        polynomials such as planned moves: the compiled physics runs them), or
+        one for every member.
     duration : float
         s (> 0), the same for every member.
     initial : preset, 4 numbers, (N, 4) array, or a sequence of them
@@ -162,6 +164,9 @@ def simulate_batch(
     if pitches and not template.pitches:
         template = TankMotion(lateral=template.lateral, pitch=Harmonic(0.0, 1.0), pivot=template.pivot)
     sim = Simulation(model, template, timestep=timestep, tank=tank, callback="compiled")
+    if any(piecewise_tables(e) is not None for mo in motions for e in (mo.lateral, mo.pitch)):
+        # Every member's piecewise tables in the one instance; each member's state picks its own.
+        sim._carry([e for mo in motions for e in (mo.lateral, mo.pitch)])
     if t_eval is None:
         fastest = max(range(len(motions)), key=lambda i: fastest_frequency(model, motions[i]))
         top = max(sim.liquids[0].modes, key=lambda m: m.omega)

@@ -30,7 +30,7 @@ from typing import ClassVar
 
 import mujoco
 
-from ..excitation import Chirp, Excitation, Harmonic, Still
+from ..excitation import Chirp, Excitation, Harmonic, PiecewiseTable, Prescribed, Still
 from . import _native
 
 __all__ = [
@@ -53,6 +53,29 @@ class MotionKind(IntEnum):
     HARMONIC = 1
     #: The linear sweep of :class:`~sloshsim.Chirp`, then its end frequency held.
     CHIRP = 2
+    #: Piecewise polynomials x, ẋ, ẍ (a :class:`~sloshsim.Prescribed` of a planned move's
+    #: path or a measured record's spline: :func:`piecewise_tables`).
+    PIECEWISE = 3
+
+
+def piecewise_tables(ex: Excitation) -> tuple[PiecewiseTable, PiecewiseTable, PiecewiseTable] | None:
+    """(x, ẋ, ẍ) tables of a Prescribed whose three functions are piecewise polynomials, else None.
+
+    A function is one when it has a ``piecewise()`` method (a
+    :class:`~sloshsim.plan.Path`'s, a measured motion's); a user's own function
+    is not, and runs on the Python callback.
+    """
+    if not isinstance(ex, Prescribed):
+        return None
+    fns = (ex.disp, ex.vel, ex.accel)
+    getters = [getattr(f, "piecewise", None) for f in fns]
+    if not all(callable(g) for g in getters):
+        return None
+    tables = tuple(g() for g in getters if callable(g))
+    if not all(isinstance(t, PiecewiseTable) for t in tables):
+        return None
+    x, v, a = tables
+    return x, v, a
 
 
 def plugin_fields(record: type) -> tuple[str, ...]:
@@ -89,6 +112,9 @@ class MotionConfig:
         A chirp's end frequency, rad/s (0 otherwise).
     sweep_time : float
         A chirp's sweep time T, s (0 otherwise).
+    table : int
+        A piecewise motion's tables x, ẋ, ẍ, one after the other, start at this
+        index of the instance's ``tables`` (-1 otherwise).
     """
 
     kind: MotionKind
@@ -96,29 +122,39 @@ class MotionConfig:
     frequency: float = 0.0
     end_frequency: float = 0.0
     sweep_time: float = 0.0
+    table: int = -1
 
     #: Numbers per drive in the plugin state.
-    SIZE: ClassVar[int] = 5
+    SIZE: ClassVar[int] = 6
 
     @classmethod
-    def of(cls, ex: Excitation) -> MotionConfig | None:
-        """The plugin's form of ``ex``, or None if the plugin cannot generate it."""
+    def of(cls, ex: Excitation, tables: Mapping[int, int] | None = None) -> MotionConfig | None:
+        """The plugin's form of ``ex``, or None if the plugin cannot generate it.
+
+        ``tables``: where each piecewise motion's tables start, by ``id`` of the
+        excitation (:meth:`PassiveConfig.tables`).
+        """
         if isinstance(ex, Still):
             return cls(MotionKind.STILL)
         if isinstance(ex, Harmonic):
             return cls(MotionKind.HARMONIC, ex.amplitude, ex.frequency)
         if isinstance(ex, Chirp):
             return cls(MotionKind.CHIRP, ex.amplitude, ex.start_frequency, ex.end_frequency, ex.sweep_time)
+        if piecewise_tables(ex) is not None:
+            return cls(MotionKind.PIECEWISE, table=(tables or {}).get(id(ex), -1))
         return None
 
     @classmethod
-    def require(cls, ex: Excitation) -> MotionConfig:
+    def require(cls, ex: Excitation, tables: Mapping[int, int] | None = None) -> MotionConfig:
         """:meth:`of` for a motion the compiled physics must run; ValueError for any other."""
-        got = cls.of(ex)
+        got = cls.of(ex, tables)
         if got is None:
             raise ValueError(
-                f"the compiled physics runs Harmonic, Chirp and Still motions only (got {type(ex).__name__})"
+                f"the compiled physics runs Harmonic, Chirp, Still and piecewise-polynomial Prescribed "
+                f"motions only (got {type(ex).__name__})"
             )
+        if got.kind == MotionKind.PIECEWISE and got.table < 0:
+            raise ValueError("a piecewise motion must be among the plugin instance's tables (PassiveConfig.extra)")
         return got
 
     def state(self) -> list[float]:
@@ -205,6 +241,9 @@ class PassiveConfig:
     output : int
         The plugin writes the multipliers, one per row, to ``userdata[output:]``
         (-1: nowhere; the Python callback keeps them in a list).
+    extra : tuple of Excitation
+        More motions whose piecewise tables the instance carries besides the
+        drives' own (the members of a batch: each picks its own in its state).
     """
 
     masses: tuple[MassConfig, ...]
@@ -212,16 +251,32 @@ class PassiveConfig:
     blocks: tuple[tuple[int, ...], ...]
     beta: float
     output: int = -1
+    extra: tuple[Excitation, ...] = ()
 
     @property
     def rows(self) -> int:
         """The number of constraint rows (and of multipliers)."""
         return len(self.masses) + len(self.drives)
 
+    def tables(self) -> tuple[list[float], dict[int, int]]:
+        """The instance's ``tables``: every piecewise motion's x, ẋ, ẍ tables (the drives', then
+        :attr:`extra`), and where each starts, by ``id`` of the excitation."""
+        numbers: list[float] = []
+        where: dict[int, int] = {}
+        for ex in (*(d.excitation for d in self.drives), *self.extra):
+            tabs = piecewise_tables(ex)
+            if tabs is None or id(ex) in where:
+                continue
+            where[id(ex)] = len(numbers)
+            for tab in tabs:
+                numbers.extend(tab.numbers())
+        return numbers, where
+
     def state(self, motions: Mapping[int, Excitation] | None = None) -> list[float]:
         """The plugin state: each drive's :class:`MotionConfig`, its own or ``motions[row]``."""
         motions = motions or {}
-        return [x for d in self.drives for x in MotionConfig.require(motions.get(d.row, d.excitation)).state()]
+        where = self.tables()[1]
+        return [x for d in self.drives for x in MotionConfig.require(motions.get(d.row, d.excitation), where).state()]
 
     def attributes(self) -> dict[str, str]:
         """The plugin instance's attributes: per record, its fields in order (C: ``config_from_model``)."""
@@ -232,6 +287,7 @@ class PassiveConfig:
             "beta": repr(float(self.beta)),
             "blocks": " ".join(str(int(x)) for blk in self.blocks for x in (len(blk), *blk)),
             "output": str(int(self.output)),
+            "tables": " ".join(repr(x) for x in self.tables()[0]),
         }
 
     def add_to(self, spec: mujoco.MjSpec) -> None:

@@ -71,7 +71,8 @@ Callback: TypeAlias = Literal["auto", "compiled", "python"]
 #: Where the passive physics runs: "compiled" (the engine plugin of
 #: sloshsim/analog/sloshsim_passive.c), "python" (the readable callback of
 #: sloshsim.analog._handler), or "auto" (compiled where it can be: the plugin
-#: loads and every prescribed motion is Harmonic, Chirp or Still).
+#: loads and every prescribed motion is Harmonic, Chirp, Still or a Prescribed of
+#: piecewise polynomials, as planned moves and measured paths are).
 CALLBACKS: tuple[Callback, ...] = get_args(Callback)
 #: The start of a run: as :func:`sloshsim.total.initial_state` for every tank, or per tank prefix.
 RunInitial: TypeAlias = Initial | dict[str, Initial]
@@ -243,7 +244,8 @@ class MultiSimulation:
             if callback == "compiled":
                 raise ValueError(
                     f"callback='compiled' runs Harmonic, Chirp and Still motions only (got "
-                    f"{'; '.join(unsupported)}); use callback='python' or 'auto'"
+                    f"{'; '.join(unsupported)}), besides a Prescribed of piecewise polynomials (a planned "
+                    f"move, a measured path) and not one of Python functions; use callback='python' or 'auto'"
                 )
             return "python"
         if _native.available():
@@ -325,6 +327,18 @@ class MultiSimulation:
         self._call = call
         self._lam = lam
         _passive.register(mjm, call)
+
+    def _carry(self, extra: Sequence[Excitation]) -> None:
+        """Recompile with the piecewise tables of ``extra`` in the plugin instance too (a batch's members)."""
+        if self.callback != "compiled":
+            raise ValueError("only a model with the compiled physics carries tables")
+        config = replace(self._config, extra=tuple(extra))
+        (plugin,) = [p for p in self._spec.plugins if p.name == "sloshsim_passive"]
+        plugin.config = config.attributes()
+        self.model = _passive.compile_spec(self._spec)
+        self.data = mujoco.MjData(self.model)
+        self._lam = UserdataView(self.data, config.output, config.rows)
+        self._config = config
 
     def to_xml(self) -> str:
         """The compiled model as MJCF text.

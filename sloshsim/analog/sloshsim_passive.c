@@ -20,6 +20,8 @@
 //   beta     Baumgarte rate, 1/s
 //   blocks   rows that couple, by block: a count, then that many rows, repeated
 //   output   userdata address where the k multipliers are written (-1: none)
+//   tables   the piecewise motions' polynomials (sloshsim: PiecewiseTable.numbers), one table
+//            after another; a piecewise MotionConfig names where its x, xdot, xddot start
 // Rows: the masses' paraboloid rows first (0 .. nmass-1), then the drives'.
 //
 // The plugin state (a MotionConfig per drive) holds each drive's motion, so that the
@@ -33,7 +35,7 @@
 #include <mujoco/mujoco.h>
 
 // How a drive's prescribed coordinate x(t) is generated (sloshsim: MotionKind).
-typedef enum { MOTION_STILL = 0, MOTION_HARMONIC = 1, MOTION_CHIRP = 2 } MotionKind;
+typedef enum { MOTION_STILL = 0, MOTION_HARMONIC = 1, MOTION_CHIRP = 2, MOTION_PIECEWISE = 3 } MotionKind;
 
 // One slosh mass (sloshsim: MassConfig).
 typedef struct {
@@ -59,15 +61,17 @@ typedef struct {
 
 // One drive's motion, in the plugin state (sloshsim: MotionConfig): still; harmonic
 // x0 cos(Omega t); chirp, the linear sweep from frequency to end_frequency over sweep_time,
-// then the end frequency held, the corner rounded over tau = min(2pi/end_frequency, T).
+// then the end frequency held, the corner rounded over tau = min(2pi/end_frequency, T);
+// piecewise, three tables x, xdot, xddot of the instance's tables from index `table`.
 typedef struct {
   MotionKind kind;
   double amplitude;      // x0, m or rad
   double frequency;      // Omega of a harmonic, the start frequency of a chirp, rad/s
   double end_frequency;  // a chirp's end frequency, rad/s
   double sweep_time;     // a chirp's sweep time T, s
+  int table;             // a piecewise motion's first table in `tables` (-1 otherwise)
 } MotionConfig;
-#define MOTION_FIELDS 5
+#define MOTION_FIELDS 6
 
 // The whole configuration of one instance (sloshsim: PassiveConfig).
 typedef struct {
@@ -78,6 +82,8 @@ typedef struct {
   int nblock, maxblock;
   int *bstart, *brows;  // block b is rows brows[bstart[b] .. bstart[b+1]-1]
   int output;
+  int ntables;
+  double* tables;  // the piecewise motions' tables, as given
 } SloshConfig;
 
 typedef struct {
@@ -144,11 +150,12 @@ static MotionConfig read_motion(const double* state) {
   c.frequency = take(&p);
   c.end_frequency = take(&p);
   c.sweep_time = take(&p);
+  c.table = (int)take(&p);
   return c;
 }
 
 static void config_free(SloshConfig* c) {
-  free(c->masses); free(c->drives); free(c->bstart); free(c->brows);
+  free(c->masses); free(c->drives); free(c->bstart); free(c->brows); free(c->tables);
   memset(c, 0, sizeof(*c));
 }
 
@@ -162,6 +169,7 @@ static int config_from_model(const mjModel* m, int instance, SloshConfig* c) {
   int no = parse(m, instance, "output", &output);
   int ok = -1;
   memset(c, 0, sizeof(*c));
+  c->ntables = parse(m, instance, "tables", &c->tables);
   if (nm <= 0 || nm % MASS_FIELDS || nd % DRIVE_FIELDS || nb != 1 || nk <= 0) {
     mju_warning("sloshsim.passive: bad configuration (masses %d, drives %d, beta %d, blocks %d numbers)",
                 nm, nd, nb, nk);
@@ -255,9 +263,53 @@ static Slosh* slosh_create(const mjModel* m, int instance) {
   return s;
 }
 
-// x, xdot, xddot of a motion at time t.
-static void motion(const MotionConfig* mc, double t, double* x, double* v, double* a) {
-  if (mc->kind == MOTION_HARMONIC) {  // x0 cos(Omega t)
+// The numbers of the table at tables[at] (closed, before, after, n, ncoef, n+1 breaks, n*ncoef
+// coefficients), or 0 if it does not fit in the `ntables` given.
+static int table_size(const double* tables, int ntables, int at) {
+  if (at < 0 || at + 5 > ntables) return 0;
+  const double n = tables[at + 3], nc = tables[at + 4];
+  if (!(n >= 1.0 && nc >= 1.0 && n < 1e8 && nc < 1e3)) return 0;
+  const long size = 5 + (long)n + 1 + (long)n * (long)nc;
+  return at + size <= ntables ? (int)size : 0;
+}
+
+// A piecewise polynomial at t (sloshsim: PiecewiseTable.__call__, to the bit).
+static double table_eval(const double* tab, double t) {
+  const int n = (int)tab[3], nc = (int)tab[4];
+  const double* x = tab + 5;
+  const double* c = x + n + 1;
+  if (tab[0] != 0.0) {  // closed: the pieces hold at the ends
+    if (t < x[0]) return tab[1];
+    if (t > x[n]) return tab[2];
+  } else {
+    if (t <= x[0]) return tab[1];
+    if (t >= x[n]) return tab[2];
+  }
+  int lo = 0, hi = n + 1;  // bisect_right: the first break beyond t
+  while (lo < hi) {
+    const int mid = (lo + hi) / 2;
+    if (t < x[mid]) hi = mid; else lo = mid + 1;
+  }
+  int i = lo - 1;
+  if (i < 0) i = 0;
+  if (i > n - 1) i = n - 1;
+  const double u = t - x[i];
+  const double* ci = c + (size_t)i * nc;
+  double acc = 0.0;
+  for (int j = 0; j < nc; j++) acc = acc * u + ci[j];
+  return acc;
+}
+
+// x, xdot, xddot of a motion at time t (NaN for a piecewise motion whose tables are not there).
+static void motion(const SloshConfig* cfg, const MotionConfig* mc, double t, double* x, double* v, double* a) {
+  if (mc->kind == MOTION_PIECEWISE) {
+    const int s0 = table_size(cfg->tables, cfg->ntables, mc->table);
+    const int s1 = s0 ? table_size(cfg->tables, cfg->ntables, mc->table + s0) : 0;
+    const int s2 = s1 ? table_size(cfg->tables, cfg->ntables, mc->table + s0 + s1) : 0;
+    if (!s2) { *x = *v = *a = NAN; return; }
+    const double* tab = cfg->tables + mc->table;
+    *x = table_eval(tab, t); *v = table_eval(tab + s0, t); *a = table_eval(tab + s0 + s1, t);
+  } else if (mc->kind == MOTION_HARMONIC) {  // x0 cos(Omega t)
     double x0 = mc->amplitude, W = mc->frequency, c = cos(W * t), s = sin(W * t);
     *x = x0 * c; *v = -x0 * W * s; *a = -x0 * W * W * c;
   } else if (mc->kind == MOTION_CHIRP) {  // as sloshsim.Chirp.motion
@@ -345,7 +397,7 @@ static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* s
     const DriveConfig* dc = c->drives + j;
     const MotionConfig mo = read_motion(state + MOTION_FIELDS * j);
     double xT, vT, aT;
-    motion(&mo, d->time, &xT, &vT, &aT);
+    motion(c, &mo, d->time, &xT, &vT, &aT);
     const int row = dc->row;
     R[(size_t)row * nv + dc->dofadr] = 1.0;
     s->b[row] = aT - 2.0 * beta * (d->qvel[dc->dofadr] - vT) - b2 * (d->qpos[dc->qposadr] - xT);
@@ -516,7 +568,7 @@ mjPLUGIN_LIB_INIT(sloshsim_passive) {
   mjp_defaultPlugin(&plugin);
   plugin.name = "sloshsim.passive";
   plugin.capabilityflags |= mjPLUGIN_PASSIVE;
-  static const char* attributes[] = {"masses", "drives", "motions", "beta", "blocks", "output"};
+  static const char* attributes[] = {"masses", "drives", "motions", "beta", "blocks", "output", "tables"};
   plugin.nattribute = sizeof(attributes) / sizeof(attributes[0]);
   plugin.attributes = attributes;
   plugin.nstate = slosh_nstate;

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
-from ..excitation import Prescribed
+from ..excitation import PiecewiseTable, Prescribed
 
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly, UnivariateSpline
@@ -49,6 +49,10 @@ class _Piecewise:
         for c in self.c[i]:
             r = r * d + c
         return r
+
+    def piecewise(self) -> PiecewiseTable:
+        """The same function as a :class:`~sloshsim.excitation.PiecewiseTable` (0 outside), for the compiled physics."""
+        return PiecewiseTable(tuple(self.x), tuple(self.c), 0.0, 0.0, closed=True)
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,7 +20,7 @@ from scipy.interpolate import BSpline, PPoly, make_interp_spline
 
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
-from ..excitation import ArrayTimes, Excitation, Prescribed
+from ..excitation import ArrayTimes, Excitation, PiecewiseTable, Prescribed
 from ..motion import TankMotion
 
 if TYPE_CHECKING:
@@ -52,6 +52,33 @@ def _taylor_shift(c: FloatArray, dx: FloatArray) -> FloatArray:
             acc = acc + c[k - j] * math.comb(j, i) * dx ** (j - i)
         out[k - i] = acc
     return out
+
+
+class _PathFunction:
+    """y, ẏ or ÿ of a :class:`Path` for one float time, and its piecewise polynomial for the compiled physics."""
+
+    def __init__(self, path: Path, coeffs: list[list[float]], before: float, after: float) -> None:
+        self._path, self._coeffs, self._before, self._after = path, coeffs, before, after
+
+    def __call__(self, t: float) -> float:
+        return self._path._scalar(self._coeffs, t, self._before, self._after)
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, _PathFunction)
+            and other._path is self._path
+            and other._coeffs is self._coeffs
+            and (other._before, other._after) == (self._before, self._after)
+        )
+
+    def __hash__(self) -> int:
+        return hash((id(self._path), id(self._coeffs)))
+
+    def piecewise(self) -> PiecewiseTable:
+        """The same function as a :class:`~sloshsim.excitation.PiecewiseTable` (the ends outside)."""
+        return PiecewiseTable(
+            tuple(self._path._x), tuple(tuple(c) for c in self._coeffs), self._before, self._after, closed=False
+        )
 
 
 class Path:
@@ -187,9 +214,22 @@ class Path:
         return Path(PPoly(self._pp.c.copy(), self._pp.x + float(dt)))
 
     def to_excitation(self, name: str = "path") -> Prescribed:
-        """A :class:`~sloshsim.Prescribed` with this acceleration, displacement and velocity."""
+        """A :class:`~sloshsim.Prescribed` with this acceleration, displacement and velocity.
+
+        Its functions are the path's piecewise polynomials (``piecewise()``), so
+        MuJoCo runs it in the compiled physics.
+        """
         breaks = tuple(float(b) for b in self._pp.x)
-        return Prescribed(self.yddot, disp=self.y, vel=self.ydot, name=name, breakpoints=breaks)
+        acc, disp, vel = self.functions()
+        return Prescribed(acc, disp=disp, vel=vel, name=name, breakpoints=breaks)
+
+    def functions(self) -> tuple[_PathFunction, _PathFunction, _PathFunction]:
+        """ÿ, y and ẏ as functions of one float time that also give their piecewise polynomials."""
+        return (
+            _PathFunction(self, self._ddc, 0.0, 0.0),
+            _PathFunction(self, self._c, self._y0, self._y1),
+            _PathFunction(self, self._dc, 0.0, 0.0),
+        )
 
     @staticmethod
     def weighted_sum(paths: Iterable[Path], weights: Iterable[float]) -> Path:

@@ -94,9 +94,8 @@ class Move(Prescribed):
     def from_path(cls, path: Path, *, method: str = "path", **kw: Any) -> Self:
         """The excitation of ``path`` (fast scalar evaluation for the engines)."""
         breaks = tuple(float(b) for b in path.ppoly.x)
-        return cls(
-            path.yddot, disp=path.y, vel=path.ydot, name=method, breakpoints=breaks, path=path, method=method, **kw
-        )
+        acc, disp, vel = path.functions()  # with their piecewise polynomials: the compiled physics runs them
+        return cls(acc, disp=disp, vel=vel, name=method, breakpoints=breaks, path=path, method=method, **kw)
 
     @property
     def duration(self) -> float:

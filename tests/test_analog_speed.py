@@ -1,0 +1,154 @@
+"""The analog's fast paths give what the slow ones give.
+
+* A run with the compiled physics takes its samples in C (``sloshsim_run``); the
+  same run sampled in Python (an ``observe`` hook forces the Python loop) must be
+  the same to the bit, and so must a batch's members on threads.
+* Piecewise-polynomial motions (planned moves, measured paths, several tanks of
+  them) run in the compiled plugin; the Python callback is the reference.  Their
+  tables evaluate, in Python, to the bit what the path's own functions give.
+* The Python dispatcher is installed only for a model a Python handler serves.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sloshsim import BauerModel, CylindricalTank, Harmonic, Prescribed, TankMotion, _passive, analog
+from sloshsim.analog import _config
+from sloshsim.calibrate import tank_acceleration
+from sloshsim.errors import SloshDivergence
+from sloshsim.plan import Move, min_jerk
+
+TANK = CylindricalTank(radius=0.15, fill_height=0.3)
+MODEL = BauerModel.from_tank(TANK, alpha=2.0 / 3.0, gamma=0.01, C=1.8)
+
+
+def _rel(a, b):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(np.max(np.abs(b)), 1e-300))
+
+
+def _move(distance=0.2, duration=1.2):
+    return Move.from_path(min_jerk(distance, duration), method="min-jerk")
+
+
+def test_samples_taken_in_c_are_the_python_loops_to_the_bit():
+    ex = Harmonic.from_ratio(MODEL, 1.005, 0.005)
+    sim = analog.build(MODEL, ex, tank=TANK, callback="compiled")
+    fast = sim.run(6 * ex.period, initial="swirl+")
+    rec = sim.record
+    slow = sim.run_all(6 * ex.period, initial="swirl+", observe=lambda m, d: [d.time])[""]
+    for name in ("state", "force", "vertical"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+    np.testing.assert_array_equal(rec.multiplier, sim.record.multiplier)
+    np.testing.assert_array_equal(rec.drive_force, sim.record.drive_force)
+    # Uneven output times, one of them closer than a step.
+    t = np.array([0.0, 1e-4, 0.05, 0.31, 0.3101, 0.9])
+    a = sim.run(0.9, t_eval=t, initial="perturbed")
+    b = sim.run_all(0.9, t_eval=t, initial="perturbed", observe=lambda m, d: [0.0])[""]
+    np.testing.assert_array_equal(a.state, b.state)
+
+
+def test_the_wall_stops_a_run_sampled_in_c_where_python_stops_it():
+    sim = analog.build(MODEL, Harmonic.from_ratio(MODEL, 1.0, 0.005), tank=TANK, callback="compiled")
+    start = [0.0, 0.0, 4.0 * MODEL.omega, 0.0]  # hits the wall at once
+    errs = []
+    for observe in (None, lambda m, d: [0.0]):
+        with pytest.raises(SloshDivergence) as info:
+            sim.run_all(2.0, initial=start, observe=observe)
+        errs.append(info.value)
+    a, b = (e.trajectories[""] for e in errs)
+    assert "passed the tank wall" in str(errs[0]) and str(errs[0]) == str(errs[1])
+    assert len(a.t) == len(b.t) and 0 < len(a.t) and a.t[-1] < 1.0
+    np.testing.assert_array_equal(a.state, b.state)
+
+
+def test_the_dispatcher_is_installed_only_for_a_python_handler(monkeypatch):
+    seen = []
+    real = _passive.installed
+
+    def spy():
+        seen.append(True)
+        return real()
+
+    monkeypatch.setattr(_passive, "installed", spy)
+    ex = Harmonic(0.001, 10.0)
+    analog.build(MODEL, ex, callback="compiled").run(0.2)
+    assert not seen and mujoco.get_mjcb_passive() is None
+    analog.build(MODEL, ex, callback="python").run(0.2)
+    assert seen
+
+
+def test_piecewise_tables_evaluate_as_the_paths_own_functions():
+    move = _move()
+    tabs = _config.piecewise_tables(move)
+    assert tabs is not None
+    t = np.concatenate([np.linspace(-0.1, 1.3, 301), move.path.ppoly.x])  # the ends exactly too
+    for tab, fn in zip(tabs, (move.disp, move.vel, move.accel)):
+        assert [tab(float(s)) for s in t] == [fn(float(s)) for s in t]
+    # A measured path (the calibration's quintic smoothing spline): 0 outside, closed ends.
+    ts = np.linspace(0.0, 2.0, 201)
+    measured = tank_acceleration(ts, 0.05 * np.sin(3.0 * ts) ** 2, noise=1e-5).excitation(20.0)
+    tabs = _config.piecewise_tables(measured)
+    assert tabs is not None and all(tb.closed for tb in tabs)
+    t = np.concatenate([np.linspace(-0.1, 2.1, 301), tabs[0].breaks])
+    for tab, fn in zip(tabs, (measured.disp, measured.vel, measured.accel)):
+        assert [tab(float(s)) for s in t] == [fn(float(s)) for s in t]
+    # A user's own function is not a table: it stays on the Python callback.
+    assert _config.piecewise_tables(Prescribed(lambda s: 0.0, disp=lambda s: 0.0, vel=lambda s: 0.0)) is None
+    assert analog.build(MODEL, Prescribed(math.sin)).callback == "python"
+
+
+def test_a_planned_move_runs_compiled_as_on_the_python_callback():
+    move = _move()
+    runs = []
+    for cb in ("python", "compiled"):
+        sim = analog.build(MODEL, move, tank=TANK, callback=cb)
+        assert sim.callback == cb
+        runs.append((sim.run(2.5, initial="perturbed"), sim.record))
+    (a, ra), (b, rb) = runs
+    assert analog.build(MODEL, move).callback == "compiled"  # auto
+    assert _rel(b.state, a.state) <= 5e-14
+    assert _rel(b.force, a.force) <= 5e-14
+    assert _rel(rb.drive_force, ra.drive_force) <= 5e-14
+    # The tank followed the path (the drive row), past its end too.
+    np.testing.assert_allclose(b.tank, move.path.displacement(b.t), atol=1e-9 * 0.2)
+
+
+def test_a_measured_path_and_two_tanks_of_moves_run_compiled_as_on_python():
+    ts = np.linspace(0.0, 1.5, 151)
+    measured = tank_acceleration(ts, 0.02 * np.sin(4.0 * ts) ** 2, noise=1e-5).excitation(20.0)
+    mounts = [
+        analog.Mount(MODEL, "a_", excitation=_move(0.1, 1.0), tank=TANK),
+        analog.Mount(MODEL, "b_", excitation=measured, tank=TANK, pos=(1.0, 0.0, 0.0)),
+        analog.Mount(
+            MODEL,
+            "c_",
+            excitation=TankMotion(lateral=_move(0.05, 0.8), pitch=Harmonic(0.01, 9.0)),
+            tank=TANK,
+            pos=(2.0, 0.0, 0.0),
+        ),
+    ]
+    out = []
+    for cb in ("python", "compiled"):
+        sim = analog.build_many(mounts, callback=cb)
+        assert sim.callback == cb
+        out.append(sim.run_all(1.8, initial="perturbed"))
+    for prefix in ("a_", "b_", "c_"):
+        assert _rel(out[1][prefix].modes, out[0][prefix].modes) <= 5e-14
+        assert _rel(out[1][prefix].force, out[0][prefix].force) <= 5e-14
+
+
+def test_a_batch_of_planned_moves_is_its_members_run_one_by_one():
+    moves = [_move(0.1 + 0.05 * i, 0.9 + 0.2 * i) for i in range(3)]
+    mixed = [*moves, Harmonic.from_ratio(MODEL, 0.9, 0.005)]
+    batch = analog.simulate_batch(MODEL, mixed, 2.0, threads=2, tank=TANK, initial="perturbed")
+    for ex, tr in zip(mixed, batch):
+        one = analog.simulate(MODEL, ex, 2.0, t_eval=tr.t, tank=TANK, timestep=tr.meta["timestep"], initial="perturbed")
+        np.testing.assert_array_equal(tr.state, one.state)
+        np.testing.assert_array_equal(tr.force, one.force)
+    with pytest.raises(ValueError, match=r"excitations\[0\] must be Harmonic, Chirp or Still to run in a batch"):
+        analog.simulate_batch(MODEL, [Prescribed(math.sin)], 1.0)

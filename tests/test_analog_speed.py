@@ -152,3 +152,19 @@ def test_a_batch_of_planned_moves_is_its_members_run_one_by_one():
         np.testing.assert_array_equal(tr.force, one.force)
     with pytest.raises(ValueError, match=r"excitations\[0\] must be Harmonic, Chirp or Still to run in a batch"):
         analog.simulate_batch(MODEL, [Prescribed(math.sin)], 1.0)
+
+
+def test_a_configurations_tables_are_built_once_and_rebuilt_in_a_copy():
+    import copy
+    import pickle
+
+    moves = [_move(0.1, 0.9 + 0.1 * i) for i in range(3)]
+    sim = analog.build(MODEL, moves[0], tank=TANK, callback="compiled")
+    sim._carry(moves)
+    cfg = sim._config
+    assert cfg._tables is cfg._tables  # cached: a batch asks for every member's state
+    for other in (pickle.loads(pickle.dumps(cfg)), copy.deepcopy(cfg)):
+        # Its motions are new objects (new ids): the copy's tables are its own, the same numbers.
+        assert "_tables" not in other.__dict__
+        assert other.tables()[0] == cfg.tables()[0] and other.state() == cfg.state()
+        assert other.attributes() == cfg.attributes()

@@ -26,7 +26,8 @@ import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import ClassVar
+from functools import cached_property
+from typing import Any, ClassVar
 
 import mujoco
 
@@ -261,6 +262,16 @@ class PassiveConfig:
     def tables(self) -> tuple[list[float], dict[int, int]]:
         """The instance's ``tables``: every piecewise motion's x, ẋ, ẍ tables (the drives', then
         :attr:`extra`), and where each starts, by ``id`` of the excitation."""
+        numbers, where = self._tables
+        return list(numbers), dict(where)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The cached tables name their motions by id(): a copy (pickled, deep-copied) rebuilds them.
+        return {k: x for k, x in self.__dict__.items() if k != "_tables"}
+
+    @cached_property
+    def _tables(self) -> tuple[tuple[float, ...], dict[int, int]]:
+        # Once per configuration: a batch asks for every member's state, each needing `where`.
         numbers: list[float] = []
         where: dict[int, int] = {}
         for ex in (*(d.excitation for d in self.drives), *self.extra):
@@ -270,12 +281,12 @@ class PassiveConfig:
             where[id(ex)] = len(numbers)
             for tab in tabs:
                 numbers.extend(tab.numbers())
-        return numbers, where
+        return tuple(numbers), where
 
     def state(self, motions: Mapping[int, Excitation] | None = None) -> list[float]:
         """The plugin state: each drive's :class:`MotionConfig`, its own or ``motions[row]``."""
         motions = motions or {}
-        where = self.tables()[1]
+        where = self._tables[1]
         return [x for d in self.drives for x in MotionConfig.require(motions.get(d.row, d.excitation), where).state()]
 
     def attributes(self) -> dict[str, str]:
@@ -287,7 +298,7 @@ class PassiveConfig:
             "beta": repr(float(self.beta)),
             "blocks": " ".join(str(int(x)) for blk in self.blocks for x in (len(blk), *blk)),
             "output": str(int(self.output)),
-            "tables": " ".join(repr(x) for x in self.tables()[0]),
+            "tables": " ".join(repr(x) for x in self._tables[0]),
         }
 
     def add_to(self, spec: mujoco.MjSpec) -> None:

@@ -17,11 +17,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from sloshsim import BauerModel, CylindricalTank, Harmonic, Prescribed, TankMotion, _passive, analog
-from sloshsim.analog import _config
+from sloshsim import BauerModel, Chirp, CylindricalTank, Harmonic, Prescribed, TankMotion, _passive, analog
+from sloshsim._motionfn import scalar_motion
+from sloshsim.analog import _config, _native
 from sloshsim.calibrate import tank_acceleration
 from sloshsim.errors import SloshDivergence
-from sloshsim.plan import Move, min_jerk
+from sloshsim.plan import Move, min_jerk, shaper
 
 TANK = CylindricalTank(radius=0.15, fill_height=0.3)
 MODEL = BauerModel.from_tank(TANK, alpha=2.0 / 3.0, gamma=0.01, C=1.8)
@@ -152,6 +153,54 @@ def test_a_batch_of_planned_moves_is_its_members_run_one_by_one():
         np.testing.assert_array_equal(tr.force, one.force)
     with pytest.raises(ValueError, match=r"excitations\[0\] must be Harmonic, Chirp or Still to run in a batch"):
         analog.simulate_batch(MODEL, [Prescribed(math.sin)], 1.0)
+
+
+def _drive_motions(sim):
+    """Per drive of a compiled model: (its row's excitation, the plugin's motion as a function of t)."""
+    return [
+        (dc.excitation, lambda t, j=j: _native.motion_at(sim.model, sim.data, j, t))
+        for j, dc in enumerate(sim._config.drives)
+    ]
+
+
+def test_the_plugin_prescribes_each_motion_to_the_bit_as_the_python_callback():
+    # What the compiled physics makes a drive follow (x, ẋ, ẍ at a stage time, from its state and
+    # its tables parsed from the model's text) is scalar_motion's, the Python callback's, bit for
+    # bit: at many times, at every break and just beside it, before the start and after the end.
+    ts = np.linspace(0.0, 1.5, 151)
+    measured = tank_acceleration(ts, 0.02 * np.sin(4.0 * ts) ** 2, noise=1e-5).excitation(20.0)
+    shaped = shaper(MODEL, "zvd").apply(min_jerk(0.2, 1.0))  # five pieces
+    chirp = Chirp(0.005 * MODEL.radius, 0.9 * MODEL.omega, 1.1 * MODEL.omega, 1.5)
+    cases = [
+        shaped,
+        _move(),
+        measured,
+        Harmonic.from_ratio(MODEL, 0.9, 0.005),
+        chirp,
+        TankMotion(lateral=shaped, pitch=Harmonic(0.01, 9.0)),
+        TankMotion(lateral=chirp, pitch=_move(0.02, 0.7)),
+    ]
+    for ex in cases:
+        sim = analog.build(MODEL, ex, tank=TANK, callback="compiled")
+        drives = _drive_motions(sim)
+        assert len(drives) == (2 if isinstance(ex, TankMotion) else 1)
+        for own, plugin in drives:
+            breaks = [b for tab in (_config.piecewise_tables(own) or ()) for b in tab.breaks]
+            t = [float(s) for s in np.linspace(-0.2, 3.0, 1601)]
+            t += [b + d for b in breaks for d in (-1e-12, 0.0, 1e-12)]
+            python = scalar_motion(own)
+            assert [plugin(s) for s in t] == [python(s) for s in t], type(own).__name__
+
+
+def test_each_member_of_a_batch_of_moves_follows_its_own_tables_to_the_bit():
+    # A batch's one model carries every member's tables; a member's state picks its own.
+    moves = [shaper(MODEL, "zvd").apply(min_jerk(0.1 + 0.05 * i, 0.8 + 0.3 * i)) for i in range(3)]
+    sim = analog.build(MODEL, moves[0], tank=TANK, callback="compiled")
+    sim._carry(moves)
+    t = [float(s) for s in np.linspace(-0.1, 2.5, 521)]
+    for mv in moves:
+        sim.data.plugin_state[:] = sim._config.state({sim.index[0].slide_row: mv})
+        assert [_native.motion_at(sim.model, sim.data, 0, s) for s in t] == [scalar_motion(mv)(s) for s in t]
 
 
 def test_a_configurations_tables_are_built_once_and_rebuilt_in_a_copy():

@@ -44,6 +44,7 @@ __all__ = [
     "reason",
     "warn_once",
     "sampled_run",
+    "motion_at",
 ]
 
 #: The plugin's registered name.
@@ -61,6 +62,7 @@ class _State(TypedDict):
 
 _state: _State = {"loaded": None, "reason": None, "warned": False, "path": None}
 _run_fn: list[Any] = []  # the library's sloshsim_run, once looked up
+_motion_fn: list[Any] = []  # its sloshsim_motion_at
 
 
 def _mujoco_paths() -> tuple[Path, Path | None, int]:
@@ -288,3 +290,23 @@ def sampled_run(
         ctypes.byref(which),
     )
     return int(done), why.value, which.value
+
+
+def motion_at(model: Any, data: Any, drive: int, t: float, instance: int = 0) -> tuple[float, float, float]:
+    """(x, ẋ, ẍ) of drive ``drive``'s motion at ``t`` as the plugin computes it at a step.
+
+    What the compiled physics prescribes (the motion in ``data``'s plugin state,
+    the instance's tables): tests hold it equal, to the bit, to
+    :func:`sloshsim._motionfn.scalar_motion`, the Python callback's.
+    """
+    if not _motion_fn:
+        _runner()  # loads the library
+        fn = ctypes.CDLL(str(_state["path"])).sloshsim_motion_at
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_double]
+        fn.argtypes += [ctypes.POINTER(ctypes.c_double)]
+        fn.restype = ctypes.c_int
+        _motion_fn.append(fn)
+    out = (ctypes.c_double * 3)()
+    if _motion_fn[0](model._address, data._address, int(instance), int(drive), float(t), out) != 0:
+        raise ValueError(f"no drive {drive} in plugin instance {instance} of this model")
+    return out[0], out[1], out[2]

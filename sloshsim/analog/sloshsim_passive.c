@@ -560,6 +560,18 @@ int sloshsim_run(mjModel* m, mjData* d, int n, const double* t_eval, double dt_m
   return done;
 }
 
+// x, xdot, xddot (into xva) of drive `drive`'s motion at time t, as the plugin's instance
+// `instance` of d computes them at a step (its state's motion, its tables); -1 if there is
+// no such instance or drive.  For tests: the motions equal sloshsim's scalar_motion to the bit.
+int sloshsim_motion_at(const mjModel* m, const mjData* d, int instance, int drive, double t, double* xva) {
+  if (instance < 0 || instance >= m->nplugin) return -1;
+  const Slosh* s = (const Slosh*)d->plugin_data[instance];
+  if (!s || drive < 0 || drive >= s->cfg.ndrive) return -1;
+  const MotionConfig mo = read_motion(d->plugin_state + m->plugin_stateadr[instance] + MOTION_FIELDS * drive);
+  motion(&s->cfg, &mo, t, xva, xva + 1, xva + 2);
+  return 0;
+}
+
 // The MuJoCo version the library was compiled against (sloshsim checks it before loading).
 int sloshsim_passive_mujoco_version(void) { return mjVERSION_HEADER; }
 

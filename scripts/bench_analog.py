@@ -1,4 +1,4 @@
-"""Benchmark: the slosh analog's speed — Python callback, compiled plugin, threaded batches, the reference ODE.
+"""Benchmark: the slosh analog's speed — Python callback, compiled plugin, the user's path, threaded batches, the reference ODE.
 
 All rates come from this one run, on one model (C = 1.8, the default tank),
 interleaved so that a change of the machine's load hits them alike (the best of
@@ -7,15 +7,25 @@ interleaved so that a change of the machine's load hits them alike (the best of
 * bare RK4 ``mj_step`` of the same compiled model with no slosh physics at all;
 * the Python passive callback (the readable reference);
 * the compiled engine plugin (target: at least 0.6 × bare);
-* a 64-member batch (frequencies 0.85 … 1.15 ω_s) through mujoco.batch on 1 and on
-  2 threads (target: 2 threads at least 1.6 × 1 thread);
+* the user's path, side by side (bare ``mj_step`` and the plugin's ``mj_step``
+  measured again with it): ``Simulation.run`` at its default sampling with the
+  plugin (target: at least 0.75 × bare), a planned move (a minimum-jerk path
+  through a ZVD shaper: a Move of piecewise polynomials) run the same way
+  (target: at least 0.6 × bare), and a batch of 64 such moves through
+  ``simulate_batch`` on 1 and on 2 threads (target: 2 threads at least 1.6 × 1
+  thread);
+* a 64-member batch (frequencies 0.85 … 1.15 ω_s) the same way (the same target);
+* the general callback (two prescribed tanks, a tank on a free cart) and the
+  plugin on the same models, against their own bare ``mj_step`` (no target);
 * the reference ODE (scipy DOP853) for the same simulated time, at the tolerance
   that matches the analog's accuracy (1e-4 and 1e-7 relative): which engine to
   pick for what (no target).
 
     python scripts/bench_analog.py [--steps N] [--repeats R] [--members M] [--accuracy]
 
-The exit status is 1 if a target is not met.  With ``--accuracy`` it also
+The default run takes under a minute on an idle 2-core machine.  It ends with
+``targets: all met`` or ``targets: NOT all met``, and the exit status is 1 if a
+target is not met.  With ``--accuracy`` it also
 prints the cross-engine accuracy figures quoted in docs/analog.md (MuJoCo at its
 default timestep against the reference ODE at rtol 1e-12).
 """
@@ -23,6 +33,7 @@ default timestep against the reference ODE at rtol 1e-12).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
@@ -30,6 +41,7 @@ import mujoco
 import numpy as np
 
 from sloshsim import BauerModel, CylindricalTank, Harmonic, _passive, analog, reference
+from sloshsim.plan import Move, min_jerk, shaper
 
 #: The Python callback must step at least this fraction of bare mj_step's rate.
 TARGET_RATIO = 0.15
@@ -37,6 +49,75 @@ TARGET_RATIO = 0.15
 TARGET_COMPILED = 0.6
 #: A batch on 2 threads must be at least this much faster than on 1.
 TARGET_THREADS = 1.6
+#: Simulation.run at its default sampling (the compiled plugin) against bare mj_step.
+TARGET_RUN = 0.75
+#: A planned move run in MuJoCo (Simulation.run, default sampling) against bare mj_step.
+TARGET_MOVE = 0.6
+
+
+def verdict(value: float, target: float) -> str:
+    return f"target >= {target}: {'met' if value >= target else 'NOT met'}"
+
+
+def run_steps(t_eval: np.ndarray, dt_max: float) -> int:
+    """The steps a run takes through ``t_eval`` (each gap in ⌈gap/dt_max⌉ equal steps, as run_all)."""
+    gaps = np.diff(np.asarray(t_eval, dtype=float))
+    return int(sum(max(1, math.ceil(g / dt_max * (1.0 - 1e-12))) for g in gaps if g > 0.0))
+
+
+def planned_move(model: BauerModel, duration: float) -> Move:
+    """A planned move as the planner gives it: a 0.3 m minimum-jerk path through a ZVD input
+    shaper (a Move whose functions are piecewise polynomials: five pieces)."""
+    return shaper(model, "zvd").apply(min_jerk(0.3, duration))
+
+
+def user_rates(model, tank, ex, steps: int, repeats: int) -> tuple:
+    """(bare, raw compiled, run() of ``ex``, run() of a planned move) steps/s, interleaved, best of ``repeats``.
+
+    bare: RK4 mj_step of the tank's model without slosh physics; raw compiled: mj_step
+    of the model with the plugin; the runs are what a user calls, ``sim.run(duration)``
+    at the default sampling with the compiled plugin (build excluded), their steps
+    counted as run_all takes them.  The planned move lasts most of its run (its
+    polynomials are what the plugin evaluates at every step).
+    """
+    bare_sim = analog.build(model, ex, tank=tank, callback="python")
+    sim = analog.build(model, ex, tank=tank, callback="compiled")
+    duration = steps * sim.timestep
+    move = planned_move(model, max(0.5, 0.6 * duration))
+    moving = analog.build(model, move, tank=tank, callback="compiled")
+    assert moving.callback == "compiled"
+
+    def run_rate(s) -> float:
+        t0 = time.perf_counter()
+        tr = s.run(duration, initial="swirl+")
+        return run_steps(tr.t, s.timestep) / (time.perf_counter() - t0)
+
+    best = [0.0, 0.0, 0.0, 0.0]
+    for _ in range(repeats):
+        bare_sim.reset("swirl+")
+        assert mujoco.get_mjcb_passive() is None, "a passive callback is installed: the bare rate would be wrong"
+        sim.reset("swirl+")
+        got = [_rate(bare_sim.model, bare_sim.data, steps), _rate(sim.model, sim.data, steps)]
+        got += [run_rate(sim), run_rate(moving)]
+        best = [max(x, y) for x, y in zip(best, got)]
+    return tuple(best)
+
+
+def move_batch_rates(model, tank, members: int, repeats: int):
+    """(members × steps)/s of a batch of planned moves on 1 and on 2 threads, and one member's steps."""
+    moves = [planned_move(model, T) for T in np.linspace(0.8, 1.6, members)]
+    duration = 2.5
+    t_eval = np.linspace(0.0, duration, 11)  # few samples: the stepping is what is timed
+    out: dict[int, float] = {}
+    steps = 0
+    for _ in range(repeats):
+        for threads in (1, 2):
+            t0 = time.perf_counter()
+            runs = analog.simulate_batch(model, moves, duration, threads=threads, t_eval=t_eval, tank=tank)
+            wall = time.perf_counter() - t0
+            steps = run_steps(t_eval, runs[0].meta["timestep"])
+            out[threads] = max(out.get(threads, 0.0), members * steps / wall)
+    return out[1], out[2], steps
 
 
 def rotary_state(model: BauerModel, nu: float = 1.005, forcing: float = 0.005) -> np.ndarray:
@@ -128,13 +209,15 @@ def batch_rates(model, tank, members: int, periods: float, repeats: int):
     exs = [Harmonic.from_ratio(model, nu, 0.005) for nu in np.linspace(0.85, 1.15, members)]
     duration = periods * exs[0].period
     t_eval = np.linspace(0.0, duration, 11)  # few samples: the stepping is what is timed
-    steps = int(np.ceil(duration / analog.default_timestep(model, exs[-1])))
-    out = {}
+    out: dict[int, float] = {}
+    steps = 0
     for _ in range(repeats):
         for threads in (1, 2):
             t0 = time.perf_counter()
-            analog.simulate_batch(model, exs, duration, threads=threads, t_eval=t_eval, tank=tank)
-            out[threads] = max(out.get(threads, 0.0), members * steps / (time.perf_counter() - t0))
+            runs = analog.simulate_batch(model, exs, duration, threads=threads, t_eval=t_eval, tank=tank)
+            wall = time.perf_counter() - t0
+            steps = run_steps(t_eval, runs[0].meta["timestep"])
+            out[threads] = max(out.get(threads, 0.0), members * steps / wall)
     return out[1], out[2], steps
 
 
@@ -160,7 +243,7 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20000, help="steps per timing (default 20000)")
     ap.add_argument("--repeats", type=int, default=5, help="timings per rate; the best is kept (default 5)")
     ap.add_argument("--members", type=int, default=64, help="members of the batch (default 64)")
-    ap.add_argument("--periods", type=float, default=10.0, help="forcing periods the batch runs (default 10)")
+    ap.add_argument("--periods", type=float, default=5.0, help="forcing periods the batch runs (default 5)")
     ap.add_argument("--accuracy", action="store_true", help="also print the cross-engine accuracy figures")
     args = ap.parse_args(argv)
 
@@ -173,9 +256,9 @@ def main(argv=None) -> int:
 
     slosh, bare, compiled = rates(sim, args.steps, args.repeats, fast)
     print(f"model: nq={m.nq} nv={m.nv} integrator=RK4 timestep={m.opt.timestep:.3e} s; {os.cpu_count()} CPUs")
-    print(f"slosh analog (callback)   : {slosh:12.0f} steps/s  ({1e6 / slosh:6.2f} us/step)")
-    print(f"slosh analog (compiled)   : {compiled:12.0f} steps/s  ({1e6 / compiled:6.2f} us/step)")
-    print(f"bare mj_step (no callback): {bare:12.0f} steps/s  ({1e6 / bare:6.2f} us/step)")
+    print(f"slosh analog (callback)   : {slosh:12.1f} steps/s  ({1e6 / slosh:6.2f} us/step)")
+    print(f"slosh analog (compiled)   : {compiled:12.1f} steps/s  ({1e6 / compiled:6.2f} us/step)")
+    print(f"bare mj_step (no callback): {bare:12.1f} steps/s  ({1e6 / bare:6.2f} us/step)")
     ratio = slosh / bare
     ratio_c = compiled / bare
     ok = ratio >= TARGET_RATIO and ratio_c >= TARGET_COMPILED
@@ -187,6 +270,33 @@ def main(argv=None) -> int:
         f"ratio compiled / bare     : {ratio_c:.3f}  (target >= {TARGET_COMPILED}: "
         f"{'met' if ratio_c >= TARGET_COMPILED else 'NOT met'}); compiled / callback {compiled / slosh:.1f}x"
     )
+    # The user's path, side by side: its own bare mj_step and the plugin's raw mj_step measured
+    # again, interleaved with the runs; then a batch of planned moves on 1 and on 2 threads.
+    u_bare, u_raw, u_run, u_move = user_rates(model, tank, ex, args.steps, args.repeats)
+    m_one, m_two, m_steps = move_batch_rates(model, tank, args.members, max(1, args.repeats // 2))
+    r_run, r_move, m_speedup = u_run / u_bare, u_move / u_bare, m_two / m_one
+    ok = ok and r_run >= TARGET_RUN and r_move >= TARGET_MOVE and m_speedup >= TARGET_THREADS
+    print(
+        f"user path (this run, side by side; best of {args.repeats}, the batches best of {max(1, args.repeats // 2)}):"
+    )
+    rows = [
+        ("bare mj_step", u_bare, "1.000 x bare"),
+        ("mj_step with the plugin", u_raw, f"{u_raw / u_bare:.3f} x bare"),
+        (
+            "sim.run(), default sampling",
+            u_run,
+            f"{r_run:.3f} x bare  ({verdict(r_run, TARGET_RUN)}); {u_run / u_raw:.3f} x plugin",
+        ),
+        ("planned move, sim.run()", u_move, f"{r_move:.3f} x bare  ({verdict(r_move, TARGET_MOVE)})"),
+        (f"{args.members} planned moves, 1 thread", m_one, f"({m_steps} steps a move)"),
+        (
+            f"{args.members} planned moves, 2 threads",
+            m_two,
+            f"{m_speedup:.2f} x 1 thread  ({verdict(m_speedup, TARGET_THREADS)})",
+        ),
+    ]
+    for label, rate, note in rows:
+        print(f"  {label:30s}: {rate:10.0f} steps/s  {note}")
     one, two, member_steps = batch_rates(model, tank, args.members, args.periods, max(1, args.repeats // 2))
     speedup = two / one
     ok = ok and speedup >= TARGET_THREADS
@@ -194,10 +304,7 @@ def main(argv=None) -> int:
         f"batch of {args.members} members x {member_steps} steps: 1 thread {one:10.0f} steps/s, "
         f"2 threads {two:10.0f} steps/s"
     )
-    print(
-        f"ratio batch 2 threads / 1 : {speedup:.2f}  (target >= {TARGET_THREADS}: "
-        f"{'met' if speedup >= TARGET_THREADS else 'NOT met'})"
-    )
+    print(f"ratio batch 2 threads / 1 : {speedup:.2f}  ({verdict(speedup, TARGET_THREADS)})")
     # Which engine for what: the same simulated time, the reference at matched accuracy.
     sim_time = member_steps * fast.timestep
     mj_cost = member_steps / compiled
@@ -233,13 +340,15 @@ def main(argv=None) -> int:
             ],
         ),
     ):
-        s_rate, b_rate, c_rate = rates(other, args.steps, args.repeats, fast_other)
+        # The general Python callback is ~10x slower than bare: a fifth of the steps, keeping the run short.
+        s_rate, b_rate, c_rate = rates(other, max(1, args.steps // 5), max(1, args.repeats // 2), fast_other)
         print(
             f"general callback, {label:24s}: ratio {s_rate / b_rate:.3f} "
             f"({1e6 / s_rate:6.2f} against {1e6 / b_rate:6.2f} us/step); compiled {c_rate / b_rate:.3f}"
         )
     if args.accuracy:
         accuracy(model, tank)
+    print(f"targets: {'all met' if ok else 'NOT all met'}")
     return 0 if ok else 1
 
 

@@ -1111,6 +1111,26 @@ def test_benchmark_script_measures_both_rates(capsys):
     ):
         us = float(out.split(label)[1].split("(")[1].split()[0])
         assert us == pytest.approx(1e6 / rate, abs=0.01)
+    # The user's path, side by side: each ratio is the quotient of the rates printed beside it.
+    row = {line.split(":")[0].strip(): line.split(":", 1)[1].split() for line in out.splitlines() if line[:2] == "  "}
+    user = {k: float(v[0]) for k, v in row.items()}
+    assert user["bare mj_step"] > 0 and all(x > 0 for x in user.values())
+    for label in ("mj_step with the plugin", "sim.run(), default sampling", "planned move, sim.run()"):
+        assert row[label][1] == "steps/s" and row[label][3:5] == ["x", "bare"]
+        assert float(row[label][2]) == pytest.approx(user[label] / user["bare mj_step"], abs=2e-3)
+    two = row["4 planned moves, 2 threads"]
+    assert two[3:6] == ["x", "1", "thread"]
+    assert float(two[2]) == pytest.approx(
+        user["4 planned moves, 2 threads"] / user["4 planned moves, 1 thread"], abs=0.02
+    )
+    for label, target in (
+        ("sim.run(), default sampling", 0.75),
+        ("planned move, sim.run()", 0.6),
+        ("4 planned moves, 2 threads", 1.6),
+    ):
+        met = float(row[label][2]) >= target
+        assert f"target >= {target}: {'met' if met else 'NOT met'}" in " ".join(row[label])
+    assert out.strip().splitlines()[-1] == f"targets: {'all met' if status == 0 else 'NOT all met'}"
 
 
 class _TwoTones(Excitation):

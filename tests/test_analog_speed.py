@@ -217,3 +217,33 @@ def test_a_configurations_tables_are_built_once_and_rebuilt_in_a_copy():
         assert "_tables" not in other.__dict__
         assert other.tables()[0] == cfg.tables()[0] and other.state() == cfg.state()
         assert other.attributes() == cfg.attributes()
+
+
+_ROCKING_CART = """<mujoco><worldbody><body name="cart" pos="0 0 0.2">
+  <joint name="cart_y" type="slide" axis="0 1 0"/><joint name="cart_roll" type="hinge" axis="1 0 0" stiffness="400"/>
+  <inertial pos="0 0 -0.05" mass="30" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
+
+
+def test_a_tank_on_a_vehicle_is_sampled_in_c_as_in_python_to_the_bit():
+    # A free tank's pose (the vehicle's displacement and tilt) comes from body poses C copies at
+    # every sample; the Python loop (forced by an observe hook) reads them itself.
+    big = BauerModel.from_tank(CylindricalTank(0.2, 0.3), C=2.0, gamma=0.01)
+    mounts = [
+        analog.Mount(MODEL, "a_", target="cart", tank=TANK, pos=(0.0, 0.1, 0.0)),
+        analog.Mount(big, "b_", excitation=Harmonic.from_ratio(big, 0.9, 0.005), pos=(2.0, 0.0, 0.0)),
+        analog.Mount(MODEL, "c_", target="cart", tank=TANK, pos=(0.0, -0.2, 0.0)),
+    ]
+    sim = analog.build_many(mounts, vehicle=_ROCKING_CART, callback="compiled")
+    assert sim.callback == "compiled"
+
+    def push(m, d):
+        d.qvel[m.joint("cart_y").dofadr[0]] = 0.05
+        d.qvel[m.joint("cart_roll").dofadr[0]] = 0.1
+
+    start = {"a_": "perturbed", "b_": "perturbed", "c_": "swirl+"}
+    fast = sim.run_all(2.0, initial=start, prepare=push)
+    slow = sim.run_all(2.0, initial=start, prepare=push, observe=lambda m, d: [d.time])
+    for prefix in ("a_", "b_", "c_"):
+        for name in ("state", "force", "vertical", "tank", "pitch"):
+            np.testing.assert_array_equal(getattr(fast[prefix], name), getattr(slow[prefix], name))
+    assert np.ptp(fast["a_"].tank) > 1e-3 and np.ptp(fast["c_"].pitch) > 1e-2  # the vehicle moved and rocked

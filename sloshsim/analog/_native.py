@@ -28,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TypedDict
 
@@ -231,7 +232,7 @@ def _runner() -> Any:
         fn = ctypes.CDLL(str(path)).sloshsim_run
         dp, ip, i = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int), ctypes.c_int
         vp = ctypes.c_void_p
-        fn.argtypes = [vp, vp, i, dp, ctypes.c_double, i, i, ip, dp, i, i, dp, dp, dp, dp, ip, ip]
+        fn.argtypes = [vp, vp, i, dp, ctypes.c_double, i, i, ip, dp, i, i, dp, dp, dp, dp, ip, ip, i, ip, dp, dp]
         fn.restype = i
         _run_fn.append(fn)
     return _run_fn[0]
@@ -250,6 +251,7 @@ def sampled_run(
     walls: list[tuple[int, float]],
     lam_adr: int,
     out: dict[str, np.ndarray[Any, Any]],
+    bodies: Sequence[int] = (),
 ) -> tuple[int, int, int]:
     """Step ``data`` through the samples ``t_eval`` in C, with no Python between them.
 
@@ -257,7 +259,9 @@ def sampled_run(
     the same arithmetic: bit-identical), for a model whose passive physics is
     the plugin's.  ``walls``: (qpos address of a slosh mass's x joint, a²) per
     mass; ``out``: C-contiguous float arrays "qpos", "qvel", "sens", "lam" of
-    one row per sample, filled up to the returned count.  Returns (good
+    one row per sample, filled up to the returned count, and with ``bodies``
+    (body ids) also "xpos", (n, len(bodies), 3), and "xmat", (n, len(bodies),
+    9): their poses at the samples.  Returns (good
     samples, reason, which): reason 0 none, 1 MuJoCo's bad-acceleration
     warning, 2 a non-finite state, 3 the wall of mass ``which``.
     """
@@ -265,10 +269,20 @@ def sampled_run(
     t = np.ascontiguousarray(t_eval, dtype=float)
     adr = np.array([w[0] for w in walls] or [0], dtype=np.intc)
     r2 = np.array([w[1] for w in walls] or [0.0], dtype=float)
-    for key in ("qpos", "qvel", "sens", "lam"):
+    ids = np.array(list(bodies) or [0], dtype=np.intc)
+    nb = len(bodies)
+    if nb and not (np.all(ids >= 0) and np.all(ids < model.nbody)):
+        raise ValueError(f"bodies must be body ids of the model (got {list(bodies)})")
+    sizes = {"xpos": (nb, 3), "xmat": (nb, 9)}
+    for key in ("qpos", "qvel", "sens", "lam", *(sizes if nb else ())):
         arr = out[key]
         if arr.dtype != np.float64 or not arr.flags.c_contiguous or len(arr) < len(t):
             raise ValueError(f"out[{key!r}] must be a C-contiguous float array of one row per sample")
+        if key in sizes and arr.shape[1:] != sizes[key]:
+            raise ValueError(f"out[{key!r}] must be of shape (n, {', '.join(map(str, sizes[key]))})")
+    dummy = np.zeros(1)
+    xpos = out["xpos"] if nb else dummy
+    xmat = out["xmat"] if nb else dummy
     why, which = ctypes.c_int(0), ctypes.c_int(-1)
     done = fn(
         model._address,
@@ -288,6 +302,10 @@ def sampled_run(
         _ptr(out["lam"], ctypes.c_double),
         ctypes.byref(why),
         ctypes.byref(which),
+        nb,
+        _ptr(ids, ctypes.c_int),
+        _ptr(xpos, ctypes.c_double),
+        _ptr(xmat, ctypes.c_double),
     )
     return int(done), why.value, which.value
 

@@ -407,9 +407,13 @@ class MultiSimulation:
     def _pose(self, ix: _spec.TankIndex) -> tuple[float, float]:
         """(world Y of the pivot, tilt of the tank axis toward world +Y) of a tank now."""
         mujoco.mj_kinematics(self.model, self.data)
-        R = self.data.xmat[ix.body_tank].reshape(3, 3)
+        return self._pose_of(ix, self.data.xpos[ix.body_rigid], self.data.xmat[ix.body_tank])
+
+    def _pose_of(self, ix: _spec.TankIndex, xpos_rigid: FloatArray, xmat_tank: FloatArray) -> tuple[float, float]:
+        """:meth:`_pose` from the rigid body's position and the tank body's orientation (9 numbers)."""
+        R = np.asarray(xmat_tank).reshape(3, 3)
         z_axis = R[:, 2]
-        pivot = self.data.xpos[ix.body_rigid] + R @ np.array([0.0, 0.0, self._pivot(ix)])
+        pivot = xpos_rigid + R @ np.array([0.0, 0.0, self._pivot(ix)])
         return float(pivot[1]), math.atan2(z_axis[1], z_axis[2])
 
     def _pivot(self, ix: _spec.TankIndex) -> float:
@@ -493,8 +497,18 @@ class MultiSimulation:
         return None
 
     def _compiled_samples(self, t_eval: FloatArray, buf: dict[str, FloatArray]) -> tuple[int, str | None]:
-        """The samples of a run whose physics is all the plugin's, taken in C (sloshsim_run): (done, reason)."""
+        """The samples of a run whose physics is all the plugin's, taken in C (sloshsim_run): (done, reason).
+
+        A tank on a vehicle: C copies its rigid body's position and its tank body's
+        orientation at every sample, and its pose is worked out from them as
+        :meth:`_sample` does.
+        """
         walls = self._walls()
+        free = [(n, ix) for n, (mt, ix) in enumerate(zip(self.mounts, self.index)) if mt.free]
+        bodies = [b for _n, ix in free for b in (ix.body_rigid, ix.body_tank)]
+        if bodies:
+            buf["xpos"] = np.empty((len(t_eval), len(bodies), 3))
+            buf["xmat"] = np.empty((len(t_eval), len(bodies), 9))
         done, why, which = _native.sampled_run(
             self.model,
             self.data,
@@ -504,7 +518,13 @@ class MultiSimulation:
             [(adr, liq.radius**2) for _mt, _k, liq, adr in walls],
             self._config.output,
             buf,
+            bodies,
         )
+        for k, (n, ix) in enumerate(free):
+            y0, p0 = self._start[ix.prefix]
+            for i in range(done):
+                y1, p1 = self._pose_of(ix, buf["xpos"][i, 2 * k], buf["xmat"][i, 2 * k + 1])
+                buf["pose"][i, n] = (y1 - y0, p1 - p0)
         if why == 0:
             return done, None
         if why == 1:
@@ -590,7 +610,7 @@ class MultiSimulation:
         # The Python dispatcher only where a Python handler serves this model; with the plugin
         # and nothing to call between the steps, the samples are taken in C.
         python = self._call is not None
-        in_c = not python and controller is None and observe is None and not any(mt.free for mt in self.mounts)
+        in_c = not python and controller is None and observe is None
         try:
             if in_c:
                 done, reason = self._compiled_samples(t_eval, buf)

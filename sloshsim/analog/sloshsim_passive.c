@@ -519,11 +519,14 @@ static void slosh_plugin_compute(const mjModel* m, mjData* d, int instance, int 
 // multipliers, the state is checked (MuJoCo's bad-acceleration warnings beyond `badqacc`, a
 // non-finite qpos or qvel, a slosh mass beyond its wall: x^2 + y^2 > wall_r2 at qpos
 // wall_adr) and qpos, qvel, sensordata and userdata[lam_adr .. lam_adr+nlam-1] are copied
-// out.  Returns the number of good samples; *reason: 0 none, 1 bad acceleration,
-// 2 non-finite state, 3 a wall (*which: its index).  m->opt.timestep is restored to dt_max.
+// out, and the position (xpos) and orientation (xmat) of each of the nbody bodies `bodies`
+// (a tank on a vehicle: its pose).  Returns the number of good samples; *reason: 0 none,
+// 1 bad acceleration, 2 non-finite state, 3 a wall (*which: its index).  m->opt.timestep is
+// restored to dt_max.
 int sloshsim_run(mjModel* m, mjData* d, int n, const double* t_eval, double dt_max, int badqacc, int nwall,
                  const int* wall_adr, const double* wall_r2, int lam_adr, int nlam, double* out_qpos,
-                 double* out_qvel, double* out_sens, double* out_lam, int* reason, int* which) {
+                 double* out_qvel, double* out_sens, double* out_lam, int* reason, int* which, int nbody,
+                 const int* bodies, double* out_xpos, double* out_xmat) {
   const int nq = m->nq, nv = m->nv, ns = m->nsensordata;
   double t_prev = 0.0;
   int done = 0;
@@ -554,6 +557,10 @@ int sloshsim_run(mjModel* m, mjData* d, int n, const double* t_eval, double dt_m
     memcpy(out_qvel + (size_t)i * nv, d->qvel, nv * sizeof(double));
     if (ns) memcpy(out_sens + (size_t)i * ns, d->sensordata, ns * sizeof(double));
     if (nlam) memcpy(out_lam + (size_t)i * nlam, d->userdata + lam_adr, nlam * sizeof(double));
+    for (int b = 0; b < nbody; b++) {
+      memcpy(out_xpos + ((size_t)i * nbody + b) * 3, d->xpos + 3 * bodies[b], 3 * sizeof(double));
+      memcpy(out_xmat + ((size_t)i * nbody + b) * 9, d->xmat + 9 * bodies[b], 9 * sizeof(double));
+    }
     done = i + 1;
   }
   m->opt.timestep = dt_max;

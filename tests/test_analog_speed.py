@@ -77,10 +77,26 @@ def test_the_dispatcher_is_installed_only_for_a_python_handler(monkeypatch):
 
     monkeypatch.setattr(_passive, "installed", spy)
     ex = Harmonic(0.001, 10.0)
+    # The plugin serves everything: a harmonic, a planned move (auto), a tank on a vehicle, a
+    # controller's loop and single steps: the dispatcher is never installed.
     analog.build(MODEL, ex, callback="compiled").run(0.2)
+    moving = analog.build(MODEL, _move())
+    assert moving.callback == "compiled"
+    moving.run(0.2)
+    moving.run_all(0.2, controller=lambda m, d: None)
+    moving.step(3)
+    cart = """<mujoco><worldbody><body name="cart"><joint name="cart_y" type="slide" axis="0 1 0"/>
+      <inertial pos="0 0 0" mass="30" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
+    analog.build_many([analog.Mount(MODEL, "t_", target="cart", tank=TANK)], vehicle=cart).run_all(0.2)
     assert not seen and mujoco.get_mjcb_passive() is None
+    # A Python handler serves the model (asked for, or a user's own function under auto): it is.
     analog.build(MODEL, ex, callback="python").run(0.2)
-    assert seen
+    assert len(seen) == 1
+    own = analog.build(MODEL, Prescribed(lambda t: 0.0, disp=lambda t: 0.0, vel=lambda t: 0.0))
+    assert own.callback == "python"
+    own.run(0.2)
+    own.step()
+    assert len(seen) == 3 and mujoco.get_mjcb_passive() is None
 
 
 def test_piecewise_tables_evaluate_as_the_paths_own_functions():

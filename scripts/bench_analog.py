@@ -15,8 +15,9 @@ interleaved so that a change of the machine's load hits them alike (the best of
   ``simulate_batch`` on 1 and on 2 threads (target: 2 threads at least 1.6 × 1
   thread);
 * a 64-member batch (frequencies 0.85 … 1.15 ω_s) the same way (the same target);
-* the general callback (two prescribed tanks, a tank on a free cart) and the
-  plugin on the same models, against their own bare ``mj_step`` (no target);
+* the general callback (two prescribed tanks, a tank on a free cart), the plugin
+  on the same models and their ``run_all`` at its default sampling, against their
+  own bare ``mj_step`` (no target);
 * the reference ODE (scipy DOP853) for the same simulated time, at the tolerance
   that matches the analog's accuracy (1e-4 and 1e-7 relative): which engine to
   pick for what (no target).
@@ -101,6 +102,18 @@ def user_rates(model, tank, ex, steps: int, repeats: int) -> tuple:
         got += [run_rate(sim), run_rate(moving)]
         best = [max(x, y) for x, y in zip(best, got)]
     return tuple(best)
+
+
+def run_all_rate(sim, steps: int, repeats: int) -> float:
+    """Steps/s of ``sim.run_all`` over ``steps`` steps at its default sampling (several tanks, a vehicle)."""
+    duration = steps * sim.timestep
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        runs = sim.run_all(duration, initial="swirl+")
+        wall = time.perf_counter() - t0
+        best = max(best, run_steps(next(iter(runs.values())).t, sim.timestep) / wall)
+    return best
 
 
 def move_batch_rates(model, tank, members: int, repeats: int):
@@ -342,9 +355,11 @@ def main(argv=None) -> int:
     ):
         # The general Python callback is ~10x slower than bare: a fifth of the steps, keeping the run short.
         s_rate, b_rate, c_rate = rates(other, max(1, args.steps // 5), max(1, args.repeats // 2), fast_other)
+        r_rate = run_all_rate(fast_other, args.steps, max(1, args.repeats // 2))
         print(
             f"general callback, {label:24s}: ratio {s_rate / b_rate:.3f} "
-            f"({1e6 / s_rate:6.2f} against {1e6 / b_rate:6.2f} us/step); compiled {c_rate / b_rate:.3f}"
+            f"({1e6 / s_rate:6.2f} against {1e6 / b_rate:6.2f} us/step); compiled {c_rate / b_rate:.3f}, "
+            f"its run_all() {r_rate / b_rate:.3f}"
         )
     if args.accuracy:
         accuracy(model, tank)

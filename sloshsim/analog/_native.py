@@ -20,6 +20,7 @@ and sloshsim uses the Python callback, saying so once (a :class:`UserWarning`).
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -27,10 +28,25 @@ import subprocess
 import sys
 import tempfile
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TypedDict
+from typing import Any, TypedDict
 
-__all__ = ["PLUGIN", "SOURCE", "library_name", "build", "find", "load", "available", "reason", "warn_once"]
+import numpy as np
+
+__all__ = [
+    "PLUGIN",
+    "SOURCE",
+    "library_name",
+    "build",
+    "find",
+    "load",
+    "available",
+    "reason",
+    "warn_once",
+    "sampled_run",
+    "motion_at",
+]
 
 #: The plugin's registered name.
 PLUGIN = "sloshsim.passive"
@@ -42,9 +58,12 @@ class _State(TypedDict):
     loaded: bool | None  # None until the first load()
     reason: str | None
     warned: bool
+    path: Path | None  # the library loaded
 
 
-_state: _State = {"loaded": None, "reason": None, "warned": False}
+_state: _State = {"loaded": None, "reason": None, "warned": False, "path": None}
+_run_fn: list[Any] = []  # the library's sloshsim_run, once looked up
+_motion_fn: list[Any] = []  # its sloshsim_motion_at
 
 
 def _mujoco_paths() -> tuple[Path, Path | None, int]:
@@ -165,6 +184,7 @@ def load() -> bool:
         mujoco.mj_loadPluginLibrary(str(path))
         _check_registered()
         _state["loaded"] = True
+        _state["path"] = path
     except Exception as exc:  # any failure means: use the Python callback
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         _state["reason"] = text
@@ -201,3 +221,110 @@ def warn_once() -> None:
             UserWarning,
             stacklevel=3,
         )
+
+
+def _runner() -> Any:
+    """The library's ``sloshsim_run`` through ctypes (the library MuJoCo loaded, so one copy)."""
+    if not _run_fn:
+        path = _state["path"]
+        if not load() or path is None:
+            raise RuntimeError(f"the compiled passive physics is not available here: {reason()}")
+        fn = ctypes.CDLL(str(path)).sloshsim_run
+        dp, ip, i = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int), ctypes.c_int
+        vp = ctypes.c_void_p
+        fn.argtypes = [vp, vp, i, dp, ctypes.c_double, i, i, ip, dp, i, i, dp, dp, dp, dp, ip, ip, i, ip, dp, dp]
+        fn.restype = i
+        _run_fn.append(fn)
+    return _run_fn[0]
+
+
+def _ptr(a: np.ndarray[Any, Any], kind: Any) -> Any:
+    return a.ctypes.data_as(ctypes.POINTER(kind))
+
+
+def sampled_run(
+    model: Any,
+    data: Any,
+    t_eval: np.ndarray[Any, Any],
+    dt_max: float,
+    badqacc: int,
+    walls: list[tuple[int, float]],
+    lam_adr: int,
+    out: dict[str, np.ndarray[Any, Any]],
+    bodies: Sequence[int] = (),
+) -> tuple[int, int, int]:
+    """Step ``data`` through the samples ``t_eval`` in C, with no Python between them.
+
+    The loop of :meth:`sloshsim.analog.MultiSimulation.run_all` (the same steps,
+    the same arithmetic: bit-identical), for a model whose passive physics is
+    the plugin's.  ``walls``: (qpos address of a slosh mass's x joint, a²) per
+    mass; ``out``: C-contiguous float arrays "qpos", "qvel", "sens", "lam" of
+    one row per sample, filled up to the returned count, and with ``bodies``
+    (body ids) also "xpos", (n, len(bodies), 3), and "xmat", (n, len(bodies),
+    9): their poses at the samples.  Returns (good
+    samples, reason, which): reason 0 none, 1 MuJoCo's bad-acceleration
+    warning, 2 a non-finite state, 3 the wall of mass ``which``.
+    """
+    fn = _runner()
+    t = np.ascontiguousarray(t_eval, dtype=float)
+    adr = np.array([w[0] for w in walls] or [0], dtype=np.intc)
+    r2 = np.array([w[1] for w in walls] or [0.0], dtype=float)
+    ids = np.array(list(bodies) or [0], dtype=np.intc)
+    nb = len(bodies)
+    if nb and not (np.all(ids >= 0) and np.all(ids < model.nbody)):
+        raise ValueError(f"bodies must be body ids of the model (got {list(bodies)})")
+    sizes = {"xpos": (nb, 3), "xmat": (nb, 9)}
+    for key in ("qpos", "qvel", "sens", "lam", *(sizes if nb else ())):
+        arr = out[key]
+        if arr.dtype != np.float64 or not arr.flags.c_contiguous or len(arr) < len(t):
+            raise ValueError(f"out[{key!r}] must be a C-contiguous float array of one row per sample")
+        if key in sizes and arr.shape[1:] != sizes[key]:
+            raise ValueError(f"out[{key!r}] must be of shape (n, {', '.join(map(str, sizes[key]))})")
+    dummy = np.zeros(1)
+    xpos = out["xpos"] if nb else dummy
+    xmat = out["xmat"] if nb else dummy
+    why, which = ctypes.c_int(0), ctypes.c_int(-1)
+    done = fn(
+        model._address,
+        data._address,
+        len(t),
+        _ptr(t, ctypes.c_double),
+        float(dt_max),
+        int(badqacc),
+        len(walls),
+        _ptr(adr, ctypes.c_int),
+        _ptr(r2, ctypes.c_double),
+        int(lam_adr),
+        out["lam"].shape[1],
+        _ptr(out["qpos"], ctypes.c_double),
+        _ptr(out["qvel"], ctypes.c_double),
+        _ptr(out["sens"], ctypes.c_double),
+        _ptr(out["lam"], ctypes.c_double),
+        ctypes.byref(why),
+        ctypes.byref(which),
+        nb,
+        _ptr(ids, ctypes.c_int),
+        _ptr(xpos, ctypes.c_double),
+        _ptr(xmat, ctypes.c_double),
+    )
+    return int(done), why.value, which.value
+
+
+def motion_at(model: Any, data: Any, drive: int, t: float, instance: int = 0) -> tuple[float, float, float]:
+    """(x, ẋ, ẍ) of drive ``drive``'s motion at ``t`` as the plugin computes it at a step.
+
+    What the compiled physics prescribes (the motion in ``data``'s plugin state,
+    the instance's tables): tests hold it equal, to the bit, to
+    :func:`sloshsim._motionfn.scalar_motion`, the Python callback's.
+    """
+    if not _motion_fn:
+        _runner()  # loads the library
+        fn = ctypes.CDLL(str(_state["path"])).sloshsim_motion_at
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_double]
+        fn.argtypes += [ctypes.POINTER(ctypes.c_double)]
+        fn.restype = ctypes.c_int
+        _motion_fn.append(fn)
+    out = (ctypes.c_double * 3)()
+    if _motion_fn[0](model._address, data._address, int(instance), int(drive), float(t), out) != 0:
+        raise ValueError(f"no drive {drive} in plugin instance {instance} of this model")
+    return out[0], out[1], out[2]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -70,7 +71,8 @@ Callback: TypeAlias = Literal["auto", "compiled", "python"]
 #: Where the passive physics runs: "compiled" (the engine plugin of
 #: sloshsim/analog/sloshsim_passive.c), "python" (the readable callback of
 #: sloshsim.analog._handler), or "auto" (compiled where it can be: the plugin
-#: loads and every prescribed motion is Harmonic, Chirp or Still).
+#: loads and every prescribed motion is Harmonic, Chirp, Still or a Prescribed of
+#: piecewise polynomials, as planned moves and measured paths are).
 CALLBACKS: tuple[Callback, ...] = get_args(Callback)
 #: The start of a run: as :func:`sloshsim.total.initial_state` for every tank, or per tank prefix.
 RunInitial: TypeAlias = Initial | dict[str, Initial]
@@ -242,7 +244,8 @@ class MultiSimulation:
             if callback == "compiled":
                 raise ValueError(
                     f"callback='compiled' runs Harmonic, Chirp and Still motions only (got "
-                    f"{'; '.join(unsupported)}); use callback='python' or 'auto'"
+                    f"{'; '.join(unsupported)}), besides a Prescribed of piecewise polynomials (a planned "
+                    f"move, a measured path) and not one of Python functions; use callback='python' or 'auto'"
                 )
             return "python"
         if _native.available():
@@ -325,6 +328,18 @@ class MultiSimulation:
         self._lam = lam
         _passive.register(mjm, call)
 
+    def _carry(self, extra: Sequence[Excitation]) -> None:
+        """Recompile with the piecewise tables of ``extra`` in the plugin instance too (a batch's members)."""
+        if self.callback != "compiled":
+            raise ValueError("only a model with the compiled physics carries tables")
+        config = replace(self._config, extra=tuple(extra))
+        (plugin,) = [p for p in self._spec.plugins if p.name == "sloshsim_passive"]
+        plugin.config = config.attributes()
+        self.model = _passive.compile_spec(self._spec)
+        self.data = mujoco.MjData(self.model)
+        self._lam = UserdataView(self.data, config.output, config.rows)
+        self._config = config
+
     def to_xml(self) -> str:
         """The compiled model as MJCF text.
 
@@ -350,7 +365,7 @@ class MultiSimulation:
     def step(self, nstep: int = 1) -> None:
         """Advance ``nstep`` steps of the current timestep with the callback installed."""
         nstep = v.integer_at_least("nstep", nstep, 1)
-        with _passive.installed():
+        with _passive.installed() if self._call is not None else contextlib.nullcontext():
             mujoco.mj_step(self.model, self.data, nstep)
 
     # -- state ----------------------------------------------------------------------------------
@@ -392,9 +407,13 @@ class MultiSimulation:
     def _pose(self, ix: _spec.TankIndex) -> tuple[float, float]:
         """(world Y of the pivot, tilt of the tank axis toward world +Y) of a tank now."""
         mujoco.mj_kinematics(self.model, self.data)
-        R = self.data.xmat[ix.body_tank].reshape(3, 3)
+        return self._pose_of(ix, self.data.xpos[ix.body_rigid], self.data.xmat[ix.body_tank])
+
+    def _pose_of(self, ix: _spec.TankIndex, xpos_rigid: FloatArray, xmat_tank: FloatArray) -> tuple[float, float]:
+        """:meth:`_pose` from the rigid body's position and the tank body's orientation (9 numbers)."""
+        R = np.asarray(xmat_tank).reshape(3, 3)
         z_axis = R[:, 2]
-        pivot = self.data.xpos[ix.body_rigid] + R @ np.array([0.0, 0.0, self._pivot(ix)])
+        pivot = xpos_rigid + R @ np.array([0.0, 0.0, self._pivot(ix)])
         return float(pivot[1]), math.atan2(z_axis[1], z_axis[2])
 
     def _pivot(self, ix: _spec.TankIndex) -> float:
@@ -449,20 +468,71 @@ class MultiSimulation:
             self.records[mt.prefix] = record
         return out
 
+    def _walls(self) -> list[tuple[_spec.Mount, int, LiquidModel, int]]:
+        """(mount, mode index, liquid, qpos address of the mass's x joint) of every slosh mass, in order."""
+        return [
+            (mt, k, liq, mode.qposadr)
+            for mt, ix, liq in zip(self.mounts, self.index, self.liquids)
+            for k, mode in enumerate(ix.modes)
+        ]
+
+    @staticmethod
+    def _wall_text(mt: _spec.Mount, k: int, liq: LiquidModel) -> str:
+        which = "slosh mass" if liq.n_modes == 1 else f"slosh mass of mode {k + 1}"
+        return f"the {which} of tank {mt.prefix!r} passed the tank wall (|r| > a)"
+
+    _BADQACC = "MuJoCo reported a non-finite acceleration (it resets the state then)"
+
     def _divergence(self, i: int) -> str | None:
         """Reason the state at sample i is outside the model's domain, or None."""
         d = self.data
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._badqacc:
-            return "MuJoCo reported a non-finite acceleration (it resets the state then)"
+            return self._BADQACC
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return "non-finite state"
-        for mt, ix, liq in zip(self.mounts, self.index, self.liquids):
-            for k, mode in enumerate(ix.modes):
-                x, y = d.qpos[mode.qposadr], d.qpos[mode.qposadr + 1]
-                if x * x + y * y > liq.radius**2:
-                    which = "slosh mass" if liq.n_modes == 1 else f"slosh mass of mode {k + 1}"
-                    return f"the {which} of tank {mt.prefix!r} passed the tank wall (|r| > a)"
+        for mt, k, liq, adr in self._walls():
+            x, y = d.qpos[adr], d.qpos[adr + 1]
+            if x * x + y * y > liq.radius**2:
+                return self._wall_text(mt, k, liq)
         return None
+
+    def _compiled_samples(self, t_eval: FloatArray, buf: dict[str, FloatArray]) -> tuple[int, str | None]:
+        """The samples of a run whose physics is all the plugin's, taken in C (sloshsim_run): (done, reason).
+
+        A tank on a vehicle: C copies its rigid body's position and its tank body's
+        orientation at every sample, and its pose is worked out from them as
+        :meth:`_sample` does.
+        """
+        walls = self._walls()
+        free = [(n, ix) for n, (mt, ix) in enumerate(zip(self.mounts, self.index)) if mt.free]
+        bodies = [b for _n, ix in free for b in (ix.body_rigid, ix.body_tank)]
+        if bodies:
+            buf["xpos"] = np.empty((len(t_eval), len(bodies), 3))
+            buf["xmat"] = np.empty((len(t_eval), len(bodies), 9))
+        done, why, which = _native.sampled_run(
+            self.model,
+            self.data,
+            t_eval,
+            self.timestep,
+            self._badqacc,
+            [(adr, liq.radius**2) for _mt, _k, liq, adr in walls],
+            self._config.output,
+            buf,
+            bodies,
+        )
+        for k, (n, ix) in enumerate(free):
+            y0, p0 = self._start[ix.prefix]
+            for i in range(done):
+                y1, p1 = self._pose_of(ix, buf["xpos"][i, 2 * k], buf["xmat"][i, 2 * k + 1])
+                buf["pose"][i, n] = (y1 - y0, p1 - p0)
+        if why == 0:
+            return done, None
+        if why == 1:
+            return done, self._BADQACC
+        if why == 2:
+            return done, "non-finite state"
+        mt, k, liq, _adr = walls[which]
+        return done, self._wall_text(mt, k, liq)
 
     def run_all(
         self,
@@ -537,9 +607,15 @@ class MultiSimulation:
         t_prev = 0.0
         done = 0
         reason = None
+        # The Python dispatcher only where a Python handler serves this model; with the plugin
+        # and nothing to call between the steps, the samples are taken in C.
+        python = self._call is not None
+        in_c = not python and controller is None and observe is None
         try:
-            with _passive.installed():
-                for i, ti in enumerate(t_eval):
+            if in_c:
+                done, reason = self._compiled_samples(t_eval, buf)
+            with _passive.installed() if python else contextlib.nullcontext():
+                for i, ti in enumerate([] if in_c else t_eval):
                     gap = ti - t_prev
                     if gap > 0.0:
                         nstep = max(1, math.ceil(gap / dt_max * (1.0 - 1e-12)))

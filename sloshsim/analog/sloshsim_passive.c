@@ -20,6 +20,8 @@
 //   beta     Baumgarte rate, 1/s
 //   blocks   rows that couple, by block: a count, then that many rows, repeated
 //   output   userdata address where the k multipliers are written (-1: none)
+//   tables   the piecewise motions' polynomials (sloshsim: PiecewiseTable.numbers), one table
+//            after another; a piecewise MotionConfig names where its x, xdot, xddot start
 // Rows: the masses' paraboloid rows first (0 .. nmass-1), then the drives'.
 //
 // The plugin state (a MotionConfig per drive) holds each drive's motion, so that the
@@ -33,7 +35,7 @@
 #include <mujoco/mujoco.h>
 
 // How a drive's prescribed coordinate x(t) is generated (sloshsim: MotionKind).
-typedef enum { MOTION_STILL = 0, MOTION_HARMONIC = 1, MOTION_CHIRP = 2 } MotionKind;
+typedef enum { MOTION_STILL = 0, MOTION_HARMONIC = 1, MOTION_CHIRP = 2, MOTION_PIECEWISE = 3 } MotionKind;
 
 // One slosh mass (sloshsim: MassConfig).
 typedef struct {
@@ -59,15 +61,17 @@ typedef struct {
 
 // One drive's motion, in the plugin state (sloshsim: MotionConfig): still; harmonic
 // x0 cos(Omega t); chirp, the linear sweep from frequency to end_frequency over sweep_time,
-// then the end frequency held, the corner rounded over tau = min(2pi/end_frequency, T).
+// then the end frequency held, the corner rounded over tau = min(2pi/end_frequency, T);
+// piecewise, three tables x, xdot, xddot of the instance's tables from index `table`.
 typedef struct {
   MotionKind kind;
   double amplitude;      // x0, m or rad
   double frequency;      // Omega of a harmonic, the start frequency of a chirp, rad/s
   double end_frequency;  // a chirp's end frequency, rad/s
   double sweep_time;     // a chirp's sweep time T, s
+  int table;             // a piecewise motion's first table in `tables` (-1 otherwise)
 } MotionConfig;
-#define MOTION_FIELDS 5
+#define MOTION_FIELDS 6
 
 // The whole configuration of one instance (sloshsim: PassiveConfig).
 typedef struct {
@@ -78,6 +82,8 @@ typedef struct {
   int nblock, maxblock;
   int *bstart, *brows;  // block b is rows brows[bstart[b] .. bstart[b+1]-1]
   int output;
+  int ntables;
+  double* tables;  // the piecewise motions' tables, as given
 } SloshConfig;
 
 typedef struct {
@@ -144,11 +150,12 @@ static MotionConfig read_motion(const double* state) {
   c.frequency = take(&p);
   c.end_frequency = take(&p);
   c.sweep_time = take(&p);
+  c.table = (int)take(&p);
   return c;
 }
 
 static void config_free(SloshConfig* c) {
-  free(c->masses); free(c->drives); free(c->bstart); free(c->brows);
+  free(c->masses); free(c->drives); free(c->bstart); free(c->brows); free(c->tables);
   memset(c, 0, sizeof(*c));
 }
 
@@ -162,6 +169,7 @@ static int config_from_model(const mjModel* m, int instance, SloshConfig* c) {
   int no = parse(m, instance, "output", &output);
   int ok = -1;
   memset(c, 0, sizeof(*c));
+  c->ntables = parse(m, instance, "tables", &c->tables);
   if (nm <= 0 || nm % MASS_FIELDS || nd % DRIVE_FIELDS || nb != 1 || nk <= 0) {
     mju_warning("sloshsim.passive: bad configuration (masses %d, drives %d, beta %d, blocks %d numbers)",
                 nm, nd, nb, nk);
@@ -255,9 +263,53 @@ static Slosh* slosh_create(const mjModel* m, int instance) {
   return s;
 }
 
-// x, xdot, xddot of a motion at time t.
-static void motion(const MotionConfig* mc, double t, double* x, double* v, double* a) {
-  if (mc->kind == MOTION_HARMONIC) {  // x0 cos(Omega t)
+// The numbers of the table at tables[at] (closed, before, after, n, ncoef, n+1 breaks, n*ncoef
+// coefficients), or 0 if it does not fit in the `ntables` given.
+static int table_size(const double* tables, int ntables, int at) {
+  if (at < 0 || at + 5 > ntables) return 0;
+  const double n = tables[at + 3], nc = tables[at + 4];
+  if (!(n >= 1.0 && nc >= 1.0 && n < 1e8 && nc < 1e3)) return 0;
+  const long size = 5 + (long)n + 1 + (long)n * (long)nc;
+  return at + size <= ntables ? (int)size : 0;
+}
+
+// A piecewise polynomial at t (sloshsim: PiecewiseTable.__call__, to the bit).
+static double table_eval(const double* tab, double t) {
+  const int n = (int)tab[3], nc = (int)tab[4];
+  const double* x = tab + 5;
+  const double* c = x + n + 1;
+  if (tab[0] != 0.0) {  // closed: the pieces hold at the ends
+    if (t < x[0]) return tab[1];
+    if (t > x[n]) return tab[2];
+  } else {
+    if (t <= x[0]) return tab[1];
+    if (t >= x[n]) return tab[2];
+  }
+  int lo = 0, hi = n + 1;  // bisect_right: the first break beyond t
+  while (lo < hi) {
+    const int mid = (lo + hi) / 2;
+    if (t < x[mid]) hi = mid; else lo = mid + 1;
+  }
+  int i = lo - 1;
+  if (i < 0) i = 0;
+  if (i > n - 1) i = n - 1;
+  const double u = t - x[i];
+  const double* ci = c + (size_t)i * nc;
+  double acc = 0.0;
+  for (int j = 0; j < nc; j++) acc = acc * u + ci[j];
+  return acc;
+}
+
+// x, xdot, xddot of a motion at time t (NaN for a piecewise motion whose tables are not there).
+static void motion(const SloshConfig* cfg, const MotionConfig* mc, double t, double* x, double* v, double* a) {
+  if (mc->kind == MOTION_PIECEWISE) {
+    const int s0 = table_size(cfg->tables, cfg->ntables, mc->table);
+    const int s1 = s0 ? table_size(cfg->tables, cfg->ntables, mc->table + s0) : 0;
+    const int s2 = s1 ? table_size(cfg->tables, cfg->ntables, mc->table + s0 + s1) : 0;
+    if (!s2) { *x = *v = *a = NAN; return; }
+    const double* tab = cfg->tables + mc->table;
+    *x = table_eval(tab, t); *v = table_eval(tab + s0, t); *a = table_eval(tab + s0 + s1, t);
+  } else if (mc->kind == MOTION_HARMONIC) {  // x0 cos(Omega t)
     double x0 = mc->amplitude, W = mc->frequency, c = cos(W * t), s = sin(W * t);
     *x = x0 * c; *v = -x0 * W * s; *a = -x0 * W * W * c;
   } else if (mc->kind == MOTION_CHIRP) {  // as sloshsim.Chirp.motion
@@ -345,7 +397,7 @@ static void slosh_compute(const mjModel* m, mjData* d, Slosh* s, const double* s
     const DriveConfig* dc = c->drives + j;
     const MotionConfig mo = read_motion(state + MOTION_FIELDS * j);
     double xT, vT, aT;
-    motion(&mo, d->time, &xT, &vT, &aT);
+    motion(c, &mo, d->time, &xT, &vT, &aT);
     const int row = dc->row;
     R[(size_t)row * nv + dc->dofadr] = 1.0;
     s->b[row] = aT - 2.0 * beta * (d->qvel[dc->dofadr] - vT) - b2 * (d->qpos[dc->qposadr] - xT);
@@ -460,6 +512,73 @@ static void slosh_plugin_compute(const mjModel* m, mjData* d, int instance, int 
   slosh_compute(m, d, s, d->plugin_state + m->plugin_stateadr[instance]);
 }
 
+// A run sampled at t_eval without Python between the samples (sloshsim: MultiSimulation.run_all).
+// The same loop as the Python one, step for step: each interval gap between samples is
+// covered by nstep = max(1, ceil(gap/dt_max (1 - 1e-12))) equal steps of gap/nstep, the time
+// is set to the sample's exactly, then mj_forward gives the sampled state's sensors and
+// multipliers, the state is checked (MuJoCo's bad-acceleration warnings beyond `badqacc`, a
+// non-finite qpos or qvel, a slosh mass beyond its wall: x^2 + y^2 > wall_r2 at qpos
+// wall_adr) and qpos, qvel, sensordata and userdata[lam_adr .. lam_adr+nlam-1] are copied
+// out, and the position (xpos) and orientation (xmat) of each of the nbody bodies `bodies`
+// (a tank on a vehicle: its pose).  Returns the number of good samples; *reason: 0 none,
+// 1 bad acceleration, 2 non-finite state, 3 a wall (*which: its index).  m->opt.timestep is
+// restored to dt_max.
+int sloshsim_run(mjModel* m, mjData* d, int n, const double* t_eval, double dt_max, int badqacc, int nwall,
+                 const int* wall_adr, const double* wall_r2, int lam_adr, int nlam, double* out_qpos,
+                 double* out_qvel, double* out_sens, double* out_lam, int* reason, int* which, int nbody,
+                 const int* bodies, double* out_xpos, double* out_xmat) {
+  const int nq = m->nq, nv = m->nv, ns = m->nsensordata;
+  double t_prev = 0.0;
+  int done = 0;
+  *reason = 0;
+  *which = -1;
+  for (int i = 0; i < n; i++) {
+    const double ti = t_eval[i], gap = ti - t_prev;
+    if (gap > 0.0) {
+      double c = ceil(gap / dt_max * (1.0 - 1e-12));
+      long nstep = c < 1.0 ? 1 : (long)c;
+      m->opt.timestep = gap / (double)nstep;
+      for (long s = 0; s < nstep; s++) mj_step(m, d);
+      d->time = ti;
+    }
+    t_prev = ti;
+    mj_forward(m, d);
+    if (d->warning[mjWARN_BADQACC].number > badqacc) { *reason = 1; break; }
+    int finite = 1;
+    for (int j = 0; j < nq && finite; j++) finite = isfinite(d->qpos[j]);
+    for (int j = 0; j < nv && finite; j++) finite = isfinite(d->qvel[j]);
+    if (!finite) { *reason = 2; break; }
+    for (int w = 0; w < nwall; w++) {
+      const double x = d->qpos[wall_adr[w]], y = d->qpos[wall_adr[w] + 1];
+      if (x * x + y * y > wall_r2[w]) { *reason = 3; *which = w; break; }
+    }
+    if (*reason) break;
+    memcpy(out_qpos + (size_t)i * nq, d->qpos, nq * sizeof(double));
+    memcpy(out_qvel + (size_t)i * nv, d->qvel, nv * sizeof(double));
+    if (ns) memcpy(out_sens + (size_t)i * ns, d->sensordata, ns * sizeof(double));
+    if (nlam) memcpy(out_lam + (size_t)i * nlam, d->userdata + lam_adr, nlam * sizeof(double));
+    for (int b = 0; b < nbody; b++) {
+      memcpy(out_xpos + ((size_t)i * nbody + b) * 3, d->xpos + 3 * bodies[b], 3 * sizeof(double));
+      memcpy(out_xmat + ((size_t)i * nbody + b) * 9, d->xmat + 9 * bodies[b], 9 * sizeof(double));
+    }
+    done = i + 1;
+  }
+  m->opt.timestep = dt_max;
+  return done;
+}
+
+// x, xdot, xddot (into xva) of drive `drive`'s motion at time t, as the plugin's instance
+// `instance` of d computes them at a step (its state's motion, its tables); -1 if there is
+// no such instance or drive.  For tests: the motions equal sloshsim's scalar_motion to the bit.
+int sloshsim_motion_at(const mjModel* m, const mjData* d, int instance, int drive, double t, double* xva) {
+  if (instance < 0 || instance >= m->nplugin) return -1;
+  const Slosh* s = (const Slosh*)d->plugin_data[instance];
+  if (!s || drive < 0 || drive >= s->cfg.ndrive) return -1;
+  const MotionConfig mo = read_motion(d->plugin_state + m->plugin_stateadr[instance] + MOTION_FIELDS * drive);
+  motion(&s->cfg, &mo, t, xva, xva + 1, xva + 2);
+  return 0;
+}
+
 // The MuJoCo version the library was compiled against (sloshsim checks it before loading).
 int sloshsim_passive_mujoco_version(void) { return mjVERSION_HEADER; }
 
@@ -468,7 +587,7 @@ mjPLUGIN_LIB_INIT(sloshsim_passive) {
   mjp_defaultPlugin(&plugin);
   plugin.name = "sloshsim.passive";
   plugin.capabilityflags |= mjPLUGIN_PASSIVE;
-  static const char* attributes[] = {"masses", "drives", "motions", "beta", "blocks", "output"};
+  static const char* attributes[] = {"masses", "drives", "motions", "beta", "blocks", "output", "tables"};
   plugin.nattribute = sizeof(attributes) / sizeof(attributes[0]);
   plugin.attributes = attributes;
   plugin.nstate = slosh_nstate;

@@ -315,6 +315,19 @@ def test_overlay_states_time_nu_regime_and_slow_motion(run):
     assert render._overlay_text(run, s, None, None, 1.0) == "t =   1.50 s\nnu = 0.950, y0/a = 0.01"
 
 
+@pytest.mark.parametrize("tank", [TANK, CylindricalTank(0.4, 0.15)], ids=["default", "wide"])
+def test_overlay_text_stands_beside_the_tank_not_over_its_lid(run, egl, tank):
+    kw = {"tank": tank, "width": 480, "height": 360}
+    shown = render.render_frame(run, 3.0, regime="rotary (swirl), steady", **kw)
+    bare = render.render_frame(run, 3.0, overlay=False, **kw)
+    with TankScene(tank, width=480, height=360, parts=("floor",)) as sc:
+        empty = sc.render(render.state_at(run, 3.0))
+    text = np.any(shown != bare, axis=-1)  # the text and its box
+    drawn = np.any(bare != empty, axis=-1)  # the tank, the liquid, the arrow
+    assert text.mean() > 0.02
+    assert not (text & drawn).any(), int((text & drawn).sum())
+
+
 def test_movies_use_the_packaged_ffmpeg_not_the_system_one():
     import imageio_ffmpeg
 

@@ -446,18 +446,60 @@ class TankScene:
 
 
 def _overlay(img: npt.NDArray[np.uint8], text: str) -> npt.NDArray[np.uint8]:
-    """Text in the top-left corner (Pillow, which imageio depends on)."""
+    """Text in the two top corners (Pillow, which imageio depends on), beside the tank.
+
+    The first half of the lines stands top left, the rest top right (right-aligned),
+    each line wrapped at word boundaries to under a quarter of the frame's width:
+    there the default camera shows the floor and the sky, not the tank, whose lid
+    the text ran over when it spanned the frame (and, in one tall column, over a
+    wide tank's lid).  A pale box behind each part keeps it readable on the floor.
+    """
     from PIL import Image, ImageDraw, ImageFont
 
-    im = Image.fromarray(img)
+    im = Image.fromarray(img).convert("RGBA")
     draw = ImageDraw.Draw(im)
-    size = max(10, img.shape[0] // 26)
+    size = max(10, img.shape[0] // 30)
     try:
         font = ImageFont.load_default(size=size)
     except TypeError:  # Pillow < 10.1 has one bitmap size
         font = ImageFont.load_default()
-    draw.multiline_text((8, 6), text, fill=(20, 20, 30), font=font, spacing=2)
-    return np.asarray(im)
+    room = 0.23 * img.shape[1]
+
+    def wrapped(block: list[str]) -> str:
+        lines: list[str] = []
+        for line in block:
+            # whole clauses ("nu = 1.000,") where they fit, else words
+            clauses = [c + "," for c in line.split(", ")]
+            clauses[-1] = clauses[-1][:-1]
+            words = [w for c in clauses for w in ([c] if draw.textlength(c, font=font) <= room else c.split(" "))]
+            cur = words[0]
+            for w in words[1:]:
+                if draw.textlength(f"{cur} {w}", font=font) <= room:
+                    cur = f"{cur} {w}"
+                else:
+                    lines.append(cur)
+                    cur = "  " + w
+            lines.append(cur)
+        return "\n".join(lines)
+
+    given = text.splitlines() or [""]
+    half = (len(given) + 1) // 2
+    shade = Image.new("RGBA", im.size, (0, 0, 0, 0))
+    parts = []
+    for block, right in ((given[:half], False), (given[half:], True)):
+        if not block:
+            continue
+        part = wrapped(block)
+        box = draw.multiline_textbbox((0, 0), part, font=font, spacing=2, align="right" if right else "left")
+        x = img.shape[1] - 6 - (box[2] - box[0]) - box[0] if right else 6
+        box = draw.multiline_textbbox((x, 5), part, font=font, spacing=2, align="right" if right else "left")
+        ImageDraw.Draw(shade).rectangle((box[0] - 3, box[1] - 3, box[2] + 3, box[3] + 4), fill=(255, 255, 255, 190))
+        parts.append(((x, 5), part, right))
+    im = Image.alpha_composite(im, shade)
+    draw = ImageDraw.Draw(im)
+    for xy, part, right in parts:
+        draw.multiline_text(xy, part, fill=(20, 20, 30), font=font, spacing=2, align="right" if right else "left")
+    return np.asarray(im.convert("RGB"))
 
 
 _REASON: str | None = None

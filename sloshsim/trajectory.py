@@ -287,23 +287,41 @@ class Trajectory:
 
     @overload
     def plot(
-        self, path: str | os.PathLike[str] | None = None, *, ax: None = None, title: str | None = None
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        ax: None = None,
+        title: str | None = None,
+        zoom: float | None = None,
     ) -> Figure: ...
     @overload
     def plot(
-        self, path: str | os.PathLike[str] | None = None, *, ax: Sequence[Axes], title: str | None = None
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        ax: Sequence[Axes],
+        title: str | None = None,
+        zoom: float | None = None,
     ) -> Figure | SubFigure: ...
     def plot(
-        self, path: str | os.PathLike[str] | None = None, *, ax: Sequence[Axes] | None = None, title: str | None = None
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        ax: Sequence[Axes] | None = None,
+        title: str | None = None,
+        zoom: float | None = None,
     ) -> Figure | SubFigure:
         """Time histories of η, ζ and |q| (a total liquid system's force and moment too); the matplotlib Figure.
 
-        ``path``: also write it there (PNG).  ``ax``: draw into these axes (3, or 4 for
-        a run of a LiquidModel).  Drawn by :func:`sloshsim.figures.plot_trajectory`.
+        ``path``: also write it there (PNG), atomically.  ``ax``: draw into these axes
+        (3, or 4 for a run of a LiquidModel).  ``zoom``: how many of the last periods a
+        long run's second column shows (default 4 beyond 12 periods, the whole run as
+        its envelope beside it; 0: the run as it is).  Drawn by
+        :func:`sloshsim.figures.plot_trajectory`.
         """
         from . import figures
 
-        return figures.plot_trajectory(self, path, ax=ax, title=title)
+        return figures.plot_trajectory(self, path, ax=ax, title=title, zoom=zoom)
 
     # -- persistence ------------------------------------------------------------------
     def _metadata(self) -> dict[str, Any]:

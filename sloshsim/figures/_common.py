@@ -75,3 +75,33 @@ def _write_json(obj: object, path: str | os.PathLike[str]) -> Path:
 def _bounded(ax: Axes, top: float) -> None:
     ax.set_ylim(0.0, top)
     ax.grid(alpha=0.3)
+
+
+def _suptitle(fig: FigureBase, text: str, fontsize: float = 10) -> None:
+    """``text`` as the figure's title, wrapped to the figure's width (a long title would be clipped)."""
+    import textwrap
+
+    root = cast("Figure", fig.figure)
+    bbox = getattr(fig, "bbox", root.bbox)  # a SubFigure's part of its figure
+    width_in = float(root.get_size_inches()[0]) * (bbox.width / root.bbox.width if root.bbox.width else 1.0)
+    # An average character of DejaVu Sans is about 0.55 em wide; keep a margin.
+    chars = max(20, int(0.9 * width_in * 72 / (0.55 * fontsize)))
+    lines: list[str] = []
+    for clause in text.split(", "):  # break between clauses ("k = v"), words only in a clause too long
+        if lines and len(lines[-1]) + 2 + len(clause) <= chars:
+            lines[-1] += ", " + clause
+        else:
+            if lines:
+                lines[-1] += ","
+            lines.extend(textwrap.wrap(clause, chars, break_on_hyphens=False) or [""])
+    fig.suptitle("\n".join(lines), fontsize=fontsize)
+
+
+def _legend_right(ax: Axes, handles: list[Any] | None = None, **kw: Any) -> None:
+    """A legend to the right of ``ax``, outside it: it never hides the data (constrained layout makes room)."""
+    opts: dict[str, Any] = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "fontsize": 8, "borderaxespad": 0.0}
+    opts.update(kw)
+    if handles is None:
+        ax.legend(**opts)
+    else:
+        ax.legend(handles=handles, **opts)

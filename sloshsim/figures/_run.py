@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NotRequired, Protocol, TypedDict, overload, runtime_checkable
+from typing import TYPE_CHECKING, Any, NotRequired, Protocol, TypedDict, overload, runtime_checkable
 
 import numpy as np
 
 from ..config import Unavailable, require
-from ._common import _figure, _written
+from ._common import _figure, _legend_right, _suptitle, _written
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure, SubFigure
 
-    from .._typing import Tank
+    from .._typing import FloatArray, Tank
     from ..regimes import Classification
     from ..trajectory import Trajectory
 
@@ -150,6 +150,33 @@ def summary_text(summ: RunSummary) -> str:
     return s
 
 
+def _period(traj: Trajectory) -> float | None:
+    """The forcing period of the run (its natural period if unforced), s, or None."""
+    lateral = getattr(traj.excitation, "lateral", traj.excitation)
+    if isinstance(lateral, _Tone) and lateral.frequency:
+        return float(2 * np.pi / lateral.frequency)
+    m = traj.model
+    return float(m.natural_period) if m is not None else None
+
+
+def _envelope(t: FloatArray, y: FloatArray, period: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The max and min of ``y`` over each period of ``t``: (time of each period's middle, min, max)."""
+    n = int(np.floor((t[-1] - t[0]) / period + 1e-9))  # whole periods only: a last part period is left out
+    keep = t < t[0] + n * period
+    t, y = t[keep], y[keep]
+    k = np.floor((t - t[0]) / period).astype(int)
+    starts = np.r_[0, np.nonzero(np.diff(k))[0] + 1]
+    lo, hi = np.minimum.reduceat(y, starts), np.maximum.reduceat(y, starts)
+    mid = t[0] + (k[starts] + 0.5) * period
+    return mid, lo, hi
+
+
+#: A run longer than this many periods gets a zoom on its last ones (``zoom=None``).
+_ZOOM_AFTER = 12
+#: How many of the last periods the zoom shows by default.
+_ZOOM_PERIODS = 4.0
+
+
 @overload
 def plot_trajectory(
     traj: Trajectory,
@@ -159,6 +186,7 @@ def plot_trajectory(
     others: Sequence[Trajectory] = (),
     title: str | None = None,
     ax: None = None,
+    zoom: float | None = None,
 ) -> Figure: ...
 @overload
 def plot_trajectory(
@@ -169,6 +197,7 @@ def plot_trajectory(
     others: Sequence[Trajectory] = (),
     title: str | None = None,
     ax: Sequence[Axes],
+    zoom: float | None = None,
 ) -> Figure | SubFigure: ...
 def plot_trajectory(
     traj: Trajectory,
@@ -178,12 +207,15 @@ def plot_trajectory(
     others: Sequence[Trajectory] = (),
     title: str | None = None,
     ax: Sequence[Axes] | None = None,
+    zoom: float | None = None,
 ) -> Figure | SubFigure:
     """Time history of η, ζ and |q| (and the tank's motion); ``others`` are overlaid runs.
 
     A run of the total liquid system (several modes, pitch) also gets the liquid's
-    lateral force and pitch moment on the tank.  :meth:`sloshsim.Trajectory.plot`
-    draws this.
+    lateral force and pitch moment on the tank.  A long run (more than 12 forcing
+    periods) is drawn twice: the whole run as its envelope (max and min over each
+    period) and, on the right, its last periods as they are.  The legends stand
+    right of the axes, outside the data.  :meth:`sloshsim.Trajectory.plot` draws this.
 
     Parameters
     ----------
@@ -197,7 +229,11 @@ def plot_trajectory(
     title : str, optional
         Default: the model's parameters and the excitation.
     ax : sequence of Axes, optional
-        Draw into these (3, or 4 for a run with a moment: a LiquidModel's) instead of a new figure.
+        Draw into these (3, or 4 for a run with a moment: a LiquidModel's) instead of a new figure
+        (no zoom then).
+    zoom : float, optional
+        How many of the last forcing periods (natural periods if unforced) the zoom shows;
+        0: no zoom, the whole run as it is.  Default: 4 for a run longer than 12 periods, else none.
 
     Returns
     -------
@@ -207,43 +243,97 @@ def plot_trajectory(
     m = traj.model
     liquid = traj.moment is not None  # a run of the total liquid system: its force and moment too
     rows = 4 if liquid else 3
+    period = _period(traj)
+    span = float(traj.t[-1] - traj.t[0])
+    if zoom is None:
+        zoom = _ZOOM_PERIODS if (ax is None and period is not None and span > _ZOOM_AFTER * period) else 0.0
+    elif not (np.isfinite(zoom) and zoom >= 0):
+        raise ValueError(f"zoom must be a number of periods >= 0 (got {zoom!r})")
+    zoomed = bool(zoom) and period is not None and ax is None and zoom * period < span and span > 2 * period
     fig: Figure | SubFigure
     if ax is None:
-        fig = _figure(8.0, 8.0 if liquid else 6.0)
-        axes = fig.subplots(rows, 1, sharex=True)
+        fig = _figure(12.0 if zoomed else 10.0, 8.0 if liquid else 6.5)
+        if zoomed:
+            grid = fig.subplots(rows, 2, sharex="col", width_ratios=[2.6, 1.4])
+            for r in range(rows):
+                grid[r, 1].sharey(grid[r, 0])
+            full, near = list(grid[:, 0]), list(grid[:, 1])
+        else:
+            full = near = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True)))
     else:
-        axes = np.atleast_1d(np.asarray(ax, dtype=object))
-        if len(axes) != rows:
-            raise ValueError(f"ax must hold {rows} axes for this run (got {len(axes)})")
-        fig = axes[0].figure
-    ax1, ax2, ax3 = axes[:3]
+        full = near = list(np.atleast_1d(np.asarray(ax, dtype=object)))
+        if len(full) != rows:
+            raise ValueError(f"ax must hold {rows} axes for this run (got {len(full)})")
+        fig = full[0].figure
     runs = [traj, *others]
     styles = ["-", "--", ":", "-."]
+
+    def series(tr: Trajectory) -> list[list[tuple[FloatArray, str]]]:
+        out = [[(tr.eta, "η")], [(tr.zeta, "ζ")], [(tr.r, "|q|")]]
+        if liquid:
+            out.append([(tr.force[:, 0], "F_y, N"), (tr.moment[:, 0], "M_z, N m")])
+        return out
+
     for k, tr in enumerate(runs):
         ls = styles[k % len(styles)]
         lw = 1.0 if k == 0 else 0.9
-        ax1.plot(tr.t, tr.eta, ls, lw=lw, label=f"η ({tr.engine})")
-        ax2.plot(tr.t, tr.zeta, ls, lw=lw, label=f"ζ ({tr.engine})")
-        ax3.plot(tr.t, tr.r, ls, lw=lw, label=f"|q| ({tr.engine})")
-    ax1.set_ylabel("η = y_s/a\n(along excitation)")
-    ax2.set_ylabel("ζ = z_s/a\n(perpendicular)")
-    ax3.set_ylabel("|q| = r_s/a")
-    if liquid:
-        ax4 = axes[3]
-        for k, tr in enumerate(runs):
-            ax4.plot(tr.t, tr.force[:, 0], styles[k % len(styles)], lw=0.9, label=f"F_y, N ({tr.engine})")
-            ax4.plot(tr.t, tr.moment[:, 0], styles[k % len(styles)], lw=0.9, label=f"M_z, N m ({tr.engine})")
-        ax4.set_ylabel("liquid on tank")
-        axes[-1].set_xlabel("time t, s")
-    else:
-        ax3.set_xlabel("time t, s")
+        for row, curves in enumerate(series(tr)):
+            for j, (y, name) in enumerate(curves):
+                color = f"C{(k * len(curves) + j) % 10}"
+                label = f"{name} ({tr.engine})"
+                if zoomed:
+                    assert period is not None
+                    mid, lo, hi = _envelope(tr.t, y, period)
+                    full[row].plot(mid, hi, ls, color=color, lw=lw)
+                    full[row].plot(mid, lo, ls, color=color, lw=lw)
+                    t0 = float(tr.t[-1]) - zoom * period
+                    sel = tr.t >= t0
+                    near[row].plot(tr.t[sel], y[sel], ls, color=color, lw=lw, label=label)
+                else:
+                    full[row].plot(tr.t, y, ls, color=color, lw=lw, label=label)
+    ylabels = ["η = y_s/a\n(along excitation)", "ζ = z_s/a\n(perpendicular)", "|q| = r_s/a", "liquid on tank"]
+    for row in range(rows):
+        full[row].set_ylabel(ylabels[row])
+    full[-1].set_xlabel("time t, s")
+    if zoomed:
+        near[-1].set_xlabel("time t, s")
+        full[0].set_title("whole run: max and min over each period", fontsize=9)
+        near[0].set_title(f"last {zoom:g} periods", fontsize=9)
+    extra: list[Any] = []
     if np.any(traj.tank != 0):
-        ax1b = ax1.twinx()
-        ax1b.plot(traj.t, 1000 * traj.tank, color="0.6", lw=0.6)
-        ax1b.set_ylabel("tank y_T, mm", color="0.5")
-    for a in axes:
+        twins: list[Axes] = []
+        for a in dict.fromkeys([full[0], near[0]]):  # once per column
+            tw = a.twinx()
+            if zoomed and a is near[0]:
+                tw.sharey(twins[0])  # the whole run's scale, its tick labels repeated
+                sel = traj.t >= float(traj.t[-1]) - zoom * (period or 0.0)
+                (line,) = tw.plot(traj.t[sel], 1000 * traj.tank[sel], color="0.65", lw=0.7)
+                line.set_label("tank y_T, mm (right axis)")
+            elif zoomed:  # the whole run: the tank's envelope too
+                mid, lo, hi = _envelope(traj.t, 1000 * traj.tank, period or 1.0)
+                tw.plot(mid, lo, color="0.65", lw=0.9)
+                (line,) = tw.plot(mid, hi, color="0.65", lw=0.9)
+                tw.set_ylabel("tank y_T, mm", color="0.45")
+            else:
+                (line,) = tw.plot(traj.t, 1000 * traj.tank, color="0.65", lw=0.7, label="tank y_T, mm (right axis)")
+                tw.set_ylabel("tank y_T, mm", color="0.45")
+            twins.append(tw)
+            a.set_zorder(tw.get_zorder() + 1)  # the slosh curves and the legend above the tank's trace
+            a.patch.set_visible(False)
+            if a is near[0]:
+                extra = [line]
+            else:
+                line.set_label("_tank")  # in the legend once, through the right column's line
+    if zoomed:
+        assert period is not None
+        near[0].set_xlim(float(traj.t[-1]) - zoom * period, float(traj.t[-1]))
+    # right of a twin's tick labels (and of its axis label: the one column only), in the axes' widths
+    clear = 1.02 if not extra else 1.14 if zoomed else 1.1
+    for row, a in enumerate(near):
+        handles = a.get_legend_handles_labels()[0] + (extra if row == 0 else [])
+        _legend_right(a, handles, bbox_to_anchor=(clear if row == 0 else 1.02, 1.0))
+    for a in [*full, *near]:
         a.grid(alpha=0.3)
-        a.legend(loc="upper left", fontsize=8)
     if title is None:
         ex = traj.excitation
         # the model's own summary (a run loaded without its model: the engine's name)
@@ -254,7 +344,7 @@ def plot_trajectory(
         pitch = getattr(ex, "pitch", None)
         if isinstance(pitch, _Tone) and pitch.frequency:
             title += f", pitch {pitch.amplitude:.3g} rad"
-    fig.suptitle(title, fontsize=10)
+    _suptitle(fig, title)
     return _written(fig, path)
 
 

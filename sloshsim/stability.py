@@ -395,20 +395,37 @@ class RegimeMap:
         return [(a, b, self.label_at(i, 0.5 * (a + b))) for a, b in zip(cuts[:-1], cuts[1:])]
 
     @overload
-    def plot(self, path: str | os.PathLike[str] | None = None, *, ax: None = None) -> Figure: ...
-    @overload
-    def plot(self, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes]) -> Figure | SubFigure: ...
     def plot(
-        self, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes] | None = None
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        ax: None = None,
+        mark: tuple[float, float] | None = None,
+    ) -> Figure: ...
+    @overload
+    def plot(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        ax: tuple[Axes, Axes],
+        mark: tuple[float, float] | None = None,
+    ) -> Figure | SubFigure: ...
+    def plot(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        ax: tuple[Axes, Axes] | None = None,
+        mark: tuple[float, float] | None = None,
     ) -> Figure | SubFigure:
         """Fig. 7-style figure: the regime map in (ν, y0/a) and the response curves; the matplotlib Figure.
 
-        ``path``: also write it there (PNG).  ``ax``: draw into these two axes.
+        ``path``: also write it there (PNG), atomically.  ``ax``: draw into these two
+        axes.  ``mark``: (ν, y0/a) of a point to star on the map, e.g. a run's.
         Drawn by :func:`sloshsim.figures.plot_regime_map`.
         """
         from . import figures
 
-        return figures.plot_regime_map(self, path, ax=ax)
+        return figures.plot_regime_map(self, path, ax=ax, mark=mark)
 
 
 def _inside(x: float, intervals: Iterable[tuple[float, float]]) -> bool:

@@ -14,7 +14,7 @@ from .._progress import bar
 from .._typing import ArrayLike
 from ..config import Unavailable, require
 from ..continuation import BranchKind
-from ._common import _figure, _save, _write_json, _written
+from ._common import _figure, _legend_right, _save, _write_json, _written
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -28,19 +28,36 @@ _REGIME_COLORS = {"planar": "#9ecae1", "planar+rotary": "#c7b3e6", "rotary": "#f
 
 
 @overload
-def plot_regime_map(rmap: RegimeMap, path: str | os.PathLike[str] | None = None, *, ax: None = None) -> Figure: ...
+def plot_regime_map(
+    rmap: RegimeMap,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    ax: None = None,
+    mark: tuple[float, float] | None = None,
+) -> Figure: ...
 @overload
 def plot_regime_map(
-    rmap: RegimeMap, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes]
+    rmap: RegimeMap,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    ax: tuple[Axes, Axes],
+    mark: tuple[float, float] | None = None,
 ) -> Figure | SubFigure: ...
 def plot_regime_map(
-    rmap: RegimeMap, path: str | os.PathLike[str] | None = None, *, ax: tuple[Axes, Axes] | None = None
+    rmap: RegimeMap,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    ax: tuple[Axes, Axes] | None = None,
+    mark: tuple[float, float] | None = None,
 ) -> Figure | SubFigure:
     """Fig. 7-style figure of a regime map: the map in (ν, y0/a) and the response curves.
 
-    Left: the regime of every grid point, band edges as markers.  Right:
-    max |q| of every branch against ν, stable parts solid, unstable dotted.
-    :meth:`sloshsim.RegimeMap.plot` draws this.
+    Left: the regime of every grid point, the band edges (where the regime changes,
+    located by continuation between the grid points) as black bars: two close bars
+    with no colour between them are a band narrower than the grid's step.  Right:
+    max |q| of every branch against ν, one colour per y0/a; stable planar branches
+    solid, stable rotary dashed, unstable parts dotted.
+    Both legends stand outside the axes.  :meth:`sloshsim.RegimeMap.plot` draws this.
 
     Parameters
     ----------
@@ -49,6 +66,8 @@ def plot_regime_map(
         Also write the figure there (PNG), atomically.
     ax : (Axes, Axes), optional
         Draw the map and the curves into these instead of a new figure.
+    mark : (float, float), optional
+        (ν, y0/a) of one point to star on the map (the nearest row), e.g. a run's.
 
     Returns
     -------
@@ -57,11 +76,12 @@ def plot_regime_map(
     """
     import matplotlib
     from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     fig: Figure | SubFigure
     if ax is None:
-        fig = _figure(11.0, 4.5)
+        fig = _figure(12.0, 4.8)
         a1, a2 = fig.subplots(1, 2)
     else:
         a1, a2 = ax
@@ -79,43 +99,62 @@ def plot_regime_map(
         ]
     )
     a1.pcolormesh(xedge, yedge, code, cmap=ListedColormap(colors), vmin=-0.5, vmax=3.5, shading="flat")
+    handles: list[Any] = [Patch(color=c, label=lab) for c, lab in zip(colors, order)]
+    # The edges are located by continuation, between grid points: a band narrower than the
+    # grid's step shows as two close edges with no colour of its own between them.
+    edge_label = "band edge (by continuation: a pair\nwith no colour between is a narrow band)"
     for i in range(nf):
         for e in rmap.edges[i]:
-            a1.plot([e.nu, e.nu], [i - 0.5, i + 0.5], "k-", lw=0.8)
+            (edge,) = a1.plot([e.nu, e.nu], [i - 0.5, i + 0.5], "k-", lw=1.0)
+            if not any(h.get_label() == edge_label for h in handles):
+                edge.set_label(edge_label)
+                handles.append(edge)
+    if mark is not None:
+        i = int(np.argmin(np.abs(np.asarray(rmap.forcing) - mark[1])))
+        (star,) = a1.plot([mark[0]], [i], "*", ms=14, mfc="gold", mec="k", label="this run")
+        handles.append(star)
     a1.set_yticks(range(nf), [f"{f:g}" for f in rmap.forcing])
     a1.set_xlabel("frequency ratio ν = Ω/ω_s")
     a1.set_ylabel("excitation amplitude y0/a")
-    a1.set_title("stable steady motions")
+    a1.set_title("stable steady motions", fontsize=10)
     # below the axes: inside, it would hide part of the map
     a1.legend(
-        handles=[Patch(color=c, label=l) for c, l in zip(colors, order)],
+        handles=handles,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.14),
-        ncol=4,
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=3,
         fontsize=8,
         frameon=False,
     )
     cyc = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     for i in range(nf):
         col = cyc[i % len(cyc)]
+        first = True
         for br in rmap.branches[i]:
-            y = br.max_eta if br.kind == BranchKind.PLANAR else br.max_r
+            planar = br.kind == BranchKind.PLANAR
+            y = br.max_eta if planar else br.max_r
             st = br.stable
-            for mask, ls in ((st, "-"), (~st, ":")):
+            for mask, ls, lw in ((st, "-" if planar else "--", 1.8 if planar else 1.2), (~st, ":", 0.9)):
                 yy = np.where(mask | np.r_[mask[1:], False] | np.r_[False, mask[:-1]], y, np.nan)
                 a2.plot(
                     br.nu,
                     yy,
                     ls,
                     color=col,
-                    lw=1.3 if br.kind == BranchKind.PLANAR else 1.0,
-                    label=f"y0/a = {rmap.forcing[i]:g}" if (ls == "-" and br.kind == BranchKind.PLANAR) else None,
+                    lw=lw,
+                    label=f"y0/a = {rmap.forcing[i]:g}" if first else None,
                 )
+                first = False
     a2.set_xlim(float(nu.min()), float(nu.max()))
     a2.set_xlabel("frequency ratio ν = Ω/ω_s")
     a2.set_ylabel("max r_s/a over a period")
-    a2.set_title("planar (thick) and rotary branches; dotted: unstable")
-    a2.legend(fontsize=8)
+    a2.set_title("branches of steady motion", fontsize=10)
+    kinds = [
+        Line2D([], [], color="0.3", ls="-", lw=1.8, label="planar, stable"),
+        Line2D([], [], color="0.3", ls="--", lw=1.2, label="rotary, stable"),
+        Line2D([], [], color="0.3", ls=":", lw=0.9, label="unstable"),
+    ]
+    _legend_right(a2, a2.get_legend_handles_labels()[0] + kinds)
     return _written(fig, path)
 
 
@@ -220,23 +259,7 @@ def regime_figure(
     """
     out = Path(out)
     rm, dropped = regime_map_rows(model, forcings, nu, progress=progress, workers=workers)
-    fig = plot_regime_map(rm)
-    if mark is not None:
-        from matplotlib.lines import Line2D
-
-        a1 = fig.axes[0]
-        i = int(np.argmin(np.abs(rm.forcing - mark[1])))
-        a1.plot([mark[0]], [i], "*", ms=14, mfc="gold", mec="k")
-        # Keep the map's own legend (what each colour means) and add the star to it.
-        old = a1.get_legend()
-        handles = (
-            list(getattr(old, "legend_handles", None) or getattr(old, "legendHandles", None) or [])
-            if old is not None
-            else []
-        )
-        labels = [t.get_text() for t in old.get_texts()] if old is not None else []
-        star = Line2D([], [], ls="none", marker="*", ms=12, mfc="gold", mec="k")
-        a1.legend(handles + [star], labels + ["this run"], fontsize=8, loc="upper left")
+    fig = plot_regime_map(rm, mark=mark)
     path = _save(fig, out / f"{name}.png")
     result = {
         "forcing": rm.forcing,

@@ -13,7 +13,7 @@ from .. import _validate as v
 from .._progress import bar
 from .._typing import ArrayLike, FloatArray
 from ..config import require
-from ._common import _bounded, _figure, _save, _write_json
+from ._common import _bounded, _figure, _legend_right, _save, _write_json
 from ._run import RunSummary, summarize
 
 if TYPE_CHECKING:
@@ -164,8 +164,11 @@ def _plot_planar_branches(
 ) -> None:
     first = True
     for lab, y in branches.items():
-        ls = style if lab != "middle" else ":"
-        ax.plot(nu, np.abs(y), ls, color=color, lw=1.4, label=label if first else None)
+        if lab == "middle":  # its own entry: dotted like the backbones, but thicker, and said to be unstable
+            if np.any(np.isfinite(np.asarray(y, dtype=float))):
+                ax.plot(nu, np.abs(y), ls=(0, (1, 1.5)), color=color, lw=1.8, label=f"{label}, middle (unstable)")
+            continue
+        ax.plot(nu, np.abs(y), style, color=color, lw=1.4, label=label if first else None)
         first = False
 
 
@@ -224,7 +227,7 @@ def response_figure(
                     "regime": sm.get("regime"),
                 }
             )
-    fig = _figure(8.0, 5.0)
+    fig = _figure(10.5, 5.0)
     ax = fig.subplots()
     x = d["nu"]
     _plot_planar_branches(ax, x, d["planar"], "-", "planar (harmonic balance)", "C0")
@@ -288,7 +291,7 @@ def response_figure(
         f"γ = {model.gamma:g}, p = {model.order}",
         fontsize=10,
     )
-    ax.legend(fontsize=7, loc="upper left", ncol=2)
+    _legend_right(ax)  # outside the axes: inside, it hid the curves
     plot = _save(fig, out / f"{name}.png")
     data = _write_json({"curves": d, "points": pts}, out / f"{name}.json")
     return {"plot": plot, "data": data, "curves": d, "points": pts}

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import response
-from ._common import _figure, _written
+from ._common import _figure, _legend_right, _suptitle, _written
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -64,7 +64,7 @@ def plot_response_fit(
                 if labels[k0] in shade:
                     ax.axvspan(
                         grid[k0],
-                        grid[k - 1],
+                        grid[min(k, len(grid) - 1)],  # up to the next band: no gap between two
                         color=shade[labels[k0]],
                         lw=0,
                         zorder=0,
@@ -86,7 +86,9 @@ def plot_response_fit(
             xs, ys, st = np.asarray(x_list), np.asarray(y_list), np.asarray(st_list)
             if xs.size:
                 ax.plot(xs[st], 1e3 * to_m * ys[st], ".", ms=2, color=col, label=f"harmonic balance, stable {kind}")
-                ax.plot(xs[~st], 1e3 * to_m * ys[~st], ".", ms=1, color="0.65")
+                unstable = "harmonic balance, unstable"
+                named = any(ln.get_label() == unstable for ln in ax.lines) or not np.any(~st)
+                ax.plot(xs[~st], 1e3 * to_m * ys[~st], ".", ms=1, color="0.65", label=None if named else unstable)
             if kind == "rotary" and xs.size:
                 cr = np.array([math.hypot(x[2], x[3]) for X in rows for x in X])
                 ax.plot(
@@ -143,7 +145,7 @@ def plot_response_fit(
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     p = fit.params
-    fig.suptitle("response fit: " + ", ".join(f"{k} = {p[k]:.5g}" for k in fit.names), fontsize=10)
+    _suptitle(fig, "response fit: " + ", ".join(f"{k} = {p[k]:.5g}" for k in fit.names))
     return _written(fig, path)
 
 
@@ -172,7 +174,7 @@ def plot_backbone_fit(
     from ..response import FreeOrbits
 
     if fig is None:
-        fig = _figure(10.0, 4.2)
+        fig = _figure(10.0, 5.0)
     ax1, ax2 = fig.subplots(1, 2)
     m = fit.measured
     w_s = fit.model.omega
@@ -203,7 +205,7 @@ def plot_backbone_fit(
     ax1.set_xlabel("amplitude of η = y_s/a (first harmonic)")
     ax1.set_ylabel("ω / ω_s (fitted ω_s)")
     ax1.set_title("backbone: frequency against amplitude", fontsize=9)
-    ax1.legend(fontsize=7)
+    ax1.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     ax2.errorbar(
         m.amplitude,
         fit.damping,
@@ -228,10 +230,11 @@ def plot_backbone_fit(
     ax2.set_xlabel("amplitude of η = y_s/a (first harmonic)")
     ax2.set_ylabel("damping ratio")
     ax2.set_title("damping against amplitude", fontsize=9)
-    ax2.legend(fontsize=7)
+    # below the axes: the error bars of small amplitudes reach the top and the bottom
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-    fig.suptitle("free-decay backbone: " + ", ".join(f"{k} = {fit.params[k]:.5g}" for k in fit.names), fontsize=10)
+    _suptitle(fig, "free-decay backbone: " + ", ".join(f"{k} = {fit.params[k]:.5g}" for k in fit.names))
     return _written(fig, path)
 
 
@@ -255,38 +258,40 @@ def plot_record_fit(fit: RecordFit, path: str | os.PathLike[str] | None = None, 
     -------
     matplotlib.figure.Figure
     """
-    n = 2 + len(fit.streams)
+    n = 1 + 2 * len(fit.streams)
     if fig is None:
-        fig = _figure(8.0, 2.1 * n + 0.6)
-    axes = fig.subplots(n, 1, sharex=True)
+        fig = _figure(9.0, 1.2 + 1.9 * (1 + len(fit.streams)) + 1.1 * len(fit.streams))
+    # Each stream, then its residual right below it (one panel each: drawn together, one hid the other).
+    axes = fig.subplots(n, 1, sharex=True, height_ratios=[1.0] + [1.0, 0.6] * len(fit.streams))
     t = fit.t
-    axes[0].plot(t, 1e3 * fit.displacement, lw=1, color="0.3", label="tank y_T (smoothing spline)")
+    axes[0].plot(t, 1e3 * fit.displacement, lw=1, color="0.3", label="tank y_T, mm (smoothing spline)")
     axes[0].set_ylabel("y_T, mm")
     ax2 = axes[0].twinx()
-    ax2.plot(t, fit.acceleration, lw=0.6, color="C2")
+    ax2.plot(t, fit.acceleration, lw=0.6, color="C2", label="tank ÿ_T, m/s² (right axis)")
     ax2.set_ylabel("ÿ_T, m/s²", color="C2")
-    axes[0].legend(loc="upper right", fontsize=7)
+    axes[0].set_zorder(ax2.get_zorder() + 1)
+    axes[0].patch.set_visible(False)
+    _legend_right(
+        axes[0], axes[0].get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0], bbox_to_anchor=(1.1, 1.0)
+    )
     units = {"force": ("F_y, N", 1.0), "wave": ("wall wave, mm", 1e3)}
-    for ax, s in zip(axes[1:], fit.streams):
+    for j, s in enumerate(fit.streams):
+        ax, rax = axes[1 + 2 * j], axes[2 + 2 * j]
         lab, k = units[s]
         ax.plot(t, k * fit.data[s], ".", ms=1.5, color="0.55", label="measured")
         ax.plot(t, k * fit.prediction[s], lw=1, color="C3", label="fitted model")
         ax.set_ylabel(lab)
-        ax.legend(loc="upper right", fontsize=7)
-    ax = axes[-1]
-    for s in fit.streams:
+        _legend_right(ax, markerscale=4)
         rms = np.sqrt(np.mean(np.square(fit.data[s][fit.mask] - fit.params[f"{s}_offset"])))  # in the window
-        ax.plot(
-            t,
-            (fit.prediction[s] - fit.data[s]) / rms,
-            lw=0.6,
-            label=f"{s}",
-        )
-    ax.set_ylabel("residual / data RMS")
-    ax.set_xlabel("time, s")
-    ax.legend(loc="upper right", fontsize=7)
+        rax.plot(t, (fit.prediction[s] - fit.data[s]) / rms, lw=0.6, color=f"C{j}", label=f"{s}: residual / data RMS")
+        rax.axhline(0.0, color="0.3", lw=0.6)
+        rax.set_ylabel(f"{s} residual\n/ data RMS")
+        _legend_right(rax)
+    axes[-1].set_xlabel("time, s")
     for a in axes:
         a.axvspan(*fit.window, color="C0", alpha=0.07, lw=0)
         a.grid(alpha=0.3)
-    fig.suptitle("record fit: " + ", ".join(f"{k} = {fit.params[k]:.6g}" for k in fit.names), fontsize=10)
+    _suptitle(
+        fig, "record fit (shaded: the fitted window): " + ", ".join(f"{k} = {fit.params[k]:.6g}" for k in fit.names)
+    )
     return _written(fig, path)

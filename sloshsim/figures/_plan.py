@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..plan._wave import wave_height
-from ._common import _figure, _written
+from ._common import _figure, _legend_right, _suptitle, _written
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -55,15 +55,16 @@ def plot_move(
             ax[k].plot(t, s[:, 3 + k], color="C1", label="x (cross axis)")
         ax[k].set_ylabel(labels[k])
     if planar:
-        ax[0].legend(fontsize=8)
+        _legend_right(ax[0])
     if tilted:
         ax[3].plot(t, np.degrees(s[:, 3]), color="C2")
         ax[3].set_ylabel("pitch, deg")
     wa = ax[-1]
     if move.run is not None:
-        wa.plot(move.run.t, wave_height(move.run) * 1000.0, color="C3")
         p = move.predicted
-        wa.axhline(p["residual_wave_m"] * 1000.0, color="0.5", lw=0.8, ls="--")
+        wa.plot(move.run.t, wave_height(move.run) * 1000.0, color="C3", label=f"wall wave ({p['engine']} run)")
+        wa.axhline(p["residual_wave_m"] * 1000.0, color="0.5", lw=0.8, ls="--", label="residual after the move")
+        wa.legend(fontsize=8, loc="upper right")
         wa.set_title(
             f"{p['engine']}: peak wave {p['peak_wave_m'] * 1000:.2f} mm, residual {p['residual_wave_m'] * 1000:.3g} mm",
             fontsize=9,
@@ -74,7 +75,7 @@ def plot_move(
     wa.set_xlabel("time, s")
     for a in ax:
         a.axvspan(0.0, T, color="0.93", zorder=0)
-    fig.suptitle(title or f"{move.method} move over {np.round(move.distance, 4)} m in {T:.3f} s", fontsize=10)
+    _suptitle(fig, title or f"{move.method} move over {np.round(move.distance, 4)} m in {T:.3f} s (shaded: the move)")
     return _written(fig, path)
 
 
@@ -115,10 +116,10 @@ def plot_move_comparison(cmp: Comparison, path: str | os.PathLike[str] | None = 
                     label=f"{name}, {e}" if k == 0 or e == cmp.engines[0] else None,
                 )
     ax[0].set_ylabel("tank acceleration, m/s²")
-    ax[0].legend(fontsize=8)
+    _legend_right(ax[0])
     ax[1].set_ylabel("wall wave height, mm")
     ax[1].set_xlabel("time, s (solid: reference engine, dashed: MuJoCo)")
-    ax[1].legend(fontsize=7, ncol=2)
+    _legend_right(ax[1])
     names = [r["method"] for r in cmp.rows]
     x = np.arange(len(names))
     width = 0.8 / len(cmp.engines)
@@ -128,10 +129,10 @@ def plot_move_comparison(cmp: Comparison, path: str | os.PathLike[str] | None = 
     ax[2].set_yscale("log")
     ax[2].set_xticks(x, names, fontsize=8, rotation=12)
     ax[2].set_ylabel("residual wall wave, mm")
-    ax[2].legend(fontsize=8)
+    _legend_right(ax[2])
     s = cmp.settings
-    fig.suptitle(
+    _suptitle(
+        fig,
         f"{s.get('distance_m')} m move, bounds v <= {s.get('max_velocity')} m/s, a <= {s.get('max_acceleration')} m/s²",
-        fontsize=10,
     )
     return _written(fig, path)

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._common import _figure, _written
+from ._common import _figure, _suptitle, _written
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -41,8 +41,8 @@ def plot_fill_sweep(sweep: FillSweep, path: str | os.PathLike[str] | None = None
     ax[1, 0].plot(h, sweep.nonsloshing_height, "k--", label="$H_0$")
     ax[1, 1].plot(h, sweep.paraboloid_parameter, label="$C_1 = a\\omega_1^2/g$")
     ax2 = ax[1, 1].twinx()
-    ax2.plot(h, sweep.rigid_inertia, "C1", label="$I_0$")
-    ax2.plot(h, sweep.sphere_inertia, "C2", label="$I_s$")
+    ax2.plot(h, sweep.rigid_inertia, "C1--", label="$I_0$ (right axis)")
+    ax2.plot(h, sweep.sphere_inertia, "C2--", label="$I_s$ (right axis)")
     ax[0, 0].set_ylabel("natural frequency, Hz")
     ax[0, 1].set_ylabel("mass / liquid mass")
     ax[1, 0].set_ylabel("height above the liquid's c.g., m")
@@ -50,8 +50,12 @@ def plot_fill_sweep(sweep: FillSweep, path: str | os.PathLike[str] | None = None
     ax2.set_ylabel("inertia, kg m$^2$")
     for a in ax.ravel():
         a.grid(alpha=0.3)
+    for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
         a.legend(fontsize=8, loc="best")
-    ax2.legend(fontsize=8, loc="lower right")
+    # one legend for the two axes of the last panel (two legends there overlapped)
+    ax[1, 1].set_zorder(ax2.get_zorder() + 1)
+    ax[1, 1].patch.set_visible(False)
+    ax[1, 1].legend(handles=ax[1, 1].get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0], fontsize=8)
     for a in ax[1]:
         a.set_xlabel("fill height h, m")
     tank = sweep.tank
@@ -59,5 +63,5 @@ def plot_fill_sweep(sweep: FillSweep, path: str | os.PathLike[str] | None = None
     profile = getattr(tank, "profile", None)
     name = repr(profile) if profile is not None else f"cylinder of radius {tank.radius:g} m"
     name = name if len(name) <= 60 else name[:57] + "..."
-    fig.suptitle(f"{name}: linear parameters as the fill level drops ({sweep.n_modes}-mode model)", fontsize=10)
+    _suptitle(fig, f"{name}: linear parameters as the fill level drops ({sweep.n_modes}-mode model)")
     return _written(fig, path, dpi=110)

@@ -320,6 +320,30 @@ def test_a_plot_given_a_path_writes_it_and_returns_the_same_figure(tmp_path):
     assert isinstance(figures.plot_regime_map(_fake_regime_map()), Figure)
 
 
+def _plots():
+    from sloshsim import RegimeMap, Trajectory, calibrate
+    from sloshsim.axisym import FillSweep
+
+    methods = [Trajectory, RegimeMap, FillSweep, calibrate.ResponseFit, calibrate.BackboneFit, calibrate.RecordFit]
+    methods += [plan.Move, plan.TiltedMove, plan.PlanarMove, plan.Comparison]
+    functions = [getattr(figures, n) for n in figures.__all__ if n.startswith("plot_")]
+    return [(f"{c.__name__}.plot", c.plot, 1) for c in methods] + [
+        (f.__name__, f, 1) for f in [*functions, figures.bode_figure, lti.bode_figure]
+    ]
+
+
+@pytest.mark.parametrize(("name", "plot", "skip"), _plots(), ids=[p[0] for p in _plots()])
+def test_every_plot_returns_its_figure_and_takes_an_optional_path_next(name, plot, skip):
+    # The one convention (docs/getting_started.md, "Plots"): plot(obj, path=None, ...) -> Figure.
+    import inspect
+
+    sig = inspect.signature(plot)
+    params = list(sig.parameters.values())[skip:]
+    assert params and params[0].name == "path" and params[0].default is None, (name, str(sig))
+    assert params[0].kind is inspect.Parameter.POSITIONAL_OR_KEYWORD, (name, str(sig))
+    assert "Figure" in str(sig.return_annotation), (name, str(sig))
+
+
 def test_check_layout_catches_a_legend_over_the_data_and_an_unnamed_curve():
     # The check itself: a legend drawn over a line's points fails it.
     fig = Figure(figsize=(4, 3), layout="constrained")

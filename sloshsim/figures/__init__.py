@@ -6,9 +6,9 @@ Every plot is written atomically (:func:`sloshsim._io.atomic_path`).
 
 Two kinds of function:
 
-* the plots of result objects, ``plot_<thing>(obj, path=None, **options)``: they
-  return the :class:`~matplotlib.figure.Figure` and, given ``path``, also write it
-  (PNG).  The objects' own ``plot()`` (:meth:`sloshsim.Trajectory.plot`,
+* the plots of result objects, ``plot_<thing>(obj, path=None, **options)`` (and
+  :func:`bode_figure`): they return the :class:`~matplotlib.figure.Figure` and,
+  given ``path``, also write it there, atomically, its format by the suffix.  The objects' own ``plot()`` (:meth:`sloshsim.Trajectory.plot`,
   :meth:`sloshsim.RegimeMap.plot`, the calibration fits', the planned moves',
   :meth:`sloshsim.axisym.FillSweep.plot`) call them, importing this package when
   called; the modules here import those objects' modules only for type checking,

@@ -182,6 +182,27 @@ def test_regime_map_layout_explains_edges_line_styles_and_the_mark():
     assert ("-", 1.8) in styles and ("--", 1.2) in styles and (":", 0.9) in styles
 
 
+def test_paper_fig7_lies_within_its_canvas(tmp_path, monkeypatch):
+    from sloshsim.figures import _paper
+
+    saved = {}
+
+    def keep(fig, path, dpi=100):
+        saved["fig"] = fig
+        return path
+
+    monkeypatch.setattr(_paper, "_save", keep)
+    _paper.figure7(tmp_path, quick=True)
+    fig = saved["fig"]
+    FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    tight, page = fig.get_tightbbox(fig.canvas.get_renderer()), fig.bbox_inches
+    assert page.x0 - 0.02 <= tight.x0 and tight.x1 <= page.x1 + 0.02, (tight, page)
+    assert page.y0 - 0.02 <= tight.y0 and tight.y1 <= page.y1 + 0.02, (tight, page)
+    entries = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert any(e.startswith("band edge") for e in entries) and any(e.startswith("simulation: ") for e in entries)
+
+
 _KINDS = {"planar, stable", "rotary, stable", "unstable"}
 
 

@@ -507,7 +507,7 @@ def figure7(out: str | os.PathLike[str], *, quick: bool = False, progress: bool 
         fontsize=7,
         loc="upper center",
         bbox_to_anchor=(0.5, -0.13),
-        ncol=4,
+        ncol=3,  # four columns ran past the figure's left edge once the band edges were named
         frameon=False,
     )
     fig.suptitle("Fig. 7  Regimes near the first resonance for several excitation amplitudes", fontsize=10)

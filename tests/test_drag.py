@@ -229,9 +229,17 @@ def test_nonplanar_harmonic_balance_refuses_a_drag_by_name():
     assert np.all(np.isfinite(response.ritz_residual(m.replace(drag=0.0), 1.0, 0.01, np.array([0.1, 0.0, 0.0, 0.1]))))
 
 
-def test_the_planner_refuses_a_drag_it_would_ignore():
+def test_the_planner_brings_a_model_with_drag_to_rest():
+    """Planned with the drag, the move leaves the reference engine's drag model (independent of the
+    planner's shooting) at rest; planned without it, the same model is left swinging."""
     from sloshsim import plan
 
     m = BauerModel(radius=0.1, omega=10.0, C=1.0, gamma=0.01, drag=0.3)
-    with pytest.raises(ValueError, match="drag must be 0 for the planner's shooting \\(mode 1 has drag 0.3\\)"):
-        plan.rest_to_rest(m, 0.2, duration=1.0)
+    with_drag = plan.rest_to_rest(m, 0.2, duration=1.0)
+    without = plan.rest_to_rest(m.replace(drag=0.0), 0.2, duration=1.0)
+    horizon = 1.0 + 3 * m.natural_period
+    res = {}
+    for name, mv in (("drag", with_drag), ("no drag", without), ("min-jerk", plan.min_jerk_move(0.2, 1.0))):
+        res[name] = plan.measure(plan.simulate(m, mv, horizon, engine="reference"), mv.duration, m)["residual_wave_m"]
+    assert res["drag"] < 1e-4 * res["min-jerk"]
+    assert res["no drag"] > 100 * res["drag"]

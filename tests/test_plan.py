@@ -149,13 +149,16 @@ def test_shaping_samples_and_a_tank_motion_gives_the_exact_shape():
 # -- the optimised move on the nonlinear model ------------------------------------------------------
 
 
+@pytest.mark.parametrize("drag", [0.0, 0.4])
 @pytest.mark.parametrize(
     ("kind", "modes", "target"), [("lateral", 3, [0.3]), ("planar", 2, [0.3, -0.2]), ("tilt", 2, [0.3])]
 )
-def test_shooting_sensitivities_are_the_derivatives_of_its_solution(kind, modes, target):
+def test_shooting_sensitivities_are_the_derivatives_of_its_solution(kind, modes, target, drag):
     from sloshsim.plan._optimize import Problem
 
     liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=modes, gamma=0.01)
+    if drag:  # the quadratic damping on every mode: the forward pass and the Jacobians both carry it
+        liquid = liquid.with_modes(drag=drag)
     prob = Problem(liquid, liquid.modes, kind, np.array(target), M=12, n=100, max_tilt=0.2)
     rng = np.random.default_rng(0)
     x = np.concatenate(prob.min_jerk_coefficients() + ([rng.normal(size=prob.Kt) * 0.02] if kind == "tilt" else []))

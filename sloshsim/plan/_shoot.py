@@ -55,13 +55,6 @@ class ModeArrays:
 
     def __init__(self, modes: Iterable[BauerModel], pivot: float = 0.0, linear: bool = False) -> None:
         self.modes = tuple(modes)
-        dragged = [n + 1 for n, m in enumerate(self.modes) if m.drag]
-        if dragged:
-            raise ValueError(
-                f"drag must be 0 for the planner's shooting (mode {dragged[0]} has drag "
-                f"{self.modes[dragged[0] - 1].drag:g}): plan on model.replace(drag=0) (or with_modes) "
-                "and judge the move with the drag in either engine (plan.simulate)"
-            )
         self.n = len(self.modes)
         self.a = float(self.modes[0].radius)
         self.g = float(self.modes[0].gravity)
@@ -77,6 +70,9 @@ class ModeArrays:
         self.c2 = self.C * self.C
         self.w2 = self.w * self.w
         self.damp = 2.0 * self.w * self.gamma
+        # the quadratic damping δ per mode; a number 0 when no mode has one (its terms skipped, not added as zeros)
+        drags = np.array([m.drag for m in self.modes], dtype=float)
+        self.drag: FloatArray | float = drags if np.any(drags) and not linear else 0.0
 
     # The names of sloshsim.dynamics.Coefficients, so that the equations' Jacobian takes every mode at once.
     @property
@@ -104,11 +100,18 @@ def _lateral(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
     acc = N / D - ma.damp * de
     dN_deta = -k - eta * w2 * al * dpw
     dN_dde = -2.0 * c2 * de * eta
-    f = np.stack([de, acc], axis=-1)
     fx = np.zeros(x.shape + (2,))
     fx[..., 0, 1] = 1.0
     fx[..., 1, 0] = (dN_deta * D - N * 2.0 * c2 * eta) / (D * D)
     fx[..., 1, 1] = dN_dde / D - ma.damp
+    if np.ndim(ma.drag):
+        # −δ W η̇ with W = |η̇| sqrt(1 + C²η²), the speed along the paraboloid in the plane
+        sq = np.sqrt(D)
+        ad = np.abs(de)
+        acc = acc - ma.drag * ad * sq * de
+        fx[..., 1, 0] -= ma.drag * ad * de * c2 * eta / sq
+        fx[..., 1, 1] -= 2.0 * ma.drag * ad * sq
+    f = np.stack([de, acc], axis=-1)
     fu = np.zeros(x.shape + (1,))
     fu[..., 1, 0] = 1.0 / D
     return f, fx, fu
@@ -159,6 +162,9 @@ def _tilt(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
         us[3],
     )
     acc = g1 / (1.0 + ma.c2 * E * E)  # M⁻¹ G in the plane (ζ = 0)
+    if np.ndim(ma.drag):
+        # −δ W η̇, W = sqrt(η̇²(1 + C²η²)): the principal root is |η̇| sqrt(1 + C²η²), its complex step exact
+        acc = acc - ma.drag * np.sqrt(DE * DE * (1.0 + ma.c2 * E * E)) * DE
     dacc = acc[1:].imag / _CS  # (6, ..., N): ∂/∂(η, η̇, ÿ, φ, φ̇, φ̈)
     f = np.stack([de, acc[0].real], axis=-1)
     fx = np.zeros(x.shape + (2,))
@@ -244,6 +250,32 @@ def _forward_tilt(ma: ModeArrays) -> Forward:
     return f
 
 
+def _with_drag(f: Forward, ma: ModeArrays) -> Forward:
+    """``f`` with every mode's quadratic damping −δ W q̇ added to its accelerations (``f`` itself without drag).
+
+    W = sqrt(|q̇|² + C²(q·q̇)²): in the plane (η, η̇) that is |η̇| sqrt(1 + C²η²).
+    """
+    if not np.ndim(ma.drag):
+        return f
+    pars = [(float(dr), float(c2)) for dr, c2 in zip(np.asarray(ma.drag), ma.c2)]
+    sqrt = math.sqrt
+
+    def f_drag(states: ModeStates, u: Sequence[float]) -> Sequence[tuple[float, ...]]:
+        out: list[tuple[float, ...]] = []
+        for s, r, (dr, c2) in zip(states, f(states, u), pars):
+            if len(s) == 2:  # (η, η̇)
+                eta, de = s
+                out.append((r[0], r[1] - dr * abs(de) * sqrt(1.0 + c2 * eta * eta) * de))
+            else:  # (η, ζ, η̇, ζ̇)
+                eta, zeta, de, dz = s
+                qv = eta * de + zeta * dz
+                dw = dr * sqrt(de * de + dz * dz + c2 * qv * qv)
+                out.append((r[0], r[1], r[2] - dw * de, r[3] - dw * dz))
+        return out
+
+    return f_drag
+
+
 _FORWARD: dict[Kind, Callable[[ModeArrays], Forward]] = {
     "lateral": _forward_lateral,
     "planar": _forward_planar,
@@ -281,7 +313,7 @@ def shoot(
     nx = N_STATES[kind]
     N = ma.n
     P = dU.shape[2]
-    f = _FORWARD[kind](ma)
+    f = _with_drag(_FORWARD[kind](ma), ma)
     h = 1.0 / n
     hh = 0.5 * h
     Ul = U.tolist()

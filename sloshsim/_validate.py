@@ -21,8 +21,10 @@ __all__ = [
     "positive",
     "nonnegative",
     "integer_at_least",
+    "integer_in",
     "in_range",
     "choice",
+    "boolean",
     "positive_array",
 ]
 
@@ -88,11 +90,31 @@ def integer_at_least(name: str, value: object, low: int) -> int:
     return v
 
 
+def integer_in(name: str, value: object, low: int, high: int) -> int:
+    """Return ``value`` as an int; it must be an integer in [low, high]."""
+    text = f"an integer in [{low}, {high}]"
+    try:
+        n = integer_at_least(name, value, low)
+    except ValueError:
+        raise ValueError(f"{name} must be {text} (got {value!r})") from None
+    if n > high:
+        raise ValueError(f"{name} must be {text} (got {value!r})")
+    return n
+
+
 def instance(name: str, value: object, cls: type[_C], what: str | None = None) -> _C:
     """Return ``value``; it must be a ``cls`` (``what`` says so in the error; default "a <cls>")."""
     if not isinstance(value, cls):
         raise ValueError(f"{name} must be {what or 'a ' + cls.__name__} (got {type(value).__name__})")
     return value
+
+
+def boolean(name: str, value: object) -> bool:
+    """Return ``value`` as a bool; it must be True or False (not a string or a number, whose
+    truth would be taken silently: ``"no"`` is true)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False (got {value!r})")
+    return bool(value)
 
 
 def choice(name: str, value: _S, allowed: Iterable[str]) -> _S:
@@ -103,8 +125,24 @@ def choice(name: str, value: _S, allowed: Iterable[str]) -> _S:
     return value
 
 
+def _numeric(name: str, value: object, what: str) -> None:
+    """ValueError unless ``value`` is real numbers (a scalar or nested sequences/arrays of them):
+    not text, which ``np.asarray(..., dtype=float)`` would quietly parse, nor booleans."""
+    raw = np.asarray(value, dtype=object) if not isinstance(value, np.ndarray) else value
+    if raw.dtype.kind in "iuf":
+        return
+    flat = raw.ravel() if raw.dtype.kind == "O" else None
+    if flat is not None and all(
+        isinstance(x, (numbers.Real, np.floating, np.integer)) and not isinstance(x, (bool, np.bool_)) for x in flat
+    ):
+        return
+    shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+    raise ValueError(f"{name} must be {what} (got {shown})")
+
+
 def positive_array(name: str, value: ArrayLike) -> FloatArray:
     """Return ``value`` as a 1-D float array (a scalar becomes one element); every entry finite and > 0."""
+    _numeric(name, value, "a finite number > 0 or a 1-D array of them")
     arr = np.atleast_1d(np.asarray(value, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
         raise ValueError(f"{name} must be a finite number > 0 or a 1-D array of them (got shape {np.shape(value)})")

@@ -50,11 +50,15 @@ if TYPE_CHECKING:
 
     from ._axisym_fem import Solution
 
-__all__ = ["AxisymmetricTank", "FillSweep", "fill_sweep", "DEFAULT_RESOLUTION", "MAX_MODES"]
+__all__ = ["AxisymmetricTank", "FillSweep", "fill_sweep", "DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_MODES"]
 
 #: Elements across the free-surface radius (and down the first radius of wall).
 #: 32 gives the cylinder's closed forms to better than 3e-5 (modes 1-3, docs).
 DEFAULT_RESOLUTION = 32
+
+#: The finest resolution a tank takes: 64 times the elements of the default, a solve of
+#: seconds (the elements grow as its square; far beyond, the mesh alone needs gigabytes).
+MAX_RESOLUTION = 256
 
 #: Modes a tank gives (n = 1 … MAX_MODES); the higher ones are the less accurate.
 MAX_MODES = 10
@@ -147,13 +151,24 @@ class _Wall:
             self.top, self.breaks = float(z[-1]), tuple(float(b) for b in z[1:-1])
 
     def __call__(self, z: ArrayLike) -> FloatArray:
-        return self.fn(z)
+        """The radius at the heights ``z``; ValueError where it is not finite (a NaN the
+        check of the wetted heights stepped over still stops the solve, not its result)."""
+        with np.errstate(invalid="ignore"):
+            r = self.fn(z)
+        ok = np.isfinite(r)
+        if not np.all(ok):
+            bad = np.broadcast_to(np.asarray(z, dtype=float), np.shape(r))[~ok]
+            raise ValueError(
+                f"profile radius must be finite at every wetted height (got {float(r[~ok][0])!r} at height "
+                f"{float(bad[0]):.9g} m)"
+            )
+        return r
 
     def slope_below(self, h: float) -> float:
         """dR/dz just below the height h (one-sided)."""
         below = [b for b in self.breaks if b < h * (1.0 - 1e-9)]
         dz = 1e-6 * (h - (max(below) if below else 0.0))
-        r = self.fn(np.array([h - dz, h]))
+        r = self(np.array([h - dz, h]))
         return float((r[1] - r[0]) / dz)
 
 
@@ -208,8 +223,8 @@ def _check_wetted(wall: _Wall, h: float) -> None:
     zs = np.union1d(h * np.linspace(0.0, 1.0, 401)[1:], [b for b in wall.breaks if 0.0 < b < h])
     try:
         with np.errstate(all="ignore"):  # a NaN outside the callable's domain is reported below
-            r = wall(zs)
-            r0 = float(wall(np.array([0.0]))[0])
+            r = wall.fn(zs)
+            r0 = float(wall.fn(np.array([0.0]))[0])
     except Exception as exc:
         raise ValueError(f"profile radius(height) failed on the wetted heights 0 ... {h:g} m: {exc}") from None
     if not np.all(np.isfinite(r)) or not math.isfinite(r0):
@@ -250,7 +265,7 @@ class AxisymmetricTank(Tank):
     gravity : float, optional
         Longitudinal acceleration g, m/s² (> 0).
     resolution : int, optional
-        Quadratic elements across the free-surface radius (>= 4); the wall's
+        Quadratic elements across the free-surface radius (4 ... :data:`MAX_RESOLUTION`); the wall's
         rows follow (docs/axisymmetric.md).  The default gives the cylinder's
         closed forms to 3e-5 for modes 1-3.
 
@@ -277,7 +292,7 @@ class AxisymmetricTank(Tank):
         set_(self, "fill_height", v.positive("fill_height", self.fill_height))
         set_(self, "density", v.positive("density", self.density))
         set_(self, "gravity", v.positive("gravity", self.gravity))
-        set_(self, "resolution", v.integer_at_least("resolution", self.resolution, 4))
+        set_(self, "resolution", v.integer_in("resolution", self.resolution, 4, MAX_RESOLUTION))
         if not callable(self.profile):
             z, r = _pairs(self.profile)
             set_(self, "profile", tuple(zip(z.tolist(), r.tolist())))

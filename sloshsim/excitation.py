@@ -409,14 +409,15 @@ class Prescribed(Excitation):
         return {"type": "Prescribed", "name": self.name, "max_frequency": self.max_frequency}
 
 
-def as_excitation(excitation: Excitation | None) -> Excitation:
-    """``None`` means no tank motion; anything else must be an :class:`Excitation`."""
+def as_excitation(excitation: Excitation | None, name: str = "excitation") -> Excitation:
+    """``None`` means no tank motion; anything else must be an :class:`Excitation` (``name``: the
+    parameter the error names)."""
     if excitation is None:
         return Still()
     if not isinstance(excitation, Excitation):
         raise ValueError(
-            f"excitation must be an Excitation (Harmonic, Chirp, Prescribed, Still) or None "
-            f"(got {type(excitation).__name__})"
+            f"{name} must be an Excitation (Harmonic, Chirp, Prescribed, Still) or None "
+            f"(got {type(excitation).__name__} {excitation!r:.60})"
         )
     return excitation
 

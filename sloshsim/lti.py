@@ -45,6 +45,7 @@ from . import _validate as v
 from ._typing import ArrayLike, FloatArray
 from .liquid import LiquidModel
 from .model import BauerModel
+from .motion import MAX_PIVOT
 from .system import System
 from .tank import RealArray
 
@@ -225,6 +226,8 @@ def _liquid(model: LiquidModel | BauerModel) -> LiquidModel:
 def _names(kind: str, given: _S | Iterable[_S], allowed: Sequence[str]) -> tuple[_S, ...]:
     if isinstance(given, str):
         given = (given,)
+    if not isinstance(given, Iterable):
+        raise ValueError(f"{kind} must be one of {', '.join(allowed)} or a sequence of them (got {given!r})")
     given = tuple(given)
     if not given:
         raise ValueError(f"{kind} must name at least one of {', '.join(allowed)} (got none)")
@@ -299,7 +302,8 @@ def linearize(
     liq = _liquid(liquid_model)
     inputs = _names("inputs", inputs, INPUTS)
     outputs = _names("outputs", outputs, OUTPUTS)
-    zp = v.finite("pivot", pivot)
+    zp = v.in_range("pivot", pivot, -MAX_PIVOT, MAX_PIVOT)
+    damping = v.boolean("damping", damping)
     v.choice("format", format, ("scipy", "control", "matrices"))
     g = liq.gravity
     N = liq.n_modes

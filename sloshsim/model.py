@@ -452,6 +452,11 @@ class LiquidModel(System):
         """
         check_tank(tank)
         n_modes = v.integer_at_least("n_modes", n_modes, 1)
+        top = getattr(tank, "max_modes", None)
+        if top is not None and n_modes > top:
+            raise ValueError(
+                f"n_modes must be an integer in [1, {top}], the modes this {type(tank).__name__} gives (got {n_modes!r})"
+            )
         alphas = _per_mode("alpha", alpha, n_modes)
         gammas = _per_mode("gamma", gamma, n_modes)
         drags = _per_mode("drag", drag, n_modes)

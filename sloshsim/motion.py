@@ -32,7 +32,7 @@ from . import _validate as v
 from ._typing import ArrayLike, FloatArray
 from .excitation import ArrayTimes, Excitation, Prescribed, Still, as_excitation, excitation_from_dict
 
-__all__ = ["TankMotion", "as_motion", "PITCH_WARNING", "PitchWarning"]
+__all__ = ["TankMotion", "as_motion", "PITCH_WARNING", "PitchWarning", "MAX_PIVOT"]
 
 #: Largest pitch amplitude (rad) without a warning: 10°.  The model's pitch
 #: parameters (I0, I_s, H_n) come from linear potential theory, which keeps
@@ -40,6 +40,12 @@ __all__ = ["TankMotion", "as_motion", "PITCH_WARNING", "PitchWarning"]
 #: by 1.5 % and 0.5 %.  The mechanical model itself is exact at any angle
 #: (docs/total_system.md), the liquid it stands for is not.
 PITCH_WARNING = math.radians(10.0)
+
+
+#: Largest |pivot| (m): 10 km from the liquid's centre of gravity, far beyond any tank's
+#: pitch axis; much farther, the lever arm turns a pitch into accelerations the integrators
+#: cannot take (and pivot² into an overflow).
+MAX_PIVOT = 1.0e4
 
 
 class PitchWarning(UserWarning):
@@ -70,7 +76,7 @@ class TankMotion:
         ``Still``).
     pivot : float
         Height of the pitch axis above the quiescent liquid's centre of
-        gravity, on the tank axis, m (any finite value; default 0).
+        gravity, on the tank axis, m (within ±:data:`MAX_PIVOT`; default 0).
 
     Warns
     -----
@@ -96,9 +102,9 @@ class TankMotion:
     pivot: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lateral", as_excitation(self.lateral))
-        object.__setattr__(self, "pitch", as_excitation(self.pitch))
-        object.__setattr__(self, "pivot", v.finite("pivot", self.pivot))
+        object.__setattr__(self, "lateral", as_excitation(self.lateral, "lateral"))
+        object.__setattr__(self, "pitch", as_excitation(self.pitch, "pitch"))
+        object.__setattr__(self, "pivot", v.in_range("pivot", self.pivot, -MAX_PIVOT, MAX_PIVOT))
         _check_twice_differentiable("pitch", self.pitch)
         amp = getattr(self.pitch, "amplitude", None)
         if amp is not None and float(amp) > PITCH_WARNING:

@@ -206,6 +206,10 @@ def frequency_sweep(
     periods = v.integer_at_least("periods", periods, 3)
     duration_periods = v.integer_at_least("duration_periods", duration_periods, periods + 1)
     rtol = v.positive("rtol", rtol)
+    # Every count is checked before any run, whichever engine or pool will use it.
+    for name, count in (("workers", workers), ("threads", threads), ("chunks", chunks)):
+        if count is not None:
+            v.integer_at_least(name, count, 1)
     # A task runs a chunk of frequencies: run(nus), a partial of a module-level function, so that
     # a process pool can pickle it.
     run: Callable[[FloatArray], list[_Row]]

@@ -343,7 +343,7 @@ def test_fill_sweep_of_either_tank():
         (lambda: AxisymmetricTank(lambda z: 1.0 - z, 1.5), r"radius must be > 0 at every wetted height"),
         (lambda: AxisymmetricTank(lambda z: np.sqrt(1.0 - z), 1.5), r"finite at every wetted height"),
         (lambda: AxisymmetricTank([(0, 1), (1, 1)], 0.0), r"fill_height must be a finite number > 0"),
-        (lambda: AxisymmetricTank([(0, 1), (1, 1)], 0.5, resolution=2), r"resolution must be an integer >= 4"),
+        (lambda: AxisymmetricTank([(0, 1), (1, 1)], 0.5, resolution=2), r"resolution must be an integer in \[4, 256\]"),
         (lambda: AxisymmetricTank.sphere(1.0, 2.0), r"fill_height must be in \(0, 2\) m"),
         (lambda: AxisymmetricTank.sphere(-1.0, 1.0), r"radius must be a finite number > 0"),
         (lambda: AxisymmetricTank.capsule(1.0, 1.0, 0.0, 1.0), r"dome_ratio must be a finite number > 0"),

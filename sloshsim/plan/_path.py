@@ -296,9 +296,15 @@ def sampled_path(t: ArrayLike, y: ArrayLike) -> Path:
     return Path(PPoly(pp.c[:, sel], np.append(x[:-1][sel], t[-1])))
 
 
+#: The longest span an excitation is sampled over to be shaped, s (400 samples a second).
+_MAX_SAMPLED_SPAN = 1.0e5
+
+
 def as_path(source: PathSource | TankMotion, *, duration: float | None = None) -> Path:
     """A :class:`Path` from a Path, a sampled path ``(t, y)`` (two arrays or an (n, 2) array), a
     planned move, or an excitation with displacement (sampled over ``duration``)."""
+    if duration is not None:  # refused even where it is not needed: a wrong value is a wrong call
+        v.in_range("duration", duration, 0.0, _MAX_SAMPLED_SPAN, closed=False)
     if isinstance(source, Path):
         return source
     inner = getattr(source, "path", None)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -318,7 +320,17 @@ class Trajectory:
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write to ``path`` (``.npz`` or ``.csv``), atomically; returns the path."""
+        """Write to ``path`` (``.npz`` or ``.csv``), atomically; returns the path.
+
+        A CSV has a plain header row of column names (``t_s``, ``eta``, ...;
+        ``mode2_eta``, ... for the further modes), then one comment line
+        ``# sloshsim {...}`` with the metadata as JSON (model, excitation,
+        engine), then the rows: ``pandas.read_csv(path, comment="#")``,
+        ``numpy.genfromtxt(path, delimiter=",", names=True, comments="#")`` and
+        a ``csv.DictReader`` over the lines that do not start with ``#`` all find
+        the columns.  :meth:`load` reads it back exactly (and the first layout,
+        metadata first and the names in a comment, as well).
+        """
         path = Path(path)
         fmt = path.suffix.lower()
         if fmt not in (".npz", ".csv"):
@@ -343,63 +355,182 @@ class Trajectory:
                     cols.extend(self.modes[:, k].T)
                     cols.append(self.mode_vertical[:, k])
                     header.extend(f"mode{k + 1}_{label}" for label in _MODE_COLUMNS)
+                # A plain header row first (what csv readers, pandas and numpy.genfromtxt(names=True)
+                # take as the column names), then the metadata as a comment line they skip.
                 np.savetxt(
                     tmp,
                     np.column_stack(cols),
                     delimiter=",",
                     fmt="%.17g",
-                    header=f"sloshsim {meta}\n" + ",".join(header),
-                    comments="# ",
+                    header=",".join(header) + "\n" + _CSV_META + meta,
+                    comments="",
                 )
         return path
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
-        """Read a trajectory written by :meth:`save`."""
+        """Read a trajectory written by :meth:`save`.
+
+        Raises
+        ------
+        OSError
+            If the file cannot be opened (missing, unreadable).
+        ValueError
+            If it is not a whole sloshsim trajectory (truncated, damaged, of another
+            format, a calibration record): the message names the file and what is wrong.
+        """
         path = Path(path)
         fmt = path.suffix.lower()
-        arrays: dict[str, FloatArray]
-        if fmt == ".npz":
-            with np.load(path, allow_pickle=False) as z:
-                meta = json.loads(str(z["metadata"]))
-                arrays = {k: z[k] for k in _ARRAYS + _EXTRA if k in z.files}
-        elif fmt == ".csv":
-            with open(path) as fh:
-                first = fh.readline()
-                if not first.startswith("# sloshsim "):
-                    raise ValueError(f"{str(path)!r} is not a sloshsim trajectory CSV")
-                meta = json.loads(first[len("# sloshsim ") :])
-                labels = fh.readline()[2:].strip().split(",")
-            data = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
-            col = {lab: data[:, i] for i, lab in enumerate(labels)}
-            arrays = {}
-            for attr, label in _CSV_COLUMNS:
-                if attr in ("y", "z"):
-                    continue
-                names = label if isinstance(label, tuple) else (label,)
-                if attr in _EXTRA and any(lab not in col for lab in names):
-                    continue  # written before the total liquid system existed
-                arrays[attr] = np.column_stack([col[lab] for lab in label]) if isinstance(label, tuple) else col[label]
-            k = 2
-            extra_modes: list[FloatArray] = []
-            extra_rise: list[FloatArray] = []
-            while f"mode{k}_eta" in col:
-                extra_modes.append(np.column_stack([col[f"mode{k}_{lab}"] for lab in _MODE_COLUMNS[:4]]))
-                extra_rise.append(col[f"mode{k}_vertical_m"])
-                k += 1
-            if extra_modes:
-                first_mode = np.column_stack([arrays[a] for a in ("eta", "zeta", "eta_dot", "zeta_dot")])
-                arrays["modes"] = np.stack([first_mode] + extra_modes, axis=1)
-                arrays["mode_vertical"] = np.column_stack([arrays["vertical"]] + extra_rise)
-        else:
+        if fmt not in (".npz", ".csv"):
             raise ValueError(f"path must end in .npz or .csv (got {str(path)!r})")
-        return cls(
-            **arrays,
-            model=model_from_dict(meta.get("model")),
-            excitation=_excitation_from_dict(meta.get("excitation")),
-            engine=meta.get("engine", "reference"),
-            meta=meta.get("meta") or {},
+        reader = _read_npz if fmt == ".npz" else _read_csv
+        try:
+            meta, arrays = reader(path)
+        except _NotATrajectory as exc:
+            raise ValueError(f"{str(path)!r} is not a readable sloshsim trajectory: {exc}") from None
+        except (FileNotFoundError, IsADirectoryError, PermissionError):
+            raise
+        except Exception as exc:  # a damaged file fails in many ways (zip, zlib, pickle, EOF, arrays)
+            raise ValueError(f"{str(path)!r} is not a readable sloshsim trajectory: {_first_line(exc)}") from None
+        try:
+            return cls(
+                **arrays,
+                model=model_from_dict(meta.get("model")),
+                excitation=_excitation_from_dict(meta.get("excitation")),
+                engine=str(meta.get("engine", "reference")),
+                meta=meta.get("meta") or {},
+            )
+        except Exception as exc:
+            raise ValueError(f"{str(path)!r} is not a readable sloshsim trajectory: {_first_line(exc)}") from None
+
+
+#: The comment line of a trajectory CSV that carries its metadata (JSON after it).
+_CSV_META = "# sloshsim "
+_FORMAT = "sloshsim-trajectory/"
+
+
+class _NotATrajectory(Exception):
+    """What is wrong with a file :meth:`Trajectory.load` was given (its message says)."""
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__
+
+
+def _metadata_of(text: str, where: str) -> dict[str, Any]:
+    try:
+        meta = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise _NotATrajectory(f"its metadata ({where}) is not valid JSON ({exc.msg} at character {exc.pos})") from None
+    if not isinstance(meta, dict) or not str(meta.get("format", "")).startswith(_FORMAT):
+        raise _NotATrajectory(f"its metadata ({where}) does not name the format {_FORMAT}N")
+    return meta
+
+
+def _read_npz(path: Path) -> tuple[dict[str, Any], dict[str, FloatArray]]:
+    # The file is opened here, not by np.load, which leaks its handle when the archive is damaged.
+    with open(path, "rb") as fh:
+        if not fh.read(1):
+            raise _NotATrajectory("the file is empty")
+        fh.seek(0)
+        try:
+            z = np.load(fh, allow_pickle=False)
+        except (zipfile.BadZipFile, EOFError, ValueError, OSError) as exc:
+            raise _NotATrajectory(f"not a whole NPZ archive (truncated or damaged? {_first_line(exc)})") from None
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise _NotATrajectory("a single NumPy array, not an NPZ archive of a trajectory")
+        with z:
+            if "metadata" not in z.files:
+                held = ", ".join(z.files) or "nothing"
+                raise _NotATrajectory(f"the NPZ archive has no 'metadata' entry (it holds {held})")
+            missing = [k for k in _ARRAYS if k not in z.files]
+            if missing:
+                raise _NotATrajectory(f"the NPZ archive lacks the arrays {', '.join(missing)}")
+            try:
+                text = str(z["metadata"])
+                arrays = {k: z[k] for k in _ARRAYS + _EXTRA if k in z.files}
+            except (zipfile.BadZipFile, EOFError, ValueError, OSError, zlib.error) as exc:
+                raise _NotATrajectory(
+                    f"an array of the NPZ archive cannot be read (truncated or damaged? {_first_line(exc)})"
+                ) from None
+    return _metadata_of(text, "the 'metadata' entry"), arrays
+
+
+def _read_csv(path: Path) -> tuple[dict[str, Any], dict[str, FloatArray]]:
+    with open(path) as fh:
+        first = fh.readline()
+        second = fh.readline()
+        header = first
+        while header.startswith("#"):  # the first row that is not a comment: a record's header
+            header = fh.readline()
+    if not first:
+        raise _NotATrajectory("the file is empty")
+    meta_start = _CSV_META + "{"
+    if first.startswith(meta_start):  # the first layout: metadata, then the labels in a comment
+        meta_line, labels_line, body_from = first, second[1:], 2
+    elif second.startswith(meta_start):  # a plain header row, then the metadata
+        meta_line, labels_line, body_from = second, first, 2
+    elif {"t_s", "y_m"} <= set(_split(header)) and {"force_N", "wave_m"} & set(_split(header)):
+        raise _NotATrajectory(
+            "it is a calibration record (time, tank motion, force, wave), not a trajectory: read it "
+            "with sloshsim.calibrate.read_record or sloshsim calibrate --record"
         )
+    else:
+        raise _NotATrajectory(
+            "it has neither a sloshsim metadata line ('# sloshsim {...}') nor a header row followed by one"
+        )
+    meta = _metadata_of(meta_line[len(_CSV_META) :], "the '# sloshsim' line")
+    labels = _split(labels_line)
+    if len(set(labels)) != len(labels) or not all(labels):
+        raise _NotATrajectory(f"its header row is not a list of distinct column names ({labels_line.strip()[:80]!r})")
+    needed = [lab for attr, label in _CSV_COLUMNS if attr not in _EXTRA for lab in _names(label)]
+    missing = [lab for lab in needed if lab not in labels]
+    if missing:
+        raise _NotATrajectory(f"its header row lacks the columns {', '.join(missing)}")
+    try:
+        data = np.loadtxt(path, delimiter=",", comments="#", ndmin=2, skiprows=body_from)
+    except ValueError as exc:
+        raise _NotATrajectory(
+            f"its rows are not {len(labels)} numbers each (cut mid-row? {_first_line(exc)})"
+        ) from None
+    if data.size and data.shape[1] != len(labels):
+        raise _NotATrajectory(f"its rows have {data.shape[1]} columns, its header row {len(labels)}")
+    if not data.size:
+        data = np.zeros((0, len(labels)))
+    col = {lab: data[:, i] for i, lab in enumerate(labels)}
+    arrays: dict[str, FloatArray] = {}
+    for attr, label in _CSV_COLUMNS:
+        if attr in ("y", "z"):
+            continue
+        names = _names(label)
+        if attr in _EXTRA and any(lab not in col for lab in names):
+            continue  # written before the total liquid system existed
+        arrays[attr] = np.column_stack([col[lab] for lab in names]) if isinstance(label, tuple) else col[label]
+    k = 2
+    extra_modes: list[FloatArray] = []
+    extra_rise: list[FloatArray] = []
+    while f"mode{k}_eta" in col:
+        names_k = [f"mode{k}_{lab}" for lab in _MODE_COLUMNS]
+        missing = [lab for lab in names_k if lab not in col]
+        if missing:
+            raise _NotATrajectory(f"its header row lacks the columns {', '.join(missing)}")
+        extra_modes.append(np.column_stack([col[lab] for lab in names_k[:4]]))
+        extra_rise.append(col[names_k[4]])
+        k += 1
+    if extra_modes:
+        first_mode = np.column_stack([arrays[a] for a in ("eta", "zeta", "eta_dot", "zeta_dot")])
+        arrays["modes"] = np.stack([first_mode] + extra_modes, axis=1)
+        arrays["mode_vertical"] = np.column_stack([arrays["vertical"]] + extra_rise)
+    return meta, arrays
+
+
+def _split(row: str) -> list[str]:
+    return [cell.strip() for cell in row.strip().split(",")]
+
+
+def _names(label: str | tuple[str, ...]) -> tuple[str, ...]:
+    return label if isinstance(label, tuple) else (label,)
 
 
 def _model_classes() -> dict[str, type[System]]:

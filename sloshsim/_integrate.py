@@ -41,6 +41,7 @@ __all__ = [
     "disc_wall",
     "check_t_eval",
     "default_t_eval",
+    "default_spacing",
     "solve_piecewise",
     "integrate",
 ]
@@ -125,11 +126,15 @@ def default_t_eval(
 ) -> FloatArray:
     """Samples at ``per_period`` points per shortest period: the model's fastest natural
     one (``model.fastest_frequency``, or a frequency in rad/s) or the motion's."""
+    n = int(math.ceil(duration / default_spacing(model, excitation, per_period))) + 1
+    return np.linspace(t0, t0 + duration, n)
+
+
+def default_spacing(model: _Timed | float, excitation: Excitation | TankMotion | None, per_period: int = 50) -> float:
+    """The time between samples of :func:`default_t_eval`, s (what a run's length costs, before it is run)."""
     natural = float(model) if isinstance(model, (int, float)) else model.fastest_frequency
     fastest = max(natural, getattr(excitation, "max_frequency", 0.0) or 0.0)
-    dt = 2.0 * math.pi / fastest / per_period
-    n = int(math.ceil(duration / dt)) + 1
-    return np.linspace(t0, t0 + duration, n)
+    return 2.0 * math.pi / fastest / per_period
 
 
 def check_t_eval(t_eval: ArrayLike, t0: float, t1: float) -> FloatArray:

@@ -208,10 +208,10 @@ def _one_line_error(code, err, *needles):
 @pytest.mark.parametrize(
     "argv,needles",
     [
-        (["simulate", "--radius", "-0.1"], ["--radius", "> 0", "-0.1"]),
+        (["simulate", "--radius", "-0.1"], ["--radius", "in [1e-06, 1e+06] m", "-0.1"]),
         (["params", "--fill-height", "abc"], ["--fill-height", "number", "abc"]),
         (["simulate", "--engine", "bullet"], ["--engine", "bullet", "mujoco", "reference"]),
-        (["params", "--order", "0"], ["--order", ">= 1"]),
+        (["params", "--order", "0"], ["--order", "integer in [1, 20]", "(got '0')"]),
         (["params", "--gamma", "nan"], ["--gamma", ">= 0"]),
         (["simulate", "--nu", "1", "--frequency", "2"], ["--frequency", "--nu"]),
         (["regimes", "--nu-min", "1.1", "--nu-max", "0.9"], ["--nu-min", "--nu-max"]),
@@ -260,8 +260,12 @@ def test_options_a_command_does_not_use_are_refused(argv, needles, capsys, tmp_p
     "argv", [["params", "--order", "1000"], ["params", "--radius", "1e300"], ["params", "--radius", "1e-300"]]
 )
 def test_numbers_out_of_floating_point_range_exit_2(argv, capsys):
-    code, out, err = run(capsys, *argv)
-    _one_line_error(code, err)
+    try:
+        code = cli.main(argv)
+    except SystemExit as exc:  # a range of the flag's own (argparse)
+        code = exc.code
+    err = capsys.readouterr().err
+    _one_line_error(code, err, argv[1])
     assert "error:" in err
 
 
@@ -684,3 +688,71 @@ def test_plan_plans_on_the_model_a_run_of_the_settings_simulates(tmp_path, capsy
     assert model == config.load(cfgfile).replace(modes=2).system  # what `simulate` would run
     assert r["settings"]["sphere_damping"] == 0.5 and r["modes"] == 2
     assert json.loads(out.with_suffix(".json").read_text())["settings"]["sphere_damping"] == 0.5
+
+
+# -- what cannot fit in memory, time or floating point is refused up front -----------------------
+
+
+@pytest.mark.parametrize(
+    "argv,needles",
+    [
+        (["simulate", "--duration", "1e9"], ["--duration must be at most", "(got 1e+09)"]),
+        (["render", "--duration", "1e9"], ["--duration must be at most"]),
+        (["response", "--points", "100000000"], ["--points", "integer in [2, 100000]", "100000000"]),
+        (["regimes", "--points", "100000000"], ["--points", "integer in [2, 100000]"]),
+        (["bode", "--points", "100000000"], ["--points", "integer in [2, 100000]"]),
+        (["bode", "--modes", "100000"], ["--modes", "integer in [1, 1000]", "100000"]),
+        (["plan", "--distance", "0.1", "--modes", "100000"], ["--modes", "integer in [1, 1000]"]),
+        (["plan", "--distance", "0.1", "--rate", "1e9"], ["--rate", "<= 100000 Hz", "1e9"]),
+        (
+            ["plan", "--distance", "0.1", "--duration", "1e4", "--rate", "1e4"],
+            ["--rate must be at most 100 Hz for a 1e+04 s move", "(got 10000)"],
+        ),
+        (["params", "--radius", "1e-300"], ["--radius", "[1e-06, 1e+06] m", "1e-300"]),
+        (["params", "--radius", "1e300"], ["--radius", "[1e-06, 1e+06] m", "1e300"]),
+        (["params", "--density", "1e300"], ["--density", "1e300"]),
+        (["params", "--tank", "capsule", "--cylinder-length", "1e300"], ["--cylinder-length", "[0, 1e+06] m", "1e300"]),
+        (["params", "--tank", "sphere", "--resolution", "100000"], ["--resolution", "integer in [4, 256]", "100000"]),
+        (["simulate", "--modes", "1000"], ["--duration must be at most", "1000 modes", "(got 60)"]),
+        (["response", "--simulate", "1", "--duration", "1e9"], ["--duration must be at most", "(got 1e+09)"]),
+    ],
+)
+def test_what_cannot_fit_is_refused_naming_the_option(argv, needles, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = cli.main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    _one_line_error(code, capsys.readouterr().err, *needles)
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+@pytest.mark.parametrize(
+    "command,text,needles",
+    [
+        ("render", "[model]\nmodes = 100000\n", ["modes (from --config", "integer in [1, 1000]", "(got 100000)"]),
+        ("simulate", "[model]\nmodes = 100000\n", ["modes (from --config", "big.toml"]),
+        ("params", "[tank]\nradius = 1e300\n", ["radius (from --config", "[1e-06, 1e+06] m", "(got 1e+300)"]),
+        ("params", "[tank]\nfill_height = 1e-300\n", ["fill_height (from --config", "(got 1e-300)"]),
+        ("simulate", "[run]\nduration = 1e9\n", ["duration (from --config", "big.toml", "must be at most"]),
+    ],
+)
+def test_a_config_file_does_not_bypass_the_caps(command, text, needles, capsys, tmp_path):
+    (tmp_path / "big.toml").write_text(text)
+    code, out, err = run(capsys, command, "--config", str(tmp_path / "big.toml"), "--out", str(tmp_path / "x.npz"))
+    _one_line_error(code, err, *needles)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml"]
+
+
+def test_the_caps_leave_their_ends_usable(capsys):
+    """The ends of the ranges are accepted and give finite parameters (the caps are not too tight)."""
+    for radius, height in ((1e-6, 1e6), (1e6, 1e-6), (1e6, 1e6), (1e-6, 1e-6)):
+        for density, gravity, order in ((1e6, 1e6, "20"), (1e-6, 1e-6, "20"), (1e6, 1e-6, "1"), (1e-6, 1e6, "2")):
+            r = run_json(
+                capsys,
+                *("params", "--radius", f"{radius:g}", "--fill-height", f"{height:g}", "--order", order),
+                *("--density", f"{density:g}", "--gravity", f"{gravity:g}"),
+            )
+            derived = [*r["tank"].values(), *r["model"].values(), *r["modes"][0].values()]
+            assert all(math.isfinite(x) for x in derived if isinstance(x, float)), (radius, height, density, gravity)
+            assert r["model"]["spring_constant"] > 0 and r["tank"]["lid_inertia_kg_m2"] > 0

@@ -15,10 +15,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any, Literal, NoReturn, TypeAlias
 
 from .. import config as cfg
+from ..axisym import MAX_RESOLUTION
 
 #: The defaults of every command but the demo.
 _D = cfg.Settings()
@@ -27,44 +28,121 @@ _D = cfg.Settings()
 # -- argument types: the message names the flag (argparse prefixes it) ------------
 
 
-def _number(kind: Literal["positive", "nonnegative", "finite"], unit: str = "") -> Callable[[str], float]:
-    u = f" {unit}" if unit else ""
+class _Rule:
+    """An argument type: a number within a range; the message names the range and the text given.
 
-    def conv(text: str) -> float:
+    Called with a flag's text it returns the number or raises the
+    ``ArgumentTypeError`` that argparse prefixes with the flag; :meth:`refusal`
+    says the same of a value read from a ``--config`` file.
+    """
+
+    def __init__(
+        self,
+        kind: Literal["positive", "nonnegative", "finite"],
+        unit: str = "",
+        *,
+        low: float | None = None,
+        high: float | None = None,
+    ) -> None:
+        self.kind, self.low, self.high = kind, low, high
+        self.__name__ = f"{kind} number"
+        u = f" {unit}" if unit else ""
+        self.number = f"a number{u}"
+        if low is not None and high is not None:
+            self.text = f"a finite number in [{low:g}, {high:g}]{u}"
+        elif kind == "finite":
+            self.text = f"a finite number (in {unit})" if unit else "a finite number"
+        else:
+            top = f" and <= {high:g}" if high is not None else ""
+            self.text = f"a finite number {'> 0' if kind == 'positive' else '>= 0'}{top}{u}"
+
+    def accepts(self, x: float) -> bool:
+        """True if ``x`` is within the range."""
+        ok = math.isfinite(x) and (x > 0 if self.kind == "positive" else x >= 0 if self.kind == "nonnegative" else True)
+        return ok and (self.low is None or x >= self.low) and (self.high is None or x <= self.high)
+
+    def parse(self, text: str) -> float:
+        return float(text)
+
+    def __call__(self, text: str) -> float:
         try:
-            x = float(text)
+            x = self.parse(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number{u} (got {text!r})") from None
-        ok = math.isfinite(x) and (x > 0 if kind == "positive" else x >= 0 if kind == "nonnegative" else True)
-        if not ok:
-            rel = {"positive": f" > 0{u}", "nonnegative": f" >= 0{u}", "finite": f" (in {unit})" if unit else ""}[kind]
-            raise argparse.ArgumentTypeError(f"must be a finite number{rel} (got {text!r})")
+            raise argparse.ArgumentTypeError(f"must be {self.number} (got {text!r})") from None
+        if not self.accepts(x):
+            raise argparse.ArgumentTypeError(f"must be {self.text} (got {text!r})")
         return x
 
-    conv.__name__ = f"{kind} number"
-    return conv
+    def refusal(self, name: str, value: float) -> str | None:
+        """The one-line message for ``value`` of ``name`` outside the range, else None."""
+        return None if self.accepts(value) else f"{name} must be {self.text} (got {_fmt(value)})"
 
 
-def _integer_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
-    valid = f">= {low}" if high is None else f"in [{low}, {high}]"
+class _IntegerRule(_Rule):
+    """An argument type: an integer in [low, high] (or >= low)."""
 
-    def conv(text: str) -> int:
-        try:
-            n = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer {valid} (got {text!r})") from None
-        if n < low or (high is not None and n > high):
-            raise argparse.ArgumentTypeError(f"must be an integer {valid} (got {text!r})")
-        return n
+    def __init__(self, low: int, high: int | None = None) -> None:
+        super().__init__("finite", low=low, high=high)
+        self.__name__ = "integer"
+        self.text = self.number = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
 
-    conv.__name__ = "integer"
-    return conv
+    def parse(self, text: str) -> int:
+        return int(text)
+
+    def __call__(self, text: str) -> int:
+        return int(super().__call__(text))
 
 
-_pos = _number("positive")
+def _number(
+    kind: Literal["positive", "nonnegative", "finite"],
+    unit: str = "",
+    *,
+    low: float | None = None,
+    high: float | None = None,
+) -> _Rule:
+    return _Rule(kind, unit, low=low, high=high)
+
+
+def _integer_at_least(low: int, high: int | None = None) -> _IntegerRule:
+    return _IntegerRule(low, high)
+
+
 #: The most modes a command takes (1000 take seconds; the series converge long before).
 MAX_MODES = 1000
+#: The most frequencies of a sweep or a Bode plot (each one is a solve; a fine grid is 1000).
+MAX_POINTS = 100_000
+#: The highest sampling rate of a planned path, Hz (a servo loop runs at 1-10 kHz).
+MAX_RATE = 100_000.0
+#: The most samples a planned path's CSV holds (1000 s at 1 kHz, some 60 MB of text).
+MAX_PATH_SAMPLES = 1_000_000
+#: The most numbers a run keeps (samples x values per sample): some 160 MB in each copy
+#: the integrator and the Trajectory make; hours of the default tank, seconds of 1000 modes.
+MAX_RUN_VALUES = 20_000_000
+#: The highest spring order p (force ~ r^(2p-1)): its stiffness scales as a^(2-2p), which for
+#: p beyond some 25 leaves floating point at the ends of :data:`SIZES`.
+MAX_ORDER = 20
+#: Lengths (m), densities (kg/m^3) and accelerations (m/s^2) the command line takes: twelve
+#: decades about the everyday, within which the derived masses, inertias and stiffnesses
+#: stay far inside floating point.
+SIZES = (1e-6, 1e6)
+
+_pos = _number("positive")
 _nonneg = _number("nonnegative")
+_modes = _integer_at_least(1, MAX_MODES)
+_points = _integer_at_least(2, MAX_POINTS)
+
+#: The settings whose flags have a range, with the flag's type: a ``--config`` file's value
+#: meets the same range (:func:`_settings`).
+_RANGED: dict[str, _Rule] = {
+    "radius": _number("positive", "m", low=SIZES[0], high=SIZES[1]),
+    "fill_height": _number("positive", "m", low=SIZES[0], high=SIZES[1]),
+    "density": _number("positive", "kg/m^3", low=SIZES[0], high=SIZES[1]),
+    "gravity": _number("positive", "m/s^2", low=SIZES[0], high=SIZES[1]),
+    "cylinder_length": _number("nonnegative", "m", low=0.0, high=SIZES[1]),
+    "order": _integer_at_least(1, MAX_ORDER),
+    "modes": _modes,
+    "resolution": _integer_at_least(4, MAX_RESOLUTION),
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -108,16 +186,24 @@ def _common(
 
 def _physics(p: argparse.ArgumentParser, defaults: cfg.Settings) -> None:
     g = p.add_argument_group("tank")
-    g.add_argument("--radius", type=_pos, metavar="M", help=f"tank radius a, m (default {_fmt(defaults.radius)})")
     g.add_argument(
-        "--fill-height", type=_pos, metavar="M", help=f"liquid depth h, m (default {_fmt(defaults.fill_height)})"
+        "--radius", type=_RANGED["radius"], metavar="M", help=f"tank radius a, m (default {_fmt(defaults.radius)})"
     )
     g.add_argument(
-        "--density", type=_pos, metavar="KG_M3", help=f"liquid density, kg/m^3 (default {_fmt(defaults.density)})"
+        "--fill-height",
+        type=_RANGED["fill_height"],
+        metavar="M",
+        help=f"liquid depth h, m (default {_fmt(defaults.fill_height)})",
+    )
+    g.add_argument(
+        "--density",
+        type=_RANGED["density"],
+        metavar="KG_M3",
+        help=f"liquid density, kg/m^3 (default {_fmt(defaults.density)})",
     )
     g.add_argument(
         "--gravity",
-        type=_pos,
+        type=_RANGED["gravity"],
         metavar="M_S2",
         help=f"longitudinal acceleration g, m/s^2 (default {_fmt(defaults.gravity)})",
     )
@@ -130,7 +216,7 @@ def _physics(p: argparse.ArgumentParser, defaults: cfg.Settings) -> None:
     )
     g.add_argument("--gamma", type=_nonneg, help=f"damping ratio gamma_s (default {_fmt(defaults.gamma)})")
     g.add_argument(
-        "--order", type=_integer_at_least(1), help=f"spring order p, force ~ r^(2p-1) (default {defaults.order}: cubic)"
+        "--order", type=_RANGED["order"], help=f"spring order p, force ~ r^(2p-1) (default {defaults.order}: cubic)"
     )
 
 
@@ -166,7 +252,7 @@ def _excitation_run(
         g = p.add_argument_group("total liquid system (several modes, pitch; docs/total_system.md)")
         g.add_argument(
             "--modes",
-            type=_integer_at_least(1, MAX_MODES),
+            type=_modes,
             help=f"slosh modes; more than 1, or a pitch, runs the total system (default {defaults.modes})",
         )
         g.add_argument(
@@ -217,6 +303,12 @@ def _settings(args: argparse.Namespace, base: cfg.Settings = _D) -> cfg.Settings
     s = base
     if getattr(args, "config", None):
         s = cfg.load(args.config, s)
+        # The file's values meet the ranges of the flags they stand for.
+        for key, rule in _RANGED.items():
+            value = getattr(s, key)
+            msg = None if value is None else rule.refusal(f"{key} (from --config {args.config!r})", value)
+            if msg:
+                raise ValueError(msg)
     keys: tuple[str, ...] = (
         "radius",
         "fill_height",
@@ -253,6 +345,43 @@ def _settings(args: argparse.Namespace, base: cfg.Settings = _D) -> cfg.Settings
             f'cylinder (set shape = "cylinder" in [tank] or leave it out)'
         )
     return s
+
+
+def _down(x: float, digits: int = 4) -> float:
+    """``x`` rounded down to ``digits`` significant digits (a bound printed is a bound kept)."""
+    if x <= 0 or not math.isfinite(x):
+        return x
+    unit = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.floor(x / unit) * unit
+
+
+def _check_run(args: argparse.Namespace, s: cfg.Settings, duration: float | None = None) -> None:
+    """Refuse a run of ``s`` (over ``duration``, default ``s.duration``) that cannot fit in memory.
+
+    A run keeps 50 samples per shortest period (the fastest mode's or the
+    motion's), each of the state and the Trajectory's fields: more than
+    :data:`MAX_RUN_VALUES` numbers is refused, naming --duration (or the
+    --config file that gave it) and the longest run that fits.
+    """
+    from .._integrate import default_spacing
+
+    duration = s.duration if duration is None else duration
+    model, motion = s.system, s.motion
+    # The integrator's state, and the Trajectory's: t, the mass's 6 coordinates and rates, the
+    # force (3), the moment (3), the energy, the tank, the pitch and each mode's 4.
+    per_sample = model.state_size + 15 + 4 * model.n_modes
+    dt = default_spacing(model, motion)
+    if (math.ceil(duration / dt) + 1) * per_sample <= MAX_RUN_VALUES:
+        return
+    longest = _down(MAX_RUN_VALUES // per_sample - 1) * dt
+    name = "--duration"
+    if getattr(args, "duration", None) is None and getattr(args, "config", None):
+        name = f"duration (from --config {args.config!r})"
+    raise ValueError(
+        f"{name} must be at most {longest:.4g} s for this run (got {duration:g}): it keeps a sample every "
+        f"{dt:.3g} s (50 per shortest period) of {per_sample} numbers ({model.n_modes} mode"
+        f"{'s' if model.n_modes > 1 else ''}), at most {MAX_RUN_VALUES:.0e} numbers"
+    )
 
 
 def _emit(args: argparse.Namespace, result: Mapping[str, Any], text: str) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 from .. import config as cfg
 from ..axisym import AxisymmetricTank
 from ..tank import CylindricalTank
-from ._common import MAX_MODES, Subparsers, _common, _emit, _integer_at_least, _nonneg, _pos, _settings
+from ._common import _RANGED, Subparsers, _common, _emit, _integer_at_least, _modes, _pos, _settings
 
 
 def add_params(sub: Subparsers) -> None:
@@ -29,9 +29,7 @@ def add_params(sub: Subparsers) -> None:
         description="Linear-theory modes, slosh masses and heights, C_s, frequencies in rad/s "
         "and Hz, the wave-height conversion factor and the slosh model's parameters.",
     )
-    pp.add_argument(
-        "--modes", type=_integer_at_least(1, MAX_MODES), default=3, help="number of modes listed (default 3)"
-    )
+    pp.add_argument("--modes", type=_modes, default=3, help="number of modes listed (default 3)")
     g = pp.add_argument_group("tank shape (params only; radius is the sphere's, the capsule's or the cone's base)")
     g.add_argument(
         "--tank",
@@ -41,7 +39,7 @@ def add_params(sub: Subparsers) -> None:
     )
     g.add_argument(
         "--cylinder-length",
-        type=_nonneg,
+        type=_RANGED["cylinder_length"],
         metavar="M",
         help="capsule: length of the cylindrical part, m (default 2 x radius)",
     )
@@ -50,7 +48,7 @@ def add_params(sub: Subparsers) -> None:
     g.add_argument("--apex", choices=("down", "up"), help="cone: apex down (a funnel, the default) or up")
     g.add_argument(
         "--resolution",
-        type=_integer_at_least(4),
+        type=_RANGED["resolution"],
         help="finite elements across the free surface (default 32: 1e-4 on the cylinder's modes 1-3)",
     )
     g.add_argument(

@@ -10,7 +10,18 @@ from pathlib import Path
 import numpy as np
 
 from .. import config as cfg
-from ._common import Subparsers, _common, _emit, _integer_at_least, _pos, _settings
+from ._common import (
+    MAX_PATH_SAMPLES,
+    MAX_RATE,
+    Subparsers,
+    _common,
+    _down,
+    _emit,
+    _modes,
+    _number,
+    _pos,
+    _settings,
+)
 
 
 def add_plan(sub: Subparsers) -> None:
@@ -58,16 +69,31 @@ def add_plan(sub: Subparsers) -> None:
     g.add_argument(
         "--insensitivity", type=_pos, metavar="V", help="tolerable vibration of the EI shaper, fraction (default 0.05)"
     )
-    g.add_argument("--modes", type=_integer_at_least(1), default=1, help="slosh modes brought to rest (default 1)")
+    g.add_argument("--modes", type=_modes, default=1, help="slosh modes brought to rest (default 1)")
     g.add_argument(
         "--engine",
         choices=cfg.ENGINES,
         default="reference",
         help="engine whose run gives the predicted slosh (default reference)",
     )
-    g.add_argument("--rate", type=_pos, default=1000.0, metavar="HZ", help="CSV samples per second (default 1000)")
+    g.add_argument(
+        "--rate",
+        type=_number("positive", "Hz", high=MAX_RATE),
+        default=1000.0,
+        metavar="HZ",
+        help="CSV samples per second (default 1000)",
+    )
     g.add_argument("--plot", action="store_true", help="also write the path and its wave height beside --out as .png")
     pl.set_defaults(func=_cmd_plan)
+
+
+def _check_samples(args: argparse.Namespace, duration: float) -> None:
+    """Refuse a path at --rate over ``duration`` beyond :data:`MAX_PATH_SAMPLES` samples, naming --rate."""
+    if duration * args.rate > MAX_PATH_SAMPLES:
+        raise ValueError(
+            f"--rate must be at most {_down(MAX_PATH_SAMPLES / duration):.4g} Hz for a {duration:.4g} s move "
+            f"(got {args.rate:g}): the CSV holds at most {MAX_PATH_SAMPLES} samples"
+        )
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -77,6 +103,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
         raise ValueError(f"--out must end in .csv (got {args.out!r}); the prediction goes beside it as .json")
+    if args.duration is not None:  # the move is at least this long: refused before it is planned
+        _check_samples(args, args.duration)
     s = _settings(args)
     # The model a run of these settings simulates (--modes is s.modes): every model
     # option of the settings, the sphere's damper of a --config too, reaches the planner.
@@ -99,6 +127,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "--shaper needs --duration (of the minimum-jerk move it shapes) or --max-velocity / "
                 "--max-acceleration (its shortest within them)"
             )
+        _check_samples(args, base)
         sh = plan.shaper(model, args.shaper, insensitivity=args.insensitivity)
         move = plan.predict(model, sh.apply(plan.min_jerk(args.distance, base)), engine=args.engine, tank=s.tank)
     else:
@@ -116,6 +145,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             max_velocity=args.max_velocity,
             max_acceleration=args.max_acceleration,
         )
+    _check_samples(args, move.duration)  # a shaper lengthens the move, the optimizer chooses its duration
     t = np.linspace(0.0, move.duration, int(math.ceil(move.duration * args.rate)) + 1)
     names, values = move.columns(t)
     with atomic_path(out) as tmp:

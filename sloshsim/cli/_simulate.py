@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 from .. import config as cfg
-from ._common import Subparsers, _common, _emit, _integer_at_least, _nonneg, _pos, _settings
+from ._common import Subparsers, _check_run, _common, _emit, _integer_at_least, _nonneg, _pos, _settings
 
 
 def add_simulate(sub: Subparsers) -> None:
@@ -31,6 +31,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".npz", ".csv"):
         raise ValueError(f"--out must end in .npz or .csv (got {str(out)!r})")
+    _check_run(args, s)
     traj = cfg.simulate(s, progress=args.progress)
     traj.save(out)
     plot = None
@@ -94,6 +95,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
         raise ValueError(f"--width and --height must be even for MP4 (got {args.width}x{args.height})")
     if args.start is not None and args.end is not None and args.end < args.start:
         raise ValueError(f"--end must not be before --start (got --start {args.start:g} --end {args.end:g})")
+    if not args.trajectory:
+        _check_run(args, s)
     reason = render.unavailable_reason()
     if reason:
         raise cfg.Unavailable(reason)

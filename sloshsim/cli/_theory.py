@@ -16,7 +16,22 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import config as cfg
-from ._common import _D, Subparsers, _common, _emit, _fmt, _integer_at_least, _nonneg, _number, _pos, _settings
+from ._common import (
+    _D,
+    MAX_MODES,
+    Subparsers,
+    _check_run,
+    _common,
+    _emit,
+    _fmt,
+    _integer_at_least,
+    _modes,
+    _nonneg,
+    _number,
+    _points,
+    _pos,
+    _settings,
+)
 
 if TYPE_CHECKING:
     from .._typing import FloatArray
@@ -26,9 +41,7 @@ def _sweep_options(p: argparse.ArgumentParser, points: int) -> None:
     g = p.add_argument_group("frequency sweep")
     g.add_argument("--nu-min", type=_pos, default=0.8, help="lowest Omega/omega_s (default 0.8)")
     g.add_argument("--nu-max", type=_pos, default=1.2, help="highest Omega/omega_s (default 1.2)")
-    g.add_argument(
-        "--points", type=_integer_at_least(2), default=points, help=f"number of frequencies (default {points})"
-    )
+    g.add_argument("--points", type=_points, default=points, help=f"number of frequencies (default {points})")
 
 
 def _nu_grid(args: argparse.Namespace) -> FloatArray:
@@ -84,6 +97,9 @@ def _cmd_response(args: argparse.Namespace) -> int:
 
     s = _settings(args)
     folder, name = _plot_target(args.out, "response")
+    if args.simulate:
+        # The overlaid runs are of the first mode's slosh mass, the fastest at --nu-max.
+        _check_run(args, s.replace(nu=args.nu_max, modes=1, pitch_amplitude=0.0, pivot=0.0))
     res = figures.response_figure(
         s.model,
         s.f,
@@ -182,7 +198,7 @@ def add_bode(sub: Subparsers) -> None:
         "and the pitch moment on the tank per unit lateral displacement or pitch angle, against "
         "frequency, with the slosh modes marked (docs/control.md).",
     )
-    bd.add_argument("--modes", type=_integer_at_least(1), default=3, help="slosh modes (default 3)")
+    bd.add_argument("--modes", type=_modes, default=3, help=f"slosh modes, 1 to {MAX_MODES} (default 3)")
     bd.add_argument("--motion", choices=("lateral", "pitch"), default="lateral", help="input motion (default lateral)")
     bd.add_argument(
         "--pivot",
@@ -193,7 +209,7 @@ def add_bode(sub: Subparsers) -> None:
     bd.add_argument("--sphere-damping", type=_nonneg, default=0.0, help="c_s, N m s (default 0)")
     bd.add_argument("--f-min", type=_pos, metavar="HZ", help="lowest frequency, Hz (default 0.1 f_1)")
     bd.add_argument("--f-max", type=_pos, metavar="HZ", help="highest frequency, Hz (default 1.5 f_N)")
-    bd.add_argument("--points", type=_integer_at_least(2), default=400, help="frequencies (default 400)")
+    bd.add_argument("--points", type=_points, default=400, help="frequencies (default 400)")
     bd.set_defaults(func=_cmd_bode)
 
 
@@ -202,6 +218,9 @@ def _cmd_bode(args: argparse.Namespace) -> int:
     from .._io import atomic_path
     from ..liquid import LiquidModel
 
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise ValueError(f"--out must end in .png (got {args.out!r}); the values go beside it as .csv and .json")
     s = _settings(args)
     liquid = LiquidModel.from_tank(
         s.tank,
@@ -219,9 +238,6 @@ def _cmd_bode(args: argparse.Namespace) -> int:
         raise ValueError(f"--f-min must be below --f-max (got {f_min:g} >= {f_max:g} Hz)")
     f = np.geomspace(f_min, f_max, args.points)
     data = lti.bode_data(liquid, f, motion=args.motion, pivot=args.pivot)
-    out = Path(args.out)
-    if out.suffix.lower() != ".png":
-        raise ValueError(f"--out must end in .png (got {args.out!r}); the values go beside it as .csv and .json")
     fig = lti.bode_figure(
         data,
         title=f"a = {s.radius:g} m, h = {s.fill_height:g} m, {args.modes} modes: "

@@ -67,7 +67,8 @@ def atomic_set(*paths: str | os.PathLike[str]) -> Iterator[tuple[Path, ...]]:
     fails (or the process is interrupted), the targets already replaced get
     their previous content back (or are removed if they did not exist), and the
     error names the target that could not be written.  On any exception in the
-    body nothing is moved.  The temporary folder is always removed.
+    body nothing is moved, and the folders made for the targets are removed
+    again (those still empty).  The temporary folder is always removed.
 
     Parameters
     ----------
@@ -84,6 +85,8 @@ def atomic_set(*paths: str | os.PathLike[str]) -> Iterator[tuple[Path, ...]]:
         raise ValueError(f"paths must have distinct names (got {[str(t) for t in targets]})")
     if not targets:
         raise ValueError("paths must name at least one file")
+    # The folders made for the targets go again if nothing is moved into them.
+    made = [d for t in targets for d in (t.parent, *t.parent.parents) if not d.exists()]
     for t in targets:
         t.parent.mkdir(parents=True, exist_ok=True)
     folder = Path(tempfile.mkdtemp(prefix=f".{targets[0].stem}.", dir=targets[0].parent))
@@ -95,6 +98,12 @@ def atomic_set(*paths: str | os.PathLike[str]) -> Iterator[tuple[Path, ...]]:
                 raise FileNotFoundError(f"{str(target)!r} was not written")
             os.chmod(tmp, 0o666 & ~_umask())
         _commit(folder, temps, targets)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        for d in sorted(set(made), key=lambda d: len(d.parts), reverse=True):
+            with contextlib.suppress(OSError):  # only if empty: what another writer put there stays
+                d.rmdir()
+        raise
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 

@@ -756,3 +756,67 @@ def test_the_caps_leave_their_ends_usable(capsys):
             derived = [*r["tank"].values(), *r["model"].values(), *r["modes"][0].values()]
             assert all(math.isfinite(x) for x in derived if isinstance(x, float)), (radius, height, density, gravity)
             assert r["model"]["spring_constant"] > 0 and r["tank"]["lid_inertia_kg_m2"] > 0
+
+
+# -- outputs that come as a set replace the previous run's together -------------------------------
+
+
+def _no_space(*args, **kwargs):
+    raise OSError(28, "No space left on device")
+
+
+def _files(folder):
+    """Every file and folder in ``folder`` (hidden ones too: a temporary left behind counts), with its bytes."""
+    return {p.name: p.read_bytes() if p.is_file() else None for p in folder.iterdir()}
+
+
+def test_plan_whose_plot_fails_keeps_the_previous_set(tmp_path, capsys, monkeypatch):
+    from matplotlib.figure import Figure
+
+    out = tmp_path / "plan.csv"
+    argv = ["plan", "--distance", "0.2", "--duration", "1.5", "--shaper", "zv", "--out", str(out), "--plot"]
+    assert cli.main([*argv, "--rate", "100"]) == 0
+    before = _files(tmp_path)
+    assert sorted(before) == ["plan.csv", "plan.json", "plan.png"]
+    monkeypatch.setattr(Figure, "savefig", _no_space)
+    capsys.readouterr()
+    _one_line_error(cli.main([*argv, "--rate", "200"]), capsys.readouterr().err, "No space left on device")
+    assert _files(tmp_path) == before  # not the new CSV beside the previous JSON
+
+
+def test_bode_whose_json_fails_keeps_the_previous_set(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "bode.png"
+    argv = ["bode", "--modes", "1", "--out", str(out)]
+    assert cli.main([*argv, "--points", "20"]) == 0
+    before = _files(tmp_path)
+    assert sorted(before) == ["bode.csv", "bode.json", "bode.png"]
+    monkeypatch.setattr(config, "jsonable", _no_space)
+    capsys.readouterr()
+    _one_line_error(cli.main([*argv, "--points", "30"]), capsys.readouterr().err, "No space left on device")
+    assert _files(tmp_path) == before  # not a new PNG and CSV beside the previous JSON
+
+
+def test_simulate_whose_plot_fails_keeps_the_previous_run(tmp_path, capsys, monkeypatch):
+    from matplotlib.figure import Figure
+
+    argv = ["simulate", "--engine", "reference", "--duration", "2", "--out", str(tmp_path / "run.npz")]
+    assert cli.main([*argv, "--nu", "0.9"]) == 0
+    before = _files(tmp_path)
+    assert sorted(before) == ["run.npz", "run.png"]
+    monkeypatch.setattr(Figure, "savefig", _no_space)
+    capsys.readouterr()
+    _one_line_error(cli.main([*argv, "--nu", "1.1"]), capsys.readouterr().err, "No space left on device")
+    assert _files(tmp_path) == before  # not the new trajectory beside the previous plot
+
+
+def test_response_whose_data_fails_keeps_the_previous_set(tmp_path, capsys, monkeypatch):
+    from sloshsim.figures import _common as figures_common
+
+    argv = ["response", "--points", "5", "--out", str(tmp_path / "curves")]
+    assert cli.main([*argv, "--amplitude", "0.001"]) == 0
+    before = _files(tmp_path / "curves")
+    assert sorted(before) == ["response.json", "response.png"]
+    monkeypatch.setattr(figures_common, "jsonable", _no_space)
+    capsys.readouterr()
+    _one_line_error(cli.main([*argv, "--amplitude", "0.002"]), capsys.readouterr().err, "No space left on device")
+    assert _files(tmp_path / "curves") == before  # not the new plot beside the previous data

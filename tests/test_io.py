@@ -67,6 +67,21 @@ def test_set_failing_in_the_body_leaves_the_old_set(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.json"]
 
 
+def test_set_failing_leaves_no_folder_it_made(tmp_path):
+    (tmp_path / "kept").mkdir()
+    a, b = tmp_path / "new" / "deeper" / "run.csv", tmp_path / "kept" / "run.json"
+    with pytest.raises(RuntimeError, match="plot failed"):
+        with atomic_set(a, b) as (ta, tb):
+            ta.write_text("new csv")
+            raise RuntimeError("plot failed")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept"]  # a folder there before stays
+    assert list((tmp_path / "kept").iterdir()) == []
+    with atomic_set(a, b) as (ta, tb):
+        ta.write_text("csv")
+        tb.write_text("json")
+    assert a.read_text() == "csv" and b.read_text() == "json"
+
+
 def test_set_whose_second_rename_fails_restores_the_first_and_names_the_target(tmp_path, monkeypatch):
     a, b, c = tmp_path / "run.csv", tmp_path / "run.json", tmp_path / "run.png"
     a.write_text("old csv")  # b did not exist; c's rename fails

@@ -98,7 +98,7 @@ def _check_samples(args: argparse.Namespace, duration: float) -> None:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .. import plan
-    from .._io import atomic_path
+    from .._io import atomic_set
 
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
@@ -148,8 +148,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     _check_samples(args, move.duration)  # a shaper lengthens the move, the optimizer chooses its duration
     t = np.linspace(0.0, move.duration, int(math.ceil(move.duration * args.rate)) + 1)
     names, values = move.columns(t)
-    with atomic_path(out) as tmp:
-        np.savetxt(tmp, values, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
     json_path = out.with_suffix(".json")
     p = move.predicted
     path = move.path
@@ -169,13 +167,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         "shaper": shaper.to_dict() if shaper is not None else None,
         "planner": getattr(move, "info", {}) or None,
     }
-    plot = None
-    if args.plot:
-        plot = out.with_suffix(".png")
-        move.plot(plot)
+    plot = out.with_suffix(".png") if args.plot else None
     result["plot"] = plot
-    with atomic_path(json_path) as tmp:
-        Path(tmp).write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
+    # The path, its prediction and its plot are one set: all replace the previous run's, or none.
+    with atomic_set(out, json_path, *([plot] if plot else [])) as tmps:
+        np.savetxt(tmps[0], values, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+        if plot:
+            move.plot(tmps[2])
+        tmps[1].write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
     _emit(
         args,
         {**result, "json": json_path},

@@ -26,6 +26,7 @@ def add_simulate(sub: Subparsers) -> None:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .. import figures
+    from .._io import atomic_set
 
     s = _settings(args)
     out = Path(args.out)
@@ -33,11 +34,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise ValueError(f"--out must end in .npz or .csv (got {str(out)!r})")
     _check_run(args, s)
     traj = cfg.simulate(s, progress=args.progress)
-    traj.save(out)
-    plot = None
-    if not args.no_plot:
-        plot = out.with_suffix(".png")
-        figures.plot_trajectory(traj, plot, tank=s.tank)
+    plot = None if args.no_plot else out.with_suffix(".png")
+    # The trajectory and its plot are one set: both replace the previous run's, or neither.
+    with atomic_set(out, *([plot] if plot else [])) as tmps:
+        traj.save(tmps[0])
+        if plot:
+            figures.plot_trajectory(traj, tmps[1], tank=s.tank)
     summ = figures.summarize(traj, tank=s.tank)
     result = {"trajectory": out, "plot": plot, "engine": traj.engine, "settings": s.to_dict(), "summary": summ}
     text = (

@@ -8,8 +8,10 @@ the linearized total system of :mod:`sloshsim.lti`.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -58,6 +60,15 @@ def _plot_target(out: str, name: str) -> tuple[Path, str]:
     return path, name
 
 
+@contextlib.contextmanager
+def _as_set(folder: Path, name: str) -> Iterator[Path]:
+    """A temporary folder for ``<name>.png`` and ``<name>.json``, moved into ``folder`` together (or not at all)."""
+    from .._io import atomic_set
+
+    with atomic_set(folder / f"{name}.png", folder / f"{name}.json") as (png, _):
+        yield png.parent
+
+
 def add_response(sub: Subparsers) -> None:
     """The ``response`` subcommand: the shared options without a run, the sweep, overlaid runs."""
     rs = sub.add_parser(
@@ -100,17 +111,19 @@ def _cmd_response(args: argparse.Namespace) -> int:
     if args.simulate:
         # The overlaid runs are of the first mode's slosh mass, the fastest at --nu-max.
         _check_run(args, s.replace(nu=args.nu_max, modes=1, pitch_amplitude=0.0, pivot=0.0))
-    res = figures.response_figure(
-        s.model,
-        s.f,
-        _nu_grid(args),
-        folder,
-        tank=s.tank,
-        name=name,
-        simulate_points=args.simulate,
-        duration=s.duration,
-        progress=args.progress,
-    )
+    with _as_set(folder, name) as tmp_folder:
+        res = figures.response_figure(
+            s.model,
+            s.f,
+            _nu_grid(args),
+            tmp_folder,
+            tank=s.tank,
+            name=name,
+            simulate_points=args.simulate,
+            duration=s.duration,
+            progress=args.progress,
+        )
+    res.update(plot=folder / f"{name}.png", data=folder / f"{name}.json")
     _emit(args, res, f"wrote {res['plot']} and {res['data']}")
     return 0
 
@@ -149,7 +162,9 @@ def _cmd_regimes(args: argparse.Namespace) -> int:
     s = _settings(args)
     forcings = [s.f] if not args.forcing else args.forcing
     folder, name = _plot_target(args.out, "regimes")
-    res = figures.regime_figure(s.model, forcings, _nu_grid(args), folder, name=name, progress=args.progress)
+    with _as_set(folder, name) as tmp_folder:
+        res = figures.regime_figure(s.model, forcings, _nu_grid(args), tmp_folder, name=name, progress=args.progress)
+    res.update(plot=folder / f"{name}.png", data=folder / f"{name}.json")
     _emit(args, res, f"wrote {res['plot']} and {res['data']}")
     return 0
 
@@ -215,7 +230,7 @@ def add_bode(sub: Subparsers) -> None:
 
 def _cmd_bode(args: argparse.Namespace) -> int:
     from .. import lti
-    from .._io import atomic_path
+    from .._io import atomic_set
     from ..liquid import LiquidModel
 
     out = Path(args.out)
@@ -243,8 +258,6 @@ def _cmd_bode(args: argparse.Namespace) -> int:
         title=f"a = {s.radius:g} m, h = {s.fill_height:g} m, {args.modes} modes: "
         f"{args.motion} motion (pivot {args.pivot:g} m above the c.g.)",
     )
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
     csv_path, json_path = out.with_suffix(".csv"), out.with_suffix(".json")
     cols = [f] + [
         np.asarray(data[o][k]) for o in ("force", "moment") for k in ("magnitude", "phase_deg", "real", "imag")
@@ -252,11 +265,12 @@ def _cmd_bode(args: argparse.Namespace) -> int:
     header = "frequency_hz," + ",".join(
         f"{o}_{k}" for o in ("force", "moment") for k in ("magnitude", "phase_deg", "real", "imag")
     )
-    with atomic_path(csv_path) as tmp:
-        np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.17g")
     result = {**data, "settings": s.to_dict(), "plot": out, "csv": csv_path}
-    with atomic_path(json_path) as tmp:
-        Path(tmp).write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
+    # The plot and its values are one set: all three replace the previous run's, or none.
+    with atomic_set(out, csv_path, json_path) as (tmp_png, tmp_csv, tmp_json):
+        fig.savefig(tmp_png, dpi=100, format="png")
+        np.savetxt(tmp_csv, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.17g")
+        tmp_json.write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
     modes = ", ".join(f"{x:.4g}" for x in data["modes_hz"])
     _emit(
         args,

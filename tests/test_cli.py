@@ -698,6 +698,7 @@ def test_plan_plans_on_the_model_a_run_of_the_settings_simulates(tmp_path, capsy
     [
         (["simulate", "--duration", "1e9"], ["--duration must be at most", "(got 1e+09)"]),
         (["render", "--duration", "1e9"], ["--duration must be at most"]),
+        (["demo", "--duration", "1e9"], ["--duration must be at most", "(got 1e+09)"]),
         (["response", "--points", "100000000"], ["--points", "integer in [2, 100000]", "100000000"]),
         (["regimes", "--points", "100000000"], ["--points", "integer in [2, 100000]"]),
         (["bode", "--points", "100000000"], ["--points", "integer in [2, 100000]"]),

@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 from .. import config as cfg
-from ._common import Subparsers, _common, _settings
+from ._common import Subparsers, _check_run, _common, _settings
 
 #: The demo's defaults: y0/a = 0.01 at resonance, 90 s from a swirl seed.
 _DEMO = cfg.Settings(forcing=0.01, nu=1.0, duration=90.0, initial="swirl+")
@@ -35,6 +35,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from .. import figures
 
     s = _settings(args, base=_DEMO)
+    _check_run(args, s)
     res = figures.demo(
         s, Path(args.out), animate=not args.no_animation, progress=args.progress, log=None if args.json else print
     )

@@ -1,7 +1,9 @@
 """What every subcommand shares: argument types, option groups, the settings and the output.
 
 * argument types (:func:`_number`, :func:`_integer_at_least`) whose messages name
-  the flag's rule and the text given;
+  the flag's range and the text given, and the caps of what fits in memory, time
+  and floating point (``MAX_*``, :data:`SIZES`; :data:`_RANGED` holds them for the
+  values of a ``--config`` file too, :func:`_check_run` refuses a run too long);
 * :class:`_Parser`, argparse with a one-line error;
 * :func:`_common`, the shared options as a parent parser: tank, slosh model,
   excitation, total system, run, input and output, each a group in ``--help``;

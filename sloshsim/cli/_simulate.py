@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 from .. import config as cfg
-from ._common import Subparsers, _common, _emit, _integer_at_least, _nonneg, _pos, _settings
+from ._common import Subparsers, _check_run, _common, _emit, _integer_at_least, _nonneg, _pos, _settings
 
 
 def add_simulate(sub: Subparsers) -> None:
@@ -26,17 +26,20 @@ def add_simulate(sub: Subparsers) -> None:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .. import figures
+    from .._io import atomic_set
 
     s = _settings(args)
     out = Path(args.out)
     if out.suffix.lower() not in (".npz", ".csv"):
         raise ValueError(f"--out must end in .npz or .csv (got {str(out)!r})")
+    _check_run(args, s)
     traj = cfg.simulate(s, progress=args.progress)
-    traj.save(out)
-    plot = None
-    if not args.no_plot:
-        plot = out.with_suffix(".png")
-        figures.plot_trajectory(traj, plot, tank=s.tank)
+    plot = None if args.no_plot else out.with_suffix(".png")
+    # The trajectory and its plot are one set: both replace the previous run's, or neither.
+    with atomic_set(out, *([plot] if plot else [])) as tmps:
+        traj.save(tmps[0])
+        if plot:
+            figures.plot_trajectory(traj, tmps[1], tank=s.tank)
     summ = figures.summarize(traj, tank=s.tank)
     result = {"trajectory": out, "plot": plot, "engine": traj.engine, "settings": s.to_dict(), "summary": summ}
     text = (
@@ -94,6 +97,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
         raise ValueError(f"--width and --height must be even for MP4 (got {args.width}x{args.height})")
     if args.start is not None and args.end is not None and args.end < args.start:
         raise ValueError(f"--end must not be before --start (got --start {args.start:g} --end {args.end:g})")
+    if not args.trajectory:
+        _check_run(args, s)
     reason = render.unavailable_reason()
     if reason:
         raise cfg.Unavailable(reason)

@@ -8,15 +8,32 @@ the linearized total system of :mod:`sloshsim.lti`.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import config as cfg
-from ._common import _D, Subparsers, _common, _emit, _fmt, _integer_at_least, _nonneg, _number, _pos, _settings
+from ._common import (
+    _D,
+    MAX_MODES,
+    Subparsers,
+    _check_run,
+    _common,
+    _emit,
+    _fmt,
+    _integer_at_least,
+    _modes,
+    _nonneg,
+    _number,
+    _points,
+    _pos,
+    _settings,
+)
 
 if TYPE_CHECKING:
     from .._typing import FloatArray
@@ -26,9 +43,7 @@ def _sweep_options(p: argparse.ArgumentParser, points: int) -> None:
     g = p.add_argument_group("frequency sweep")
     g.add_argument("--nu-min", type=_pos, default=0.8, help="lowest Omega/omega_s (default 0.8)")
     g.add_argument("--nu-max", type=_pos, default=1.2, help="highest Omega/omega_s (default 1.2)")
-    g.add_argument(
-        "--points", type=_integer_at_least(2), default=points, help=f"number of frequencies (default {points})"
-    )
+    g.add_argument("--points", type=_points, default=points, help=f"number of frequencies (default {points})")
 
 
 def _nu_grid(args: argparse.Namespace) -> FloatArray:
@@ -43,6 +58,15 @@ def _plot_target(out: str, name: str) -> tuple[Path, str]:
     if path.suffix and not path.is_dir():
         raise ValueError(f"--out must be a folder or end in .png (got {out!r})")
     return path, name
+
+
+@contextlib.contextmanager
+def _as_set(folder: Path, name: str) -> Iterator[Path]:
+    """A temporary folder for ``<name>.png`` and ``<name>.json``, moved into ``folder`` together (or not at all)."""
+    from .._io import atomic_set
+
+    with atomic_set(folder / f"{name}.png", folder / f"{name}.json") as (png, _):
+        yield png.parent
 
 
 def add_response(sub: Subparsers) -> None:
@@ -84,17 +108,22 @@ def _cmd_response(args: argparse.Namespace) -> int:
 
     s = _settings(args)
     folder, name = _plot_target(args.out, "response")
-    res = figures.response_figure(
-        s.model,
-        s.f,
-        _nu_grid(args),
-        folder,
-        tank=s.tank,
-        name=name,
-        simulate_points=args.simulate,
-        duration=s.duration,
-        progress=args.progress,
-    )
+    if args.simulate:
+        # The overlaid runs are of the first mode's slosh mass, the fastest at --nu-max.
+        _check_run(args, s.replace(nu=args.nu_max, modes=1, pitch_amplitude=0.0, pivot=0.0))
+    with _as_set(folder, name) as tmp_folder:
+        res = figures.response_figure(
+            s.model,
+            s.f,
+            _nu_grid(args),
+            tmp_folder,
+            tank=s.tank,
+            name=name,
+            simulate_points=args.simulate,
+            duration=s.duration,
+            progress=args.progress,
+        )
+    res.update(plot=folder / f"{name}.png", data=folder / f"{name}.json")
     _emit(args, res, f"wrote {res['plot']} and {res['data']}")
     return 0
 
@@ -133,7 +162,9 @@ def _cmd_regimes(args: argparse.Namespace) -> int:
     s = _settings(args)
     forcings = [s.f] if not args.forcing else args.forcing
     folder, name = _plot_target(args.out, "regimes")
-    res = figures.regime_figure(s.model, forcings, _nu_grid(args), folder, name=name, progress=args.progress)
+    with _as_set(folder, name) as tmp_folder:
+        res = figures.regime_figure(s.model, forcings, _nu_grid(args), tmp_folder, name=name, progress=args.progress)
+    res.update(plot=folder / f"{name}.png", data=folder / f"{name}.json")
     _emit(args, res, f"wrote {res['plot']} and {res['data']}")
     return 0
 
@@ -182,7 +213,7 @@ def add_bode(sub: Subparsers) -> None:
         "and the pitch moment on the tank per unit lateral displacement or pitch angle, against "
         "frequency, with the slosh modes marked (docs/control.md).",
     )
-    bd.add_argument("--modes", type=_integer_at_least(1), default=3, help="slosh modes (default 3)")
+    bd.add_argument("--modes", type=_modes, default=3, help=f"slosh modes, 1 to {MAX_MODES} (default 3)")
     bd.add_argument("--motion", choices=("lateral", "pitch"), default="lateral", help="input motion (default lateral)")
     bd.add_argument(
         "--pivot",
@@ -193,15 +224,18 @@ def add_bode(sub: Subparsers) -> None:
     bd.add_argument("--sphere-damping", type=_nonneg, default=0.0, help="c_s, N m s (default 0)")
     bd.add_argument("--f-min", type=_pos, metavar="HZ", help="lowest frequency, Hz (default 0.1 f_1)")
     bd.add_argument("--f-max", type=_pos, metavar="HZ", help="highest frequency, Hz (default 1.5 f_N)")
-    bd.add_argument("--points", type=_integer_at_least(2), default=400, help="frequencies (default 400)")
+    bd.add_argument("--points", type=_points, default=400, help="frequencies (default 400)")
     bd.set_defaults(func=_cmd_bode)
 
 
 def _cmd_bode(args: argparse.Namespace) -> int:
     from .. import lti
-    from .._io import atomic_path
+    from .._io import atomic_set
     from ..liquid import LiquidModel
 
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise ValueError(f"--out must end in .png (got {args.out!r}); the values go beside it as .csv and .json")
     s = _settings(args)
     liquid = LiquidModel.from_tank(
         s.tank,
@@ -219,16 +253,11 @@ def _cmd_bode(args: argparse.Namespace) -> int:
         raise ValueError(f"--f-min must be below --f-max (got {f_min:g} >= {f_max:g} Hz)")
     f = np.geomspace(f_min, f_max, args.points)
     data = lti.bode_data(liquid, f, motion=args.motion, pivot=args.pivot)
-    out = Path(args.out)
-    if out.suffix.lower() != ".png":
-        raise ValueError(f"--out must end in .png (got {args.out!r}); the values go beside it as .csv and .json")
     fig = lti.bode_figure(
         data,
         title=f"a = {s.radius:g} m, h = {s.fill_height:g} m, {args.modes} modes: "
         f"{args.motion} motion (pivot {args.pivot:g} m above the c.g.)",
     )
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
     csv_path, json_path = out.with_suffix(".csv"), out.with_suffix(".json")
     cols = [f] + [
         np.asarray(data[o][k]) for o in ("force", "moment") for k in ("magnitude", "phase_deg", "real", "imag")
@@ -236,11 +265,12 @@ def _cmd_bode(args: argparse.Namespace) -> int:
     header = "frequency_hz," + ",".join(
         f"{o}_{k}" for o in ("force", "moment") for k in ("magnitude", "phase_deg", "real", "imag")
     )
-    with atomic_path(csv_path) as tmp:
-        np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.17g")
     result = {**data, "settings": s.to_dict(), "plot": out, "csv": csv_path}
-    with atomic_path(json_path) as tmp:
-        Path(tmp).write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
+    # The plot and its values are one set: all three replace the previous run's, or none.
+    with atomic_set(out, csv_path, json_path) as (tmp_png, tmp_csv, tmp_json):
+        fig.savefig(tmp_png, dpi=100, format="png")
+        np.savetxt(tmp_csv, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.17g")
+        tmp_json.write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
     modes = ", ".join(f"{x:.4g}" for x in data["modes_hz"])
     _emit(
         args,

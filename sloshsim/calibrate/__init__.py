@@ -27,7 +27,7 @@ from ._data import REGIMES, Points, Record, read_points, read_record
 from ._motion import tank_acceleration
 from ._record import RecordFit, fit_record
 from ._response import FIT_RESPONSE, ExactCheck, ResponseFit, fit_response
-from ._synthetic import ResonantMove, synthetic_points, synthetic_record
+from ._synthetic import RIG, ResonantMove, synthetic_points, synthetic_record
 
 __all__ = [
     "BackboneFit",
@@ -35,6 +35,7 @@ __all__ = [
     "FIT_RESPONSE",
     "Points",
     "REGIMES",
+    "RIG",
     "Record",
     "RecordFit",
     "ResonantMove",

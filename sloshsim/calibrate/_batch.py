@@ -80,6 +80,22 @@ class Runs:
     order: int
     drag: FloatArray | None = None
 
+    def subset(self, cols: np.ndarray) -> Runs:
+        """The runs of columns ``cols``."""
+        return Runs(
+            self.t,
+            self.eta[:, cols],
+            self.eta_dot[:, cols],
+            self.eta_ddot[:, cols],
+            self.diverged[cols],
+            self.alpha[cols],
+            self.C[cols],
+            self.gamma[cols],
+            self.omega[cols],
+            self.order,
+            None if self.drag is None else self.drag[cols],
+        )
+
 
 class PlanarBatch:
     """The planar equation under one tank acceleration, for many parameter sets at once.

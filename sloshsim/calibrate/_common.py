@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, TypeAlias
 
@@ -16,7 +17,18 @@ from ..model import BauerModel
 from ..tank import CylindricalTank
 from ._lsq import MODEL_FIELDS, PARAMETERS, correlation_dict
 
-__all__ = ["Start", "start_from", "FitResult", "StartFrom", "BoolArray", "IntArray", "ObjectArray", "DRAG_START"]
+__all__ = [
+    "Start",
+    "start_from",
+    "FitResult",
+    "StartFrom",
+    "BoolArray",
+    "IntArray",
+    "ObjectArray",
+    "DRAG_START",
+    "stream_values",
+    "window_mask",
+]
 
 #: Where a fit of the drag δ_s starts when the start model has none: on the bound 0 the
 #: optimizer would have no gradient to leave it, and at δ_s = 0.1 the drag's equivalent
@@ -42,12 +54,43 @@ class Start:
     tank : CylindricalTank or None.
     wave_factor : K = r_s / x̄_w (eq. 2.7), or NaN when it cannot be known.
     rigid_mass : kg, the liquid's nonsloshing mass m0 of the tank (0 without a tank).
+    cg_factor : m_s / (m_s + m0), the liquid's centre-of-mass displacement per unit
+        slosh-mass displacement, or NaN when m0 cannot be known (no tank).
     """
 
     model: BauerModel
     tank: CylindricalTank | None
     wave_factor: float
     rigid_mass: float
+    cg_factor: float = math.nan
+
+
+def _cg_factor(model: BauerModel, tank: CylindricalTank | None) -> float:
+    if tank is None:
+        return math.nan
+    return model.mass / (model.mass + tank.nonsloshing_mass(1))
+
+
+def stream_values(
+    kind: str, start: Start, eta: FloatArray, eta_ddot: FloatArray, acc: FloatArray, rigid_mass: FloatArray | float
+) -> FloatArray:
+    """A record stream of the model (without offsets) from η, η̈ and the tank acceleration ÿ_T.
+
+    * ``"force"``: F_y = −m_s (ÿ_T + a η̈) − m_rigid ÿ_T, N (on the tank);
+    * ``"wave"``: the wall elevation at θ = 0, a η / K, m (eq. 2.7);
+    * ``"cg"``: the liquid's centre of mass relative to the tank, m_s a η / (m_s + m0), m
+      (the nonsloshing mass m0 moves with the tank).
+
+    The arrays broadcast against each other (e.g. (n, 1) accelerations against (n, K) runs).
+    """
+    m = start.model
+    if kind == "force":
+        return np.asarray(-m.mass * (acc + m.radius * eta_ddot) - np.asarray(rigid_mass) * acc, dtype=float)
+    if kind == "wave":
+        return np.asarray(m.radius * eta / start.wave_factor, dtype=float)
+    if kind == "cg":
+        return np.asarray(start.cg_factor * m.radius * eta, dtype=float)
+    raise ValueError(f"stream must be one of force, wave, cg (got {kind!r})")
 
 
 def start_from(
@@ -74,7 +117,13 @@ def start_from(
         if abs(model.radius - tank.radius) > 1e-12 * tank.radius:
             raise ValueError(f"the model's radius {model.radius:g} m is not the tank's {tank.radius:g} m")
         base = start_from(model, start=start)
-        return Start(model=base.model, tank=tank, wave_factor=tank.wave_factor, rigid_mass=tank.nonsloshing_mass(1))
+        return Start(
+            model=base.model,
+            tank=tank,
+            wave_factor=tank.wave_factor,
+            rigid_mass=tank.nonsloshing_mass(1),
+            cg_factor=_cg_factor(base.model, tank),
+        )
     if isinstance(tank_or_model, CylindricalTank):
         tank = tank_or_model
         model = BauerModel.from_tank(tank, gamma=0.01)
@@ -99,7 +148,7 @@ def start_from(
         if bad:
             raise ValueError(f"start names unknown parameter {bad[0]!r}; known: {', '.join(PARAMETERS)}")
         model = model.replace(**fields)
-    return Start(model=model, tank=tank, wave_factor=K, rigid_mass=m0)
+    return Start(model=model, tank=tank, wave_factor=K, rigid_mass=m0, cg_factor=_cg_factor(model, tank))
 
 
 def _wave_factor_or_nan(model: BauerModel) -> float:
@@ -120,7 +169,7 @@ class FitResult:
     params : dict
         Name → fitted value of every freed parameter (units: α_s, C_s, γ_s
         nondimensional; omega rad/s; delay s; rigid_mass kg; force_offset N;
-        wave_offset m).
+        wave_offset, cg_offset m; a record fit's ``*_drift`` per second).
     intervals : dict
         Name → (low, high), the 95 % interval from the Jacobian at the optimum
         (infinite where the data do not determine the parameter).
@@ -207,3 +256,19 @@ class FitResult:
             f"{self.nfev} evaluations, {self.elapsed:.3g} s"
         )
         return "\n".join(lines)
+
+
+def window_mask(t: FloatArray, window: Sequence[float] | None) -> BoolArray:
+    """The samples of times ``t`` inside ``window`` (t0, t1), s (all of them for None); one error line if none."""
+    if window is None:
+        return np.ones(len(t), bool)
+    try:
+        t0, t1 = (float(w) for w in window)
+    except (TypeError, ValueError):
+        raise ValueError(f"window must be (t0, t1) in s (got {window!r})") from None
+    if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
+        raise ValueError(f"window must be (t0, t1) with t0 < t1, finite, s (got {window!r})")
+    mask = (t >= t0) & (t <= t1)
+    if not np.any(mask):
+        raise ValueError(f"window ({t0:g}, {t1:g}) s holds no sample of the record ({t[0]:g} … {t[-1]:g} s)")
+    return mask

@@ -22,7 +22,9 @@ record — one row per sample
     ``t_s``       time (s), strictly increasing
     ``y_m``       tank displacement y_T along the excitation (m)
     ``force_N``   lateral liquid force on the tank along y (N)      } at least
-    ``wave_m``    wall wave elevation at θ = 0, on the +y wall (m)  } one of them
+    ``wave_m``    wall wave elevation at θ = 0, on the +y wall (m)  } one of
+    ``cg_m``      lateral displacement of the whole liquid's centre } them
+                  of mass relative to the tank, along y (m)
 """
 
 from __future__ import annotations
@@ -59,7 +61,9 @@ REGIMES = ("planar", "rotary", "erratic")
 _ALTERNATIVES_POINTS = (("y0_m", "forcing"), ("frequency_hz", "nu"), ("wave_m", "mass_m"))
 _CROSS = {"wave_m": "wave_cross_m", "mass_m": "mass_cross_m"}
 _POINT_COLUMNS = ("y0_m", "forcing", "frequency_hz", "nu", "wave_m", "mass_m", "wave_cross_m", "mass_cross_m", "regime")
-_RECORD_COLUMNS = ("t_s", "y_m", "force_N", "wave_m")
+_RECORD_COLUMNS = ("t_s", "y_m", "force_N", "wave_m", "cg_m")
+#: The sensor streams of a record, in their order, and their columns.
+STREAM_COLUMNS = {"force": "force_N", "wave": "wave_m", "cg": "cg_m"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +109,7 @@ class Record:
     force : lateral liquid force on the tank F_y, N, or None.
     wave : wall wave elevation at θ = 0, m, or None.
     source : str, for messages.
+    cg : lateral displacement of the liquid's centre of mass relative to the tank, m, or None.
     """
 
     t: FloatArray
@@ -112,14 +117,15 @@ class Record:
     force: FloatArray | None
     wave: FloatArray | None
     source: str
+    cg: FloatArray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
 
     @property
     def streams(self) -> tuple[str, ...]:
-        """The sensor streams present, of ("force", "wave")."""
-        return tuple(name for name in ("force", "wave") if getattr(self, name) is not None)
+        """The sensor streams present, of ("force", "wave", "cg")."""
+        return tuple(name for name in STREAM_COLUMNS if getattr(self, name) is not None)
 
 
 # -- low-level table reading -------------------------------------------------------------
@@ -359,7 +365,7 @@ def read_record(record: RecordSource) -> Record:
     Parameters
     ----------
     record : str, Path, Record or Mapping
-        Columns ``t_s``, ``y_m`` and at least one of ``force_N``, ``wave_m``.
+        Columns ``t_s``, ``y_m`` and at least one of ``force_N``, ``wave_m``, ``cg_m``.
 
     Returns
     -------
@@ -380,9 +386,9 @@ def read_record(record: RecordSource) -> Record:
             raise ValueError(
                 f"{table.source}: {table.head} is missing column {name!r}; it has {', '.join(table.header)}"
             )
-    if not (table.has("force_N") or table.has("wave_m")):
+    if not any(table.has(c) for c in STREAM_COLUMNS.values()):
         raise ValueError(
-            f"{table.source}: {table.head} is missing column 'force_N' or 'wave_m' (a sensor stream); "
+            f"{table.source}: {table.head} is missing column 'force_N' or 'wave_m' or 'cg_m' (a sensor stream); "
             f"it has {', '.join(table.header)}"
         )
     t = table.numbers("t_s", unit="s")
@@ -395,9 +401,10 @@ def read_record(record: RecordSource) -> Record:
     y = table.numbers("y_m", unit="m")
     force = table.numbers("force_N", unit="N") if table.has("force_N") else None
     wave = table.numbers("wave_m", unit="m") if table.has("wave_m") else None
+    cg = table.numbers("cg_m", unit="m") if table.has("cg_m") else None
     if len(t) < 10:
         raise ValueError(f"{table.source}: {len(t)} rows; a record needs at least 10 samples")
-    return Record(t=t, y=y, force=force, wave=wave, source=table.source)
+    return Record(t=t, y=y, force=force, wave=wave, source=table.source, cg=cg)
 
 
 def write_csv(

@@ -68,6 +68,10 @@ PARAMETERS = {
     "rigid_mass": Parameter("rigid_mass", "m_rigid", "kg", -math.inf, 1.0),
     "force_offset": Parameter("force_offset", "F_0", "N", -math.inf, 1.0),
     "wave_offset": Parameter("wave_offset", "w_0", "m", -math.inf, 1e-3),
+    "cg_offset": Parameter("cg_offset", "c_0", "m", -math.inf, 1e-3),
+    "force_drift": Parameter("force_drift", "Ḟ_0", "N/s", -math.inf, 0.01),
+    "wave_drift": Parameter("wave_drift", "ẇ_0", "m/s", -math.inf, 1e-5),
+    "cg_drift": Parameter("cg_drift", "ċ_0", "m/s", -math.inf, 1e-5),
 }
 
 #: Parameters that are fields of :class:`sloshsim.BauerModel`.

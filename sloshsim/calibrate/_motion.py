@@ -104,10 +104,32 @@ def _noise_estimate(y: ArrayLike) -> float:
 
     Δ⁴ of a signal sampled many times per period of its content is ~0, while
     Δ⁴ of white noise has variance C(8, 4) σ² = 70 σ²; the median makes a few
-    steep samples (the start of a move) harmless.
+    steep samples (the start of a move) harmless.  Quantised samples (an encoder's
+    steps q, :func:`_quantum`) have at least the rounding noise q/√12.
     """
     d = np.diff(np.asarray(y, dtype=float), 4)
-    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(70.0)) if d.size else 0.0
+    sigma = float(1.4826 * np.median(np.abs(d)) / math.sqrt(70.0)) if d.size else 0.0
+    return max(sigma, _quantum(y) / math.sqrt(12.0))
+
+
+def _quantum(y: ArrayLike) -> float:
+    """The resolution q of quantised samples (an encoder's step), m; 0 if they are not quantised.
+
+    Positions read from an encoder are multiples of its step: every change between
+    samples is a whole number of the smallest one.  The rounding error is then uniform
+    over ±q/2, σ = q/√12 — while the tank stands still the samples do not change
+    at all and the 4th differences' median reads 0, which would leave the spline
+    to follow every step (an acceleration error larger than the acceleration).
+    """
+    steps = np.abs(np.diff(np.asarray(y, dtype=float)))
+    steps = steps[steps > 0]
+    if steps.size < 10:
+        return 0.0
+    q = float(np.min(steps))
+    if q <= 1e-12 * float(np.max(steps)):
+        return 0.0
+    k = steps / q
+    return q if bool(np.all(np.abs(k - np.round(k)) < 1e-3 * np.maximum(k, 1.0))) else 0.0
 
 
 def tank_acceleration(

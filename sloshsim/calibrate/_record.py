@@ -22,7 +22,7 @@ from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
 from ..model import BauerModel
 from ..tank import CylindricalTank
-from ._common import DRAG_START, BoolArray, FitResult, Start, StartFrom, start_from
+from ._common import DRAG_START, BoolArray, FitResult, Start, StartFrom, start_from, stream_values, window_mask
 from ._data import Record, RecordSource, read_record
 from ._lsq import MODEL_FIELDS, PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
 from ._motion import MeasuredMotion, tank_acceleration
@@ -62,6 +62,7 @@ class _Problem:
         window_mask: BoolArray,
         motion: MeasuredMotion,
         rtol: float,
+        drift: bool = False,
     ) -> None:
         self.rec = rec
         self.start = start
@@ -80,6 +81,12 @@ class _Problem:
             dat = getattr(rec, s)[window_mask]
             self.scale[s] = float(np.sqrt(np.mean((dat - dat.mean()) ** 2))) or 1.0
         self.offsets = [f"{s}_offset" for s in self.streams]
+        if drift:
+            self.offsets += [f"{s}_drift" for s in self.streams]
+        self.drift = drift
+        # The drifts run from the window's centre: there the offset is the stream's mean misfit.
+        self.drift_origin = float(np.mean(rec.t[window_mask]))
+        self.t_win = rec.t[window_mask] - self.drift_origin
         self.all_names = tuple(names) + tuple(self.offsets)
         self.evaluations = 0
         # Step and scale of each parameter; fit_record sets it once the stream scales are known.
@@ -87,6 +94,16 @@ class _Problem:
 
     def values(self, x: FloatArray) -> dict[str, float]:
         return dict(zip(self.all_names, x))
+
+    def nuisance(self, stream: str, X: FloatArray, t: FloatArray | None = None) -> FloatArray:
+        """Offset (+ drift) of ``stream`` for the rows of X (K, p) at times ``t`` (default the window's), (n, K)."""
+        X = np.atleast_2d(X)
+        i = self.all_names.index(f"{stream}_offset")
+        out = np.broadcast_to(X[:, i][None, :], (len(self.t_win) if t is None else len(t), X.shape[0])).copy()
+        if self.drift:
+            tt = self.t_win if t is None else np.asarray(t, dtype=float) - self.drift_origin
+            out += tt[:, None] * X[:, self.all_names.index(f"{stream}_drift")][None, :]
+        return out
 
     def model(self, x: FloatArray) -> BauerModel:
         return model_with(self.start.model, self.values(x))
@@ -113,19 +130,19 @@ class _Problem:
         except SloshDivergence:
             return None, None
         m_rigid = float(p.get("rigid_mass", self.start.rigid_mass))
-        if "force" in out:
-            acc = np.asarray(self.excitation.acceleration(tau[inside]), dtype=float)
-            out["force"][inside] = run.force[:, 0] - m_rigid * acc
-        if "wave" in out:
-            out["wave"][inside] = model.radius * run.eta / self.start.wave_factor
+        acc = np.asarray(self.excitation.acceleration(tau[inside]), dtype=float)
+        for s in out:
+            if s == "force":
+                out[s][inside] = run.force[:, 0] - m_rigid * acc
+            else:
+                out[s][inside] = stream_values(s, self.start, run.eta, run.eta, acc, m_rigid)
         return out, run
 
     def residuals_from(self, sim: Mapping[str, FloatArray], x: FloatArray) -> FloatArray:
-        p = self.values(x)
         parts = []
         for s in self.streams:
             dat = getattr(self.rec, s)[self.mask]
-            parts.append((sim[s][self.mask] + p[f"{s}_offset"] - dat) / self.scale[s])
+            parts.append((sim[s][self.mask] + self.nuisance(s, x)[:, 0] - dat) / self.scale[s])
         return np.concatenate(parts)
 
     def fun(self, x: ArrayLike) -> FloatArray:
@@ -178,7 +195,7 @@ class _Fast:
         out = {s: np.zeros((self.n_win, K)) for s in p.streams}
         for d in np.unique(delay):
             cols = np.flatnonzero(delay == d)
-            part = self.sample(_subset(runs, cols), float(d), m_rigid[cols])
+            part = self.sample(runs.subset(cols), float(d), m_rigid[cols])
             for s in p.streams:
                 out[s][:, cols] = part[s]
         return out, runs.diverged
@@ -206,18 +223,12 @@ class _Fast:
     def sample(self, runs: Any, delay: float, m_rigid: FloatArray) -> dict[str, FloatArray]:
         """The streams (without offsets) of ``runs`` at the window's samples for one delay, (n_win, K) each."""
         p = self.p
-        m0 = p.start.model
         tau = p.t_rel[p.mask] - delay
         eta, _, eta_ddot = self.batch.sample(runs, tau)
         acc, inside = self.window_acceleration(delay)
         ins = inside[:, None]
-        out = {}
-        if "force" in p.streams:
-            a = acc[:, None]
-            out["force"] = np.where(ins, -m0.mass * (a + m0.radius * eta_ddot) - np.asarray(m_rigid)[None, :] * a, 0.0)
-        if "wave" in p.streams:
-            out["wave"] = np.where(ins, m0.radius * eta / p.start.wave_factor, 0.0)
-        return out
+        m_r = np.asarray(m_rigid)[None, :]
+        return {s: np.where(ins, stream_values(s, p.start, eta, eta_ddot, acc[:, None], m_r), 0.0) for s in p.streams}
 
     def residuals(self, X: FloatArray) -> FloatArray:
         """(K, n) residuals, as :meth:`_Problem.fun` (a flat 1e3 where a run reached the wall)."""
@@ -227,8 +238,7 @@ class _Fast:
         parts = []
         for s in p.streams:
             dat = getattr(p.rec, s)[p.mask]
-            off = X[:, self.index[f"{s}_offset"]]
-            parts.append((sim[s] + off[None, :] - dat[:, None]) / p.scale[s])
+            parts.append((sim[s] + p.nuisance(s, X) - dat[:, None]) / p.scale[s])
         R = np.concatenate(parts, axis=0).T
         R[dead] = 1e3
         return R
@@ -282,33 +292,12 @@ def _bootstrap_streams(fast: _Fast, x: FloatArray, motions: Sequence[MeasuredMot
     eta, _, eta_ddot = b.sample(runs, tau, F_tau=-acc / a)
     parts = []
     for s in p.streams:
-        if s == "force":
-            sim = np.where(inside, -m0.mass * (acc + a * eta_ddot) - m_rigid * acc, 0.0)
-        else:
-            sim = np.where(inside, a * eta / p.start.wave_factor, 0.0)
+        sim = np.where(inside, stream_values(s, p.start, eta, eta_ddot, acc, m_rigid), 0.0)
         dat = getattr(p.rec, s)[p.mask]
-        parts.append((sim + vals[f"{s}_offset"] - dat[:, None]) / p.scale[s])
+        parts.append((sim + p.nuisance(s, x) - dat[:, None]) / p.scale[s])
     R = np.concatenate(parts, axis=0).T
     R[runs.diverged] = np.nan
     return R
-
-
-def _subset(runs: Any, cols: np.ndarray) -> Any:
-    from ._batch import Runs
-
-    return Runs(
-        runs.t,
-        runs.eta[:, cols],
-        runs.eta_dot[:, cols],
-        runs.eta_ddot[:, cols],
-        runs.diverged[cols],
-        runs.alpha[cols],
-        runs.C[cols],
-        runs.gamma[cols],
-        runs.omega[cols],
-        runs.order,
-        None if runs.drag is None else runs.drag[cols],
-    )
 
 
 def _global_stage(
@@ -370,6 +359,10 @@ def _global_stage(
             j = p.streams.index("force")
             c[j * n_win : (j + 1) * n_win] = -fast.window_acceleration(float(d))[0] / p.scale["force"]
             cols.append(c)
+        for j, s in enumerate(p.streams if p.drift else ()):
+            c = np.zeros(R.shape[0])
+            c[j * n_win : (j + 1) * n_win] = p.t_win / p.scale[s]
+            cols.append(c)
         D = np.column_stack(cols)
         coef, *_ = np.linalg.lstsq(D, -R, rcond=None)
         E = R + D @ coef
@@ -389,8 +382,12 @@ def _global_stage(
             cand[i, idx["delay"]] = d_best
         for j, stream in enumerate(p.streams):
             cand[i, idx[f"{stream}_offset"]] = c_best[j]
+        n_lin = len(p.streams)
         if free_rigid and "force" in p.streams:
-            cand[i, idx["rigid_mass"]] = c_best[len(p.streams)]
+            cand[i, idx["rigid_mass"]] = c_best[n_lin]
+            n_lin += 1
+        for j, stream in enumerate(p.streams if p.drift else ()):
+            cand[i, idx[f"{stream}_drift"]] = c_best[n_lin + j]
     width = np.concatenate([hi_a - lo_a, [T] if "delay" in idx else []])
     where = np.column_stack([U] + ([cand[:, [idx["delay"]]]] if "delay" in idx else []))
     chosen = distinct_best(where, best_cost, np.where(width > 0, width, 1.0), starts, min_distance=0.1)
@@ -476,7 +473,7 @@ class RecordFit(FitResult):
         The fitted model predicts the whole record; this measures how well it
         predicts a part it was not fitted to.
         """
-        mask = _window_mask(self.t, window)
+        mask = window_mask(self.t, window)
         return {
             s: _relative(self.prediction[s][mask], self.data[s][mask], self.params[f"{s}_offset"]) for s in self.streams
         }
@@ -523,21 +520,6 @@ def _relative(pred: FloatArray, data: FloatArray, offset: float) -> float:
     return _rms(pred - data) / _rms(data - offset)
 
 
-def _window_mask(t: FloatArray, window: Sequence[float] | None) -> BoolArray:
-    if window is None:
-        return np.ones(len(t), bool)
-    try:
-        t0, t1 = (float(w) for w in window)
-    except (TypeError, ValueError):
-        raise ValueError(f"window must be (t0, t1) in s (got {window!r})") from None
-    if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
-        raise ValueError(f"window must be (t0, t1) with t0 < t1, finite, s (got {window!r})")
-    mask = (t >= t0) & (t <= t1)
-    if not np.any(mask):
-        raise ValueError(f"window ({t0:g}, {t1:g}) s holds no sample of the record ({t[0]:g} … {t[-1]:g} s)")
-    return mask
-
-
 def fit_record(
     record: RecordSource,
     tank_or_model: StartFrom,
@@ -555,6 +537,7 @@ def fit_record(
     screen_points: int = 64,
     local_starts: int = 3,
     correlated_noise: bool = True,
+    drift: bool = False,
 ) -> RecordFit:
     """Fit the model to a time record by least squares on simulations of the whole record.
 
@@ -568,12 +551,17 @@ def fit_record(
     * force: F_y = −m_s (ÿ_T + a η̈) − m_rigid ÿ_T + F_0 (N, on the tank), m_rigid the
       mass moving rigidly with the tank that the sensor carries (the tank's
       nonsloshing liquid m0 by default);
-    * wave: the wall elevation at θ = 0, a η / K + w_0 (m), K of eq. (2.7).
+    * wave: the wall elevation at θ = 0, a η / K + w_0 (m), K of eq. (2.7);
+    * cg: the liquid's centre of mass relative to the tank, m_s a η / (m_s + m0) + c_0 (m),
+      m0 the tank's nonsloshing mass.
+
+    With ``drift`` each stream also gets a linear drift, ``{stream}_offset`` +
+    ``{stream}_drift`` · (t − t_c), t_c the window's mean time.
 
     Parameters
     ----------
     record : str, Path or Mapping
-        A record CSV (``t_s, y_m, force_N`` and/or ``wave_m``) or a mapping of its columns.
+        A record CSV (``t_s, y_m`` and any of ``force_N``, ``wave_m``, ``cg_m``) or a mapping of its columns.
     tank_or_model : CylindricalTank, BauerModel or a previous fit result (e.g. of :func:`fit_backbone`)
         The start.  A tank also gives m0 and K; with a bare model m_rigid starts at 0
         (free ``"rigid_mass"`` or fit a window where the tank stands still).
@@ -612,6 +600,11 @@ def fit_record(
         prewhitened Newey–West covariance of each stream
         (:func:`~sloshsim.calibrate._lsq.hac_covariance`).  False: s² (JᵀJ)⁻¹,
         right only for independent noise of one variance in every stream.
+    drift : bool
+        Also fit a linear drift of every stream (``force_drift`` N/s, ``wave_drift``,
+        ``cg_drift`` m/s) as a nuisance parameter beside its offset: a strain gauge's or a
+        wave probe's slow thermal drift, which a constant offset leaves in the residuals
+        and which then biases the damping.  Default False.
 
     Returns
     -------
@@ -645,7 +638,14 @@ def fit_record(
             f"{rec.source}: wall wave heights (wave_m) need the tank's depth (eq. 2.7); "
             f"pass a CylindricalTank as tank_or_model"
         )
-    mask = _window_mask(rec.t, window)
+    if "cg" in rec.streams and not math.isfinite(st.cg_factor):
+        raise ValueError(
+            f"{rec.source}: the liquid's centre of mass (cg_m) needs the tank's nonsloshing mass m0; "
+            f"pass a CylindricalTank as tank_or_model or tank="
+        )
+    if not isinstance(drift, bool):
+        raise ValueError(f"drift must be True or False (got {drift!r})")
+    mask = window_mask(rec.t, window)
     win = (float(rec.t[mask][0]), float(rec.t[mask][-1]))
     input_samples = v.integer_at_least("input_samples", input_samples, 0)
     seed = v.integer_at_least("seed", seed, 0)
@@ -656,7 +656,7 @@ def fit_record(
     nominal = start_from(tank_or_model, tank=tank).model
     rest = _PAD_PERIODS * nominal.natural_period
     motion = tank_acceleration(rec.t, rec.y, noise=noise, rest_before=rest)
-    problem = _Problem(rec, st, names, mask, motion, rtol)
+    problem = _Problem(rec, st, names, mask, motion, rtol, drift=drift)
     extra = dict(start or {})
     starts: list[float] = []
     for k in problem.all_names:
@@ -680,13 +680,21 @@ def fit_record(
     for s in rec.streams:
         j = problem.all_names.index(f"{s}_offset")
         model_part = 0.0 if dead[0] else win_sim[s][:, 0]
-        x0[j] = float(np.mean(getattr(rec, s)[mask] - model_part))
+        misfit = getattr(rec, s)[mask] - model_part
+        x0[j] = float(np.mean(misfit))
+        if drift:  # t_win has mean 0: the slope is independent of the mean
+            x0[problem.all_names.index(f"{s}_drift")] = float(
+                np.sum(problem.t_win * misfit) / max(np.sum(problem.t_win**2), 1e-300)
+            )
     typical: list[float] = []
     for k in problem.all_names:
         if k == "omega":
             typical.append(st.model.omega)
         elif k.endswith("_offset"):
             typical.append(problem.scale[k[: -len("_offset")]])
+        elif k.endswith("_drift"):
+            span = float(np.ptp(problem.t_win)) or 1.0
+            typical.append(problem.scale[k[: -len("_drift")]] / span)
         elif k == "rigid_mass":
             typical.append(max(st.rigid_mass, st.model.mass))
         elif k == "delay":
@@ -727,7 +735,7 @@ def fit_record(
         intervals, corr = interval_stats(problem.all_names, sol.x, cov, sol.dof)
     alternatives = _alternatives(problem.all_names, sol.x, sol.residuals, sol.dof, local, np.sqrt(np.diag(cov)))
     params = dict(zip(problem.all_names, map(float, sol.x)))
-    prediction = {s: sim[s] + params[f"{s}_offset"] for s in rec.streams}
+    prediction = {s: sim[s] + problem.nuisance(s, sol.x, rec.t)[:, 0] for s in rec.streams}
     data = {s: getattr(rec, s) for s in rec.streams}
     by_stream = {s: _relative(prediction[s][mask], data[s][mask], params[f"{s}_offset"]) for s in rec.streams}
     rel = float(np.sqrt(np.mean([r * r for r in by_stream.values()])))

@@ -26,7 +26,33 @@ if TYPE_CHECKING:
     from ..excitation import ArrayTimes
     from ..periodic import PeriodicOrbit
 
-__all__ = ["synthetic_points", "synthetic_record", "ResonantMove"]
+__all__ = ["synthetic_points", "synthetic_record", "ResonantMove", "RIG"]
+
+#: A laboratory rig's imperfections at realistic sizes, as keyword arguments of
+#: :func:`synthetic_record` (``synthetic_record(model, move, T, tank=tank, **RIG)``):
+#: 500 Hz position encoders of 1 µm resolution, a 40 ms motion-to-sensor delay, a
+#: load cell in steps of 1/160 N with 0.02 N of noise correlated over 20 ms, a
+#: 0.05 N offset drifting by 2 mN/s, a 0.03 N structural vibration at 23 Hz, and a
+#: wave probe and a centre-of-mass stream with their own offsets, drifts and noise.
+RIG: dict[str, Any] = {
+    "rate": 500.0,
+    "encoder_step": 1e-6,
+    "displacement_noise": 0.0,
+    "delay": 0.04,
+    "force_noise": 0.02,
+    "force_step": 1.0 / 160.0,
+    "force_offset": 0.05,
+    "force_drift": 0.002,
+    "vibration_amplitude": 0.03,
+    "vibration_frequency": 23.0,
+    "wave_noise": 2e-4,
+    "wave_offset": 1e-3,
+    "wave_drift": 2e-5,
+    "cg_noise": 2e-5,
+    "cg_offset": 1e-4,
+    "cg_drift": 2e-6,
+    "noise_correlation": 0.02,
+}
 
 
 def _exact_candidates(model: BauerModel, nu: float, f: float) -> list[tuple[str, PeriodicOrbit, bool]]:
@@ -268,9 +294,18 @@ def synthetic_record(
     rigid_mass: float | None = None,
     delay: float = 0.0,
     seed: int = 0,
-    streams: Sequence[Literal["force", "wave"]] = ("force", "wave"),
+    streams: Sequence[Literal["force", "wave", "cg"]] = ("force", "wave"),
     engine: Literal["mujoco", "reference"] = "mujoco",
     noise_correlation: float = 0.0,
+    cg_noise: float = 2e-5,
+    cg_offset: float = 0.0,
+    force_drift: float = 0.0,
+    wave_drift: float = 0.0,
+    cg_drift: float = 0.0,
+    force_step: float = 0.0,
+    encoder_step: float = 0.0,
+    vibration_amplitude: float = 0.0,
+    vibration_frequency: float = 0.0,
 ) -> dict[str, FloatArray]:
     """A record a test rig would take, simulated by the MuJoCo analog, as the columns of a record file.
 
@@ -287,17 +322,21 @@ def synthetic_record(
         and its depth converts the slosh mass to a wall wave (2.7).
     rate : float
         Samples per second (> 0).
-    displacement_noise, force_noise, wave_noise : float
-        Standard deviations of white noise added to y_m (m), force_N (N), wave_m (m).
-    force_offset, wave_offset : float
-        Constant sensor offsets, N and m.
+    displacement_noise, force_noise, wave_noise, cg_noise : float
+        Standard deviations of the noise added to y_m (m, white), force_N (N), wave_m,
+        cg_m (m) (white or correlated, ``noise_correlation``); each >= 0.
+    force_offset, wave_offset, cg_offset : float
+        Sensor offsets at t = 0, N and m.
     rigid_mass : float, optional
         Mass moving rigidly with the tank that the force sensor carries, kg
         (default: the tank's m0, or 0 without a tank).
     delay : float
         The sensor streams lag the motion by this, s (>= 0).
     seed : int
-    streams : sequence of "force", "wave"
+    streams : sequence of "force", "wave", "cg"
+        The sensor streams: the force on the tank, the wall wave at θ = 0 (needs a
+        tank: K), the lateral displacement of the whole liquid's centre of mass
+        relative to the tank, m_s a η / (m_s + m0) (needs a tank: m0).
     engine : {"mujoco", "reference"}
         The simulator: the MuJoCo analog (default; independent of the reference
         engine that :func:`fit_record` fits with) or the reference ODE.
@@ -306,10 +345,24 @@ def synthetic_record(
         autoregressive noise of the same σ, its correlation e^(−lag/τ) — a sensor's
         filter and a rig's vibration make real noise correlated over many samples.
         0 (default): white.
+    force_drift, wave_drift, cg_drift : float
+        Linear drift of each sensor's offset, N/s and m/s (a strain gauge warming up).
+    force_step : float
+        The load cell's resolution, N (>= 0): force_N is rounded to multiples of it
+        (after noise, offset and drift, as an A/D converter does); 0: not quantised.
+    encoder_step : float
+        The position encoder's resolution, m (>= 0): y_m is rounded to multiples of it;
+        0: not quantised.  The tank motion is then known only as these sampled positions.
+    vibration_amplitude, vibration_frequency : float
+        A structural vibration of the rig seen by the load cell: A sin(2π f t + φ), N
+        (>= 0) and Hz (> 0 and below the Nyquist frequency rate/2 when A > 0), φ random.
+
+    The model's amplitude-dependent damping (its drag δ_s, quadratic in velocity) is
+    simulated as it is.  :data:`RIG` holds realistic sizes of all these effects.
 
     Returns
     -------
-    dict with ``t_s``, ``y_m`` and ``force_N``/``wave_m``; readable by
+    dict with ``t_s``, ``y_m`` and ``force_N``/``wave_m``/``cg_m``; readable by
     :func:`sloshsim.calibrate.fit_record` as it is.
     """
     from .. import linear
@@ -318,10 +371,39 @@ def synthetic_record(
     rate = v.positive("rate", rate)
     delay = v.nonnegative("delay", delay)
     noise_correlation = v.nonnegative("noise_correlation", noise_correlation)
+    sigmas = {
+        k: v.nonnegative(k, val)
+        for k, val in (
+            ("displacement_noise", displacement_noise),
+            ("force_noise", force_noise),
+            ("wave_noise", wave_noise),
+            ("cg_noise", cg_noise),
+        )
+    }
+    offsets = {
+        k: v.finite(k, val)
+        for k, val in (
+            ("force_offset", force_offset),
+            ("wave_offset", wave_offset),
+            ("cg_offset", cg_offset),
+            ("force_drift", force_drift),
+            ("wave_drift", wave_drift),
+            ("cg_drift", cg_drift),
+        )
+    }
+    force_step = v.nonnegative("force_step", force_step)
+    encoder_step = v.nonnegative("encoder_step", encoder_step)
+    vibration_amplitude = v.nonnegative("vibration_amplitude", vibration_amplitude)
+    if vibration_amplitude > 0:
+        vibration_frequency = v.in_range("vibration_frequency", vibration_frequency, 0.0, rate / 2, closed=False)
     rng = np.random.default_rng(v.integer_at_least("seed", seed, 0))
     streams = tuple(streams)
+    if not streams:
+        raise ValueError("streams must name at least one of force, wave, cg (got none)")
     for s in streams:
-        v.choice("streams", s, ("force", "wave"))
+        v.choice("streams", s, ("force", "wave", "cg"))
+    if "cg" in streams and tank is None:
+        raise ValueError("streams 'cg' needs the tank (its nonsloshing mass m0): pass tank=")
     m0 = (
         (tank.nonsloshing_mass(1) if tank is not None else 0.0)
         if rigid_mass is None
@@ -338,10 +420,8 @@ def synthetic_record(
 
     acc = np.asarray(motion.acceleration(ts), dtype=float)
     force = run.force[:, 0] - m0 * acc
-    out = {
-        "t_s": t,
-        "y_m": np.asarray(motion.displacement(t), dtype=float) + displacement_noise * rng.standard_normal(t.size),
-    }
+    y = np.asarray(motion.displacement(t), dtype=float) + sigmas["displacement_noise"] * rng.standard_normal(t.size)
+    out = {"t_s": t, "y_m": encoder_step * np.round(y / encoder_step) if encoder_step > 0 else y}
     phi = math.exp(-1.0 / (rate * noise_correlation)) if noise_correlation > 0 else 0.0
 
     def noise(sigma: float) -> FloatArray:
@@ -354,9 +434,21 @@ def synthetic_record(
         y = lfilter([math.sqrt(1.0 - phi * phi)], [1.0, -phi], e, zi=[phi * rng.standard_normal()])[0]
         return sigma * np.asarray(y, dtype=float)
 
+    def sensor(name: str, truth: FloatArray) -> FloatArray:
+        base = at(truth, t - delay) + offsets[f"{name}_offset"] + offsets[f"{name}_drift"] * t
+        return np.asarray(base + noise(sigmas[f"{name}_noise"]), dtype=float)
+
     if "force" in streams:
-        out["force_N"] = at(force, t - delay) + force_offset + noise(force_noise)
+        f_meas = sensor("force", force)
+        if vibration_amplitude > 0:
+            phase = 2 * math.pi * rng.uniform()
+            f_meas = f_meas + vibration_amplitude * np.sin(2 * math.pi * vibration_frequency * t + phase)
+        out["force_N"] = force_step * np.round(f_meas / force_step) if force_step > 0 else f_meas
     if "wave" in streams:
         K = linear.wave_factor(model, tank)
-        out["wave_m"] = at(model.radius * run.eta / K, t - delay) + wave_offset + noise(wave_noise)
+        out["wave_m"] = sensor("wave", model.radius * run.eta / K)
+    if "cg" in streams:
+        assert tank is not None
+        m_s = model.mass
+        out["cg_m"] = sensor("cg", m_s * model.radius * run.eta / (m_s + tank.nonsloshing_mass(1)))
     return out

@@ -200,3 +200,14 @@ def test_record_fit_on_the_centre_of_mass_alone_recovers_the_truth(rig_record):
         assert inside(res, name, truth), (name, res.params[name], res.intervals[name])
     # Measured: γ_s ± 11 % (the force and the wave together: ± 4 %), the delay ± 0.3 ms.
     assert res.half_width("gamma") < 0.15 * TRUTH.gamma and res.half_width("delay") < 1e-3
+
+
+def test_a_centre_of_mass_record_fit_draws_its_stream():
+    rec = calibrate.synthetic_record(TRUTH, MOVE, 4.0, tank=TANK, rate=50.0, streams=("cg",), engine="reference")
+    res = calibrate.fit_record(rec, TANK, search=False)
+    fig = res.plot()
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert "liquid c.g., mm" in labels
+    ax = fig.axes[labels.index("liquid c.g., mm")]
+    measured = next(line for line in ax.get_lines() if line.get_label() == "measured")
+    np.testing.assert_allclose(measured.get_ydata(), 1e3 * rec["cg_m"], rtol=1e-12)

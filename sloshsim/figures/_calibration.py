@@ -239,7 +239,7 @@ def plot_record_fit(fit: RecordFit, path: str | os.PathLike[str] | None = None, 
     """A record fit (:func:`sloshsim.calibrate.fit_record`): the record against the fitted model's prediction.
 
     Top: the smoothed tank displacement and its acceleration.  Then each stream
-    (force, wave), measured against predicted, and last the residuals over each
+    (force, wave, centre of mass), measured against predicted, and last the residuals over each
     stream's RMS in the window; the fitted window is shaded.
     :meth:`sloshsim.calibrate.RecordFit.plot` draws this.
 
@@ -266,7 +266,7 @@ def plot_record_fit(fit: RecordFit, path: str | os.PathLike[str] | None = None, 
     ax2.plot(t, fit.acceleration, lw=0.6, color="C2")
     ax2.set_ylabel("ÿ_T, m/s²", color="C2")
     axes[0].legend(loc="upper right", fontsize=7)
-    units = {"force": ("F_y, N", 1.0), "wave": ("wall wave, mm", 1e3)}
+    units = {"force": ("F_y, N", 1.0), "wave": ("wall wave, mm", 1e3), "cg": ("liquid c.g., mm", 1e3)}
     for ax, s in zip(axes[1:], fit.streams):
         lab, k = units[s]
         ax.plot(t, k * fit.data[s], ".", ms=1.5, color="0.55", label="measured")

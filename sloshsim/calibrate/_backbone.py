@@ -17,7 +17,7 @@ from .._typing import ArrayLike, FloatArray
 from ..model import BauerModel
 from ..response import FreeOrbits
 from ..tank import CylindricalTank
-from ._common import FitResult, StartFrom, start_from
+from ._common import FitResult, StartFrom, check_varies, start_from, window_mask
 from ._data import Record, RecordSource, read_record
 from ._lsq import PARAMETERS, check_fit, interval_stats, model_with, solve
 from ._motion import MeasuredMotion, tank_acceleration
@@ -481,19 +481,18 @@ def fit_backbone(
     win: tuple[float, ...]
     if window is None:
         win = _free_window(rec, motion, start_from(tank_or_model, tank=tank).model)
+        mask = (rec.t >= win[0]) & (rec.t <= win[1])
+        what = f"the free decay {win[0]:g}-{win[1]:g} s after the tank's last motion"
     else:
-        try:
-            win = tuple(float(w) for w in window)
-        except (TypeError, ValueError):
-            raise ValueError(f"window must be (t0, t1) in s (got {window!r})") from None
-        if len(win) != 2 or not (win[0] < win[1]):
-            raise ValueError(f"window must be (t0, t1) with t0 < t1 (got {window!r})")
-    mask = (rec.t >= win[0]) & (rec.t <= win[1])
+        mask = window_mask(rec.t, window)  # one line naming window: not two finite times, or no sample
+        win = tuple(float(w) for w in window)
+        what = f"window ({win[0]:g}, {win[1]:g}) s"
     if np.count_nonzero(mask) < 16:
         raise ValueError(
-            f"{rec.source}: the free decay {win[0]:g}-{win[1]:g} s holds {np.count_nonzero(mask)} samples "
-            f"(the record ends at {rec.t[-1]:g} s); give window=(t0, t1) of a free decay"
+            f"{rec.source}: {what} holds {np.count_nonzero(mask)} sample(s) of the record ({rec.t[0]:g} … "
+            f"{rec.t[-1]:g} s); the backbone needs at least 16: give window=(t0, t1) of a free decay"
         )
+    check_varies(rec.source, kind, getattr(rec, kind)[mask], win)
     model0 = st.model
     # What is read off the decay must not depend on where the fit starts: the segment
     # fits start from the nominal model's ω_s (the tank's, before start values), or

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
@@ -15,7 +15,12 @@ from .. import linear
 from .._typing import FloatArray
 from ..model import BauerModel
 from ..tank import CylindricalTank
+from ._data import STREAM_COLUMNS
 from ._lsq import MODEL_FIELDS, PARAMETERS, correlation_dict
+
+if TYPE_CHECKING:
+    from ._data import Record
+    from ._motion import MeasuredMotion
 
 __all__ = [
     "Start",
@@ -28,6 +33,9 @@ __all__ = [
     "DRAG_START",
     "stream_values",
     "window_mask",
+    "check_window_samples",
+    "check_varies",
+    "check_excites",
 ]
 
 #: Where a fit of the drag δ_s starts when the start model has none: on the bound 0 the
@@ -272,3 +280,31 @@ def window_mask(t: FloatArray, window: Sequence[float] | None) -> BoolArray:
     if not np.any(mask):
         raise ValueError(f"window ({t0:g}, {t1:g}) s holds no sample of the record ({t[0]:g} … {t[-1]:g} s)")
     return mask
+
+
+def check_window_samples(mask: BoolArray, window: Sequence[float], streams: int, parameters: int) -> None:
+    """One error line naming ``window`` when its samples of ``streams`` streams are too few for ``parameters``."""
+    n = int(np.sum(mask))
+    if n * streams <= parameters:
+        need = parameters // streams + 1
+        raise ValueError(
+            f"window ({float(window[0]):g}, {float(window[1]):g}) s holds {n} sample(s) of {streams} stream(s), "
+            f"too few for {parameters} parameters; give a window of at least {need} samples"
+        )
+
+
+def check_varies(source: str, stream: str, values: FloatArray, window: Sequence[float]) -> None:
+    """One error line when a sensor stream is constant in ``window`` (a dead or unplugged sensor)."""
+    if not float(np.ptp(values)) > 1e-12 * float(np.max(np.abs(values))):
+        raise ValueError(
+            f"{source}: {STREAM_COLUMNS[stream]} is constant ({float(values[0]):g}) in the window "
+            f"({float(window[0]):g}, {float(window[1]):g}) s: a stream that does not vary carries no slosh to fit "
+            f"(check the sensor, or fit another stream)"
+        )
+
+
+def check_excites(rec: Record, motion: MeasuredMotion, mask: BoolArray, window: Sequence[float]) -> None:
+    """One error line when the record does not move the tank or a stream of it is constant in the window."""
+    motion.check_moves(rec.t, rec.source)
+    for s in rec.streams:
+        check_varies(rec.source, s, getattr(rec, s)[mask], window)

@@ -21,7 +21,11 @@ from ..excitation import Prescribed
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly, UnivariateSpline
 
-__all__ = ["MeasuredMotion", "tank_acceleration"]
+__all__ = ["MeasuredMotion", "tank_acceleration", "MOVES"]
+
+#: A record whose smoothed displacement spans less than this many noise σ does not move the
+#: tank (a spline through pure noise spans ~0.4 σ; a 3 mm move read to 20 µm, ~260 σ).
+MOVES = 5.0
 
 
 class _Piecewise:
@@ -79,6 +83,20 @@ class MeasuredMotion:
     def acceleration(self, t: ArrayLike) -> FloatArray:
         """ÿ_T at record times ``t`` (s), m/s²."""
         return self.spline.derivative(2)(np.asarray(t, dtype=float) - self.t0)
+
+    def check_moves(self, t: ArrayLike, source: str) -> None:
+        """One error line when the smoothed displacement at ``t`` spans less than :data:`MOVES` noise σ.
+
+        A fit that simulates the liquid from rest under this motion has then nothing to
+        fit: the tank never moved (a constant record) or its motion is lost in the noise.
+        """
+        span = float(np.ptp(self.displacement(t)))
+        if not span > MOVES * self.noise:
+            raise ValueError(
+                f"{source}: the record does not excite the liquid: the tank's displacement y_m spans "
+                f"{span:.3g} m once smoothed, less than {MOVES:g} times its noise σ ({self.noise:.3g} m); "
+                f"the fit simulates the liquid from rest under the measured motion and needs the tank to move"
+            )
 
     def excitation(self, max_frequency: float) -> Prescribed:
         """The motion as a :class:`sloshsim.Prescribed` excitation in engine time (0 at the first sample)."""

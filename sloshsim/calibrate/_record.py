@@ -22,7 +22,18 @@ from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
 from ..model import BauerModel
 from ..tank import CylindricalTank
-from ._common import DRAG_START, BoolArray, FitResult, Start, StartFrom, start_from, stream_values, window_mask
+from ._common import (
+    DRAG_START,
+    BoolArray,
+    FitResult,
+    Start,
+    StartFrom,
+    check_excites,
+    check_window_samples,
+    start_from,
+    stream_values,
+    window_mask,
+)
 from ._data import Record, RecordSource, read_record
 from ._lsq import MODEL_FIELDS, PARAMETERS, Solution, check_fit, interval_stats, model_with, solve
 from ._motion import MeasuredMotion, tank_acceleration
@@ -555,9 +566,6 @@ def fit_record(
     * cg: the liquid's centre of mass relative to the tank, m_s a η / (m_s + m0) + c_0 (m),
       m0 the tank's nonsloshing mass.
 
-    With ``drift`` each stream also gets a linear drift, ``{stream}_offset`` +
-    ``{stream}_drift`` · (t − t_c), t_c the window's mean time.
-
     Parameters
     ----------
     record : str, Path or Mapping
@@ -568,8 +576,7 @@ def fit_record(
     fit : sequence of str
         Freed parameters, of "gamma", "omega", "alpha", "C", "drag" (δ_s, the
         quadratic damping; a start without it starts at 0.1), "delay" (s, the sensor
-        streams lag the motion by it) and "rigid_mass" (kg).  The constant offsets
-        F_0 and/or w_0 are always fitted.
+        streams lag the motion by it) and "rigid_mass" (kg).  Each stream's offset is always fitted.
     window : (t0, t1), optional
         The span (record time, s) whose residuals count; default the whole record.
     start : dict, optional
@@ -601,10 +608,9 @@ def fit_record(
         (:func:`~sloshsim.calibrate._lsq.hac_covariance`).  False: s² (JᵀJ)⁻¹,
         right only for independent noise of one variance in every stream.
     drift : bool
-        Also fit a linear drift of every stream (``force_drift`` N/s, ``wave_drift``,
-        ``cg_drift`` m/s) as a nuisance parameter beside its offset: a strain gauge's or a
-        wave probe's slow thermal drift, which a constant offset leaves in the residuals
-        and which then biases the damping.  Default False.
+        Also fit a linear drift of every stream as a nuisance parameter (a strain gauge's
+        slow thermal drift): ``{stream}_offset`` + ``{stream}_drift`` · (t − t_c), t_c the
+        window's mean time (``force_drift`` N/s, ``wave_drift``, ``cg_drift`` m/s).  Default False.
 
     Returns
     -------
@@ -647,6 +653,8 @@ def fit_record(
         raise ValueError(f"drift must be True or False (got {drift!r})")
     mask = window_mask(rec.t, window)
     win = (float(rec.t[mask][0]), float(rec.t[mask][-1]))
+    given = win if window is None else window
+    check_window_samples(mask, given, len(rec.streams), len(names) + len(rec.streams) * (2 if drift else 1))
     input_samples = v.integer_at_least("input_samples", input_samples, 0)
     seed = v.integer_at_least("seed", seed, 0)
     screen_points = v.integer_at_least("screen_points", screen_points, 2)
@@ -656,6 +664,7 @@ def fit_record(
     nominal = start_from(tank_or_model, tank=tank).model
     rest = _PAD_PERIODS * nominal.natural_period
     motion = tank_acceleration(rec.t, rec.y, noise=noise, rest_before=rest)
+    check_excites(rec, motion, mask, given)
     problem = _Problem(rec, st, names, mask, motion, rtol, drift=drift)
     extra = dict(start or {})
     starts: list[float] = []

@@ -185,8 +185,9 @@ def test_record_fit_on_the_rig_recovers_the_truth_from_the_default_start(rig_rec
     res = calibrate.fit_record(rec, TANK, fit=FIT, window=WINDOW, drift=True)
     for name, truth in _truths(res).items():
         assert inside(res, name, truth), (name, res.params[name], res.intervals[name])
-    # Measured (seeds 1, 2, 4, 5): every parameter within 0.73 half-widths of its truth;
-    # half-widths 4 % of γ_s, 3 % of δ_s, 5e-5 of ω_s, 0.2 ms of the delay.
+    # Measured (seeds 1, 2, 4, 5): 31 of the 32 intervals hold their truth (seed 5's wave
+    # drift is 1.19 half-widths off); half-widths 9 % of γ_s, 5 % of δ_s, 7e-5 of ω_s,
+    # 0.27–0.29 ms of the delay.
     assert res.half_width("gamma") < 0.1 * TRUTH.gamma and res.half_width("drag") < 0.1 * TRUTH.drag
     assert res.half_width("delay") < 1e-3
 
@@ -198,7 +199,8 @@ def test_record_fit_on_the_centre_of_mass_alone_recovers_the_truth(rig_record):
     assert res.streams == ("cg",)
     for name, truth in _truths(res).items():
         assert inside(res, name, truth), (name, res.params[name], res.intervals[name])
-    # Measured: γ_s ± 11 % (the force and the wave together: ± 4 %), the delay ± 0.3 ms.
+    # Measured (seeds 1, 2, 4, 5): every interval holds its truth (within 0.83 half-widths);
+    # γ_s ± 10–12 % (the force and the wave together: ± 9 %), the delay ± 0.32–0.37 ms.
     assert res.half_width("gamma") < 0.15 * TRUTH.gamma and res.half_width("delay") < 1e-3
 
 

@@ -115,13 +115,13 @@ def test_each_rig_effect_is_what_it_says():
 def test_encoder_steps_set_the_noise_the_spline_smooths_over():
     # Positions in 1 µm encoder steps: the tank stands still in most of the record, so the
     # 4th differences' median reads 0 and the spline used to follow every step (an
-    # acceleration error of 0.17 m/s², twice the acceleration).  The rounding noise is q/√12.
+    # acceleration error of 0.23 m/s² RMS, twice the acceleration's).  The rounding noise is q/√12.
     t = np.arange(0.0, 6.0, 1 / 500)
     y = 1e-6 * np.round(MOVE.displacement(t) / 1e-6)
     assert _noise_estimate(y) == pytest.approx(1e-6 / math.sqrt(12), rel=1e-6)
     motion = tank_acceleration(t, y, rest_before=3 * TRUTH.natural_period)
     err = motion.acceleration(t) - MOVE.acceleration(t)
-    # measured: 3.6e-4 m/s² RMS against 0.078 m/s² of acceleration
+    # measured: 4.8e-4 m/s² RMS against 0.11 m/s² of acceleration
     assert np.sqrt(np.mean(err**2)) < 0.01 * np.sqrt(np.mean(MOVE.acceleration(t) ** 2))
     # white noise is not taken for steps
     noisy = MOVE.displacement(t) + 1e-6 * np.random.default_rng(0).standard_normal(t.size)
@@ -213,3 +213,16 @@ def test_a_centre_of_mass_record_fit_draws_its_stream():
     ax = fig.axes[labels.index("liquid c.g., mm")]
     measured = next(line for line in ax.get_lines() if line.get_label() == "measured")
     np.testing.assert_allclose(measured.get_ydata(), 1e3 * rec["cg_m"], rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_backbone_fit_on_the_rig_recovers_the_truth_from_the_default_start():
+    # A 6 mm shake near resonance and 28 s of free decay; the truth's α_s 1.5 times the
+    # tank's, ω_s 1 % above it.  C_s is the tank's (the backbone sees ¾α_s − ½C_s²).
+    truth = BASE.replace(gamma=0.004, drag=0.1, alpha=1.5 * BASE.alpha, omega=1.01 * BASE.omega)
+    move = calibrate.ResonantMove(0.006, 0.97 * truth.omega, cycles=6, start=0.5)
+    rec = calibrate.synthetic_record(truth, move, 30.0, tank=TANK, seed=1, **calibrate.RIG)
+    res = calibrate.fit_backbone(rec, TANK, signal="wave")
+    assert inside(res, "omega", truth.omega) and inside(res, "alpha", truth.alpha), (res.params, res.intervals)
+    # Measured (seeds 1, 2): α_s 0.974 [0.941, 1.006] and 0.980 [0.944, 1.016] for 1.
+    assert res.half_width("alpha") < 0.05 * truth.alpha

@@ -32,8 +32,8 @@ def add_calibrate(sub: Subparsers) -> None:
         ],
         description="Fit the slosh model to measurements (file formats in the README): response "
         "points (harmonic balance, regimes as band-edge penalties, checked by exact periodic "
-        "orbits), a time record of tank displacement and force and/or wall wave (reference-engine "
-        "simulations of the whole record), or with --backbone the free decay's frequency and "
+        "orbits), a time record of tank displacement and force, wall wave and/or liquid centre of mass "
+        "(reference-engine simulations of the whole record), or with --backbone the free decay's frequency and "
         "damping against amplitude. The tank and model options give the start.",
     )
     cb.add_argument(
@@ -42,7 +42,7 @@ def add_calibrate(sub: Subparsers) -> None:
         metavar="POINTS_CSV",
         help="response points: y0_m|forcing, frequency_hz|nu, wave_m|mass_m[, *_cross_m][, regime]",
     )
-    cb.add_argument("--record", metavar="RECORD_CSV", help="a time record: t_s, y_m, force_N and/or wave_m")
+    cb.add_argument("--record", metavar="RECORD_CSV", help="a time record: t_s, y_m and any of force_N, wave_m, cg_m")
     cb.add_argument("--backbone", action="store_true", help="fit the free decay's backbone instead (with --record)")
     cb.add_argument(
         "--fit",

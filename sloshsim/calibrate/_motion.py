@@ -21,7 +21,11 @@ from ..excitation import PiecewiseTable, Prescribed
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly, UnivariateSpline
 
-__all__ = ["MeasuredMotion", "tank_acceleration"]
+__all__ = ["MeasuredMotion", "tank_acceleration", "MOVES"]
+
+#: A record whose smoothed displacement spans less than this many noise σ does not move the
+#: tank (a spline through pure noise spans ~0.4 σ; a 3 mm move read to 20 µm, ~260 σ).
+MOVES = 5.0
 
 
 class _Piecewise:
@@ -84,6 +88,20 @@ class MeasuredMotion:
         """ÿ_T at record times ``t`` (s), m/s²."""
         return self.spline.derivative(2)(np.asarray(t, dtype=float) - self.t0)
 
+    def check_moves(self, t: ArrayLike, source: str) -> None:
+        """One error line when the smoothed displacement at ``t`` spans less than :data:`MOVES` noise σ.
+
+        A fit that simulates the liquid from rest under this motion has then nothing to
+        fit: the tank never moved (a constant record) or its motion is lost in the noise.
+        """
+        span = float(np.ptp(self.displacement(t)))
+        if not span > MOVES * self.noise:
+            raise ValueError(
+                f"{source}: the record does not excite the liquid: the tank's displacement y_m spans "
+                f"{span:.3g} m once smoothed, less than {MOVES:g} times its noise σ ({self.noise:.3g} m); "
+                f"the fit simulates the liquid from rest under the measured motion and needs the tank to move"
+            )
+
     def excitation(self, max_frequency: float) -> Prescribed:
         """The motion as a :class:`sloshsim.Prescribed` excitation in engine time (0 at the first sample)."""
         from scipy.interpolate import BSpline, PPoly
@@ -108,10 +126,32 @@ def _noise_estimate(y: ArrayLike) -> float:
 
     Δ⁴ of a signal sampled many times per period of its content is ~0, while
     Δ⁴ of white noise has variance C(8, 4) σ² = 70 σ²; the median makes a few
-    steep samples (the start of a move) harmless.
+    steep samples (the start of a move) harmless.  Quantised samples (an encoder's
+    steps q, :func:`_quantum`) have at least the rounding noise q/√12.
     """
     d = np.diff(np.asarray(y, dtype=float), 4)
-    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(70.0)) if d.size else 0.0
+    sigma = float(1.4826 * np.median(np.abs(d)) / math.sqrt(70.0)) if d.size else 0.0
+    return max(sigma, _quantum(y) / math.sqrt(12.0))
+
+
+def _quantum(y: ArrayLike) -> float:
+    """The resolution q of quantised samples (an encoder's step), m; 0 if they are not quantised.
+
+    Positions read from an encoder are multiples of its step: every change between
+    samples is a whole number of the smallest one.  The rounding error is then uniform
+    over ±q/2, σ = q/√12 — while the tank stands still the samples do not change
+    at all and the 4th differences' median reads 0, which would leave the spline
+    to follow every step (an acceleration error larger than the acceleration).
+    """
+    steps = np.abs(np.diff(np.asarray(y, dtype=float)))
+    steps = steps[steps > 0]
+    if steps.size < 10:
+        return 0.0
+    q = float(np.min(steps))
+    if q <= 1e-12 * float(np.max(steps)):
+        return 0.0
+    k = steps / q
+    return q if bool(np.all(np.abs(k - np.round(k)) < 1e-3 * np.maximum(k, 1.0))) else 0.0
 
 
 def tank_acceleration(

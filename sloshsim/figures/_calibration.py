@@ -242,7 +242,7 @@ def plot_record_fit(fit: RecordFit, path: str | os.PathLike[str] | None = None, 
     """A record fit (:func:`sloshsim.calibrate.fit_record`): the record against the fitted model's prediction.
 
     Top: the smoothed tank displacement and its acceleration.  Then each stream
-    (force, wave), measured against predicted, and last the residuals over each
+    (force, wave, centre of mass), measured against predicted, and last the residuals over each
     stream's RMS in the window; the fitted window is shaded.
     :meth:`sloshsim.calibrate.RecordFit.plot` draws this.
 
@@ -274,7 +274,7 @@ def plot_record_fit(fit: RecordFit, path: str | os.PathLike[str] | None = None, 
     _legend_right(
         axes[0], axes[0].get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0], bbox_to_anchor=(1.1, 1.0)
     )
-    units = {"force": ("F_y, N", 1.0), "wave": ("wall wave, mm", 1e3)}
+    units = {"force": ("F_y, N", 1.0), "wave": ("wall wave, mm", 1e3), "cg": ("liquid c.g., mm", 1e3)}
     for j, s in enumerate(fit.streams):
         ax, rax = axes[1 + 2 * j], axes[2 + 2 * j]
         lab, k = units[s]

@@ -459,3 +459,34 @@ def test_calibrate_is_documented_and_lazy():
         and not (getattr(calibrate, name).__doc__ or "").strip()
     ]
     assert not missing
+
+
+def test_centre_of_mass_points_fit_as_the_slosh_mass_they_are():
+    """cg_m = m_s/(m_s + m0) × mass_m: the same points given as the liquid's centre of mass
+    fit to the same parameters (to round-off), and without a tank they are refused."""
+    truth = TRUTH
+    pts = calibrate.synthetic_points(
+        truth, [0.004], np.array([0.9, 0.95, 0.98, 1.02, 1.05, 1.1]), tank=TANK, wave=False
+    )
+    keep = np.asarray(pts["regime"]) == "planar"
+    assert np.count_nonzero(keep) >= 4
+    planar = {k: np.asarray(pts[k])[keep] for k in ("y0_m", "frequency_hz", "mass_m")}
+    factor = truth.mass / (truth.mass + TANK.nonsloshing_mass(1))
+    assert 0.0 < factor < 1.0
+    cg = {"y0_m": planar["y0_m"], "frequency_hz": planar["frequency_hz"], "cg_m": factor * planar["mass_m"]}
+    from sloshsim.calibrate import _common, _response
+
+    st = _common.start_from(TANK)
+    # read as the same slosh-mass amplitudes, to round-off
+    np.testing.assert_allclose(_response._resolve(cg, st).amp, _response._resolve(planar, st).amp, rtol=1e-14)
+    a = calibrate.fit_response(planar, TANK, fit=("alpha", "gamma"), check=False, search=False)
+    b = calibrate.fit_response(cg, TANK, fit=("alpha", "gamma"), check=False, search=False)
+    for k in ("alpha", "gamma"):  # the same optimum: round-off in the data moves it by 2e-9 relative
+        assert b.params[k] == pytest.approx(a.params[k], abs=1e-6 * a.half_width(k))
+        assert b.half_width(k) == pytest.approx(a.half_width(k), rel=1e-6)
+    assert b.amplitude_kind == "cg_m"
+    np.testing.assert_allclose(b.amplitude, cg["cg_m"], rtol=1e-12)
+    with pytest.raises(ValueError, match=r"centre-of-mass amplitudes \(cg_m\) need the tank's nonsloshing mass"):
+        calibrate.fit_response(cg, truth, fit=("gamma",), check=False)
+    with pytest.raises(ValueError, match="has both 'mass_m' and 'cg_m'"):
+        calibrate.fit_response({**planar, "cg_m": cg["cg_m"]}, TANK, check=False)

@@ -12,10 +12,11 @@ points — one row per measured steady response
     ``y0_m`` *or* ``forcing``           excitation amplitude y0 (m) or y0/a
     ``frequency_hz`` *or* ``nu``        excitation frequency Ω/2π (Hz) or Ω/ω_s
     ``wave_m`` *or* ``mass_m``          in-plane amplitude: wall wave x̄_w (m) on
-                                        the excitation axis, or slosh-mass
-                                        displacement (m) along it
+    *or* ``cg_m``                       the excitation axis, slosh-mass
+                                        displacement (m) along it, or the whole
+                                        liquid's centre-of-mass displacement (m)
     ``wave_cross_m`` / ``mass_cross_m`` optional out-of-plane amplitude (m),
-                                        the same kind as the in-plane one
+    / ``cg_cross_m``                    the same kind as the in-plane one
     ``regime``                          optional: planar, rotary, erratic or empty
 
 record — one row per sample
@@ -58,9 +59,9 @@ RecordSource: TypeAlias = "_TableSource | Record"
 #: experiment sees one of the two).
 REGIMES = ("planar", "rotary", "erratic")
 
-_ALTERNATIVES_POINTS = (("y0_m", "forcing"), ("frequency_hz", "nu"), ("wave_m", "mass_m"))
-_CROSS = {"wave_m": "wave_cross_m", "mass_m": "mass_cross_m"}
-_POINT_COLUMNS = ("y0_m", "forcing", "frequency_hz", "nu", "wave_m", "mass_m", "wave_cross_m", "mass_cross_m", "regime")
+_ALTERNATIVES_POINTS = (("y0_m", "forcing"), ("frequency_hz", "nu"), ("wave_m", "mass_m", "cg_m"))
+_CROSS = {"wave_m": "wave_cross_m", "mass_m": "mass_cross_m", "cg_m": "cg_cross_m"}
+_POINT_COLUMNS = ("y0_m", "forcing", "frequency_hz", "nu") + tuple(_CROSS) + tuple(_CROSS.values()) + ("regime",)
 _RECORD_COLUMNS = ("t_s", "y_m", "force_N", "wave_m", "cg_m")
 #: The sensor streams of a record, in their order, and their columns.
 STREAM_COLUMNS = {"force": "force_N", "wave": "wave_m", "cg": "cg_m"}
@@ -76,7 +77,7 @@ class Points:
     ----------
     excitation : y0 in m (``excitation_kind == "y0_m"``) or y0/a (``"forcing"``).
     frequency : Ω/2π in Hz (``frequency_kind == "frequency_hz"``) or ν = Ω/ω_s (``"nu"``).
-    amplitude : in-plane amplitude, m (wall wave or slosh mass, ``amplitude_kind``);
+    amplitude : in-plane amplitude, m (wall wave, slosh mass or liquid c.g., ``amplitude_kind``);
         NaN where only the regime was observed.
     cross : out-of-plane amplitude, m, or None when the source has no such column
         (NaN in rows that leave it empty).
@@ -275,13 +276,13 @@ def _mapping_table(data: Mapping[str, _Column], known: tuple[str, ...], what: st
     return _Table("the mapping", header, rows, None)
 
 
-def _one_of(table: _Table, pair: tuple[str, str], what: str) -> str:
-    present = [c for c in pair if table.has(c)]
-    if len(present) == 2:
-        raise ValueError(f"{table.source}: {table.head} has both {pair[0]!r} and {pair[1]!r}; give one {what}")
+def _one_of(table: _Table, names: tuple[str, ...], what: str) -> str:
+    present = [c for c in names if table.has(c)]
+    if len(present) > 1:
+        raise ValueError(f"{table.source}: {table.head} has both {present[0]!r} and {present[1]!r}; give one {what}")
     if not present:
         raise ValueError(
-            f"{table.source}: {table.head} is missing column {pair[0]!r} or {pair[1]!r} ({what}); "
+            f"{table.source}: {table.head} is missing column {' or '.join(map(repr, names))} ({what}); "
             f"it has {', '.join(table.header)}"
         )
     return present[0]
@@ -314,13 +315,15 @@ def read_points(points: PointsSource) -> Points:
     table = _read_table(points, _POINT_COLUMNS, "points")
     ex_kind = _one_of(table, _ALTERNATIVES_POINTS[0], "excitation amplitude: y0 in m or y0/a")
     fr_kind = _one_of(table, _ALTERNATIVES_POINTS[1], "frequency: Hz or Omega/omega_s")
-    amp_kind = _one_of(table, _ALTERNATIVES_POINTS[2], "in-plane amplitude: wall wave or slosh mass, m")
+    amp_kind = _one_of(
+        table, _ALTERNATIVES_POINTS[2], "in-plane amplitude: wall wave, slosh mass or liquid centre of mass, m"
+    )
     cross_name = _CROSS[amp_kind]
-    other = _CROSS["mass_m" if amp_kind == "wave_m" else "wave_m"]
-    if table.has(other):
-        raise ValueError(
-            f"{table.source}: column {other!r} does not match the in-plane {amp_kind!r}; use {cross_name!r}"
-        )
+    for other in (c for k, c in _CROSS.items() if k != amp_kind):
+        if table.has(other):
+            raise ValueError(
+                f"{table.source}: column {other!r} does not match the in-plane {amp_kind!r}; use {cross_name!r}"
+            )
     excitation = table.numbers(ex_kind, low=0.0, strict=True, unit="m" if ex_kind == "y0_m" else "")
     frequency = table.numbers(fr_kind, low=0.0, strict=True, unit="Hz" if fr_kind == "frequency_hz" else "")
     amplitude = table.numbers(amp_kind, allow_empty=True, low=0.0, unit="m")

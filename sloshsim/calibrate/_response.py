@@ -49,7 +49,7 @@ class _Data:
     regime: ObjectArray  # (n,) observed label or ""
     kind: ObjectArray  # (n,) "planar", "rotary" or "" (amplitude not fitted)
     to_m: float  # data unit (m) per unit of a
-    unit: str  # "wave_m" or "mass_m"
+    unit: str  # "wave_m", "mass_m" or "cg_m"
     source: str
 
 
@@ -67,6 +67,14 @@ def _resolve(points: PointsSource, start: Start) -> _Data:
                 f"to slosh-mass displacements (eq. 2.7); pass a CylindricalTank as tank_or_model"
             )
         per = K / a
+    elif pts.amplitude_kind == "cg_m":
+        cg = start.cg_factor  # the liquid's centre-of-mass displacement per slosh-mass displacement
+        if not math.isfinite(cg):
+            raise ValueError(
+                f"{pts.source}: centre-of-mass amplitudes (cg_m) need the tank's nonsloshing mass m0 to be "
+                f"converted to slosh-mass displacements; pass a CylindricalTank as tank_or_model"
+            )
+        per = 1.0 / (cg * a)
     else:
         per = 1.0 / a
     amp = pts.amplitude * per
@@ -448,20 +456,21 @@ class ResponseFit(FitResult):
 
     ``residuals`` are, in order: the in-plane amplitude residuals
     (model − data)/max(data, floor) of the fitted points, the out-of-plane ones,
-    and the regime penalties d/regime_scale (d: ν-distance of the observation to
-    the nearest band of the model where its regime is stable).
+    the regime penalties d/regime_scale (d: ν-distance of the observation to
+    the nearest band of the model where its regime is stable), and per planar
+    point its ν-distance past the fold it is matched with / frequency_scale (0 on a branch).
 
     Attributes
     ----------
     forcing : (n,) y0/a of every point.
     nu : (n,) Ω/ω_s of every point for the fitted ω_s.
     amplitude, amplitude_model : (n,) in-plane amplitude, data and harmonic balance, m
-        (the data's kind: wall wave or slosh mass; NaN where not fitted).
+        (the data's kind: wall wave, slosh mass or liquid centre of mass; NaN where not fitted).
     cross, cross_model : (n,) out-of-plane amplitude, data and harmonic balance, m.
     kind : (n,) "planar", "rotary" or "" (amplitude not fitted: regime only, or erratic).
     regime, regime_model : (n,) observed regime and the harmonic-balance regime of the fitted model.
     regime_distance : (n,) ν-distance to the nearest band of the observed regime (0: consistent).
-    amplitude_kind : "wave_m" or "mass_m".
+    amplitude_kind : "wave_m", "mass_m" or "cg_m".
     unit_scale : float
         m of the data's amplitude per unit of a (a/K for wall waves, a for the slosh mass).
     exact : ExactCheck or None
@@ -556,8 +565,9 @@ def fit_response(
     ----------
     points : str, Path or Mapping
         A points CSV or a mapping with its columns (README, "Calibration"):
-        ``y0_m`` or ``forcing``; ``frequency_hz`` or ``nu``; ``wave_m`` or
-        ``mass_m`` (m); optional ``wave_cross_m``/``mass_cross_m`` and ``regime``.
+        ``y0_m`` or ``forcing``; ``frequency_hz`` or ``nu``; ``wave_m``,
+        ``mass_m`` or ``cg_m`` (m); optional ``wave_cross_m``/``mass_cross_m``/``cg_cross_m``
+        and ``regime``.
         Amplitudes are first-harmonic amplitudes of the steady motion.
     tank_or_model : CylindricalTank, BauerModel or a previous fit result
         The start: a tank gives ``BauerModel.from_tank`` (α_s = 2/3, default C_s,

@@ -40,7 +40,7 @@ def add_calibrate(sub: Subparsers) -> None:
         "points",
         nargs="?",
         metavar="POINTS_CSV",
-        help="response points: y0_m|forcing, frequency_hz|nu, wave_m|mass_m[, *_cross_m][, regime]",
+        help="response points: y0_m|forcing, frequency_hz|nu, wave_m|mass_m|cg_m[, *_cross_m][, regime]",
     )
     cb.add_argument("--record", metavar="RECORD_CSV", help="a time record: t_s, y_m and any of force_N, wave_m, cg_m")
     cb.add_argument("--backbone", action="store_true", help="fit the free decay's backbone instead (with --record)")

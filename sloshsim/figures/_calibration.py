@@ -46,7 +46,9 @@ def plot_response_fit(
         fig = _figure(10.5, 3.6 * len(levels))
     axes = fig.subplots(len(levels), 1, squeeze=False)[:, 0]
     to_m = fit.unit_scale
-    label_m = "wall wave x̄_w, mm" if fit.amplitude_kind == "wave_m" else "slosh-mass amplitude, mm"
+    label_m = {"wave_m": "wall wave x̄_w, mm", "cg_m": "liquid c.g. amplitude, mm"}.get(
+        fit.amplitude_kind, "slosh-mass amplitude, mm"
+    )
     colors = {"planar": "C0", "rotary": "C3", "erratic": "C7"}
     for ax, f in zip(axes, levels):
         sel = fit.forcing == f

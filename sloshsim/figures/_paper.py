@@ -73,6 +73,11 @@ def _wave_axis(ax: Axes, tank: CylindricalTank) -> None:
     sec.set_ylabel("wall wave amplitude x̄_w/a")
 
 
+def _legend_below(ax: Axes, fontsize: float = 8) -> None:
+    """The legend under the axes' x label, in two columns: the curves fill the axes (and the wave axis its right)."""
+    ax.legend(fontsize=fontsize, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, borderaxespad=0.0)
+
+
 def _caption(fig: Figure, text: str, width: int = 130) -> None:
     """``text`` under the axes; the layout keeps room for it."""
     import textwrap
@@ -149,7 +154,7 @@ def figure3(out: str | os.PathLike[str], *, quick: bool = False, progress: bool 
     ax.set_xlabel("frequency ratio ν = Ω/ω_s")
     ax.set_ylabel("planar amplitude |η| = r_s/a")
     ax.set_title("Fig. 3  Planar liquid motion", fontsize=10)
-    ax.legend(fontsize=8, loc="upper left")
+    _legend_below(ax)
     caption = (
         f"y0/a = {f:g}, γ = {model.gamma:g} (curves and runs), C = {model.C:g}, α = {model.alpha:.3g}, "
         f"p = 2; tank a = {tank.radius:g} m, h = {tank.fill_height:g} m for the wave axis "
@@ -300,7 +305,7 @@ def _nonplanar_figure(
         "5": "Fig. 5  Nonplanar response perpendicular to the excitation",
     }[which]
     ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=8, loc="upper left")
+    _legend_below(ax)
     caption = (
         f"y0/a = {f:g}, γ = {model.gamma:g}, C = {model.C:g}, α = {model.alpha:.3g}, p = 2; runs (reference "
         f"ODE) start on the harmonic-balance solution, amplitude = max over the last quarter"
@@ -428,7 +433,7 @@ def figure6(out: str | os.PathLike[str], *, quick: bool = False, progress: bool 
     ax.set_xlabel("frequency ratio ν = Ω/ω_s")
     ax.set_ylabel("swirl radius r_s/a")
     ax.set_title("Fig. 6  Rotary motion: backbones of spring orders 3 and 5 and the pendulum", fontsize=10)
-    ax.legend(fontsize=7, loc="upper left")
+    _legend_below(ax, 7)
     caption = (
         f"C = 2, undamped free swirls; the fifth-order spring's α (2/3) is not stated in the paper; the "
         f"nonplanar response (α = 2/3, γ = {PAPER_GAMMA:g}, y0/a = {f:g}) is shown as sqrt((|η|² + |ζ|²)/2); "

@@ -25,7 +25,7 @@ from scipy import special
 
 from . import _validate as v
 from ._typing import ArrayLike, FloatArray
-from .tank import CylindricalTank, RealArray, bessel_roots
+from .tank import CylindricalTank, RealArray, Tank, bessel_roots
 
 if TYPE_CHECKING:
     from .model import BauerModel
@@ -51,7 +51,7 @@ def _out(x: ArrayLike) -> float | FloatArray:
     return float(x) if x.ndim == 0 else x
 
 
-def wave_factor(model: BauerModel | PendulumModel, tank: CylindricalTank | None = None) -> float:
+def wave_factor(model: BauerModel | PendulumModel, tank: Tank | None = None) -> float:
     """K = r_s / x̄_w of eq. (2.7), nondimensional.
 
     With a ``tank`` this is ``tank.wave_factor``.  Without one, the depth
@@ -62,8 +62,10 @@ def wave_factor(model: BauerModel | PendulumModel, tank: CylindricalTank | None 
     be a first sloshing frequency of a cylinder of that radius (tanh ≥ 1).
     """
     if tank is not None:
-        if not isinstance(tank, CylindricalTank):
-            raise ValueError(f"tank must be a CylindricalTank or None (got {type(tank).__name__})")
+        if not isinstance(tank, Tank):
+            raise ValueError(
+                f"tank must be a tank (CylindricalTank, RectangularTank, ...) or None (got {type(tank).__name__})"
+            )
         return tank.wave_factor
     th = model.omega**2 * model.radius / (model.gravity * _EPS1)
     if not th < 1.0:

@@ -490,3 +490,24 @@ def test_centre_of_mass_points_fit_as_the_slosh_mass_they_are():
         calibrate.fit_response(cg, truth, fit=("gamma",), check=False)
     with pytest.raises(ValueError, match="has both 'mass_m' and 'cg_m'"):
         calibrate.fit_response({**planar, "cg_m": cg["cg_m"]}, TANK, check=False)
+
+
+def test_a_rectangular_tank_is_calibrated_from_its_wall_waves():
+    """The fits take any tank: a box's linear theory starts the fit, its wave factor K1 converts
+    the wall waves, its m0 the centre of mass; the truth is recovered within the intervals."""
+    box = sloshsim.RectangularTank(length=0.5, breadth=0.2, fill_height=0.4)
+    truth = sloshsim.BauerModel.from_tank(box, alpha=0.3, gamma=0.008)
+    nu = np.array([0.9, 0.93, 0.96, 1.03, 1.06, 1.1])
+    pts = calibrate.synthetic_points(truth, [0.002, 0.004], nu, tank=box, noise=0.0)
+    keep = np.asarray(pts["regime"]) == "planar"
+    assert np.count_nonzero(keep) >= 10
+    planar = {k: np.asarray(pts[k])[keep] for k in ("y0_m", "frequency_hz", "wave_m")}
+    rng = np.random.default_rng(4)
+    planar["wave_m"] = planar["wave_m"] * (1 + 0.01 * rng.standard_normal(len(planar["wave_m"])))
+    res = calibrate.fit_response(planar, box, fit=("alpha", "gamma"), check=False)
+    assert res.model.omega == truth.omega and res.model.C == pytest.approx(box.mode_paraboloid_parameter(1))
+    for k in ("alpha", "gamma"):
+        lo, hi = res.intervals[k]
+        assert lo <= getattr(truth, k) <= hi, (k, res.params[k], res.intervals[k])
+    with pytest.raises(ValueError, match="tank must be a tank"):
+        calibrate.fit_response(planar, truth, tank="box", check=False)  # type: ignore[arg-type]

@@ -16,7 +16,7 @@ from .. import response
 from .._typing import ArrayLike, FloatArray
 from ..model import BauerModel
 from ..response import FreeOrbits
-from ..tank import CylindricalTank
+from ..tank import Tank
 from ._common import FitResult, StartFrom, check_varies, start_from, window_mask
 from ._data import Record, RecordSource, read_record
 from ._lsq import PARAMETERS, check_fit, interval_stats, model_with, solve
@@ -405,7 +405,7 @@ def fit_backbone(
     window: Sequence[float] | None = None,
     fit: BackboneParameter | Sequence[BackboneParameter] = ("omega", "alpha"),
     start: dict[str, float] | None = None,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     signal: Literal["auto", "wave", "force"] = "auto",
     method: Literal["exact", "harmonic-balance"] = "exact",
     periods: float = 3.0,
@@ -420,7 +420,7 @@ def fit_backbone(
     ----------
     record : str, Path or Mapping
         A record CSV (``t_s, y_m`` and ``wave_m`` and/or ``force_N``) or its columns.
-    tank_or_model : CylindricalTank, BauerModel or a previous fit result
+    tank_or_model : tank (CylindricalTank, RectangularTank, AxisymmetricTank), BauerModel or a previous fit result
         The start (a tank also gives the wave conversion K of eq. 2.7).
     window : (t0, t1), optional
         The free decay, s; default from half a natural period after the tank's
@@ -431,7 +431,7 @@ def fit_backbone(
         correlation shows it).
     start : dict, optional
         Starting values of model fields.
-    tank : CylindricalTank, optional
+    tank : tank, optional
         With a model as ``tank_or_model``: the tank it describes (wave factor K, m0).
     signal : {"auto", "wave", "force"}
         What to read ("auto": the wave if recorded, else the force).
@@ -476,7 +476,7 @@ def fit_backbone(
     if getattr(rec, kind) is None:
         raise ValueError(f"{rec.source} has no {kind!r} stream (column {'wave_m' if kind == 'wave' else 'force_N'})")
     if kind == "wave" and not math.isfinite(st.wave_factor):
-        raise ValueError(f"{rec.source}: wall wave heights need the tank's depth (eq. 2.7); pass a CylindricalTank")
+        raise ValueError(f"{rec.source}: wall wave heights need the tank's depth (eq. 2.7); pass the tank")
     motion = tank_acceleration(rec.t, rec.y)
     win: tuple[float, ...]
     if window is None:

@@ -14,7 +14,7 @@ from .. import _validate as v
 from .. import linear
 from .._typing import FloatArray
 from ..model import BauerModel
-from ..tank import CylindricalTank
+from ..tank import Tank
 from ._data import STREAM_COLUMNS
 from ._lsq import MODEL_FIELDS, PARAMETERS, correlation_dict
 
@@ -45,7 +45,7 @@ __all__ = [
 DRAG_START = 0.1
 
 #: What a fit starts from: a tank, a model, or a previous fit's result (it starts where that ended).
-StartFrom: TypeAlias = "CylindricalTank | BauerModel | FitResult"
+StartFrom: TypeAlias = "Tank | BauerModel | FitResult"
 #: Boolean masks, index arrays and object arrays (labels) of the fits' data and results.
 BoolArray: TypeAlias = npt.NDArray[np.bool_]
 IntArray: TypeAlias = npt.NDArray[np.intp]
@@ -59,7 +59,7 @@ class Start:
     Attributes
     ----------
     model : BauerModel, the starting (nominal) model.
-    tank : CylindricalTank or None.
+    tank : tank (any of sloshsim's) or None.
     wave_factor : K = r_s / x̄_w (eq. 2.7), or NaN when it cannot be known.
     rigid_mass : kg, the liquid's nonsloshing mass m0 of the tank (0 without a tank).
     cg_factor : m_s / (m_s + m0), the liquid's centre-of-mass displacement per unit
@@ -67,13 +67,13 @@ class Start:
     """
 
     model: BauerModel
-    tank: CylindricalTank | None
+    tank: Tank | None
     wave_factor: float
     rigid_mass: float
     cg_factor: float = math.nan
 
 
-def _cg_factor(model: BauerModel, tank: CylindricalTank | None) -> float:
+def _cg_factor(model: BauerModel, tank: Tank | None) -> float:
     if tank is None:
         return math.nan
     return model.mass / (model.mass + tank.nonsloshing_mass(1))
@@ -101,9 +101,7 @@ def stream_values(
     raise ValueError(f"stream must be one of force, wave, cg (got {kind!r})")
 
 
-def start_from(
-    tank_or_model: StartFrom, *, start: dict[str, float] | None = None, tank: CylindricalTank | None = None
-) -> Start:
+def start_from(tank_or_model: StartFrom, *, start: dict[str, float] | None = None, tank: Tank | None = None) -> Start:
     """Resolve ``tank_or_model`` (and the ``start`` values of parameters) to a :class:`Start`.
 
     A tank gives ``BauerModel.from_tank(tank)`` (α_s = 2/3, C_s = ε1 tanh(ε1 h/a),
@@ -112,9 +110,11 @@ def start_from(
     ``tank``, with a model, is the tank it describes: its K (eq. 2.7) and m0.
     """
     if tank is not None:
-        if not isinstance(tank, CylindricalTank):
-            raise ValueError(f"tank must be a CylindricalTank or None (got {type(tank).__name__})")
-        if isinstance(tank_or_model, CylindricalTank):
+        if not isinstance(tank, Tank):
+            raise ValueError(
+                f"tank must be a tank (CylindricalTank, RectangularTank, ...) or None (got {type(tank).__name__})"
+            )
+        if isinstance(tank_or_model, Tank):
             raise ValueError("give the tank once: as tank_or_model, or as tank= beside a model")
         model = v.instance(
             "tank_or_model",
@@ -132,7 +132,7 @@ def start_from(
             rigid_mass=tank.nonsloshing_mass(1),
             cg_factor=_cg_factor(base.model, tank),
         )
-    if isinstance(tank_or_model, CylindricalTank):
+    if isinstance(tank_or_model, Tank):
         tank = tank_or_model
         model = BauerModel.from_tank(tank, gamma=0.01)
         K = tank.wave_factor
@@ -143,7 +143,7 @@ def start_from(
             "tank_or_model",
             getattr(tank_or_model, "model", tank_or_model),
             BauerModel,
-            "a CylindricalTank, a BauerModel or a fit result",
+            "a tank, a BauerModel or a fit result",
         )
         tank = getattr(tank_or_model, "tank", None) if model is not tank_or_model else None
         K = tank.wave_factor if tank is not None else _wave_factor_or_nan(model)
@@ -198,7 +198,7 @@ class FitResult:
         Wall time of the fit, s.
     message : str
         The optimizer's status.
-    tank : CylindricalTank or None
+    tank : tank (any of sloshsim's) or None
         The tank the fit started from, if any.
     """
 
@@ -214,7 +214,7 @@ class FitResult:
     nfev: int
     elapsed: float
     message: str
-    tank: CylindricalTank | None
+    tank: Tank | None
 
     def corr(self, a: str, b: str) -> float:
         """Correlation of the estimates of parameters ``a`` and ``b``."""

@@ -21,7 +21,7 @@ from .. import reference
 from .._typing import ArrayLike, FloatArray
 from ..errors import SloshDivergence
 from ..model import BauerModel
-from ..tank import CylindricalTank
+from ..tank import Tank
 from ._common import (
     DRAG_START,
     BoolArray,
@@ -538,7 +538,7 @@ def fit_record(
     fit: RecordParameter | Sequence[RecordParameter] = ("gamma",),
     window: Sequence[float] | None = None,
     start: dict[str, float] | None = None,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     noise: float | None = None,
     input_samples: int = 24,
     seed: int = 0,
@@ -570,7 +570,7 @@ def fit_record(
     ----------
     record : str, Path or Mapping
         A record CSV (``t_s, y_m`` and any of ``force_N``, ``wave_m``, ``cg_m``) or a mapping of its columns.
-    tank_or_model : CylindricalTank, BauerModel or a previous fit result (e.g. of :func:`fit_backbone`)
+    tank_or_model : tank (CylindricalTank, RectangularTank, AxisymmetricTank), BauerModel or a previous fit result (e.g. of :func:`fit_backbone`)
         The start.  A tank also gives m0 and K; with a bare model m_rigid starts at 0
         (free ``"rigid_mass"`` or fit a window where the tank stands still).
     fit : sequence of str
@@ -581,7 +581,7 @@ def fit_record(
         The span (record time, s) whose residuals count; default the whole record.
     start : dict, optional
         Starting values of model fields and of "delay", "rigid_mass".
-    tank : CylindricalTank, optional
+    tank : tank, optional
         With a model as ``tank_or_model``: the tank it describes (wave factor K, m0).
     noise : float, optional
         Displacement noise σ for the smoothing spline, m (default: estimated).
@@ -641,13 +641,12 @@ def fit_record(
         st = replace(st, model=st.model.replace(drag=DRAG_START))
     if "wave" in rec.streams and not math.isfinite(st.wave_factor):
         raise ValueError(
-            f"{rec.source}: wall wave heights (wave_m) need the tank's depth (eq. 2.7); "
-            f"pass a CylindricalTank as tank_or_model"
+            f"{rec.source}: wall wave heights (wave_m) need the tank's depth (eq. 2.7); pass the tank as tank_or_model"
         )
     if "cg" in rec.streams and not math.isfinite(st.cg_factor):
         raise ValueError(
             f"{rec.source}: the liquid's centre of mass (cg_m) needs the tank's nonsloshing mass m0; "
-            f"pass a CylindricalTank as tank_or_model or tank="
+            f"pass the tank as tank_or_model or tank="
         )
     if not isinstance(drift, bool):
         raise ValueError(f"drift must be True or False (got {drift!r})")

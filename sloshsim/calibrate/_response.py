@@ -16,7 +16,7 @@ from .. import _validate as v
 from .. import response
 from .._typing import ArrayLike, FloatArray
 from ..model import BauerModel
-from ..tank import CylindricalTank
+from ..tank import Tank
 from . import _hb
 from ._common import DRAG_START, FitResult, IntArray, ObjectArray, Start, StartFrom, start_from
 from ._data import PointsSource, read_points
@@ -64,7 +64,7 @@ def _resolve(points: PointsSource, start: Start) -> _Data:
         if not math.isfinite(K):
             raise ValueError(
                 f"{pts.source}: wall wave heights (wave_m) need the tank's depth to be converted "
-                f"to slosh-mass displacements (eq. 2.7); pass a CylindricalTank as tank_or_model"
+                f"to slosh-mass displacements (eq. 2.7); pass the tank as tank_or_model"
             )
         per = K / a
     elif pts.amplitude_kind == "cg_m":
@@ -72,7 +72,7 @@ def _resolve(points: PointsSource, start: Start) -> _Data:
         if not math.isfinite(cg):
             raise ValueError(
                 f"{pts.source}: centre-of-mass amplitudes (cg_m) need the tank's nonsloshing mass m0 to be "
-                f"converted to slosh-mass displacements; pass a CylindricalTank as tank_or_model"
+                f"converted to slosh-mass displacements; pass the tank as tank_or_model"
             )
         per = 1.0 / (cg * a)
     else:
@@ -549,7 +549,7 @@ def fit_response(
     *,
     fit: ResponseParameter | Sequence[ResponseParameter] = ("alpha", "C", "gamma"),
     start: dict[str, float] | None = None,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     regime_scale: float = 0.1,
     frequency_scale: float = 0.003,
     amplitude_floor: float = 0.02,
@@ -569,7 +569,7 @@ def fit_response(
         ``mass_m`` or ``cg_m`` (m); optional ``wave_cross_m``/``mass_cross_m``/``cg_cross_m``
         and ``regime``.
         Amplitudes are first-harmonic amplitudes of the steady motion.
-    tank_or_model : CylindricalTank, BauerModel or a previous fit result
+    tank_or_model : tank (CylindricalTank, RectangularTank, AxisymmetricTank), BauerModel or a previous fit result
         The start: a tank gives ``BauerModel.from_tank`` (α_s = 2/3, default C_s,
         γ_s = 0.01) and the wave-height conversion (2.7); a model is used as is.
     fit : sequence of str
@@ -581,7 +581,7 @@ def fit_response(
         only).  A start without drag starts it at 0.1.
     start : dict, optional
         Starting values of model fields, overriding the start model's.
-    tank : CylindricalTank, optional
+    tank : tank, optional
         With a model as ``tank_or_model``: the tank it describes (wave factor K, m0).
     regime_scale : float
         ν-distance (> 0) that costs as much as a 100 % amplitude error when an

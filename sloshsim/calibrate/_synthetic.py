@@ -20,7 +20,7 @@ from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation
 from ..model import BauerModel
 from ..periodic import ShootingError
-from ..tank import CylindricalTank
+from ..tank import Tank
 
 if TYPE_CHECKING:
     from ..excitation import ArrayTimes
@@ -88,7 +88,7 @@ def synthetic_points(
     forcing: ArrayLike,
     nu: ArrayLike,
     *,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     noise: float = 0.03,
     seed: int = 0,
     wave: bool = True,
@@ -111,7 +111,7 @@ def synthetic_points(
         y0/a, each > 0.
     nu : array (k,)
         Ω/ω_s, each > 0.
-    tank : CylindricalTank, optional
+    tank : tank, optional
         For wall wave heights (default: K from the model's ω_s).
     noise : float
         Relative standard deviation of the amplitude noise (>= 0).
@@ -284,7 +284,7 @@ def synthetic_record(
     motion: Excitation,
     duration: float,
     *,
-    tank: CylindricalTank | None = None,
+    tank: Tank | None = None,
     rate: float = 100.0,
     displacement_noise: float = 2e-5,
     force_noise: float = 0.01,
@@ -317,7 +317,7 @@ def synthetic_record(
         The tank's path y_T(t) (it must know its displacement), e.g. :class:`ResonantMove`.
     duration : float
         s (> 0); samples at 0, 1/rate, … < duration.
-    tank : CylindricalTank, optional
+    tank : tank, optional
         Its nonsloshing mass m0 moves rigidly with the tank (default ``rigid_mass``)
         and its depth converts the slosh mass to a wall wave (2.7).
     rate : float

@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import enum
 import math
-import multiprocessing
 import os
 import time
 from collections.abc import Iterable
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING, Protocol, TypeAlias, Unpack, overload
 
 import numpy as np
@@ -31,6 +31,7 @@ import numpy.typing as npt
 from scipy.optimize import brentq
 
 from . import _validate as v
+from ._pool import check_executor, run_tasks
 from ._typing import ArrayLike, FloatArray
 from .continuation import STABILITY_TOL, Branch, BranchKind, PeriodMap, continue_branches, to_unit
 from .continuation._branch import ComplexArray
@@ -483,27 +484,15 @@ def regime_map(
     margin = v.positive("margin", margin)
     nu_range = (max(float(nu[0]) - margin, 1e-3), float(nu[-1]) + margin)
     if executor is not None:
-        if not callable(getattr(executor, "submit", None)):
-            raise ValueError(f"executor must be a concurrent.futures.Executor (got {type(executor).__name__})")
-        order = np.argsort(-forcing, kind="stable")
-        futures = {int(k): executor.submit(_row, model, float(forcing[k]), nu_range, options) for k in order}
-        rows = [futures[k].result() for k in range(len(forcing))]
-    elif workers == 1 or len(forcing) == 1:
-        rows = [_row(model, float(f), nu_range, options) for f in forcing]
-    else:
-        # spawn, not fork: forking a process that may hold threads (BLAS, a
-        # test runner) can deadlock, and Python warns about it.
-        ctx = multiprocessing.get_context("spawn")
-        # Larger amplitudes have longer branches: hand them out first, so that
-        # the last row to finish is a short one (longest-processing-time order).
-        order = np.argsort(-forcing, kind="stable")
-        with ProcessPoolExecutor(max_workers=min(workers, len(forcing), os.cpu_count() or 1), mp_context=ctx) as ex:
-            futures = {int(k): ex.submit(_row, model, float(forcing[k]), nu_range, options) for k in order}
-            try:
-                rows = [futures[k].result() for k in range(len(forcing))]
-            except BaseException:
-                ex.shutdown(wait=True, cancel_futures=True)  # do not finish rows nobody will see
-                raise
+        executor = check_executor(executor)
+    # Larger amplitudes have longer branches: hand them out first, so that the
+    # last row to finish is a short one (longest-processing-time order).
+    rows = run_tasks(
+        [partial(_row, model, float(f), nu_range, options) for f in forcing],
+        workers=workers,
+        executor=executor,
+        order=np.argsort(-forcing, kind="stable").tolist(),
+    )
     labels = np.empty((len(forcing), len(nu)), dtype=object)
     pst, rst, edges = [], [], []
     for i, branches in enumerate(rows):

@@ -20,10 +20,9 @@ The runs are independent, so they spread:
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias, cast
@@ -32,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _validate as v
+from ._pool import check_executor, run_tasks
 from ._typing import ArrayLike, FloatArray
 from .excitation import Harmonic
 from .regimes import classify
@@ -236,11 +236,11 @@ def frequency_sweep(
         )
     rows: list[_Row]
     if executor is not None:
+        executor = check_executor(executor)
         if chunks is None:
             chunks = 4 * (getattr(executor, "_max_workers", None) or 2)
         parts = [p for p in np.array_split(nu, max(1, min(v.integer_at_least("chunks", chunks, 1), len(nu)))) if len(p)]
-        futures = [executor.submit(run, p) for p in parts]
-        rows = [row for fut in futures for row in fut.result()]
+        rows = [row for part in run_tasks([partial(run, p) for p in parts], executor=executor) for row in part]
     elif engine == "mujoco":
         rows = run(nu)
     else:
@@ -250,10 +250,7 @@ def frequency_sweep(
             rows = run(nu)
         else:
             parts = [p for p in np.array_split(nu, workers * 4) if len(p)]
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                futures = [pool.submit(run, p) for p in parts]
-                rows = [row for fut in futures for row in fut.result()]
+            rows = [row for part in run_tasks([partial(run, p) for p in parts], workers=workers) for row in part]
     eta, zeta, regime, swirl = zip(*rows)
     return SweepResult(
         nu=nu,

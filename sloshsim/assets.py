@@ -15,25 +15,33 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["mjcf_path", "mjcf_text", "load_spec", "TANK_XML"]
+__all__ = ["mjcf_path", "mjcf_text", "load_spec", "packaged_file", "TANK_XML", "ROCKET_XML"]
 
 #: The tank with one slosh mass (see the comments in the file).
 TANK_XML = "tank.xml"
+#: An example vehicle for :func:`sloshsim.analog.build_many`: a free body ``hull``.
+ROCKET_XML = "rocket.xml"
 
 
-def _installed(name: str) -> Path | None:
-    """The file from the installed package ``sloshsim.mjcf``, if there is one."""
+def packaged_file(package: str, name: str) -> Path | None:
+    """The file ``name`` of the installed data package ``package``, if there is one."""
     try:
-        root = importlib.resources.files("sloshsim.mjcf")
+        root = importlib.resources.files(package)
     except (ModuleNotFoundError, TypeError):
         return None
     candidate = root.joinpath(name)
     if not candidate.is_file():
         return None
-    # MuJoCo opens files by path; an installed package is a real directory, and
-    # as_file() returns that path itself (it would extract from a zip otherwise).
+    # MuJoCo and the CSV readers open files by path; an installed package is a
+    # real directory, and as_file() returns that path itself (it would extract
+    # from a zip otherwise).
     with importlib.resources.as_file(candidate) as path:
         return Path(path) if Path(path).is_file() else None
+
+
+def _installed(name: str) -> Path | None:
+    """The file from the installed package ``sloshsim.mjcf``, if there is one."""
+    return packaged_file("sloshsim.mjcf", name)
 
 
 def _source_dir() -> Path:

@@ -131,3 +131,16 @@ def test_the_package_says_it_is_typed():
     assert files("sloshsim").joinpath("py.typed").is_file()
     package_data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
     assert "py.typed" in package_data["sloshsim"]
+
+
+def test_the_example_vehicle_is_shipped_with_its_hull():
+    # docs/analog.md mounts tanks on the body "hull" of mjcf/rocket.xml: the file is package
+    # data (sloshsim.mjcf), found by mjcf_path from a checkout and from an installed copy.
+    import mujoco
+
+    from sloshsim.assets import ROCKET_XML, mjcf_path
+
+    package_data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    assert "*.xml" in package_data["sloshsim.mjcf"]
+    m = mujoco.MjModel.from_xml_path(str(mjcf_path(ROCKET_XML)))
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "hull") >= 0

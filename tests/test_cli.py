@@ -684,3 +684,47 @@ def test_plan_plans_on_the_model_a_run_of_the_settings_simulates(tmp_path, capsy
     assert model == config.load(cfgfile).replace(modes=2).system  # what `simulate` would run
     assert r["settings"]["sphere_damping"] == 0.5 and r["modes"] == 2
     assert json.loads(out.with_suffix(".json").read_text())["settings"]["sphere_damping"] == 0.5
+
+
+# -- the samples shipped with sloshsim --------------------------------------------------------
+
+
+def test_calibrate_example_fits_the_shipped_sample(tmp_path, capsys):
+    # `--example record` fits the installed sample (no checkout needed): the backbone of its
+    # free decay finds the truth its header states (omega_s = 10.966359 rad/s, gamma_s = 0.006).
+    from sloshsim import examples
+
+    d = run_json(capsys, "calibrate", "--example", "record", "--backbone", "--C", "2", "--out", str(tmp_path / "o"))
+    assert d["input"]["record"] == str(examples.path("record"))
+    assert d["kind"] == "backbone"
+    lo, hi = d["intervals_95"]["omega"]
+    assert lo <= 10.966359 <= hi and hi - lo < 0.05
+    assert d["params"]["gamma"] == pytest.approx(0.006, rel=0.1)
+    assert (tmp_path / "o" / "calibration.json").exists()
+
+
+@pytest.mark.parametrize("extra", (["x.csv"], ["--record", "x.csv"]), ids=("and a points file", "and a record"))
+def test_calibrate_example_with_a_file_is_refused_in_one_line(extra, capsys):
+    assert cli.main(["calibrate", "--example", "points", *extra]) == 2
+    err = capsys.readouterr().err
+    assert "--example points" in err and err.count("\n") == 1
+
+
+def test_calibrate_help_points_to_the_samples_and_the_formats_not_the_readme(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["calibrate", "--help"])
+    text = capsys.readouterr().out
+    assert "--example" in text and "docs/calibration.md" in " ".join(text.split())
+    assert "README" not in text
+
+
+def test_the_samples_are_found_by_name():
+    from sloshsim import examples
+
+    found = examples.paths()
+    assert set(found) == {"points", "record"}
+    for name, path in found.items():
+        assert path.is_absolute() and path.is_file() and path.name == f"{name}.csv"
+        assert "SYNTHETIC" in path.read_text().splitlines()[0]
+    with pytest.raises(ValueError, match=r"name must be one of 'points', 'record' \(got 'rocket'\)"):
+        examples.path("rocket")

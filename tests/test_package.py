@@ -19,6 +19,7 @@ PUBLIC_MODULES = (
     "continuation",
     "dynamics",
     "engines",
+    "examples",
     "excitation",
     "figures",
     "linear",
@@ -106,7 +107,7 @@ def test_every_package_is_listed_for_installation():
         for init in (REPO / "sloshsim").rglob("__init__.py")
         if "__pycache__" not in init.parts
     }
-    assert found | {"sloshsim.mjcf"} == listed
+    assert found | {"sloshsim.mjcf", "sloshsim.samples"} == listed  # data packages outside sloshsim/
     assert set(SUBPACKAGES) == {name.split(".")[1] for name in found if name.count(".") == 1}
 
 

@@ -30,11 +30,14 @@ def add_calibrate(sub: Subparsers) -> None:
                 out_default="sloshsim-calibration",
             )
         ],
-        description="Fit the slosh model to measurements (file formats in the README): response "
+        description="Fit the slosh model to measurements: response "
         "points (harmonic balance, regimes as band-edge penalties, checked by exact periodic "
         "orbits), a time record of tank displacement and force and/or wall wave (reference-engine "
         "simulations of the whole record), or with --backbone the free decay's frequency and "
-        "damping against amplitude. The tank and model options give the start.",
+        "damping against amplitude. The tank and model options give the start. To try it, "
+        "--example points or --example record fits a sample file shipped with sloshsim (its path: "
+        "sloshsim.examples.path(name); its header states the columns and the truth it was made "
+        "from); the file formats are in docs/calibration.md.",
     )
     cb.add_argument(
         "points",
@@ -43,6 +46,13 @@ def add_calibrate(sub: Subparsers) -> None:
         help="response points: y0_m|forcing, frequency_hz|nu, wave_m|mass_m[, *_cross_m][, regime]",
     )
     cb.add_argument("--record", metavar="RECORD_CSV", help="a time record: t_s, y_m, force_N and/or wave_m")
+    cb.add_argument(
+        "--example",
+        choices=("points", "record"),
+        help="fit a sample shipped with sloshsim instead of a file: 'points' (steady response points) "
+        "or 'record' (a shake and its free decay); synthetic, the truth in the file's header "
+        "(path: sloshsim.examples.path(name))",
+    )
     cb.add_argument("--backbone", action="store_true", help="fit the free decay's backbone instead (with --record)")
     cb.add_argument(
         "--fit",
@@ -93,10 +103,19 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from .. import calibrate
     from .._io import atomic_path
 
+    if args.example is not None:
+        from .. import examples
+
+        if args.points is not None or args.record is not None:
+            raise ValueError(f"--example {args.example} fits a sample file: give it without a points file or --record")
+        if args.example == "points":
+            args.points = str(examples.path("points"))
+        else:
+            args.record = str(examples.path("record"))
     if (args.points is None) == (args.record is None):
         raise ValueError(
-            "give a points file (response points) or --record FILE (a time record), one of them"
-            + (" (got both)" if args.points is not None else "")
+            "give a points file (response points), --record FILE (a time record) or --example points|record, "
+            "one of them" + (" (got both)" if args.points is not None else "")
         )
     if args.backbone and args.record is None:
         raise ValueError("--backbone reads a free decay: it needs --record FILE")

@@ -728,3 +728,22 @@ def test_the_samples_are_found_by_name():
         assert "SYNTHETIC" in path.read_text().splitlines()[0]
     with pytest.raises(ValueError, match=r"name must be one of 'points', 'record' \(got 'rocket'\)"):
         examples.path("rocket")
+
+
+@pytest.mark.slow
+def test_the_guides_swirl_is_steady_when_it_says_so():
+    # docs/cli.md's "A swirl in real time": after 90 s the swirl has settled (regime rotary) and
+    # the summary says "steady state"; after 60 s it is still growing out of the plane
+    # (erratic by the classifier) and the summary must not call it steady.
+    from sloshsim import BauerModel, CylindricalTank, Harmonic, figures, reference
+
+    tank = CylindricalTank(0.15, 0.3)
+    model = BauerModel.from_tank(tank, alpha=2 / 3, gamma=0.01)
+    ex = Harmonic(0.0015, model.omega)
+    settled = figures.summarize(reference.simulate(model, ex, 90.0, initial="swirl+"), tank=tank)
+    assert settled["steady"] is True and settled["regime"] == "rotary"
+    assert figures.summary_text(settled).startswith("steady state (t = 67.5")
+    growing = figures.summarize(reference.simulate(model, ex, 60.0, initial="swirl+"), tank=tank)
+    assert growing["steady"] is False and growing["envelope_change"] > 0.1  # 16 % measured
+    assert figures.summary_text(growing).startswith("not yet steady (t = 45..60 s")
+    assert "--duration 90 --start 80" in (ROOT / "docs" / "cli.md").read_text()

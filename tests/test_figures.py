@@ -219,12 +219,26 @@ def test_summary_of_planar_and_swirling_runs():
     assert s["zeta_amplitude"] == 0.0 and s["swirl_fraction"] == 0.0
     assert s["wall_wave_m"] == pytest.approx(tank.displacement_to_wave(s["r_max"] * tank.radius))
     assert s["regime"] == "planar" and s["regime_text"] == "planar"
+    # 20 s from rest still carries the start's free oscillation (a beat, 25 % of |q| max over the
+    # last quarter): not steady; after 60 s it has died out (1 %): steady, and the line says so.
+    assert s["steady"] is False and s["envelope_change"] > 0.1
+    assert figures.summary_text(s).startswith("not yet steady (t = 15")
+    assert "..20 s: the envelope changes by 25 % of |q| max)" in figures.summary_text(s)
+    settled = figures.summarize(reference.simulate(model, planar.excitation, 60.0, initial="rest"))
+    assert settled["steady"] is True and settled["envelope_change"] < 0.02
+    assert figures.summary_text(settled).startswith("steady state (t = 45")
+    # Less than two periods: no envelope to judge.
+    short = figures.summarize(reference.simulate(model, planar.excitation, 1.0, initial="rest"))
+    assert short["steady"] is None and short["envelope_change"] is None
+    assert figures.summary_text(short).startswith("last quarter (t = ")
     swirl = reference.simulate(
         model, None, 5.0, initial=[0.2, 0.0, 0.0, 0.2 * model.omega * np.sqrt(1 + model.alpha * 0.04)]
     )
     s = figures.summarize(swirl)
     assert s["swirl_fraction"] == pytest.approx(1.0, abs=1e-3)  # clockwise seen from above, circular
-    assert figures.summary_text(s).startswith("steady state")
+    # A free swirl decays (gamma_s = 0.01): its last quarter is not a steady state, and the line says so.
+    assert s["steady"] is False and s["envelope_change"] > 0.02
+    assert figures.summary_text(s).startswith("not yet steady")
 
 
 def test_compare_finds_no_difference_with_itself_and_a_shift():

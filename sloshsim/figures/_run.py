@@ -43,6 +43,8 @@ class RunSummary(TypedDict):
     wall_wave_m: NotRequired[float]
     regime: str | None
     regime_text: str | None
+    envelope_change: NotRequired[float | None]
+    steady: NotRequired[bool | None]
 
 
 class Agreement(TypedDict):
@@ -68,6 +70,34 @@ def _steady(traj: Trajectory, fraction: float = 0.25) -> Trajectory:
     return traj.since(t_start)
 
 
+#: The envelope of a steady run changes by at most this fraction of |q| max over its last quarter.
+STEADY_TOL = 0.02
+
+
+def _envelope_change(s: Trajectory) -> float | None:
+    """How much the envelopes of |η| and |ζ| change over ``s``, as a fraction of its |q| max.
+
+    The envelope is the largest |η| (|ζ|) in each period of the motion (the
+    excitation's, else the natural one); the change is its range over the
+    periods, the larger of the two.  None if ``s`` holds fewer than two periods.
+    """
+    period = getattr(s.excitation, "period", None)
+    if not isinstance(period, float) or not period > 0:
+        period = s.model.natural_period if s.model is not None else 0.0
+    n = int((s.t[-1] - s.t[0]) // period) if period > 0 else 0
+    if n < 2:
+        return None
+    r_max = float(np.max(np.hypot(s.eta, s.zeta)))
+    if r_max == 0.0:
+        return 0.0
+    k = np.minimum(((s.t - s.t[0]) // period).astype(int), n - 1)  # the last partial period joins the one before
+    change = 0.0
+    for x in (np.abs(s.eta), np.abs(s.zeta)):
+        env = np.array([np.max(x[k == j]) for j in range(n) if np.any(k == j)])
+        change = max(change, float(np.ptp(env)) / r_max)
+    return change
+
+
 def summarize(traj: Trajectory, *, tank: Tank | None = None) -> RunSummary:
     """Steady-state numbers of a run (its last quarter).
 
@@ -77,7 +107,10 @@ def summarize(traj: Trajectory, *, tank: Tank | None = None) -> RunSummary:
     η ζ̇ − ζ η̇, 1/s: ≠ 0 means swirl, its sign the direction), ``swirl_fraction``
     (that mean over the mean of |q||q̇|: ±1 for a circular swirl, 0 for planar motion),
     ``regime`` (the label of :func:`sloshsim.regimes.classify` when available) and
-    ``regime_text`` (the same in words, with a swirl's sense: what a movie's overlay says).
+    ``regime_text`` (the same in words, with a swirl's sense: what a movie's overlay says),
+    ``envelope_change`` (the range of the per-period peaks of |η| and |ζ| over
+    that quarter, a fraction of |q| max; None if it holds fewer than two
+    periods) and ``steady`` (that change at most :data:`STEADY_TOL`; None if unknown).
     """
     s = _steady(traj)
     r_max = float(np.max(s.r))
@@ -91,6 +124,8 @@ def summarize(traj: Trajectory, *, tank: Tank | None = None) -> RunSummary:
     regime_text = c.description if c is not None else None
     t_from, t_to = float(s.t[0]), float(s.t[-1])
     eta_amplitude, zeta_amplitude = float(np.max(np.abs(s.eta))), float(np.max(np.abs(s.zeta)))
+    change = _envelope_change(s)
+    steady = None if change is None else bool(change <= STEADY_TOL)
     # Two literals so that the keys keep their order (the wall wave before the regime).
     if tank is None:
         return {
@@ -103,6 +138,8 @@ def summarize(traj: Trajectory, *, tank: Tank | None = None) -> RunSummary:
             "swirl_fraction": swirl_fraction,
             "regime": regime,
             "regime_text": regime_text,
+            "envelope_change": change,
+            "steady": steady,
         }
     return {
         "t_from_s": t_from,
@@ -115,6 +152,8 @@ def summarize(traj: Trajectory, *, tank: Tank | None = None) -> RunSummary:
         "wall_wave_m": float(tank.displacement_to_wave(r_max * traj.radius)),
         "regime": regime,
         "regime_text": regime_text,
+        "envelope_change": change,
+        "steady": steady,
     }
 
 
@@ -138,8 +177,16 @@ def _classify(traj: Trajectory) -> str | None:
 
 def summary_text(summ: RunSummary) -> str:
     """One line of a :func:`summarize` result, as the CLI prints it."""
+    span = f"t = {summ['t_from_s']:.4g}..{summ['t_to_s']:.4g} s"
+    change = summ.get("envelope_change")
+    if summ.get("steady"):
+        head = f"steady state ({span})"
+    elif change is None:
+        head = f"last quarter ({span}; too short to tell whether steady)"
+    else:
+        head = f"not yet steady ({span}: the envelope changes by {100 * change:.2g} % of |q| max)"
     s = (
-        f"steady state (t = {summ['t_from_s']:.4g}..{summ['t_to_s']:.4g} s): |q| max {summ['r_max']:.4g} a, "
+        f"{head}: |q| max {summ['r_max']:.4g} a, "
         f"|eta| {summ['eta_amplitude']:.4g}, |zeta| {summ['zeta_amplitude']:.4g}, "
         f"swirl {summ['swirl_fraction']:+.3f}"
     )

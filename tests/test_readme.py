@@ -35,7 +35,7 @@ def test_api_and_analog_examples_run_and_agree_as_their_comment_says(tmp_path, m
 def test_total_system_and_scale_examples_run_as_printed(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     api = _block('run.save("run.npz")')
-    total = _block("sloshsim.LiquidModel.from_tank(tank, n_modes=3")
+    total = _block("liquid.rigid_mass")
     scale = _block("simulate_batch")
     scope = {}
     exec(compile(api + total, str(README), "exec"), scope)

@@ -118,7 +118,7 @@ BLOCKS, FILES = _blocks()
 
 def _marks(block: Block) -> list[pytest.MarkDecorator]:
     marks = []
-    if any(page == block.page and text in block.body for page, text in SLOW):
+    if any(page == block.page and text in block.body for page, text in (*SLOW, *LONG)):
         marks.append(pytest.mark.slow)
     code = re.sub(r"#.*", "", block.body) if block.lang == "sh" else block.body
     if any(r in code for r in RENDER):

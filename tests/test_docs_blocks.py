@@ -55,22 +55,18 @@ SLOW = {
     ("docs/planning.md", "compare_moves"): "five moves in both engines",
     ("docs/total_system.md", "cylinder_response"): "three modes in both engines",
 }
-#: (page, a text of the block) -> why it takes many minutes: run only with SLOSHSIM_DOCS_LONG=1
+#: (page, a text of the block) -> why it takes many minutes (as measured on a shared 2-core
+#: machine): run only with SLOSHSIM_DOCS_LONG=1
 #: (what each command or call does is tested on a small case in tests/test_cli.py,
 #: tests/test_figures.py and tests/test_calibrate.py).
 LONG = {
     ("README.md", "sloshsim figures --out figures/"): (
-        "every subcommand, among them the paper's figures, a 90 s swirl movie and two fits: still running "
-        "after five minutes on a shared 2-core machine"
+        "every subcommand, among them the paper's figures, a 90 s swirl movie and two fits: 4.4 min"
     ),
-    ("README.md", "calibrate.fit_response"): (
-        "three fits, among them the four-parameter record fit: seven minutes on a shared 2-core machine"
-    ),
-    ("docs/cli.md", "sloshsim demo"): (
-        "the demo, the paper's figures (one to two minutes alone) and three movies: many minutes"
-    ),
+    ("README.md", "calibrate.fit_response"): "three fits, among them the four-parameter record fit: 7.3 min",
+    ("docs/cli.md", "sloshsim demo"): "the demo, the paper's figures twice and three movies: 6.9 min",
     ("docs/cli.md", "sloshsim calibrate --example points"): (
-        "four fits, among them the four-parameter record fit: several minutes"
+        "four fits, among them the four-parameter record fit: 7.4 min"
     ),
 }
 #: Blocks that draw through OpenGL (EGL): also marked ``render``.

@@ -821,3 +821,66 @@ def test_response_whose_data_fails_keeps_the_previous_set(tmp_path, capsys, monk
     capsys.readouterr()
     _one_line_error(cli.main([*argv, "--amplitude", "0.002"]), capsys.readouterr().err, "No space left on device")
     assert _files(tmp_path / "curves") == before  # not the new plot beside the previous data
+
+
+# -- the samples shipped with sloshsim --------------------------------------------------------
+
+
+def test_calibrate_example_fits_the_shipped_sample(tmp_path, capsys):
+    # `--example record` fits the installed sample (no checkout needed): the backbone of its
+    # free decay finds the truth its header states (omega_s = 10.966359 rad/s, gamma_s = 0.006).
+    from sloshsim import examples
+
+    d = run_json(capsys, "calibrate", "--example", "record", "--backbone", "--C", "2", "--out", str(tmp_path / "o"))
+    assert d["input"]["record"] == str(examples.path("record"))
+    assert d["kind"] == "backbone"
+    lo, hi = d["intervals_95"]["omega"]
+    assert lo <= 10.966359 <= hi and hi - lo < 0.05
+    assert d["params"]["gamma"] == pytest.approx(0.006, rel=0.1)
+    assert (tmp_path / "o" / "calibration.json").exists()
+
+
+@pytest.mark.parametrize("extra", (["x.csv"], ["--record", "x.csv"]), ids=("and a points file", "and a record"))
+def test_calibrate_example_with_a_file_is_refused_in_one_line(extra, capsys):
+    assert cli.main(["calibrate", "--example", "points", *extra]) == 2
+    err = capsys.readouterr().err
+    assert "--example points" in err and err.count("\n") == 1
+
+
+def test_calibrate_help_points_to_the_samples_and_the_formats_not_the_readme(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["calibrate", "--help"])
+    text = capsys.readouterr().out
+    assert "--example" in text and "docs/calibration.md" in " ".join(text.split())
+    assert "README" not in text
+
+
+def test_the_samples_are_found_by_name():
+    from sloshsim import examples
+
+    found = examples.paths()
+    assert set(found) == {"points", "record"}
+    for name, path in found.items():
+        assert path.is_absolute() and path.is_file() and path.name == f"{name}.csv"
+        assert "SYNTHETIC" in path.read_text().splitlines()[0]
+    with pytest.raises(ValueError, match=r"name must be one of 'points', 'record' \(got 'rocket'\)"):
+        examples.path("rocket")
+
+
+@pytest.mark.slow
+def test_the_guides_swirl_is_steady_when_it_says_so():
+    # docs/cli.md's "A swirl in real time": after 90 s the swirl has settled (regime rotary) and
+    # the summary says "steady state"; after 60 s it is still growing out of the plane
+    # (erratic by the classifier) and the summary must not call it steady.
+    from sloshsim import BauerModel, CylindricalTank, Harmonic, figures, reference
+
+    tank = CylindricalTank(0.15, 0.3)
+    model = BauerModel.from_tank(tank, alpha=2 / 3, gamma=0.01)
+    ex = Harmonic(0.0015, model.omega)
+    settled = figures.summarize(reference.simulate(model, ex, 90.0, initial="swirl+"), tank=tank)
+    assert settled["steady"] is True and settled["regime"] == "rotary"
+    assert figures.summary_text(settled).startswith("steady state (t = 67.5")
+    growing = figures.summarize(reference.simulate(model, ex, 60.0, initial="swirl+"), tank=tank)
+    assert growing["steady"] is False and growing["envelope_change"] > 0.1  # 16 % measured
+    assert figures.summary_text(growing).startswith("not yet steady (t = 45..60 s")
+    assert "--duration 90 --start 80" in (ROOT / "docs" / "cli.md").read_text()

@@ -132,7 +132,7 @@ def test_bad_liquid_fields_name_the_field():
 def test_pitch_motion_must_be_twice_differentiable_and_small():
     with pytest.raises(ValueError, match=r"pitch must give the angle.*needs displacement \(disp\) and velocity"):
         TankMotion(pitch=Prescribed(lambda t: 0.0))
-    with pytest.raises(ValueError, match="pivot must be a finite real number"):
+    with pytest.raises(ValueError, match=r"^pivot must be a finite number in \[-10000, 10000\] \(got nan\)$"):
         TankMotion(pivot=float("nan"))
     with pytest.warns(PitchWarning, match="exceeds 0.1745 rad"):
         TankMotion(pitch=Harmonic(0.3, 2.0))

@@ -141,7 +141,9 @@ def test_a_users_tank_gives_only_its_modes():
         user.slosh_mass(5)
     with pytest.raises(ValueError, match=rf"^n_modes must be an integer in \[1, {N}\] \(got 5\)$"):
         user.rigid_inertia(5)
-    with pytest.raises(ValueError, match=rf"^n must be <= {N}"):
+    with pytest.raises(
+        ValueError, match=rf"^n_modes must be an integer in \[1, {N}\], the modes this TabulatedTank gives \(got 5\)$"
+    ):
         LiquidModel.from_tank(user, n_modes=5)
     with pytest.raises(ValueError, match=r"^n must be integers >= 1"):
         user.omega([0, 1])

@@ -289,3 +289,22 @@ def test_response_cost_is_continuous_as_a_fold_passes_a_point():
     assert cost[0] < 1e-10  # the point is on the branch at the start
     assert np.max(np.abs(np.diff(cost))) < 2e-3  # no step; a ν-step of 1e-5 past the fold costs 1e-3 at most
     assert cost[-1] > 10 * np.max(np.abs(np.diff(cost)))  # and it does cost
+
+
+def test_a_rotary_point_without_solutions_is_not_offered_the_planar_folds():
+    """A rotary point with no candidate at its ν gets the zero solution even where the group's
+    planar folds exist (they are candidates of planar points only)."""
+    from sloshsim.calibrate import _hb, _response
+
+    model = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.01)
+    st = _common.start_from(model)
+    data = _response._resolve({"forcing": [0.004], "nu": [0.98], "mass_m": [0.01], "mass_cross_m": [0.01]}, st)
+    prob = _response._Problem(data, st, ("gamma",), 0.1, 1e-4, [0.01])
+    empty = np.zeros((0, 4))
+    none = np.zeros(0)
+    sol = _hb.Solutions(np.array([0.98]), [empty], [none], [none], [empty], [none])
+    tip = [(0.97, np.array([0.1, 0.02, 0.0, 0.0]))]
+    X, defect = prob._choose(sol, 0, "rotary", 0.06, 0.06, tip)
+    assert np.array_equal(X, np.zeros(4)) and defect == 0.0
+    X, defect = prob._choose(sol, 0, "planar", 0.06, math.nan, tip)  # a planar point takes the fold
+    assert np.array_equal(X, tip[0][1]) and defect == pytest.approx(0.01)

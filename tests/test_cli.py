@@ -707,7 +707,7 @@ def test_plan_plans_on_the_model_a_run_of_the_settings_simulates(tmp_path, capsy
         (["plan", "--distance", "0.1", "--rate", "1e9"], ["--rate", "<= 100000 Hz", "1e9"]),
         (
             ["plan", "--distance", "0.1", "--duration", "1e4", "--rate", "1e4"],
-            ["--rate must be at most 100 Hz for a 1e+04 s move", "(got 10000)"],
+            ["--rate must be at most 99.99 Hz for a 1e+04 s move", "(got 10000)"],
         ),
         (["params", "--radius", "1e-300"], ["--radius", "[1e-06, 1e+06] m", "1e-300"]),
         (["params", "--radius", "1e300"], ["--radius", "[1e-06, 1e+06] m", "1e300"]),

@@ -305,7 +305,7 @@ class _Problem:
         cands = sol.planar[k]
         nu = float(sol.nu[k])
         tip_cost = self._tip_cost(nu, amp, scale, tips) if kind == "planar" else np.zeros(0)
-        if not len(cands) and not len(tips):
+        if not len(cands) and not len(tip_cost):
             return np.zeros(4), 0.0
         if len(cands):
             stable = sol.planar_in_plane[k] <= _hb.STABLE_TOL
@@ -358,10 +358,10 @@ class _Problem:
                 cost = np.concatenate(
                     [
                         ((amps - base.amp[i]) / scale) ** 2 + (base.defect[i] / self.frequency_scale) ** 2,
-                        [
+                        [  # folds only for planar points, as in _choose (a rotary one's planar base has none)
                             ((math.hypot(X[0], X[1]) - base.amp[i]) / scale) ** 2
                             + ((nus[k] - nt - base.defect[i]) / self.frequency_scale) ** 2
-                            for nt, X in tips
+                            for nt, X in (tips if d.kind[i] == "planar" else [])
                         ],
                     ]
                 )

@@ -89,9 +89,9 @@ def add_plan(sub: Subparsers) -> None:
 
 def _check_samples(args: argparse.Namespace, duration: float) -> None:
     """Refuse a path at --rate over ``duration`` beyond :data:`MAX_PATH_SAMPLES` samples, naming --rate."""
-    if duration * args.rate > MAX_PATH_SAMPLES:
+    if math.ceil(duration * args.rate) + 1 > MAX_PATH_SAMPLES:  # the CSV's rows: both ends sampled
         raise ValueError(
-            f"--rate must be at most {_down(MAX_PATH_SAMPLES / duration):.4g} Hz for a {duration:.4g} s move "
+            f"--rate must be at most {_down((MAX_PATH_SAMPLES - 1) / duration):.4g} Hz for a {duration:.4g} s move "
             f"(got {args.rate:g}): the CSV holds at most {MAX_PATH_SAMPLES} samples"
         )
 

@@ -884,3 +884,10 @@ def test_the_guides_swirl_is_steady_when_it_says_so():
     assert growing["steady"] is False and growing["envelope_change"] > 0.1  # 16 % measured
     assert figures.summary_text(growing).startswith("not yet steady (t = 45..60 s")
     assert "--duration 90 --start 80" in (ROOT / "docs" / "cli.md").read_text()
+
+
+def test_a_flag_over_a_config_files_value_is_what_is_checked(capsys, tmp_path):
+    # The file's modes = 100000 is overridden by --modes 1: the run goes ahead with the flag's value.
+    (tmp_path / "big.toml").write_text("[model]\nmodes = 100000\n")
+    r = run_json(capsys, "params", "--config", str(tmp_path / "big.toml"), "--modes", "1")
+    assert len(r["modes"]) == 1

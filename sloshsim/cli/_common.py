@@ -305,8 +305,10 @@ def _settings(args: argparse.Namespace, base: cfg.Settings = _D) -> cfg.Settings
     s = base
     if getattr(args, "config", None):
         s = cfg.load(args.config, s)
-        # The file's values meet the ranges of the flags they stand for.
+        # The file's values meet the ranges of the flags they stand for (those a flag overrides are not used).
         for key, rule in _RANGED.items():
+            if getattr(args, key, None) is not None:
+                continue
             value = getattr(s, key)
             msg = None if value is None else rule.refusal(f"{key} (from --config {args.config!r})", value)
             if msg:

@@ -81,17 +81,25 @@ def run_tasks(
     -------
     list
         ``[task() for task in tasks]``, wherever they ran.  If one fails, the
-        tasks not yet started are cancelled and its exception is raised.
+        tasks not yet started are cancelled and its exception is raised; on an
+        interrupt (Ctrl-C) the local pool's workers are stopped as well.
     """
+    sequence = list(range(len(tasks))) if order is None else [int(k) for k in order]
+    if sorted(sequence) != list(range(len(tasks))):
+        raise ValueError(f"order must be a permutation of the {len(tasks)} task indices (got {list(order or [])!r})")
     if executor is None and (workers <= 1 or len(tasks) <= 1):
         return [task() for task in tasks]
+    local = executor is None
     if executor is None:
         executor = local_executor(min(workers, len(tasks), os.cpu_count() or 1))
-    sequence = range(len(tasks)) if order is None else [int(k) for k in order]
     futures: dict[int, Future[T]] = {k: executor.submit(tasks[k]) for k in sequence}
     try:
         return [futures[k].result() for k in range(len(tasks))]
-    except BaseException:
+    except BaseException as exc:
         for future in futures.values():  # do not finish work nobody will see
             future.cancel()
+        if local and not isinstance(exc, Exception):
+            # Interrupted (Ctrl-C): the running tasks would keep the reused workers busy and the
+            # next call would wait for them; stop those workers (the next call starts new ones).
+            executor.shutdown(wait=False, kill_workers=True)  # type: ignore[call-arg]
         raise

@@ -100,3 +100,58 @@ def test_the_local_pool_runs_in_processes_and_raises_a_workers_error():
 def test_an_executor_without_submit_is_refused_by_name():
     with pytest.raises(ValueError, match=r"executor must be a concurrent.futures.Executor \(got str\)"):
         check_executor("pool")
+
+
+def test_an_order_that_is_not_a_permutation_is_refused():
+    tasks = [partial(_square, k) for k in range(3)]
+    with pytest.raises(ValueError, match=r"order must be a permutation of the 3 task indices \(got \[0, 0, 1\]\)"):
+        run_tasks(tasks, workers=2, order=[0, 0, 1])
+
+
+def test_an_interrupt_stops_the_local_pools_workers(monkeypatch):
+    """Ctrl-C while waiting: the reused workers are stopped, so that the next call does not wait
+    behind tasks nobody will see; a task's own error leaves the pool as it is."""
+    from concurrent.futures import Future
+
+    from sloshsim import _pool
+
+    class Interrupted(Future):
+        def result(self, timeout=None):
+            raise KeyboardInterrupt
+
+    class Fake:
+        def __init__(self):
+            self.shutdowns = []
+
+        def submit(self, fn):
+            return Interrupted()
+
+        def shutdown(self, wait=True, kill_workers=False):
+            self.shutdowns.append((wait, kill_workers))
+
+    fake = Fake()
+    monkeypatch.setattr(_pool, "local_executor", lambda workers: fake)
+    with pytest.raises(KeyboardInterrupt):
+        run_tasks([partial(_square, k) for k in range(3)], workers=2)
+    assert fake.shutdowns == [(False, True)]
+    with ThreadPoolExecutor(2) as ex, pytest.raises(KeyboardInterrupt):  # a user's executor is theirs
+        run_tasks([partial(_square, k) for k in range(3)], executor=_Wrap(ex))
+
+
+class _Wrap:
+    """A user's executor whose futures are interrupted while waited for."""
+
+    def __init__(self, ex):
+        self.ex = ex
+
+    def submit(self, fn):
+        from concurrent.futures import Future
+
+        class F(Future):
+            def result(self, timeout=None):
+                raise KeyboardInterrupt
+
+        return F()
+
+    def shutdown(self, *a, **k):  # pragma: no cover - must not be called
+        raise AssertionError("a user's executor was shut down")

@@ -76,6 +76,12 @@ def edges_against_floquet():
 
 
 def coverage(n: int):
+    response_coverage(n)
+    backbone_coverage(n)
+
+
+def response_coverage(n: int):
+    """Response fits (α, C, γ) to n realizations of 3 % noise on one set of exact orbits."""
     print(f"\ninterval coverage over {n} noise realizations")
     NU = np.round(
         np.concatenate([np.linspace(0.86, 0.95, 4), np.arange(0.965, 1.03, 0.007), np.linspace(1.05, 1.2, 4)]), 4
@@ -95,9 +101,9 @@ def coverage(n: int):
     print(
         f"  response points (3 % noise, {len(NU) * 2} points, {time.perf_counter() - t0:.0f} s): rms z "
         f"{np.sqrt(np.mean(z**2, 0)).round(2)} (0.51 expected), outside {np.sum(np.abs(z) > 1, 0)} of {n} "
-        f"for alpha, C, gamma"
+        f"for alpha, C, gamma; the truth inside {int(np.sum(np.abs(z) <= 1))} of {z.size} intervals "
+        f"({100 * np.mean(np.abs(z) <= 1):.1f} %)"
     )
-    backbone_coverage(n)
 
 
 def backbone_coverage(n: int):
@@ -315,7 +321,13 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--backbone-coverage", type=int, default=0, metavar="N", help="only the backbones' coverage over N decays"
     )
+    ap.add_argument(
+        "--response-coverage", type=int, default=0, metavar="N", help="only the response fits' coverage over N sets"
+    )
     args = ap.parse_args(argv)
+    if args.response_coverage:
+        response_coverage(args.response_coverage)
+        return 0
     if args.backbone_coverage:
         backbone_coverage(args.backbone_coverage)
         return 0

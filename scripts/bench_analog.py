@@ -119,18 +119,7 @@ def run_all_rate(sim, steps: int, repeats: int) -> float:
 def move_batch_rates(model, tank, members: int, repeats: int):
     """(members × steps)/s of a batch of planned moves on 1 and on 2 threads, and one member's steps."""
     moves = [planned_move(model, T) for T in np.linspace(0.8, 1.6, members)]
-    duration = 2.5
-    t_eval = np.linspace(0.0, duration, 11)  # few samples: the stepping is what is timed
-    out: dict[int, float] = {}
-    steps = 0
-    for _ in range(repeats):
-        for threads in (1, 2):
-            t0 = time.perf_counter()
-            runs = analog.simulate_batch(model, moves, duration, threads=threads, t_eval=t_eval, tank=tank)
-            wall = time.perf_counter() - t0
-            steps = run_steps(t_eval, runs[0].meta["timestep"])
-            out[threads] = max(out.get(threads, 0.0), members * steps / wall)
-    return out[1], out[2], steps
+    return _thread_rates(model, tank, moves, 2.5, repeats)
 
 
 def rotary_state(model: BauerModel, nu: float = 1.005, forcing: float = 0.005) -> np.ndarray:
@@ -220,17 +209,22 @@ def _rate(m, d, steps: int) -> float:
 def batch_rates(model, tank, members: int, periods: float, repeats: int):
     """(members × steps)/s of a batch on 1 and on 2 threads, and the steps of one member."""
     exs = [Harmonic.from_ratio(model, nu, 0.005) for nu in np.linspace(0.85, 1.15, members)]
-    duration = periods * exs[0].period
+    return _thread_rates(model, tank, exs, periods * exs[0].period, repeats)
+
+
+def _thread_rates(model, tank, excitations, duration: float, repeats: int):
+    """(members × steps)/s of ``simulate_batch`` over ``excitations`` on 1 and on 2 threads (best of
+    ``repeats``), and one member's steps."""
     t_eval = np.linspace(0.0, duration, 11)  # few samples: the stepping is what is timed
     out: dict[int, float] = {}
     steps = 0
     for _ in range(repeats):
         for threads in (1, 2):
             t0 = time.perf_counter()
-            runs = analog.simulate_batch(model, exs, duration, threads=threads, t_eval=t_eval, tank=tank)
+            runs = analog.simulate_batch(model, excitations, duration, threads=threads, t_eval=t_eval, tank=tank)
             wall = time.perf_counter() - t0
             steps = run_steps(t_eval, runs[0].meta["timestep"])
-            out[threads] = max(out.get(threads, 0.0), members * steps / wall)
+            out[threads] = max(out.get(threads, 0.0), len(excitations) * steps / wall)
     return out[1], out[2], steps
 
 

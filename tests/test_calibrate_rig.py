@@ -67,21 +67,17 @@ def test_rig_options_refuse_bad_values_by_name(kw, match):
         calibrate.synthetic_record(TRUTH, MOVE, 1.0, tank=TANK, rate=100.0, **kw)
 
 
+#: synthetic_record's settings for a record without noise, sampled at 200 Hz.
+QUIET = {"rate": 200.0, "displacement_noise": 0.0, "force_noise": 0.0, "wave_noise": 0.0, "cg_noise": 0.0}
+
+
 def test_cg_needs_the_tank():
     with pytest.raises(ValueError, match="streams 'cg' needs the tank"):
         calibrate.synthetic_record(TRUTH, MOVE, 1.0, rate=100.0, streams=("cg",))
 
 
 def test_each_rig_effect_is_what_it_says():
-    quiet = {
-        "rate": 200.0,
-        "displacement_noise": 0.0,
-        "force_noise": 0.0,
-        "wave_noise": 0.0,
-        "cg_noise": 0.0,
-        "streams": ("force", "wave", "cg"),
-        "engine": "reference",
-    }
+    quiet = {**QUIET, "streams": ("force", "wave", "cg"), "engine": "reference"}
     clean = calibrate.synthetic_record(TRUTH, MOVE, 3.0, tank=TANK, **quiet)
     t = clean["t_s"]
     # drift: the offset grows linearly
@@ -132,14 +128,7 @@ def test_encoder_steps_set_the_noise_the_spline_smooths_over():
 
 
 def test_cg_is_the_liquids_centre_of_mass_in_both_engines():
-    quiet = {
-        "rate": 200.0,
-        "displacement_noise": 0.0,
-        "force_noise": 0.0,
-        "wave_noise": 0.0,
-        "cg_noise": 0.0,
-        "streams": ("force", "cg"),
-    }
+    quiet = {**QUIET, "streams": ("force", "cg")}
     ref = calibrate.synthetic_record(TRUTH, MOVE, 4.0, tank=TANK, engine="reference", **quiet)
     mj = calibrate.synthetic_record(TRUTH, MOVE, 4.0, tank=TANK, engine="mujoco", **quiet)
     # The two engines: measured 1.4e-8 of the largest displacement apart.

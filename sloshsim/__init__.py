@@ -64,6 +64,7 @@ from .pendulum import PendulumModel
 from .periodic import PeriodicOrbit, ShootingError
 from .rectangular import RectangularTank
 from .regimes import classify
+from .rigid import RigidMotion
 from .stability import Floquet, Regime, RegimeMap, floquet, regime_map
 from .tank import CylindricalTank, Tank, bessel_roots
 from .trajectory import Trajectory
@@ -119,6 +120,7 @@ __all__ = [
     "Still",
     "Tank",
     "TankMotion",
+    "RigidMotion",
     "Trajectory",
     "analog",
     "axisym",

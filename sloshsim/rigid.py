@@ -1,0 +1,274 @@
+"""Any rigid tank motion: three translations and three rotations (docs/rigid_motion.md).
+
+A :class:`RigidMotion` moves the tank frame by six excitations, each any
+:class:`~sloshsim.Excitation` (``Harmonic``, ``Chirp``, a piecewise polynomial
+``Prescribed``, ``Still``):
+
+* ``x``, ``y``, ``z``: the world position of the *pivot* (m), a point on the tank
+  axis ``pivot`` metres above the quiescent liquid's centre of gravity, along
+  MuJoCo's X, Y and Z (Z up; the paper's lateral y is Y, its z is X);
+* ``yaw``, ``pitch``, ``roll``: the tank's orientation as three angles (rad)
+  about the pivot, applied as a gimbal, outermost first:
+
+      R = R_Z(ψ) · R_X(−φ) · R_Y(θ),
+
+  ψ = yaw about the vertical (right-handed about +Z), φ = pitch with the
+  paper's sign (positive tilts the top toward +Y: a right-handed rotation about
+  −X, as :class:`~sloshsim.TankMotion` has it), θ = roll (positive tilts the top
+  toward +X: right-handed about +Y).  A tank-frame point ρ (origin at the
+  quiescent c.g.) is at  r = p + R (ρ − (0, 0, pivot)).
+
+The angles are a representation with exact derivatives (each excitation's rate
+and acceleration are analytic), so the body's angular velocity Ω and angular
+acceleration Ω̇ follow from them without differencing (:meth:`body_kinematics`).
+The representation is singular only where the middle angle reaches ±90°, far
+beyond a tank's tilt.
+
+:class:`~sloshsim.TankMotion` ``(lateral, pitch, pivot)`` is the special case
+``RigidMotion(y=lateral, pitch=pitch, pivot=pivot)`` (:func:`as_rigid`), and a
+RigidMotion that only moves along Y and pitches turns back into one
+(:meth:`RigidMotion.as_tank_motion`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import _validate as v
+from ._motionfn import scalar_motion
+from ._typing import ArrayLike, FloatArray
+from .excitation import Excitation, Still, as_excitation, excitation_from_dict
+from .motion import MAX_PIVOT, PITCH_WARNING, PitchWarning, TankMotion, _check_twice_differentiable
+
+__all__ = ["RigidMotion", "as_rigid", "AXES", "rotation_matrix", "body_kinematics_from_angles"]
+
+#: The six components in the order of :meth:`RigidMotion.sample`'s column triples.
+AXES: tuple[str, ...] = ("x", "y", "z", "yaw", "pitch", "roll")
+
+#: The gimbal's unit axes in their own (local) frames: yaw about +Z, pitch about −X, roll about +Y.
+_GIMBAL_AXES = (np.array([0.0, 0.0, 1.0]), np.array([-1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+
+
+def _axis_rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
+    """Rotation matrices (..., 3, 3) by ``angle`` (...) about the unit ``axis`` (Rodrigues)."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
+    K = np.array(
+        [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]],
+    )
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def rotation_matrix(yaw: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> FloatArray:
+    """R = R_Z(ψ) R_X(−φ) R_Y(θ), shape (..., 3, 3): tank frame → world."""
+    out = np.eye(3)
+    for axis, angle in zip(_GIMBAL_AXES, (yaw, pitch, roll)):
+        out = out @ _axis_rotation(axis, np.asarray(angle, dtype=float))
+    return np.asarray(out, dtype=float)
+
+
+def body_kinematics_from_angles(angles: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """R (n, 3, 3), Ω (n, 3) and Ω̇ (n, 3) in the tank frame from the gimbal's angles.
+
+    ``angles`` is (n, 9): (ψ, ψ̇, ψ̈, φ, φ̇, φ̈, θ, θ̇, θ̈).  Along the chain R = R1 R2 R3,
+    each link's body rate is Ω_k = R_kᵀ Ω_(k−1) + e_k ȧ_k and, differentiating,
+    Ω̇_k = R_kᵀ Ω̇_(k−1) − ȧ_k e_k × (R_kᵀ Ω_(k−1)) + e_k ä_k (Ω̇ is the same vector
+    differentiated in either frame).
+    """
+    angles = np.atleast_2d(np.asarray(angles, dtype=float))
+    n = len(angles)
+    R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    W = np.zeros((n, 3))
+    Wd = np.zeros((n, 3))
+    for k, e in enumerate(_GIMBAL_AXES):
+        a, ad, add = angles[:, 3 * k], angles[:, 3 * k + 1], angles[:, 3 * k + 2]
+        Rk = _axis_rotation(e, a)
+        RkT = np.swapaxes(Rk, -1, -2)
+        W_in = np.einsum("nij,nj->ni", RkT, W)
+        Wd = np.einsum("nij,nj->ni", RkT, Wd) - ad[:, None] * np.cross(e, W_in) + add[:, None] * e
+        W = W_in + ad[:, None] * e
+        R = R @ Rk
+    return R, W, Wd
+
+
+@dataclass(frozen=True)
+class RigidMotion:
+    """Prescribed rigid motion of the tank: three translations and three rotations.
+
+    Parameters
+    ----------
+    x, y, z : Excitation or None
+        World position of the pivot along MuJoCo X, Y (the paper's lateral y) and
+        Z (up), m, from its rest position (None: still).
+    yaw, pitch, roll : Excitation or None
+        The gimbal angles, rad (None: still): yaw ψ about the vertical, pitch φ
+        (top toward +Y, the paper's sign), roll θ (top toward +X); R = R_Z(ψ)
+        R_X(−φ) R_Y(θ).  Each needs its angle, rate and acceleration (a
+        ``Prescribed`` angle needs ``disp`` and ``vel``).
+    pivot : float
+        Height of the pivot above the quiescent liquid's centre of gravity, on the
+        tank axis, m (within ±:data:`~sloshsim.motion.MAX_PIVOT`; default 0).
+
+    Warns
+    -----
+    PitchWarning
+        If a pitch or roll amplitude that can be read off its excitation exceeds
+        10° (the liquid parameters' small-angle validity; yaw is not limited).
+    """
+
+    if TYPE_CHECKING:
+        x: Excitation = field(default_factory=Still)
+        y: Excitation = field(default_factory=Still)
+        z: Excitation = field(default_factory=Still)
+        yaw: Excitation = field(default_factory=Still)
+        pitch: Excitation = field(default_factory=Still)
+        roll: Excitation = field(default_factory=Still)
+
+        def __init__(
+            self,
+            x: Excitation | None = None,
+            y: Excitation | None = None,
+            z: Excitation | None = None,
+            yaw: Excitation | None = None,
+            pitch: Excitation | None = None,
+            roll: Excitation | None = None,
+            pivot: float = 0.0,
+        ) -> None: ...
+    else:
+        x: Excitation | None = None
+        y: Excitation | None = None
+        z: Excitation | None = None
+        yaw: Excitation | None = None
+        pitch: Excitation | None = None
+        roll: Excitation | None = None
+    pivot: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in AXES:
+            object.__setattr__(self, name, as_excitation(getattr(self, name), name))
+        object.__setattr__(self, "pivot", v.in_range("pivot", self.pivot, -MAX_PIVOT, MAX_PIVOT))
+        for name in ("yaw", "pitch", "roll"):
+            _check_twice_differentiable(name, getattr(self, name))
+        for name in ("pitch", "roll"):
+            amp = getattr(getattr(self, name), "amplitude", None)
+            if amp is not None and float(amp) > PITCH_WARNING:
+                warnings.warn(
+                    f"{name} amplitude {float(amp):.4g} rad exceeds {PITCH_WARNING:.4g} rad (10°), the "
+                    f"small-angle validity of the liquid model's linear-theory parameters",
+                    PitchWarning,
+                    stacklevel=3,
+                )
+
+    def component(self, name: str) -> Excitation:
+        """The excitation of one of :data:`AXES`."""
+        if name not in AXES:
+            raise ValueError(f"component must be one of {', '.join(AXES)} (got {name!r})")
+        return getattr(self, name)
+
+    @property
+    def moving(self) -> tuple[str, ...]:
+        """The components that are not :class:`~sloshsim.Still`, in the order of :data:`AXES`."""
+        return tuple(n for n in AXES if not isinstance(getattr(self, n), Still))
+
+    @property
+    def rotates(self) -> bool:
+        """True if any angle moves."""
+        return any(n in self.moving for n in ("yaw", "pitch", "roll"))
+
+    @property
+    def max_frequency(self) -> float:
+        """Highest circular frequency of any component, rad/s."""
+        return max(float(getattr(self, n).max_frequency or 0.0) for n in AXES)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Where any component's acceleration or one of its derivatives jumps, s."""
+        return tuple(sorted({b for n in AXES for b in getattr(self, n).breakpoints}))
+
+    def as_tank_motion(self) -> TankMotion | None:
+        """The equal :class:`~sloshsim.TankMotion` if only ``y`` and ``pitch`` move, else None."""
+        if set(self.moving) <= {"y", "pitch"}:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PitchWarning)
+                return TankMotion(self.y, self.pitch, self.pivot)
+        return None
+
+    def sample(self, t: ArrayLike) -> FloatArray:
+        """(x, ẋ, ẍ, y, ẏ, ÿ, z, ż, z̈, ψ, ψ̇, ψ̈, φ, φ̇, φ̈, θ, θ̇, θ̈) at ``t``, shape (len(t), 18)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        ones = np.ones_like(t)
+        cols = []
+        for name in AXES:
+            ex = getattr(self, name)
+            cols += [ex.displacement(t), ex.velocity(t), ex.acceleration(t)]
+        return np.column_stack([np.asarray(c, dtype=float) * ones for c in cols])
+
+    def rotation(self, t: ArrayLike) -> FloatArray:
+        """R(t), tank frame → world, shape (len(t), 3, 3)."""
+        s = self.sample(t)
+        return rotation_matrix(s[:, 9], s[:, 12], s[:, 15])
+
+    def body_kinematics(self, t: ArrayLike, gravity: float = 9.80665) -> dict[str, FloatArray]:
+        """The motion as the tank feels it at ``t`` (n,), all in the tank frame.
+
+        Returns ``R`` (n, 3, 3) tank → world; ``position`` (n, 3), ``velocity``,
+        ``acceleration`` of the pivot (world, m, m/s, m/s²); ``specific_force``
+        f = Rᵀ(p̈ + g e_Z) (n, 3; m/s²: what an accelerometer at the pivot reads, so
+        a tank at rest reads (0, 0, g)); ``omega`` Ω and ``omega_dot`` Ω̇ (n, 3;
+        rad/s, rad/s²), the body's angular velocity and acceleration.
+        """
+        s = self.sample(t)
+        R, W, Wd = body_kinematics_from_angles(s[:, 9:18])
+        acc = s[:, [2, 5, 8]].copy()
+        acc[:, 2] += gravity
+        return {
+            "R": R,
+            "position": s[:, [0, 3, 6]],
+            "velocity": s[:, [1, 4, 7]],
+            "acceleration": s[:, [2, 5, 8]],
+            "specific_force": np.einsum("nji,nj->ni", R, acc),
+            "omega": W,
+            "omega_dot": Wd,
+        }
+
+    def scalar_components(self) -> tuple[Callable[[float], tuple[float, float, float]], ...]:
+        """``t -> (x, ẋ, ẍ)`` in plain floats per component (the engines' inner loops)."""
+        return tuple(scalar_motion(getattr(self, n)) for n in AXES)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"type": "RigidMotion"}
+        for name in AXES:
+            d[name] = getattr(self, name).to_dict()
+        d["pivot"] = self.pivot
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> RigidMotion | None:
+        parts = {name: excitation_from_dict(d.get(name, {"type": "Still"})) for name in AXES}
+        if any(p is None for p in parts.values()):
+            return None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PitchWarning)
+            return cls(**parts, pivot=d.get("pivot", 0.0))
+
+
+def as_rigid(motion: RigidMotion | TankMotion | Excitation | None) -> RigidMotion:
+    """A :class:`RigidMotion` from any motion (a TankMotion, an excitation: lateral along Y, None: still)."""
+    if isinstance(motion, RigidMotion):
+        return motion
+    if motion is None or isinstance(motion, (Excitation, TankMotion)):
+        from .motion import as_motion
+
+        tm = as_motion(motion)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PitchWarning)
+            return RigidMotion(y=tm.lateral, pitch=tm.pitch, pivot=tm.pivot)
+    raise ValueError(
+        f"motion must be a RigidMotion, a TankMotion, an Excitation (Harmonic, Chirp, Prescribed, Still) "
+        f"or None (got {type(motion).__name__})"
+    )

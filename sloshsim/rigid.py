@@ -7,16 +7,19 @@ A :class:`RigidMotion` moves the tank frame by six excitations, each any
 * ``x``, ``y``, ``z``: the world position of the *pivot* (m), a point on the tank
   axis ``pivot`` metres above the quiescent liquid's centre of gravity, along
   MuJoCo's X, Y and Z (Z up; the paper's lateral y is Y, its z is X);
-* ``yaw``, ``pitch``, ``roll``: the tank's orientation as three angles (rad)
-  about the pivot, applied as a gimbal, outermost first:
+* ``pitch``, ``yaw``, ``roll``: the tank's orientation as three angles (rad)
+  about the pivot, named as the moment columns of :class:`~sloshsim.Trajectory`
+  (the paper's and a rocket's convention: the tank axis is the roll axis) and
+  applied as a gimbal, outermost first:
 
-      R = R_Z(ψ) · R_X(−φ) · R_Y(θ),
+      R = R_Z(ρ) · R_X(−φ) · R_Y(χ),
 
-  ψ = yaw about the vertical (right-handed about +Z), φ = pitch with the
-  paper's sign (positive tilts the top toward +Y: a right-handed rotation about
-  −X, as :class:`~sloshsim.TankMotion` has it), θ = roll (positive tilts the top
-  toward +X: right-handed about +Y).  A tank-frame point ρ (origin at the
-  quiescent c.g.) is at  r = p + R (ρ − (0, 0, pivot)).
+  ρ = roll about the tank axis, which at rest is the vertical (right-handed about
+  +Z: counter-clockwise seen from above; a robot would call it yaw), φ = pitch
+  with the paper's sign (positive tilts the top toward +Y: a right-handed rotation
+  about −X, as :class:`~sloshsim.TankMotion` has it), χ = yaw (positive tilts the
+  top toward +X, the paper's z: right-handed about +Y).  A tank-frame point ρ
+  (origin at the quiescent c.g.) is at  r = p + R (ρ − (0, 0, pivot)).
 
 The angles are a representation with exact derivatives (each excitation's rate
 and acceleration are analytic), so the body's angular velocity Ω and angular
@@ -45,12 +48,16 @@ from ._typing import ArrayLike, FloatArray
 from .excitation import Excitation, Still, as_excitation, excitation_from_dict
 from .motion import MAX_PIVOT, PITCH_WARNING, PitchWarning, TankMotion, _check_twice_differentiable
 
-__all__ = ["RigidMotion", "as_rigid", "AXES", "rotation_matrix", "body_kinematics_from_angles"]
+__all__ = ["RigidMotion", "as_rigid", "AXES", "GIMBAL", "rotation_matrix", "body_kinematics_from_angles"]
 
 #: The six components in the order of :meth:`RigidMotion.sample`'s column triples.
-AXES: tuple[str, ...] = ("x", "y", "z", "yaw", "pitch", "roll")
+AXES: tuple[str, ...] = ("x", "y", "z", "pitch", "yaw", "roll")
 
-#: The gimbal's unit axes in their own (local) frames: yaw about +Z, pitch about −X, roll about +Y.
+#: The gimbal's angles, outermost first (R = R_Z(roll) R_X(−pitch) R_Y(yaw)).
+GIMBAL: tuple[str, ...] = ("roll", "pitch", "yaw")
+
+#: The gimbal's unit axes in their own (local) frames, in the order of :data:`GIMBAL`: roll about +Z,
+#: pitch about −X, yaw about +Y.
 _GIMBAL_AXES = (np.array([0.0, 0.0, 1.0]), np.array([-1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
 
 
@@ -64,10 +71,10 @@ def _axis_rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
     return np.eye(3) + s * K + (1.0 - c) * (K @ K)
 
 
-def rotation_matrix(yaw: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> FloatArray:
-    """R = R_Z(ψ) R_X(−φ) R_Y(θ), shape (..., 3, 3): tank frame → world."""
+def rotation_matrix(pitch: ArrayLike, yaw: ArrayLike, roll: ArrayLike) -> FloatArray:
+    """R = R_Z(roll) R_X(−pitch) R_Y(yaw), shape (..., 3, 3): tank frame → world."""
     out = np.eye(3)
-    for axis, angle in zip(_GIMBAL_AXES, (yaw, pitch, roll)):
+    for axis, angle in zip(_GIMBAL_AXES, (roll, pitch, yaw)):
         out = out @ _axis_rotation(axis, np.asarray(angle, dtype=float))
     return np.asarray(out, dtype=float)
 
@@ -75,7 +82,8 @@ def rotation_matrix(yaw: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> FloatA
 def body_kinematics_from_angles(angles: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """R (n, 3, 3), Ω (n, 3) and Ω̇ (n, 3) in the tank frame from the gimbal's angles.
 
-    ``angles`` is (n, 9): (ψ, ψ̇, ψ̈, φ, φ̇, φ̈, θ, θ̇, θ̈).  Along the chain R = R1 R2 R3,
+    ``angles`` is (n, 9), in the order of :data:`GIMBAL`: (roll, its rate and acceleration,
+    pitch, …, yaw, …).  Along the chain R = R1 R2 R3,
     each link's body rate is Ω_k = R_kᵀ Ω_(k−1) + e_k ȧ_k and, differentiating,
     Ω̇_k = R_kᵀ Ω̇_(k−1) − ȧ_k e_k × (R_kᵀ Ω_(k−1)) + e_k ä_k (Ω̇ is the same vector
     differentiated in either frame).
@@ -105,11 +113,11 @@ class RigidMotion:
     x, y, z : Excitation or None
         World position of the pivot along MuJoCo X, Y (the paper's lateral y) and
         Z (up), m, from its rest position (None: still).
-    yaw, pitch, roll : Excitation or None
-        The gimbal angles, rad (None: still): yaw ψ about the vertical, pitch φ
-        (top toward +Y, the paper's sign), roll θ (top toward +X); R = R_Z(ψ)
-        R_X(−φ) R_Y(θ).  Each needs its angle, rate and acceleration (a
-        ``Prescribed`` angle needs ``disp`` and ``vel``).
+    pitch, yaw, roll : Excitation or None
+        The gimbal angles, rad (None: still): pitch φ (top toward +Y, the paper's
+        sign), yaw χ (top toward +X), roll ρ about the tank axis (counter-clockwise
+        seen from above); R = R_Z(ρ) R_X(−φ) R_Y(χ).  Each needs its angle, rate
+        and acceleration (a ``Prescribed`` angle needs ``disp`` and ``vel``).
     pivot : float
         Height of the pivot above the quiescent liquid's centre of gravity, on the
         tank axis, m (within ±:data:`~sloshsim.motion.MAX_PIVOT`; default 0).
@@ -117,16 +125,17 @@ class RigidMotion:
     Warns
     -----
     PitchWarning
-        If a pitch or roll amplitude that can be read off its excitation exceeds
-        10° (the liquid parameters' small-angle validity; yaw is not limited).
+        If a pitch or yaw amplitude that can be read off its excitation exceeds
+        10° (the liquid parameters' small-angle validity; roll about the tank axis
+        is not limited).
     """
 
     if TYPE_CHECKING:
         x: Excitation = field(default_factory=Still)
         y: Excitation = field(default_factory=Still)
         z: Excitation = field(default_factory=Still)
-        yaw: Excitation = field(default_factory=Still)
         pitch: Excitation = field(default_factory=Still)
+        yaw: Excitation = field(default_factory=Still)
         roll: Excitation = field(default_factory=Still)
 
         def __init__(
@@ -134,8 +143,8 @@ class RigidMotion:
             x: Excitation | None = None,
             y: Excitation | None = None,
             z: Excitation | None = None,
-            yaw: Excitation | None = None,
             pitch: Excitation | None = None,
+            yaw: Excitation | None = None,
             roll: Excitation | None = None,
             pivot: float = 0.0,
         ) -> None: ...
@@ -143,8 +152,8 @@ class RigidMotion:
         x: Excitation | None = None
         y: Excitation | None = None
         z: Excitation | None = None
-        yaw: Excitation | None = None
         pitch: Excitation | None = None
+        yaw: Excitation | None = None
         roll: Excitation | None = None
     pivot: float = 0.0
 
@@ -152,9 +161,9 @@ class RigidMotion:
         for name in AXES:
             object.__setattr__(self, name, as_excitation(getattr(self, name), name))
         object.__setattr__(self, "pivot", v.in_range("pivot", self.pivot, -MAX_PIVOT, MAX_PIVOT))
-        for name in ("yaw", "pitch", "roll"):
+        for name in GIMBAL:
             _check_twice_differentiable(name, getattr(self, name))
-        for name in ("pitch", "roll"):
+        for name in ("pitch", "yaw"):
             amp = getattr(getattr(self, name), "amplitude", None)
             if amp is not None and float(amp) > PITCH_WARNING:
                 warnings.warn(
@@ -178,7 +187,7 @@ class RigidMotion:
     @property
     def rotates(self) -> bool:
         """True if any angle moves."""
-        return any(n in self.moving for n in ("yaw", "pitch", "roll"))
+        return any(n in self.moving for n in GIMBAL)
 
     @property
     def max_frequency(self) -> float:
@@ -199,7 +208,8 @@ class RigidMotion:
         return None
 
     def sample(self, t: ArrayLike) -> FloatArray:
-        """(x, ẋ, ẍ, y, ẏ, ÿ, z, ż, z̈, ψ, ψ̇, ψ̈, φ, φ̇, φ̈, θ, θ̇, θ̈) at ``t``, shape (len(t), 18)."""
+        """(x, ẋ, ẍ, y, ẏ, ÿ, z, ż, z̈, then pitch, yaw, roll with their rates and accelerations)
+        at ``t``, shape (len(t), 18): a triple per component of :data:`AXES`."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         ones = np.ones_like(t)
         cols = []
@@ -223,7 +233,7 @@ class RigidMotion:
         rad/s, rad/s²), the body's angular velocity and acceleration.
         """
         s = self.sample(t)
-        R, W, Wd = body_kinematics_from_angles(s[:, 9:18])
+        R, W, Wd = body_kinematics_from_angles(s[:, [15, 16, 17, 9, 10, 11, 12, 13, 14]])
         acc = s[:, [2, 5, 8]].copy()
         acc[:, 2] += gravity
         return {

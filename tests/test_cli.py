@@ -221,6 +221,9 @@ def _one_line_error(code, err, *needles):
         (["teleport"], ["teleport"]),
         (["simulate", "--pivot", "nan"], ["--pivot", "must be a finite number (in m) (got 'nan')"]),
         (["params", "--modes", "100000"], ["--modes", "integer in [1, 1000]", "100000"]),
+        (["response", "--simulate", "5000"], ["--simulate", "integer in [0, 1000]", "5000"]),
+        (["params", "--sweep-fill", "--levels", "100000"], ["--levels", "integer in [2, 10000]", "100000"]),
+        (["regimes", "--forcing", *["0.01"] * 101], ["--forcing", "at most 100 amplitudes", "(got 101)"]),
     ],
 )
 def test_bad_flags_exit_2_with_one_line(argv, needles, capsys, tmp_path, monkeypatch):

@@ -120,6 +120,13 @@ MAX_PATH_SAMPLES = 1_000_000
 #: The most numbers a run keeps (samples x values per sample): some 160 MB in each copy
 #: the integrator and the Trajectory make; hours of the default tank, seconds of 1000 modes.
 MAX_RUN_VALUES = 20_000_000
+#: The most time-domain runs a response figure overlays (each one a run of --duration).
+MAX_OVERLAID_RUNS = 1000
+#: The most fill levels of a fill sweep (each one a tank's parameters; finite elements for a tank
+#: of revolution at its --resolution).
+MAX_LEVELS = 10_000
+#: The most excitation amplitudes of one regime map (each one a continuation over the sweep).
+MAX_FORCINGS = 100
 #: The highest spring order p (force ~ r^(2p-1)): its stiffness scales as a^(2-2p), which for
 #: p beyond some 25 leaves floating point at the ends of :data:`SIZES`.
 MAX_ORDER = 20

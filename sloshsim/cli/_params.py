@@ -17,7 +17,7 @@ import numpy as np
 from .. import config as cfg
 from ..axisym import AxisymmetricTank
 from ..tank import CylindricalTank
-from ._common import _RANGED, Subparsers, _common, _emit, _integer_at_least, _modes, _pos, _settings
+from ._common import _RANGED, MAX_LEVELS, Subparsers, _common, _emit, _integer_at_least, _modes, _pos, _settings
 
 
 def add_params(sub: Subparsers) -> None:
@@ -57,7 +57,12 @@ def add_params(sub: Subparsers) -> None:
         help="the parameters at --levels fill heights from --fill-height down to 1/levels of it: "
         "a table (or --json) and a plot (--out)",
     )
-    g.add_argument("--levels", type=_integer_at_least(2), default=50, help="fill levels of --sweep-fill (default 50)")
+    g.add_argument(
+        "--levels",
+        type=_integer_at_least(2, MAX_LEVELS),
+        default=50,
+        help=f"fill levels of --sweep-fill, 2 to {MAX_LEVELS} (default 50)",
+    )
     g.add_argument(
         "--out",
         default="sloshsim-fill-sweep.png",

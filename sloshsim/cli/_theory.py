@@ -20,7 +20,9 @@ import numpy as np
 from .. import config as cfg
 from ._common import (
     _D,
+    MAX_FORCINGS,
     MAX_MODES,
+    MAX_OVERLAID_RUNS,
     Subparsers,
     _check_run,
     _common,
@@ -92,10 +94,10 @@ def add_response(sub: Subparsers) -> None:
     _sweep_options(rs, 401)
     rs.add_argument(
         "--simulate",
-        type=_integer_at_least(0),
+        type=_integer_at_least(0, MAX_OVERLAID_RUNS),
         default=0,
         metavar="N",
-        help="also overlay N time-domain reference runs (default 0)",
+        help=f"also overlay N time-domain reference runs, at most {MAX_OVERLAID_RUNS} (default 0)",
     )
     rs.add_argument(
         "--duration", type=_pos, metavar="S", help=f"length of each overlaid run, s (default {_fmt(_D.duration)})"
@@ -151,7 +153,8 @@ def add_regimes(sub: Subparsers) -> None:
         type=_pos,
         nargs="+",
         metavar="Y0_A",
-        help="excitation amplitudes y0/a, nondimensional (default: --amplitude / radius)",
+        help=f"excitation amplitudes y0/a, nondimensional, at most {MAX_FORCINGS} of them "
+        f"(default: --amplitude / radius)",
     )
     rg.set_defaults(func=_cmd_regimes)
 
@@ -160,6 +163,11 @@ def _cmd_regimes(args: argparse.Namespace) -> int:
     from .. import figures
 
     s = _settings(args)
+    if args.forcing and len(args.forcing) > MAX_FORCINGS:
+        raise ValueError(
+            f"--forcing takes at most {MAX_FORCINGS} amplitudes, each a continuation over the sweep "
+            f"(got {len(args.forcing)})"
+        )
     forcings = [s.f] if not args.forcing else args.forcing
     folder, name = _plot_target(args.out, "regimes")
     with _as_set(folder, name) as tmp_folder:

@@ -117,6 +117,12 @@ def check_run(duration: float | None, rtol: float, atol: float) -> float:
     return duration
 
 
+#: The most numbers (samples x state values) a run's default sampling keeps: some 800 MB in
+#: each copy the integrator and the Trajectory make.  Longer runs pass the samples they need
+#: (``t_eval``); the command line's cap is lower (``cli._common.MAX_RUN_VALUES``).
+MAX_DEFAULT_VALUES = 100_000_000
+
+
 def default_t_eval(
     model: _Timed | float,
     excitation: Excitation | TankMotion | None,
@@ -125,9 +131,27 @@ def default_t_eval(
     per_period: int = 50,
 ) -> FloatArray:
     """Samples at ``per_period`` points per shortest period: the model's fastest natural
-    one (``model.fastest_frequency``, or a frequency in rad/s) or the motion's."""
-    n = int(math.ceil(duration / default_spacing(model, excitation, per_period))) + 1
-    return np.linspace(t0, t0 + duration, n)
+    one (``model.fastest_frequency``, or a frequency in rad/s) or the motion's.
+
+    Raises
+    ------
+    ValueError
+        Naming ``duration`` (and the longest that fits) if the samples times the model's
+        state size exceed :data:`MAX_DEFAULT_VALUES`, before anything is allocated.
+    """
+    spacing = default_spacing(model, excitation, per_period)
+    n = math.ceil(duration / spacing) + 1
+    width = 4 if isinstance(model, (int, float)) else int(getattr(model, "state_size", 4) or 4)
+    if n * width > MAX_DEFAULT_VALUES:
+        longest = (MAX_DEFAULT_VALUES // width - 1) * spacing
+        unit = 10.0 ** (math.floor(math.log10(longest)) - 3)
+        longest = math.floor(longest / unit) * unit  # four digits, rounded down: it fits
+        raise ValueError(
+            f"duration must be at most {longest:.4g} s at the default sampling ({per_period} samples per "
+            f"shortest period, {spacing:.3g} s apart; got {duration:g} s: {n:.3g} samples of {width} values, "
+            f"over {MAX_DEFAULT_VALUES:.0e} numbers); pass t_eval with the samples you need"
+        )
+    return np.linspace(t0, t0 + duration, int(n))
 
 
 def default_spacing(model: _Timed | float, excitation: Excitation | TankMotion | None, per_period: int = 50) -> float:

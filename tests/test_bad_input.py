@@ -115,3 +115,17 @@ def test_a_pivot_at_the_bound_runs_or_diverges_cleanly(model):
         motion = TankMotion(pitch=Harmonic(0.01, model.omega), pivot=1e4)
         with pytest.raises(sloshsim.SloshDivergence):
             sloshsim.reference.simulate(model, motion, 0.5)
+
+
+@pytest.mark.parametrize("engine", ["reference", "mujoco"])
+def test_a_run_too_long_for_its_default_sampling_is_refused_before_it_allocates(model, engine):
+    # 1e9 s at 50 samples per period would be some 1e11 samples: refused at once, naming the
+    # duration and the longest that fits, in either engine.
+    with pytest.raises(ValueError, match=r"^duration must be at most [0-9.e+]+ s at the default sampling") as err:
+        sloshsim.engines.simulate(engine, model, Harmonic(0.001, 10.0), 1e9)
+    assert "got 1e+09 s" in str(err.value) and "t_eval" in str(err.value)
+    assert len(str(err.value).splitlines()) == 1
+    # The longest duration it names still runs (its sampling only is checked here).
+    longest = float(str(err.value).split()[5])
+    t = model.default_t_eval(Harmonic(0.001, 10.0), longest)
+    assert t.size * model.state_size <= sloshsim._integrate.MAX_DEFAULT_VALUES

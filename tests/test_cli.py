@@ -894,3 +894,21 @@ def test_a_flag_over_a_config_files_value_is_what_is_checked(capsys, tmp_path):
     (tmp_path / "big.toml").write_text("[model]\nmodes = 100000\n")
     r = run_json(capsys, "params", "--config", str(tmp_path / "big.toml"), "--modes", "1")
     assert len(r["modes"]) == 1
+
+
+def test_bode_takes_modes_sphere_damping_and_pivot_from_a_config_file_and_flags_override(tmp_path, capsys):
+    cfg_file = tmp_path / "run.toml"
+    cfg_file.write_text("[model]\nmodes = 2\nsphere_damping = 0.05\n\n[excitation]\npivot = 0.1\n")
+    common = ["bode", "--config", str(cfg_file), "--points", "20", "--motion", "pitch"]
+    r = run_json(capsys, *common, "--out", str(tmp_path / "a.png"))
+    assert len(r["modes_hz"]) == 2
+    assert r["settings"]["modes"] == 2 and r["settings"]["sphere_damping"] == 0.05 and r["settings"]["pivot"] == 0.1
+    # The file's values reach the model: the moment differs from the defaults' (3 modes, no c_s, pivot 0).
+    d = run_json(capsys, "bode", "--points", "20", "--motion", "pitch", "--out", str(tmp_path / "d.png"))
+    assert len(d["modes_hz"]) == 3 and d["moment"]["magnitude"] != r["moment"]["magnitude"]
+    # Flags override the file.
+    f = run_json(
+        capsys, *common, "--modes", "3", "--sphere-damping", "0", "--pivot", "0", "--out", str(tmp_path / "f.png")
+    )
+    assert f["settings"]["modes"] == 3 and f["settings"]["sphere_damping"] == 0.0 and f["settings"]["pivot"] == 0.0
+    assert f["moment"]["magnitude"] == d["moment"]["magnitude"]

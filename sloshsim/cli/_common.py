@@ -347,8 +347,6 @@ def _settings(args: argparse.Namespace, base: cfg.Settings = _D) -> cfg.Settings
         "pitch_nu",
         "pivot",
     )
-    if getattr(args, "command", None) == "bode":
-        keys = tuple(k for k in keys if k not in ("modes", "sphere_damping", "pivot"))  # its own options
     s = s.replace(**{k: getattr(args, k, None) for k in keys})
     if s.shape != "cylinder" and getattr(args, "command", "params") not in ("params", "bode"):
         raise ValueError(

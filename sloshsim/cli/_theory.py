@@ -204,6 +204,10 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Slosh modes of a Bode plot unless set (a run's default is 1).
+BODE_MODES = 3
+
+
 def add_bode(sub: Subparsers) -> None:
     """The ``bode`` subcommand: the tank and model options, the linear model's own."""
     bd = sub.add_parser(
@@ -221,15 +225,16 @@ def add_bode(sub: Subparsers) -> None:
         "and the pitch moment on the tank per unit lateral displacement or pitch angle, against "
         "frequency, with the slosh modes marked (docs/control.md).",
     )
-    bd.add_argument("--modes", type=_modes, default=3, help=f"slosh modes, 1 to {MAX_MODES} (default 3)")
+    bd.add_argument(
+        "--modes", type=_modes, help=f"slosh modes, 1 to {MAX_MODES} (default {BODE_MODES}, or the --config file's)"
+    )
     bd.add_argument("--motion", choices=("lateral", "pitch"), default="lateral", help="input motion (default lateral)")
     bd.add_argument(
         "--pivot",
         type=_number("finite", "m"),
-        default=0.0,
-        help="pitch axis height above the quiescent c.g., m (default 0)",
+        help="pitch axis height above the quiescent c.g., m (default 0, or the --config file's)",
     )
-    bd.add_argument("--sphere-damping", type=_nonneg, default=0.0, help="c_s, N m s (default 0)")
+    bd.add_argument("--sphere-damping", type=_nonneg, help="c_s, N m s (default 0, or the --config file's)")
     bd.add_argument("--f-min", type=_pos, metavar="HZ", help="lowest frequency, Hz (default 0.1 f_1)")
     bd.add_argument("--f-max", type=_pos, metavar="HZ", help="highest frequency, Hz (default 1.5 f_N)")
     bd.add_argument("--points", type=_points, default=400, help="frequencies (default 400)")
@@ -244,15 +249,17 @@ def _cmd_bode(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".png":
         raise ValueError(f"--out must end in .png (got {args.out!r}); the values go beside it as .csv and .json")
-    s = _settings(args)
+    # Its defaults differ from a run's in the modes only; a --config file's modes, sphere
+    # damping and pivot count, and the flags override them.
+    s = _settings(args, _D.replace(modes=BODE_MODES))
     liquid = LiquidModel.from_tank(
         s.tank,
-        n_modes=args.modes,
+        n_modes=s.modes,
         alpha=s.alpha,
         gamma=s.gamma,
         order=s.order,
-        C=[s.C] + [None] * (args.modes - 1),
-        sphere_damping=args.sphere_damping,
+        C=[s.C] + [None] * (s.modes - 1),
+        sphere_damping=s.sphere_damping,
     )
     f1 = liquid.omega / (2 * math.pi)
     f_min = args.f_min if args.f_min is not None else 0.1 * f1
@@ -260,11 +267,11 @@ def _cmd_bode(args: argparse.Namespace) -> int:
     if not f_min < f_max:
         raise ValueError(f"--f-min must be below --f-max (got {f_min:g} >= {f_max:g} Hz)")
     f = np.geomspace(f_min, f_max, args.points)
-    data = lti.bode_data(liquid, f, motion=args.motion, pivot=args.pivot)
+    data = lti.bode_data(liquid, f, motion=args.motion, pivot=s.pivot)
     fig = lti.bode_figure(
         data,
-        title=f"a = {s.radius:g} m, h = {s.fill_height:g} m, {args.modes} modes: "
-        f"{args.motion} motion (pivot {args.pivot:g} m above the c.g.)",
+        title=f"a = {s.radius:g} m, h = {s.fill_height:g} m, {s.modes} modes: "
+        f"{args.motion} motion (pivot {s.pivot:g} m above the c.g.)",
     )
     csv_path, json_path = out.with_suffix(".csv"), out.with_suffix(".json")
     cols = [f] + [

@@ -912,3 +912,27 @@ def test_bode_takes_modes_sphere_damping_and_pivot_from_a_config_file_and_flags_
     )
     assert f["settings"]["modes"] == 3 and f["settings"]["sphere_damping"] == 0.0 and f["settings"]["pivot"] == 0.0
     assert f["moment"]["magnitude"] == d["moment"]["magnitude"]
+
+
+def test_plan_tilts_about_the_pivot_of_its_flag_or_config_file(tmp_path, capsys):
+    move = ["plan", "--distance", "0.2", "--duration", "1.5", "--tilt", "--rate", "100"]
+    at_cg = run_json(capsys, *move, "--out", str(tmp_path / "a.csv"))
+    above = run_json(capsys, *move, "--pivot", "0.1", "--out", str(tmp_path / "b.csv"))
+    assert at_cg["settings"]["pivot"] == 0.0 and above["settings"]["pivot"] == 0.1
+    # The pivot reaches the planner: another axis, another move (its peak wave differs).
+    assert above["predicted"]["peak_wave_m"] != at_cg["predicted"]["peak_wave_m"]
+    cfg_file = tmp_path / "plan.toml"
+    cfg_file.write_text("[excitation]\npivot = 0.1\n")
+    from_file = run_json(capsys, *move, "--config", str(cfg_file), "--out", str(tmp_path / "c.csv"))
+    assert from_file["predicted"] == above["predicted"]
+    # Without --tilt the pivot is refused on the command line (a file's is not used).
+    code, _, err = run(capsys, "plan", "--distance", "0.2", "--duration", "1.5", "--pivot", "0.1", "--out", "x.csv")
+    _one_line_error(code, err, "--pivot", "--tilt", "0.1")
+
+
+def test_plan_takes_the_modes_of_a_config_file(tmp_path, capsys):
+    cfg_file = tmp_path / "plan.toml"
+    cfg_file.write_text("[model]\nmodes = 2\n")
+    move = ["plan", "--distance", "0.2", "--duration", "1.5", "--rate", "100", "--config", str(cfg_file)]
+    assert run_json(capsys, *move, "--out", str(tmp_path / "a.csv"))["modes"] == 2
+    assert run_json(capsys, *move, "--modes", "1", "--out", str(tmp_path / "b.csv"))["modes"] == 1

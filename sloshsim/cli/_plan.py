@@ -65,11 +65,17 @@ def add_plan(sub: Subparsers) -> None:
         help="bound on the wall wave after the move, m (default: every mode at rest)",
     )
     g.add_argument("--tilt", action="store_true", help="also plan the tank's pitch (tilting into the acceleration)")
+    g.add_argument(
+        "--pivot",
+        type=_number("finite", "m"),
+        metavar="M",
+        help="with --tilt: the pitch axis's height above the quiescent c.g., m (default 0, or the --config file's)",
+    )
     g.add_argument("--shaper", choices=("zv", "zvd", "ei"), help="shape a minimum-jerk move instead of optimising")
     g.add_argument(
         "--insensitivity", type=_pos, metavar="V", help="tolerable vibration of the EI shaper, fraction (default 0.05)"
     )
-    g.add_argument("--modes", type=_modes, default=1, help="slosh modes brought to rest (default 1)")
+    g.add_argument("--modes", type=_modes, help="slosh modes brought to rest (default 1, or the --config file's)")
     g.add_argument(
         "--engine",
         choices=cfg.ENGINES,
@@ -109,6 +115,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     # The model a run of these settings simulates (--modes is s.modes): every model
     # option of the settings, the sphere's damper of a --config too, reaches the planner.
     model = s.system
+    if args.pivot is not None and not args.tilt:
+        raise ValueError(f"--pivot is the axis of the tilt: give it with --tilt (got --pivot {args.pivot:g})")
     if args.shaper:
         if args.tilt or args.max_wave is not None or args.residual is not None:
             raise ValueError(
@@ -140,6 +148,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             max_wave=args.max_wave,
             residual=args.residual,
             tilt=args.tilt,
+            pivot=s.pivot if args.tilt else 0.0,
             engine=args.engine,
             tank=s.tank,
             max_velocity=args.max_velocity,
@@ -156,7 +165,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     shaper = getattr(move, "shaper", None)
     result = {
         "settings": s.to_dict(),
-        "modes": args.modes,
+        "modes": s.modes,
         "method": move.method,
         "distance_m": args.distance,
         "duration_s": move.duration,

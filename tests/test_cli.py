@@ -936,3 +936,34 @@ def test_plan_takes_the_modes_of_a_config_file(tmp_path, capsys):
     move = ["plan", "--distance", "0.2", "--duration", "1.5", "--rate", "100", "--config", str(cfg_file)]
     assert run_json(capsys, *move, "--out", str(tmp_path / "a.csv"))["modes"] == 2
     assert run_json(capsys, *move, "--modes", "1", "--out", str(tmp_path / "b.csv"))["modes"] == 1
+
+
+def test_demo_replaces_its_folder_as_one_set(tmp_path, capsys, monkeypatch):
+    from sloshsim import figures, render
+
+    monkeypatch.setattr(render, "unavailable_reason", lambda: "no OpenGL/EGL rendering available (test)")
+    monkeypatch.setattr(
+        figures._regimes, "regime_figure", lambda *a, **k: (_ for _ in ()).throw(config.Unavailable("x"))
+    )
+    folder = tmp_path / "demo"
+    folder.mkdir()
+    (folder / "slosh.mp4").write_bytes(b"an earlier demo's movie")
+    (folder / "notes.txt").write_text("the user's own file")
+    code, _, err = run(capsys, "demo", "--duration", "3", "--out", str(folder))
+    assert code == 0, err
+    first = {f.name: f.read_bytes() for f in folder.iterdir()}
+    # The earlier demo's movie, which this one did not make, is gone; the user's file stays.
+    assert "slosh.mp4" not in first and first["notes.txt"] == b"the user's own file"
+    assert {"summary.json", "time_history.png", "response.png", "trajectory_reference.npz"} <= set(first)
+    summary = json.loads(first["summary.json"])
+    assert all(Path(p).parent == folder for p in summary["files"].values())
+
+    def fail(*a, **k):
+        raise RuntimeError("the response failed (test)")
+
+    monkeypatch.setattr(figures._response, "response_figure", fail)
+    with pytest.raises(RuntimeError, match="the response failed"):
+        cli.main(["demo", "--duration", "4", "--out", str(folder)])
+    # Nothing of the failed run: the folder is the first run's, byte for byte, and no temporaries.
+    assert {f.name: f.read_bytes() for f in folder.iterdir()} == first
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -11,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._io import atomic_set
 from ..config import Settings, Unavailable, simulate
 from . import _regimes, _response
 from ._common import _write_json
@@ -43,14 +46,69 @@ def demo(
     no EGL/OpenGL is available, is skipped with a one-line notice through
     ``log``.
 
+    The files are one set: written into a temporary folder beside ``out`` and
+    moved into it together at the end, so that a run that fails or is
+    interrupted leaves the previous demo's files as they were; a file of an
+    earlier demo that this one does not write (the movie of a run with
+    animation, say) is removed, so that the folder holds one demo's files.
+
     Returns
     -------
     dict
         Everything printed, as numbers, and the paths written.
     """
-    log = log or (lambda *a, **k: None)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    final = Path(out)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+    try:
+        result = _demo(settings, work, animate=animate, progress=progress, log=log or (lambda *a, **k: None))
+        files: dict[str, Path] = result["files"]
+        for key, path in files.items():
+            files[key] = final / Path(path).name
+        result["out"] = final
+        _write_json(result, work / "summary.json")
+        names = sorted(p.name for p in work.iterdir())
+        with atomic_set(*(final / n for n in names)) as temps:
+            for name, tmp in zip(names, temps, strict=True):
+                os.replace(work / name, tmp)
+        for name in DEMO_FILES:  # what an earlier demo wrote and this one did not
+            stale = final / name
+            if name not in names and stale.is_file():
+                stale.unlink()
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    if log:
+        log(
+            f"wrote {', '.join(sorted(Path(p).name for p in result['files'].values()))} to {final}/ "
+            f"in {result['elapsed_s']:.0f} s"
+        )
+    return result
+
+
+#: Every file a demo may write (the names :func:`demo` replaces as one set).
+DEMO_FILES = (
+    "time_history.png",
+    "trajectory_reference.npz",
+    "trajectory_mujoco.npz",
+    "response.png",
+    "response.json",
+    "regimes.png",
+    "regimes.json",
+    "slosh.mp4",
+    "frame.png",
+    "summary.json",
+)
+
+
+def _demo(
+    settings: Settings,
+    out: Path,
+    *,
+    animate: bool,
+    progress: bool | None,
+    log: Callable[[str], object],
+) -> dict[str, Any]:
+    """The demo's runs and files, written into ``out`` (a private folder); its result."""
     t_start = time.perf_counter()
     tank, model = settings.tank, settings.model
     files: dict[str, Path] = {}
@@ -170,9 +228,4 @@ def demo(
             log(f"animation: {info.frames} frames at {info.fps:g} fps, t = {info.start:g}..{info.end:g} s, real time")
     result["elapsed_s"] = time.perf_counter() - t_start
     files["summary"] = out / "summary.json"
-    _write_json(result, out / "summary.json")
-    log(
-        f"wrote {', '.join(sorted(str(Path(p).name) for p in result['files'].values()))} to {out}/ "
-        f"in {result['elapsed_s']:.0f} s"
-    )
     return result

@@ -967,3 +967,16 @@ def test_demo_replaces_its_folder_as_one_set(tmp_path, capsys, monkeypatch):
     # Nothing of the failed run: the folder is the first run's, byte for byte, and no temporaries.
     assert {f.name: f.read_bytes() for f in folder.iterdir()} == first
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+
+
+def test_plan_without_plot_removes_the_plot_of_the_previous_move(tmp_path, capsys):
+    out = tmp_path / "move.csv"
+    argv = ["plan", "--distance", "0.2", "--duration", "1.5", "--shaper", "zv", "--rate", "100", "--out", str(out)]
+    assert cli.main([*argv, "--plot"]) == 0
+    assert (tmp_path / "move.png").is_file()
+    assert cli.main(argv) == 0  # another move, no plot: the old plot would show the wrong move
+    assert sorted(_files(tmp_path)) == ["move.csv", "move.json"]
+    # A PNG of that name that no plan wrote (its JSON does not name it) stays.
+    (tmp_path / "move.png").write_bytes(b"the user's own picture")
+    assert cli.main(argv) == 0
+    assert (tmp_path / "move.png").read_bytes() == b"the user's own picture"

@@ -178,12 +178,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     }
     plot = out.with_suffix(".png") if args.plot else None
     result["plot"] = plot
+    stale = None if plot else _previous_plot(json_path)
     # The path, its prediction and its plot are one set: all replace the previous run's, or none.
     with atomic_set(out, json_path, *([plot] if plot else [])) as tmps:
         np.savetxt(tmps[0], values, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
         if plot:
             move.plot(tmps[2])
         tmps[1].write_text(json.dumps(cfg.jsonable(result), indent=2, allow_nan=False) + "\n")
+    if stale is not None:  # the previous run's plot, of another move: not left beside this one
+        stale.unlink(missing_ok=True)
     _emit(
         args,
         {**result, "json": json_path},
@@ -193,3 +196,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         f"{p['residual_wave_m'] * 1000:.4g} mm; wrote {out} and {json_path}" + (f" and {plot}" if plot else ""),
     )
     return 0
+
+
+def _previous_plot(json_path: Path) -> Path | None:
+    """The plot a previous ``plan --plot`` wrote beside ``json_path``, as its JSON names it, if it is there."""
+    try:
+        previous = json.loads(json_path.read_text()).get("plot")
+    except (OSError, ValueError, AttributeError):
+        return None
+    png = json_path.with_suffix(".png")
+    return png if isinstance(previous, str) and Path(previous) == png and png.is_file() else None

@@ -60,15 +60,17 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
 def atomic_set(*paths: str | os.PathLike[str]) -> Iterator[tuple[Path, ...]]:
     """Yield temporary paths for ``paths``; on success move them all into place, or none.
 
-    The temporary paths have the targets' names in a private folder beside the
-    first target (so that writers choosing a format by extension still work,
-    and a rename is a rename on the same file system).  The caller writes every
-    one of them.  On success each target is replaced in turn; if a replacement
-    fails (or the process is interrupted), the targets already replaced get
-    their previous content back (or are removed if they did not exist), and the
-    error names the target that could not be written.  On any exception in the
-    body nothing is moved, and the folders made for the targets are removed
-    again (those still empty).  The temporary folder is always removed.
+    The temporary paths have the targets' names in a private folder beside each
+    target's folder (one per folder the targets are in), so that writers
+    choosing a format by extension still work, and every move is a rename on
+    the target's own file system (a set may span several).  The caller writes
+    every one of them.  On success each target is replaced in turn; if a
+    replacement fails (or the process is interrupted), the targets already
+    replaced get their previous content back (or are removed if they did not
+    exist), and the error names the target that could not be written.  On any
+    exception in the body nothing is moved, and the folders made for the
+    targets are removed again (those still empty).  The temporary folders are
+    always removed.
 
     Parameters
     ----------
@@ -89,33 +91,41 @@ def atomic_set(*paths: str | os.PathLike[str]) -> Iterator[tuple[Path, ...]]:
     made = [d for t in targets for d in (t.parent, *t.parent.parents) if not d.exists()]
     for t in targets:
         t.parent.mkdir(parents=True, exist_ok=True)
-    folder = Path(tempfile.mkdtemp(prefix=f".{targets[0].stem}.", dir=targets[0].parent))
+    folders: dict[Path, Path] = {}
     try:
-        temps = tuple(folder / t.name for t in targets)
+        for t in targets:
+            if t.parent not in folders:
+                folders[t.parent] = Path(tempfile.mkdtemp(prefix=f".{t.stem}.", dir=t.parent))
+        temps = tuple(folders[t.parent] / t.name for t in targets)
         yield temps
         for tmp, target in zip(temps, targets, strict=True):
             if not tmp.exists():
                 raise FileNotFoundError(f"{str(target)!r} was not written")
             os.chmod(tmp, 0o666 & ~_umask())
-        _commit(folder, temps, targets)
+        _commit(temps, targets)
     except BaseException:
-        shutil.rmtree(folder, ignore_errors=True)
+        for folder in folders.values():
+            shutil.rmtree(folder, ignore_errors=True)
         for d in sorted(set(made), key=lambda d: len(d.parts), reverse=True):
             with contextlib.suppress(OSError):  # only if empty: what another writer put there stays
                 d.rmdir()
         raise
     finally:
-        shutil.rmtree(folder, ignore_errors=True)
+        for folder in folders.values():
+            shutil.rmtree(folder, ignore_errors=True)
 
 
-def _commit(folder: Path, temps: tuple[Path, ...], targets: tuple[Path, ...]) -> None:
-    """Replace every target by its temporary file; on any failure undo the replacements done."""
+def _commit(temps: tuple[Path, ...], targets: tuple[Path, ...]) -> None:
+    """Replace every target by its temporary file; on any failure undo the replacements done.
+
+    A target's previous content is kept beside its temporary file (the same file system).
+    """
     backups: list[tuple[Path, Path | None]] = []  # (target, its previous content or None), in the order done
     try:
         for i, (tmp, target) in enumerate(zip(temps, targets, strict=True)):
             old: Path | None = None
             if target.exists():
-                old = folder / f".previous.{i}"
+                old = tmp.parent / f".previous.{i}"
                 try:
                     os.link(target, old)
                 except OSError:  # no hard links here: a copy keeps the previous content as well

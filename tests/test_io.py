@@ -1,7 +1,10 @@
 """Atomic output: the final name holds a whole file or nothing new."""
 
 import os
+import shutil
 import stat
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -117,7 +120,6 @@ def test_single_file_failing_rename_names_the_target(tmp_path, monkeypatch):
 
 import csv  # noqa: E402
 import zipfile  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -245,3 +247,46 @@ def test_missing_trajectory_file_stays_an_oserror(tmp_path):
         Trajectory.load(tmp_path / "none.npz")
     with pytest.raises(FileNotFoundError):
         Trajectory.load(tmp_path / "none.csv")
+
+
+def test_set_spanning_folders_moves_each_file_within_its_own_folder(tmp_path, monkeypatch):
+    # A rename across file systems fails (EXDEV); here every folder counts as its own file
+    # system, so a set whose files were staged beside only one of its targets would fail.
+    import errno
+
+    (tmp_path / "one").mkdir()
+    (tmp_path / "two").mkdir()
+    a, b = tmp_path / "one" / "run.csv", tmp_path / "two" / "run.json"
+    b.write_text("old json")
+    real = os.replace
+
+    def replace(src, dst):
+        if Path(src).parent.parent != Path(dst).parent:
+            raise OSError(errno.EXDEV, "Invalid cross-device link")
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with atomic_set(a, b) as (ta, tb):
+        assert ta.parent.parent == a.parent and tb.parent.parent == b.parent
+        ta.write_text("new csv")
+        tb.write_text("new json")
+    assert (a.read_text(), b.read_text()) == ("new csv", "new json")
+    assert [p.name for p in (tmp_path / "one").iterdir()] == ["run.csv"]
+    assert [p.name for p in (tmp_path / "two").iterdir()] == ["run.json"]
+
+
+@pytest.mark.skipif(
+    not Path("/dev/shm").is_dir() or os.stat("/dev/shm").st_dev == os.stat(tempfile.gettempdir()).st_dev,
+    reason="needs /dev/shm on a file system of its own",
+)
+def test_set_spanning_two_real_file_systems(tmp_path):
+    shm = Path(tempfile.mkdtemp(dir="/dev/shm"))
+    try:
+        a, b = tmp_path / "run.csv", shm / "run.json"
+        with atomic_set(a, b) as (ta, tb):
+            ta.write_text("csv")
+            tb.write_text("json")
+        assert (a.read_text(), b.read_text()) == ("csv", "json")
+        assert [p.name for p in shm.iterdir()] == ["run.json"]
+    finally:
+        shutil.rmtree(shm, ignore_errors=True)

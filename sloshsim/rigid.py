@@ -36,7 +36,7 @@ RigidMotion that only moves along Y and pitches turns back into one
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -44,8 +44,9 @@ import numpy as np
 
 from . import _validate as v
 from ._motionfn import scalar_motion
+from ._poses import excitation_from_dict, excitation_to_dict, joint_log_poses, pose_excitations
 from ._typing import ArrayLike, FloatArray
-from .excitation import Excitation, Still, as_excitation, excitation_from_dict
+from .excitation import Excitation, Prescribed, Still, as_excitation
 from .motion import MAX_PIVOT, PITCH_WARNING, PitchWarning, TankMotion, _check_twice_differentiable
 
 __all__ = ["RigidMotion", "as_rigid", "AXES", "GIMBAL", "rotation_matrix", "body_kinematics_from_angles"]
@@ -173,6 +174,112 @@ class RigidMotion:
                     stacklevel=3,
                 )
 
+    @classmethod
+    def from_poses(
+        cls,
+        times: ArrayLike,
+        positions: ArrayLike,
+        orientations: ArrayLike,
+        *,
+        pivot: float = 0.0,
+        smoothing: float | Sequence[float] | None = None,
+        max_frequency: float = 0.0,
+    ) -> RigidMotion:
+        """The rigid motion through sampled poses of the tank (docs/rigid_motion_input.md).
+
+        Parameters
+        ----------
+        times : array (n,)
+            Strictly increasing, s (n >= 6); the motion keeps them (it is not shifted to
+            start at 0), and holds the first and last pose outside them.
+        positions : array (n, 3)
+            World position of the pivot at each time (MuJoCo axes, Z up), m.
+        orientations : array (n, 4) or (n, 3, 3)
+            The tank frame's orientation: unit quaternions in MuJoCo's (w, x, y, z)
+            order (norm within 1e-5 of 1; q and −q are the same rotation, so a sign
+            flip between samples does nothing), or rotation matrices tank → world.
+        pivot : float
+            Height of the pivot above the quiescent liquid's c.g., m (as the constructor's).
+        smoothing : None, 0 or (σ_position, σ_angle)
+            The noise the spline of each component may leave: the RMS distance of the
+            samples from it, a pair (m for x, y, z; rad for the angles).  None (the
+            default) estimates each component's σ from its 4th differences, as the
+            record fit does for a measured tank displacement; 0 interpolates.
+        max_frequency : float
+            The motion's highest circular frequency, rad/s (>= 0; the engines' output
+            sampling; default 0: the model's own frequencies set it).
+
+        Returns
+        -------
+        RigidMotion
+            Each component a piecewise-polynomial :class:`~sloshsim.Prescribed` (a quintic
+            spline with its exact rate and acceleration), which the compiled MuJoCo plugin runs.
+
+        Raises
+        ------
+        ValueError
+            In one line naming the parameter: shapes that do not match, fewer than six
+            samples, times not strictly increasing, NaNs, quaternions that are not unit or
+            matrices that are not rotations, a pitch (the gimbal's middle angle) beyond ±85°.
+
+        Warns
+        -----
+        PitchWarning
+            If the pitch or the yaw exceeds 10°.
+        """
+        parts = pose_excitations(times, positions, orientations, smoothing=smoothing, max_frequency=max_frequency)
+        return cls(**parts, pivot=pivot)
+
+    @classmethod
+    def from_joint_log(
+        cls,
+        robot: object,
+        times: ArrayLike,
+        q: ArrayLike,
+        body_or_site: str,
+        *,
+        pivot: float = 0.0,
+        offset_pos: ArrayLike | None = None,
+        offset_quat: ArrayLike | None = None,
+        smoothing: float | Sequence[float] | None = None,
+        max_frequency: float = 0.0,
+    ) -> RigidMotion:
+        """The rigid motion of a tank carried by a robot, from the robot's joint log.
+
+        Parameters
+        ----------
+        robot : path, MjModel or MjSpec
+            The robot: an MJCF (``<mujoco>``) or URDF (``<robot>``) file, which MuJoCo loads.
+        times : array (n,)
+            The log's times, s (as :meth:`from_poses`').
+        q : array (n, nq)
+            The joint log: the robot's ``qpos`` at each time (a free or ball joint's
+            quaternion included).
+        body_or_site : str
+            The body or site that carries the tank (``"body:NAME"`` or ``"site:NAME"``
+            if a body and a site share the name).
+        pivot : float
+            Height of the pivot above the quiescent liquid's c.g., m.
+        offset_pos, offset_quat : array (3,), array (4,), optional
+            The tank frame in the body's or site's frame: its origin, the pivot, m, and
+            its orientation, a unit quaternion (w, x, y, z) (default: the frame itself).
+        smoothing, max_frequency
+            As :meth:`from_poses`'.
+
+        Notes
+        -----
+        MuJoCo's forward kinematics (``mj_kinematics``) gives the frame's world pose at
+        each sample; moved by the offset it is the tank frame at the pivot: its origin is
+        the pivot and its z axis the tank axis.  A site on the tank's bottom centre with
+        the liquid's c.g. h above it is ``pivot=-h``.  The poses go to :meth:`from_poses`.
+        """
+        t, pos, rot = joint_log_poses(robot, times, q, body_or_site, offset_pos=offset_pos, offset_quat=offset_quat)
+        return cls.from_poses(t, pos, rot, pivot=pivot, smoothing=smoothing, max_frequency=max_frequency)
+
+    def __repr__(self) -> str:
+        parts = [f"{n}={_summary(getattr(self, n))}" for n in self.moving]
+        return f"RigidMotion({', '.join(parts + [f'pivot={self.pivot!r}'])})"
+
     def component(self, name: str) -> Excitation:
         """The excitation of one of :data:`AXES`."""
         if name not in AXES:
@@ -251,20 +358,35 @@ class RigidMotion:
         return tuple(scalar_motion(getattr(self, n)) for n in AXES)
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-able: every component's ``to_dict()``, a piecewise-polynomial Prescribed's with its
+        tables (:meth:`from_poses`' splines, a planned path), so that :meth:`from_dict` rebuilds it."""
         d: dict[str, Any] = {"type": "RigidMotion"}
         for name in AXES:
-            d[name] = getattr(self, name).to_dict()
+            d[name] = excitation_to_dict(getattr(self, name))
         d["pivot"] = self.pivot
         return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> RigidMotion | None:
+        """The motion :meth:`to_dict` saved; None if a component cannot be rebuilt (a Prescribed
+        of a user's own functions)."""
         parts = {name: excitation_from_dict(d.get(name, {"type": "Still"})) for name in AXES}
         if any(p is None for p in parts.values()):
             return None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PitchWarning)
             return cls(**parts, pivot=d.get("pivot", 0.0))
+
+
+def _summary(ex: Excitation) -> str:
+    """An excitation in a line: its repr, a Prescribed's name, span and pieces instead of its functions."""
+    if not isinstance(ex, Prescribed):
+        return repr(ex)
+    table = getattr(ex.accel, "piecewise", None)
+    if callable(table):
+        tb = table()
+        return f"Prescribed({ex.name!r}, {tb.breaks[0]:.6g}–{tb.breaks[-1]:.6g} s, {len(tb.coefficients)} pieces)"
+    return f"Prescribed({ex.name!r})"
 
 
 def as_rigid(motion: RigidMotion | TankMotion | Excitation | None) -> RigidMotion:

@@ -447,3 +447,27 @@ def test_a_robot_may_be_an_mjmodel_or_a_spec():
         np.testing.assert_allclose(fit.y.displacement([-1.0, 0.3, 2.0]), 0.82, atol=1e-12)
         np.testing.assert_allclose(fit.z.displacement([0.0, 0.7]), 0.566, atol=1e-12)
         np.testing.assert_allclose(fit.z.acceleration([0.0, 0.7]), 0.0, atol=1e-9)
+
+
+def test_a_urdf_link_on_a_fixed_joint_needs_fusestatic_off(tmp_path):
+    # MuJoCo merges a URDF's fixed-jointed links into their parent: the error says how to keep them
+    cup = (
+        '<link name="cup"><inertial><mass value="0.1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
+        'ixz="0" iyz="0"/></inertial></link><joint name="f" type="fixed"><parent link="hand"/>'
+        '<child link="cup"/><origin xyz="0.1 0 0"/></joint></robot>'
+    )
+    fused, kept = tmp_path / "fused.urdf", tmp_path / "kept.urdf"
+    fused.write_text(URDF.replace("</robot>", cup))
+    kept.write_text(
+        URDF.replace("</robot>", cup).replace(
+            '<robot name="two_link">', '<robot name="two_link"><mujoco><compiler fusestatic="false"/></mujoco>'
+        )
+    )
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    q = np.column_stack([0.5 * np.sin(2.0 * t), 0.05 * np.sin(3.0 * t)])
+    with pytest.raises(ValueError, match=r"got 'cup'; bodies: world, upper, hand; .*fusestatic=\"false\""):
+        RigidMotion.from_joint_log(fused, t, q, "cup")
+    a = RigidMotion.from_joint_log(kept, t, q, "cup")
+    b = RigidMotion.from_joint_log(fused, t, q, "hand", offset_pos=(0.1, 0.0, 0.0))
+    tt = np.linspace(0.0, 1.0, 51)
+    np.testing.assert_allclose(a.sample(tt), b.sample(tt), atol=1e-9)

@@ -471,3 +471,28 @@ def test_a_urdf_link_on_a_fixed_joint_needs_fusestatic_off(tmp_path):
     b = RigidMotion.from_joint_log(fused, t, q, "hand", offset_pos=(0.1, 0.0, 0.0))
     tt = np.linspace(0.0, 1.0, 51)
     np.testing.assert_allclose(a.sample(tt), b.sample(tt), atol=1e-9)
+
+
+def test_the_compiled_plugin_runs_a_pose_spline_as_the_python_callback_and_the_reference_do():
+    # y and pitch from poses (a TankMotion of two splines): the plugin evaluates the tables in C;
+    # measured 2e-14 from the Python callback and 2.6e-8 from the reference engine (peak 4.7)
+    import sloshsim
+    from sloshsim import analog
+    from sloshsim.analog import _native
+
+    if not _native.available():
+        pytest.skip(_native.reason())
+    model = sloshsim.BauerModel.from_tank(sloshsim.CylindricalTank(radius=0.15, fill_height=0.3), gamma=0.01)
+    w = 0.9 * model.omega
+    truth = RigidMotion(y=Harmonic(0.004, w), pitch=Harmonic(0.02, w))
+    t = np.arange(0.0, 3.0 + 1e-9, 0.005)
+    k = truth.body_kinematics(t)
+    motion = RigidMotion.from_poses(t, k["position"], k["R"], max_frequency=w).as_tank_motion()
+    assert motion is not None
+    te = np.linspace(0.0, 2.0, 201)
+    compiled = analog.simulate(model, motion, 2.0, t_eval=te, callback="compiled", initial="rest")
+    python = analog.simulate(model, motion, 2.0, t_eval=te, callback="python", initial="rest")
+    ref = sloshsim.reference.simulate(model, motion, 2.0, t_eval=te, initial="rest")
+    scale = np.abs(ref.state).max()
+    assert np.abs(compiled.state - python.state).max() < 1e-10 * scale
+    assert np.abs(compiled.state - ref.state).max() < 1e-6 * scale

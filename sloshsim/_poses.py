@@ -355,14 +355,15 @@ def _short(names: list[str], most: int = 10) -> str:
     return shown + (f", … ({len(names) - most} more)" if len(names) > most else "")
 
 
-def load_robot(robot: object) -> mujoco.MjModel:
-    """An MjModel from an MjModel, an MjSpec, or the path of an MJCF (<mujoco>) or URDF (<robot>) file."""
+def load_robot(robot: object) -> tuple[mujoco.MjModel, str]:
+    """(MjModel, "MJCF", "URDF" or "model") from an MjModel, an MjSpec, or the path of an MJCF
+    (<mujoco>) or URDF (<robot>) file."""
     import mujoco
 
     if isinstance(robot, mujoco.MjModel):
-        return robot
+        return robot, "model"
     if isinstance(robot, mujoco.MjSpec):
-        return robot.compile()
+        return robot.compile(), "model"
     if not isinstance(robot, (str, Path)):
         raise ValueError(
             f"robot must be an MjModel, an MjSpec or the path of an MJCF or URDF file "
@@ -381,15 +382,15 @@ def load_robot(robot: object) -> mujoco.MjModel:
         raise ValueError(
             f"robot must be an MJCF (<mujoco>) or URDF (<robot>) file (got {str(path)!r}, whose root is <{root}>)"
         )
+    kind = "MJCF" if root == "mujoco" else "URDF"
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        return mujoco.MjModel.from_xml_path(str(path)), kind
     except ValueError as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        kind = "MJCF" if root == "mujoco" else "URDF"
         raise ValueError(f"robot: MuJoCo cannot load the {kind} file {str(path)!r}: {first}") from None
 
 
-def _frame(model: mujoco.MjModel, body_or_site: str) -> tuple[str, int]:
+def _frame(model: mujoco.MjModel, body_or_site: str, source: str = "model") -> tuple[str, int]:
     """("body" or "site", its id) of a name, "body:NAME" or "site:NAME"."""
     import mujoco
 
@@ -409,10 +410,15 @@ def _frame(model: mujoco.MjModel, body_or_site: str) -> tuple[str, int]:
         return "site", site
     bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)
     sites = _names(model, mujoco.mjtObj.mjOBJ_SITE, model.nsite)
+    hint = (
+        "; MuJoCo merges a URDF's links on fixed joints into their parent unless the URDF has "
+        '<mujoco><compiler fusestatic="false"/></mujoco>'
+        if source == "URDF"
+        else ""
+    )
     raise ValueError(
         f"body_or_site must name a body or a site of the robot (got {body_or_site!r}; bodies: {_short(bodies)}; "
-        f"sites: {_short(sites)}; a URDF's links on fixed joints are merged into their parent unless it "
-        f'has <mujoco><compiler fusestatic="false"/></mujoco>)'
+        f"sites: {_short(sites)}{hint})"
     )
 
 
@@ -449,8 +455,8 @@ def joint_log_poses(
     import mujoco
 
     t = check_times(times)
-    model = load_robot(robot)
-    kind, ident = _frame(model, body_or_site)
+    model, source = load_robot(robot)
+    kind, ident = _frame(model, body_or_site, source)
     o_pos, o_rot = _offset(offset_pos, offset_quat)
     log = _float_array("q", q, f"a joint log (n, nq) = ({t.size}, {model.nq})")
     if log.ndim == 1 and model.nq == 1:

@@ -152,6 +152,7 @@ def test_round_trip_through_json():
     assert back is not None
     tt = np.linspace(-0.5, 6.5, 301)
     np.testing.assert_array_equal(back.sample(tt), fit.sample(tt))
+    assert back == fit
     assert back.pivot == -0.05 and back.breakpoints == fit.breakpoints and back.max_frequency == 3.0
     plain = RigidMotion.from_dict(reference().to_dict())
     assert plain == reference()
@@ -393,7 +394,7 @@ def _bad_logs(tmp_path):
             (ARM, t, q, "cup"),
             {},
             r"body_or_site must name a body or a site of the robot \(got 'cup'; bodies: world, upper_arm, forearm, "
-            r"hand, tool; sites: ft, mount; .*fusestatic",
+            r"hand, tool; sites: ft, mount\)$",
         ),
         (
             (text, t, q, "mount"),

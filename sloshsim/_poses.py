@@ -263,7 +263,7 @@ def _tables(spline: UnivariateSpline, t0: float) -> tuple[PoseTable, PoseTable, 
     from scipy.interpolate import BSpline, PPoly
 
     def table(spl: UnivariateSpline, before: float, after: float) -> PoseTable:
-        # FITPACK's full knot vector, coefficients and degree, as calibrate/_motion.py reads them.
+        # FITPACK's full knot vector, coefficients and degree, as sloshsim/_measured.py reads them.
         t, c, k = spl._eval_args  # type: ignore[attr-defined]
         pp = PPoly.from_spline(BSpline(t, c, k))  # type: ignore[arg-type]
         x = np.asarray(pp.x, dtype=float)
@@ -280,9 +280,9 @@ def _tables(spline: UnivariateSpline, t0: float) -> tuple[PoseTable, PoseTable, 
 
 def _component(t: FloatArray, y: FloatArray, sigma: float | None, name: str, max_frequency: float) -> Prescribed:
     """One component's smoothing spline as a piecewise-polynomial Prescribed (times as given)."""
-    # The record fit's spline (calibrate/_motion.py): FITPACK's quintic smoothing spline,
+    # The record fit's spline (sloshsim/_measured.py): FITPACK's quintic smoothing spline,
     # s = n σ², σ estimated from the 4th differences unless given.
-    from .calibrate._motion import _noise_estimate, tank_acceleration
+    from ._measured import _noise_estimate, tank_acceleration
 
     if sigma is None:
         sigma = _noise_estimate(y) * (1.0 + MARGIN / math.sqrt(y.size))

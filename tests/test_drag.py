@@ -212,21 +212,20 @@ def test_planar_curve_and_folds_with_drag_are_the_planar_solutions():
         assert fo.amplitude == pytest.approx(dense.amplitude[i], abs=2e-3)
 
 
-def test_nonplanar_harmonic_balance_refuses_a_drag_by_name():
-    # Harmonic balance carries the drag for planar motion only: a nonplanar answer
-    # without it would be silently wrong.
+def test_only_the_undamped_nonplanar_curve_refuses_a_drag_by_name():
+    # Nonplanar harmonic balance carries the drag through its equivalent damping
+    # (tests/test_hb_drag_nonplanar.py); the undamped curve ν(A), E(A) has no damping
+    # at all, and a drag given to it would be silently dropped.
     from sloshsim import response
 
     m = BauerModel(radius=0.1, omega=10.0, C=1.0, gamma=0.01, drag=0.3)
-    for call in (
-        lambda: response.nonplanar(m, [1.0], 0.01),
-        lambda: response.nonplanar_curve(m, 0.01, [0.2]),
-        lambda: response.ritz_residual(m, 1.0, 0.01, np.array([0.1, 0.0, 0.0, 0.1])),
-    ):
-        with pytest.raises(ValueError, match="drag must be 0 for .* \\(got 0.3\\)"):
-            call()
-    # the drag-free model's answers are what they were
-    assert np.all(np.isfinite(response.ritz_residual(m.replace(drag=0.0), 1.0, 0.01, np.array([0.1, 0.0, 0.0, 0.1]))))
+    with pytest.raises(ValueError, match="drag must be 0 for .* \\(got 0.3\\)"):
+        response.nonplanar_curve(m, 0.01, [0.2])
+    X = np.array([0.1, 0.0, 0.0, 0.1])
+    with_drag = response.ritz_residual(m, 1.0, 0.01, X)
+    without = response.ritz_residual(m.replace(drag=0.0), 1.0, 0.01, X)
+    # the circle gets the exact drag ν² δ R q′: (0, −ν²δR², ν²δR², 0) more
+    np.testing.assert_allclose(with_drag - without, [0.0, -0.3 * 0.01, 0.3 * 0.01, 0.0], rtol=0, atol=1e-16)
 
 
 def test_the_planner_brings_a_model_with_drag_to_rest():

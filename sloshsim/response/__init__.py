@@ -24,8 +24,8 @@ model with C = a/L, α = ½(a/L)², p = 2 (:func:`hb_equivalent`).
 
 Layout (private submodules, everything public re-exported here):
 
-* ``_ritz`` — :func:`ritz_residual`, :func:`hb_equivalent`, :func:`spring_moments`
-  and the pieces every solver shares;
+* ``_ritz`` — :func:`ritz_residual`, :func:`hb_equivalent`, :func:`spring_moments`,
+  :func:`drag_matrix` (the drag's equivalent damping) and the pieces every solver shares;
 * ``_planar`` — :func:`planar`, :func:`planar_curve`, :func:`planar_folds`;
 * ``_undamped`` — the undamped nonplanar closed form and :func:`nonplanar_curve`;
 * ``_damped`` — continuation of the damped nonplanar solutions;
@@ -42,13 +42,14 @@ from ._free import FreeOrbits, exact_backbone
 from ._nonplanar import NonplanarResponse, nonplanar
 from ._orbit import periodic_orbit
 from ._planar import Fold, PlanarCurve, PlanarResponse, planar, planar_curve, planar_folds
-from ._ritz import hb_equivalent, ritz_residual, spring_moments
+from ._ritz import drag_matrix, hb_equivalent, ritz_residual, spring_moments
 from ._undamped import NonplanarCurve, nonplanar_curve
 
 __all__ = [
     "hb_equivalent",
     "spring_moments",
     "ritz_residual",
+    "drag_matrix",
     "PlanarResponse",
     "planar",
     "PlanarCurve",

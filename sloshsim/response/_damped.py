@@ -1,7 +1,7 @@
 """The damped nonplanar response: continuation of the four Ritz conditions from the undamped solutions.
 
-The undamped solutions (:mod:`._undamped`) are carried to the model's γ by a
-homotopy at fixed ν, traced as branches in (A, B, D, E, ν) by
+The undamped solutions (:mod:`._undamped`) are carried to the model's γ (and
+drag δ, both scaled together) by a homotopy at fixed ν, traced as branches in (A, B, D, E, ν) by
 pseudo-arclength continuation, cut at each requested ν and refined by Newton
 with the analytic Jacobian of :func:`sloshsim.response.ritz_residual`.
 """
@@ -19,8 +19,17 @@ from ._ritz import ritz_residual
 from ._undamped import _nonplanar_p2_or_general
 
 
+def _at(bm: BauerModel, g: float) -> BauerModel:
+    """The model at homotopy parameter g: γ = g without drag; with a drag, g ∈ [0, 1] scales γ and δ."""
+    if bm.drag:
+        return bm.replace(gamma=bm.gamma * g, drag=bm.drag * g)
+    return bm.replace(gamma=g)
+
+
 def _homotopy_gamma(bm: BauerModel, nu: float, f: float, X0: ArrayLike) -> FloatArray | None:
     """Follow a solution from γ = 0 to bm.gamma at fixed ν (adaptive steps); None if it folds.
+
+    With a drag the parameter runs from 0 to 1 and scales γ and δ together (:func:`_at`).
 
     Each step starts Newton from the secant predictor through the last two
     solutions, so that a converging step needs a few iterations; Newton is
@@ -28,14 +37,14 @@ def _homotopy_gamma(bm: BauerModel, nu: float, f: float, X0: ArrayLike) -> Float
     has been halved ten times, and most of the cost of a failed start is
     the Newton iterations spent on the halvings).
     """
-    g_target = bm.gamma
+    g_target = 1.0 if bm.drag else bm.gamma
     g, X, dg = 0.0, np.array(X0, dtype=float), g_target / 4.0
     g_prev: float | None = None
     X_prev = X  # read only once g_prev is set
     while g < g_target:
         g_next = min(g_target, g + dg)
         guess = X if g_prev is None else X + (X - X_prev) * ((g_next - g) / (g - g_prev))
-        Xn = _newton_fixed(bm.replace(gamma=g_next), nu, f, guess, iters=_HOMOTOPY_NEWTON)
+        Xn = _newton_fixed(_at(bm, g_next), nu, f, guess, iters=_HOMOTOPY_NEWTON)
         if Xn is None:
             dg *= 0.5
             if dg < g_target * 1e-3:
@@ -57,7 +66,8 @@ def _homotopy_gamma_batch(
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     """Many solutions at once from γ = 0 to bm.gamma at fixed ν, in ``steps`` equal steps.
 
-    Each step starts a batched Newton from the secant predictor 2X_k − X_(k−1).
+    Each step starts a batched Newton from the secant predictor 2X_k − X_(k−1);
+    a drag is scaled in the same steps as γ.
     Returns (X (m, 4), ok (m,)); a start whose Newton fails at some step (the
     solution folds in γ, i.e. the damped branch does not reach that ν) is
     dropped.
@@ -72,7 +82,10 @@ def _homotopy_gamma_batch(
             break
         guess = 2.0 * X[act] - X_prev[act] if k > 1 else X[act]
         with np.errstate(invalid="ignore", over="ignore"):
-            Xn, good = _newton_batch(bm.replace(gamma=bm.gamma * k / steps), nus[act], f, guess)
+            step = bm.replace(gamma=bm.gamma * k / steps)
+            if bm.drag:
+                step = step.replace(drag=bm.drag * k / steps)
+            Xn, good = _newton_batch(step, nus[act], f, guess)
         good &= np.max(np.abs(np.where(np.isfinite(Xn), Xn, np.inf)), axis=1) < 10.0
         X_prev[act], X[act] = X[act], np.where(good[:, None], Xn, X[act])
         ok[act[~good]] = False
@@ -96,7 +109,7 @@ def _nonplanar_damped(
     If no start survives the batched homotopy, the first ``max_starts``
     are retried with adaptive steps (:func:`_homotopy_gamma`).
     """
-    undamped = bm.replace(gamma=0.0)
+    undamped = bm.replace(gamma=0.0, drag=0.0)
     lo, hi = float(np.min(nus)), float(np.max(nus))
     probe = np.linspace(max(0.05, lo - 0.1), hi + 0.1, 25)
     und = _nonplanar_p2_or_general(undamped, probe, f)

@@ -1,4 +1,4 @@
-"""Every nonplanar harmonic-balance solution at each ν (:func:`nonplanar`), damped or not."""
+"""Every nonplanar harmonic-balance solution at each ν (:func:`nonplanar`), damped (viscous, drag) or not."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy.typing as npt
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ._damped import _nonplanar_damped
-from ._ritz import _forcing, _nu, _order, _planar_only, _wave, hb_equivalent
+from ._ritz import _forcing, _nu, _order, _wave, hb_equivalent
 from ._undamped import _nonplanar_general, _nonplanar_p2_or_general
 
 if TYPE_CHECKING:
@@ -83,7 +83,10 @@ def nonplanar(
         (:func:`nonplanar_curve` plus Newton), ``"auto"`` closed for p = 2.
         With damping the four conditions in (A, B, D, E) are always solved by
         Newton with the analytic Jacobian of :func:`ritz_residual`, continued
-        along the branch from the undamped solution.
+        along the branch from the undamped solution.  A drag δ enters through
+        its equivalent damping (:func:`drag_matrix`, docs/harmonic_balance.md §4a):
+        exact for the circular swirl, and for planar motion the planar closed
+        forms' (4/3π) δ ν R.
     tank : CylindricalTank, optional
         For wave heights.
     max_amplitude : float
@@ -96,12 +99,12 @@ def nonplanar(
     """
     nus = _nu(nu)
     f = _forcing(forcing)
-    bm = _planar_only(hb_equivalent(model), "nonplanar harmonic balance")
+    bm = hb_equivalent(model)
     p = _order(bm)
     v.choice("method", method, ("auto", "closed", "numeric"))
     if method == "closed" and p != 2:
         raise ValueError(f"method='closed' needs order p = 2 (got order = {p}); use 'numeric'")
-    if bm.gamma > 0:
+    if bm.gamma > 0 or bm.drag > 0:
         sols = [[tuple(X) for X in s] for s in _nonplanar_damped(bm, nus, f)]
     else:
         if method == "numeric" or p != 2:

@@ -2,8 +2,9 @@
 
 :func:`hb_equivalent` (the Bauer model whose harmonic balance is that of a
 model), the checks of ν, f and p, the wave-height conversion, the spring
-moments S_c, S_s of the nonplanar conditions, :func:`ritz_residual` (the four
-conditions in (A, B, D, E) with their analytic Jacobian) and the batched real
+moments S_c, S_s of the nonplanar conditions, the drag's equivalent damping
+matrix of an elliptic orbit (:func:`drag_matrix`), :func:`ritz_residual` (the
+four conditions in (A, B, D, E) with their Jacobian) and the batched real
 roots of many polynomials that the closed forms come down to.
 """
 
@@ -15,6 +16,7 @@ from typing import TYPE_CHECKING, Literal, TypeAlias, overload
 
 import numpy as np
 from numpy.polynomial import polynomial as P
+from scipy.special import ellipe, elliprd
 
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
@@ -116,6 +118,70 @@ def _spring_moments(p: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     return c, s
 
 
+# -- the drag's equivalent damping --------------------------------------------------
+
+
+def drag_matrix(X: ArrayLike) -> FloatArray:
+    """The drag's equivalent damping matrix K of the orbit q = (A, D) cos τ + (B, E) sin τ, shape (..., 2, 2).
+
+    K q′ is the first harmonic of |q′| q′ (the drag's speed without its C² part,
+    docs/harmonic_balance.md §4a).  With the orbit's semi-axes a ≥ b (singular
+    values of [[A, B], [D, E]]), m = 1 − b²/a², the major axis u and the complete
+    elliptic integral E(m) and Carlson's R_D = R_D(0, 1 − m, 1),
+
+        K = k₂ I + (k₁ − k₂) u uᵀ,   k₁ = (4a/π)[⅔ E − (1 − m) R_D/9],
+                                      k₂ = (4a/π)[⅓ E + (1 − m) R_D/9];
+
+    a circle (m = 0) gives K = a I, a line (b = 0) k₁ = (8/3π) a (the planar
+    equivalent, 2 × ``PLANAR_DRAG`` × a).  No cancellation anywhere: exact to a
+    few units of round-off (scipy's ellipe, elliprd).
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim == 0 or X.shape[-1] != 4 or not np.all(np.isfinite(X)):
+        raise ValueError(f"X must be finite (A, B, D, E), shape (..., 4) (got shape {X.shape})")
+    return _drag_matrix(X)
+
+
+def _drag_matrix(X: FloatArray) -> FloatArray:
+    """:func:`drag_matrix` without the check of X (the solvers' inner loops)."""
+    A, B, D, E = (X[..., k] for k in range(4))
+    s11, s22, s12 = A * A + B * B, D * D + E * E, A * D + B * E
+    diff = np.hypot(s11 - s22, 2.0 * s12)  # λ₁ − λ₂ of S = [[s11, s12], [s12, s22]]
+    lam1 = 0.5 * (s11 + s22 + diff)
+    det = (A * E - B * D) ** 2  # λ₁ λ₂, without the cancellation of s11 s22 − s12²
+    zero = lam1 <= 0.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        l1 = np.where(zero, 1.0, lam1)
+        y = np.clip(det / l1 / l1, 0.0, 1.0)  # 1 − m = b²/a²
+        m = np.clip(diff / l1, 0.0, 1.0)
+        yrd = np.where(y > 0.0, y * elliprd(0.0, np.where(y > 0.0, y, 1.0), 1.0), 0.0)
+        el = ellipe(m)
+        a = np.sqrt(l1)
+        k1 = np.where(zero, 0.0, 4.0 * a / math.pi * (2.0 * el / 3.0 - yrd / 9.0))
+        k2 = np.where(zero, 0.0, 4.0 * a / math.pi * (el / 3.0 + yrd / 9.0))
+        dd = np.where(diff > 0.0, diff, 1.0)
+        c2 = np.where(diff > 0.0, (s11 - s22) / dd, 0.0)  # cos 2φ, sin 2φ of the major axis
+        s2 = np.where(diff > 0.0, 2.0 * s12 / dd, 0.0)
+    h = 0.5 * (k1 - k2)
+    K = np.empty(X.shape[:-1] + (2, 2))
+    K[..., 0, 0] = k2 + h * (1.0 + c2)
+    K[..., 1, 1] = k2 + h * (1.0 - c2)
+    K[..., 0, 1] = K[..., 1, 0] = h * s2
+    return K
+
+
+def _drag_matrix_jacobian(X: FloatArray) -> FloatArray:
+    """∂K/∂X_k by central differences of :func:`drag_matrix`, shape (..., 4, 2, 2).
+
+    Only Newton's convergence and the continuation's tangent use it (the residual
+    itself is exact); the step 1e-6 (1 + max|X|) gives ~1e-11 relative.
+    """
+    h = 1e-6 * (1.0 + np.max(np.abs(X), axis=-1))[..., None, None]
+    steps = np.concatenate([np.eye(4), -np.eye(4)]) * h  # (..., 8, 4): all eight in one call
+    K = _drag_matrix(X[..., None, :] + steps)
+    return (K[..., :4, :, :] - K[..., 4:, :, :]) / (2.0 * h[..., None])
+
+
 # -- the general Ritz conditions ----------------------------------------------------
 
 
@@ -127,6 +193,8 @@ def ritz_residual(
 def ritz_residual(
     model: HBModel, nu: ArrayLike, forcing: float, X: ArrayLike, *, jacobian: Literal[True]
 ) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+
+
 def ritz_residual(
     model: HBModel, nu: ArrayLike, forcing: float, X: ArrayLike, *, jacobian: bool = False
 ) -> FloatArray | tuple[FloatArray, FloatArray, FloatArray]:
@@ -149,8 +217,11 @@ def ritz_residual(
         ρ (:mod:`sloshsim.response`); zero at a harmonic-balance solution.  The
         averages are computed by an N-point rule exact for the trigonometric
         polynomials involved (N = 4p + 8 > 2p + 2, their degree).
+        With a drag δ the residual gains ν² δ M(q) K q′, K = :func:`drag_matrix`
+        (the drag's equivalent damping, docs/harmonic_balance.md §4a), whose
+        ∂K/∂X in the Jacobian is by central differences.
     """
-    bm = _planar_only(hb_equivalent(model), "the Ritz conditions")
+    bm = hb_equivalent(model)
     p = _order(bm)
     C2, al, ga = bm.C**2, bm.alpha, bm.gamma
     X = np.asarray(X, dtype=float)
@@ -178,6 +249,13 @@ def ritz_residual(
         + nu2[..., None] * C2 * v2[..., None] * q
         + sig[..., None] * q
     )
+    dr = bm.drag
+    if dr:
+        K = _drag_matrix(X)
+        Kdq = np.einsum("...ij,...nj->...ni", K, dq)
+        q_Kdq = np.sum(q * Kdq, axis=-1)
+        MKdq = Kdq + C2 * q * q_Kdq[..., None]
+        rho = rho + dr * nu2[..., None] * MKdq
     rho[..., 0] -= nu2 * forcing * c
     basis = np.stack([c, s], axis=0)  # (2, N)
     proj = 2.0 / N * np.einsum("...ni,kn->...ik", rho, basis)  # (..., 2 comps, 2 harmonics)
@@ -202,6 +280,9 @@ def ritz_residual(
         + (n2 * C2 * v2[..., None, None] + sig[..., None, None]) * eye
         + q[..., :, None] * grad_sig[..., None, :]
     )
+    if dr:
+        J_dq = J_dq + dr * n2 * np.einsum("...nij,...jk->...nik", M, K)
+        J_q = J_q + dr * n2 * C2 * (q_Kdq[..., None, None] * eye + q[..., :, None] * Kdq[..., None, :])
     # ∂q/∂X_k at the nodes: columns (A, B, D, E) → shape (N, 2, 4)
     dq_dX = np.zeros((N, 2, 4))
     dq_dX[:, 0, 0] = c
@@ -217,8 +298,15 @@ def ritz_residual(
         np.einsum("...nij,njk->...nik", J_q - J_ddq, dq_dX)  # q'' = −q
         + np.einsum("...nij,njk->...nik", J_dq, ddq_dX)
     )
+    if dr:
+        # K depends on the orbit: ν² δ M (∂K/∂X_k) q′
+        dK = _drag_matrix_jacobian(X)
+        dKdq = np.einsum("...kij,...nj->...nik", dK, dq)
+        drho = drho + dr * n2 * np.einsum("...nij,...njk->...nik", M, dKdq)
     Jx = 2.0 / N * np.einsum("...nik,hn->...ihk", drho, basis).reshape(drho.shape[:-3] + (4, 4))
     drho_dnu = 2 * nu[..., None] * (Mddq + C2 * v2[..., None] * q) + 2 * ga * Mdq
+    if dr:
+        drho_dnu = drho_dnu + 2 * dr * nu[..., None] * MKdq
     drho_dnu[..., 0] -= 2 * nu * forcing * c
     Jn = (2.0 / N * np.einsum("...ni,kn->...ik", drho_dnu, basis)).reshape(R.shape)
     return R, Jx, Jn

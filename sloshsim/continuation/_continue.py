@@ -351,9 +351,9 @@ def seeded_rotary_branches(
     known_list = list(known)
     found: list[Branch] = []
     nus = np.linspace(lo, hi, samples)
-    # Harmonic balance seeds the corrector, which solves the full equations (a drag
-    # included): a drag-free seed is a seed all the same.
-    hb = response.nonplanar(model.replace(drag=0.0), nus, forcing)
+    # Harmonic balance seeds the corrector, which solves the full equations; with a
+    # drag it carries the drag's equivalent damping (docs/harmonic_balance.md §4a).
+    hb = response.nonplanar(model, nus, forcing)
     for i, nu in enumerate(nus):
         for j in range(hb.A.shape[1]):
             if not np.isfinite(hb.A[i, j]):

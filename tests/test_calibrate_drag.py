@@ -82,20 +82,29 @@ def test_constant_damping_cannot_fit_what_the_drag_fits(fits):
     assert cost_const > 3 * cost
 
 
-def test_drag_is_refused_with_rotary_or_erratic_points():
+def test_rotary_solutions_with_the_drag_are_there_to_judge_regimes():
+    # Harmonic balance carries the drag for rotary motion too (docs/harmonic_balance.md §4a):
+    # at the synthetic points' rotary point (f = 0.008, ν = 1.0) the stable swirl is found
+    # with the drag, and the regime margins see it.
+    sol = _hb.solutions(TRUTH, 0.008, [0.98, 1.0, 1.02])
+    assert [len(x) for x in sol.nonplanar] == [0, 1, 0]
+    planar_margin, rotary_margin = _hb.margins(sol)
+    assert rotary_margin[1] > 0 > planar_margin[1]  # measured 3.8e-3 and −1.3e-3: rotary there
+    assert np.all(rotary_margin[[0, 2]] < 0) and np.all(planar_margin[[0, 2]] > 0)
+
+
+@pytest.mark.slow
+def test_drag_is_accepted_with_rotary_or_erratic_points():
+    # ... so fit_response takes rotary and erratic regimes with a drag, where it refused them.
     pts = {
         "forcing": [0.004, 0.004, 0.004, 0.004, 0.004],
         "nu": [0.9, 0.95, 1.0, 1.05, 1.1],
         "mass_m": [1e-3, 2e-3, 5e-3, 2e-3, 1e-3],
         "regime": ["planar", "planar", "rotary", "planar", "planar"],
     }
-    with pytest.raises(ValueError, match=r"fit 'drag' needs planar points only .* row 3 is rotary"):
-        calibrate.fit_response(pts, TANK, fit=("gamma", "drag"))
-    pts["regime"][2] = "erratic"
-    with pytest.raises(ValueError, match="row 3 is erratic"):
-        calibrate.fit_response(pts, TANK, fit=("gamma", "drag"))
-    with pytest.raises(ValueError, match="a start model with drag > 0 needs planar points only"):
-        calibrate.fit_response(pts, TANK, fit=("gamma",), start={"drag": 0.2})
+    res = calibrate.fit_response(pts, TANK, fit=("gamma",), start={"drag": 0.2}, search=False, max_nfev=2)
+    assert res.model.drag == 0.2
+    assert np.all(np.isfinite(res.residuals))
 
 
 def test_drag_search_range_is_linear_from_zero():

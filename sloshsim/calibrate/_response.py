@@ -420,17 +420,6 @@ class _Problem:
         return np.column_stack(cols)
 
 
-def _refuse_nonplanar_with_drag(data: _Data, fitted: bool) -> None:
-    """Harmonic balance carries the drag for planar motion only: no rotary points, no rotary or erratic regimes."""
-    rows = np.flatnonzero((data.kind == "rotary") | np.isin(data.regime.astype(str), ("rotary", "erratic")))
-    if len(rows):
-        what = "fit 'drag'" if fitted else "a start model with drag > 0"
-        raise ValueError(
-            f"{data.source}: {what} needs planar points only (harmonic balance carries the drag for planar "
-            f"motion only); row {int(rows[0]) + 1} is {data.kind[rows[0]] or data.regime[rows[0]]}"
-        )
-
-
 def _distance_to_band(nu0: float, m0: float, grid: FloatArray, mg: FloatArray) -> float:
     """ν-distance from nu0 (margin m0 <= 0) to the nearest zero crossing of the margin into > 0."""
     best = math.inf
@@ -576,9 +565,9 @@ def fit_response(
         The parameters freed, of "alpha", "C", "gamma", "omega", "drag"; the
         others keep the start's values.  "drag" (the quadratic damping δ_s,
         whose equivalent damping γ_s + (4/3π) δ_s ν A grows with the planar
-        amplitude A) needs planar points only: no rotary points, no "rotary" or
-        "erratic" regimes (harmonic balance carries the drag for planar motion
-        only).  A start without drag starts it at 0.1.
+        amplitude A, and is ½ δ_s ν R for a circular swirl of radius R: harmonic
+        balance carries it for planar and rotary motion, docs/harmonic_balance.md
+        §4a).  A start without drag starts it at 0.1.
     start : dict, optional
         Starting values of model fields, overriding the start model's.
     tank : tank, optional
@@ -642,8 +631,6 @@ def fit_response(
     if "drag" in names and st.model.drag == 0.0:
         st = replace(st, model=st.model.replace(drag=DRAG_START))
     data = _resolve(points, st)
-    if "drag" in names or st.model.drag > 0:
-        _refuse_nonplanar_with_drag(data, "drag" in names)
     if "omega" in names and not np.any(data.kind != ""):
         raise ValueError("fit 'omega' needs measured amplitudes, not only regimes")
     biggest = np.nanmax(data.amp) if np.any(np.isfinite(data.amp)) else 1.0

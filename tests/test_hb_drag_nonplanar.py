@@ -215,3 +215,25 @@ def test_rotary_harmonic_balance_with_drag_against_exact_orbits(gamma, drag, nu,
     X_drag = max((x for _, x in dragged), key=lambda x: abs(x[0]))
     X_free = min((x for _, x in free), key=lambda x: np.linalg.norm(x - X_drag))
     assert np.linalg.norm(X_drag - X_free) > 10 * e_drag * np.linalg.norm(X_drag)
+
+
+@pytest.mark.slow
+def test_exact_branches_with_drag_count_and_end_where_harmonic_balance_says():
+    # Continuation of exact orbits (the full equations with the drag; its rotary seeds come
+    # from harmonic balance with the drag) against nonplanar harmonic balance with the drag.
+    from sloshsim.continuation import BranchKind, continue_branches
+
+    m, f = model(gamma=0.001, drag=0.01), 0.005
+    bs = continue_branches(m, f, (0.95, 1.06))
+    nus = np.array([0.97, 0.99, 1.0, 1.01, 1.02, 1.03, 1.04, 1.05])
+    hbn = response.nonplanar(m, nus, f)
+    for i, nu in enumerate(nus):
+        for kind in (BranchKind.ROTARY_POSITIVE, BranchKind.ROTARY_NEGATIVE):
+            assert sum(b.count_at(nu) for b in bs if b.kind == kind) == int(hbn.count[i]), nu
+    # the drag ends the swirl below ν = 1.06, where it lives on without it ...
+    assert list(response.nonplanar(m.replace(drag=0.0), [1.06], f).count) == [2]
+    assert list(response.nonplanar(m, [1.055, 1.057], f).count) == [2, 0]
+    # ... and the exact swirl ends there too (measured at ν = 1.0557; harmonic balance's
+    # end lies between 1.055 and 1.056)
+    ends = [float(np.max(b.nu)) for b in bs if b.kind != BranchKind.PLANAR]
+    assert len(ends) == 2 and all(1.055 < e < 1.057 for e in ends)

@@ -16,14 +16,17 @@ import numpy as np
 import pytest
 import sympy as sp  # a test dependency (the [test] extra), not the package's
 
-from sloshsim import _derivation, _total_eqs, dynamics
+from sloshsim import _derivation, _derivation_rigid, _rigid_eqs, _total_eqs, dynamics
 from sloshsim.excitation import Prescribed
 from sloshsim.model import BauerModel
 
 
-def test_the_generated_module_is_what_the_derivation_gives():
-    committed = Path(_total_eqs.__file__).read_text(encoding="utf-8")
-    assert _derivation.generate_source() == committed, "run python scripts/derive_equations.py"
+@pytest.mark.parametrize(
+    ("module", "derivation"), [(_total_eqs, _derivation), (_rigid_eqs, _derivation_rigid)], ids=["total", "rigid"]
+)
+def test_the_generated_module_is_what_the_derivation_gives(module, derivation):
+    committed = Path(module.__file__).read_text(encoding="utf-8")
+    assert derivation.generate_source() == committed, "run python scripts/derive_equations.py"
 
 
 def _small_angle(expr, phi, order):

@@ -31,7 +31,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ._typing import ArrayLike, FloatArray
-from .excitation import Excitation, Harmonic
+from .excitation import Excitation, Harmonic, as_excitation
 
 if TYPE_CHECKING:
     from .model import BauerModel
@@ -99,6 +99,7 @@ def acceleration(model: BauerModel, state: ArrayLike, forcing: ArrayLike) -> Flo
 
 def make_rhs(model: BauerModel, excitation: Excitation) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
     """``f(t, s)`` for :func:`scipy.integrate.solve_ivp` (scalar arithmetic: fast)."""
+    excitation = as_excitation(excitation)  # anything else (a TankMotion, a RigidMotion) in one line
     c2 = model.C**2
     w2 = model.omega**2
     d = 2.0 * model.omega * model.gamma

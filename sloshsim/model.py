@@ -28,12 +28,13 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeAlias, TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from . import _total_rigid, dynamics, total
 from . import _validate as v
-from . import dynamics, total
 from ._integrate import Initial, disc_wall, preset_state
 from ._typing import ArrayLike, FloatArray
 from .excitation import Excitation, as_excitation
 from .motion import TankMotion, as_motion
+from .rigid import RigidMotion, as_rigid
 from .system import System
 
 if TYPE_CHECKING:
@@ -223,8 +224,14 @@ class BauerModel(System):
         """(η, ζ, η̇, ζ̇) from a preset, 4 numbers or None (:func:`sloshsim._integrate.preset_state`)."""
         return preset_state(initial, self.omega)
 
-    def prepare(self, motion: Excitation | TankMotion | None) -> tuple[System, Any]:
-        """The lateral excitation; a motion that pitches (or a pivot) runs the one-mode total system."""
+    def prepare(self, motion: Excitation | TankMotion | RigidMotion | None) -> tuple[System, Any]:
+        """The lateral excitation; a motion that pitches (or a pivot), or a RigidMotion that moves
+        more than y and pitch, runs the one-mode total system."""
+        if isinstance(motion, RigidMotion):
+            planar = motion.as_tank_motion()
+            if planar is None:
+                return self.as_liquid().prepare(motion)
+            motion = planar
         if isinstance(motion, TankMotion):
             if motion.pitches or motion.pivot != 0.0:
                 return self.as_liquid(), motion
@@ -368,6 +375,14 @@ class LiquidModel(System):
         every axis (the paper's c_s1 = c_s2).
     polar_inertia : float
         The sphere's inertia about the tank axis, kg m² (>= 0).
+    general_motion : bool
+        Run every motion through the equations of a general rigid motion
+        (:mod:`sloshsim._total_rigid`, docs/rigid_motion.md); the state then
+        holds the sphere's orientation relative to the tank (a unit quaternion)
+        and its relative angular velocity, 7 numbers instead of ψ̇.
+        :meth:`prepare` sets it for a :class:`~sloshsim.RigidMotion` that moves
+        more than y and pitch; True forces the general path for any motion.
+        Not compared, not saved.
     tank : tank or None
         The tank the parameters came from (for drawing and the conversion of
         amplitudes to wave heights); not compared.
@@ -383,6 +398,7 @@ class LiquidModel(System):
     sphere_damping: float = 0.0
     polar_inertia: float = 0.0
     tank: Tank | None = field(default=None, compare=False, repr=False)
+    general_motion: bool = field(default=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -585,7 +601,10 @@ class LiquidModel(System):
     # -- the System (sloshsim.total) --------------------------------------------------------------
     @property
     def state_size(self) -> int:
-        """4 per mode, plus 1 for the sphere's rate when I_s > 0."""
+        """4 per mode, plus for the sphere when I_s > 0 its rate (1), or under a general
+        rigid motion (``general_motion``) its relative quaternion and rate (7)."""
+        if self.general_motion:
+            return _total_rigid.state_size(self)
         return 4 * self.n_modes + (1 if self.sphere_inertia > 0.0 else 0)
 
     @property
@@ -601,6 +620,8 @@ class LiquidModel(System):
         """
         N = self.n_modes
         s = np.zeros(self.state_size)
+        if self.general_motion and self.sphere_inertia > 0.0:
+            s[4 * N] = 1.0  # the sphere's quaternion relative to the tank: the identity
         arr = None if initial is None or isinstance(initial, str) else np.asarray(initial, dtype=float)
         if arr is not None and arr.ndim == 2:
             if arr.shape != (N, 4):
@@ -614,19 +635,28 @@ class LiquidModel(System):
         s[:4] = self.modes[0].initial_state(initial)
         return s
 
-    def prepare(self, motion: Excitation | TankMotion | None) -> tuple[System, Any]:
-        """The motion as a TankMotion (an excitation: lateral only; None: still)."""
+    def prepare(self, motion: Excitation | TankMotion | RigidMotion | None) -> tuple[System, Any]:
+        """The motion as a TankMotion (an excitation: lateral only; None: still), or a
+        RigidMotion that moves more than y and pitch with the model set to ``general_motion``
+        (every motion as a RigidMotion if it is already set)."""
+        if self.general_motion:
+            return self, as_rigid(motion)
+        if isinstance(motion, RigidMotion):
+            planar = motion.as_tank_motion()
+            if planar is None:
+                return replace(self, general_motion=True), motion
+            motion = planar
         return self, as_motion(motion)
 
-    def rhs(self, motion: TankMotion) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
+    def rhs(self, motion: TankMotion | RigidMotion) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
         return total.make_rhs(self, motion)
 
-    def wall(self, motion: TankMotion) -> Callable[[float, FloatArray], float]:
+    def wall(self, motion: TankMotion | RigidMotion) -> Callable[[float, FloatArray], float]:
         return disc_wall(1.0, self.n_modes)
 
     def fields(
         self,
-        motion: TankMotion,
+        motion: TankMotion | RigidMotion,
         t: FloatArray,
         states: FloatArray,
         **reported: Any,

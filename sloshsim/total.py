@@ -24,16 +24,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import numpy as np
 
 from . import _total_eqs as eqs
+from . import _total_rigid as general
 from ._motionfn import scalar_motion
 from ._typing import ArrayLike, FloatArray
 from .dynamics import energy as mode_energy
 from .excitation import Excitation
 from .motion import TankMotion, as_motion
+from .rigid import RigidMotion
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -58,7 +60,30 @@ _Drive: TypeAlias = tuple[float, float, float, float, float]
 #: The same at sample times, and φ: (ÿ, cos φ, sin φ, φ̇, φ̈, φ).
 _DriveArrays: TypeAlias = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 #: A tank motion as the functions here take it (an excitation: lateral only; None: still).
-_Motion: TypeAlias = TankMotion | Excitation | None
+_Motion: TypeAlias = TankMotion | RigidMotion | Excitation | None
+
+
+def _route(liquid: LiquidModel, motion: _Motion) -> TankMotion | RigidMotion:
+    """The motion as this module's equations (a TankMotion) or the general ones (a RigidMotion) take it.
+
+    A RigidMotion that only moves y and pitch becomes its TankMotion unless the model asks for
+    the general equations (``general_motion``); one that moves more needs that model.
+    """
+    if isinstance(motion, RigidMotion):
+        if liquid.general_motion:
+            return motion
+        planar = motion.as_tank_motion()
+        if planar is None:
+            raise ValueError(
+                f"motion must move only y and pitch for a LiquidModel with general_motion=False (got a "
+                f"RigidMotion moving {', '.join(motion.moving)}): run it through liquid.prepare(motion)"
+            )
+        return planar
+    if liquid.general_motion:
+        from .rigid import as_rigid
+
+        return as_rigid(motion)
+    return as_motion(motion)
 
 
 def _params(mode: BauerModel, pivot: float) -> _Params:
@@ -93,7 +118,9 @@ def _drive(motion: TankMotion) -> Callable[[float], _Drive]:
 
 def make_rhs(liquid: LiquidModel, motion: _Motion) -> Callable[[float, Sequence[float] | FloatArray], list[float]]:
     """``f(t, s)`` for :func:`scipy.integrate.solve_ivp` (scalar arithmetic per mode)."""
-    motion = as_motion(motion)
+    motion = _route(liquid, motion)
+    if isinstance(motion, RigidMotion):
+        return general.make_rhs(liquid, motion)
     params = [_params(m, motion.pivot) for m in liquid.modes]
     drive = _drive(motion)
     slosh_rhs = eqs.slosh_rhs
@@ -139,8 +166,10 @@ def _drive_arrays(motion: TankMotion, t: ArrayLike) -> _DriveArrays:
 
 
 def mode_accelerations(liquid: LiquidModel, motion: _Motion, t: ArrayLike, states: ArrayLike) -> FloatArray:
-    """(n, N, 2) q̈ of every mode at the samples ``t`` (n,) for ``states`` (n, 4N[+1])."""
-    motion = as_motion(motion)
+    """(n, N, 2) q̈ of every mode at the samples ``t`` (n,) for ``states`` (n, ``liquid.state_size``)."""
+    motion = _route(liquid, motion)
+    if isinstance(motion, RigidMotion):
+        return general.mode_accelerations(liquid, motion, t, states)
     states = np.asarray(states, dtype=float)
     ydd, c, sn, phd, phdd, _ = _drive_arrays(motion, t)
     out = np.empty((len(states), liquid.n_modes, 2))
@@ -166,7 +195,9 @@ def reactions(
 
     ``qdd``: the modes' accelerations if already known (else from the equations).
     """
-    motion = as_motion(motion)
+    motion = _route(liquid, motion)
+    if isinstance(motion, RigidMotion):
+        return general.reactions(liquid, motion, t, states, qdd)
     states = np.asarray(states, dtype=float)
     if qdd is None:
         qdd = mode_accelerations(liquid, motion, t, states)
@@ -205,9 +236,11 @@ def fields(
     moment: FloatArray | None = None,
     mode_vertical: FloatArray | None = None,
 ) -> dict[str, Any]:
-    """The :class:`~sloshsim.Trajectory` fields from states (n, 4N[+1]); force, moment and
-    rises from the equations unless given (an engine reports its own)."""
-    motion = as_motion(motion)
+    """The :class:`~sloshsim.Trajectory` fields from states (n, ``liquid.state_size``); force,
+    moment and rises from the equations unless given (an engine reports its own)."""
+    motion = _route(liquid, motion)
+    if isinstance(motion, RigidMotion):
+        return general.fields(liquid, motion, t, states, force=force, moment=moment, mode_vertical=mode_vertical)
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), state_size(liquid))
     N = liquid.n_modes
@@ -254,8 +287,8 @@ def assemble(
     moment: FloatArray | None = None,
     mode_vertical: FloatArray | None = None,
 ) -> Trajectory:
-    """A :class:`~sloshsim.Trajectory` from states (n, 4N[+1]) (:func:`fields`)."""
-    motion = as_motion(motion)
+    """A :class:`~sloshsim.Trajectory` from states (n, ``liquid.state_size``) (:func:`fields`)."""
+    motion = _route(liquid, motion)
     got = fields(liquid, motion, t, states, force=force, moment=moment, mode_vertical=mode_vertical)
     return Trajectory(**got, model=liquid, excitation=motion, engine=engine, meta=meta or {})
 
@@ -276,8 +309,10 @@ def simulate(
     Parameters
     ----------
     liquid : LiquidModel
-    motion : TankMotion, Excitation or None
-        Prescribed tank motion (an excitation: lateral only; None: still).
+    motion : TankMotion, RigidMotion, Excitation or None
+        Prescribed tank motion (an excitation: lateral only; None: still; a
+        RigidMotion that moves more than y and pitch runs the general equations,
+        :mod:`sloshsim._total_rigid`).
     duration : float
         s (> 0).
     initial : preset, 4 numbers or (N, 4) array
@@ -302,4 +337,5 @@ def simulate(
     """
     from .reference import simulate as run
 
-    return run(liquid, motion, duration, initial=initial, t_eval=t_eval, rtol=rtol, atol=atol, method=method)
+    # reference.simulate's annotation predates RigidMotion; LiquidModel.prepare takes it.
+    return run(liquid, cast(Any, motion), duration, initial=initial, t_eval=t_eval, rtol=rtol, atol=atol, method=method)

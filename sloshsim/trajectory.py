@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from .model import BauerModel
     from .motion import TankMotion
     from .pendulum import PendulumModel
+    from .rigid import RigidMotion
 
 #: The models a run comes from (any :class:`~sloshsim.system.System`; these are the built-in ones).
 TrajectoryModel: TypeAlias = "BauerModel | LiquidModel | PendulumModel"
@@ -37,7 +38,7 @@ __all__ = ["Trajectory"]
 
 _ARRAYS = ("t", "eta", "zeta", "eta_dot", "zeta_dot", "vertical", "force", "energy", "tank")
 #: Arrays of the total liquid system; a run of one slosh mass fills them from the others.
-_EXTRA = ("moment", "pitch", "modes", "mode_vertical", "sphere_rate")
+_EXTRA = ("moment", "pitch", "modes", "mode_vertical", "sphere_rate", "sphere_rates", "pose")
 _CSV_COLUMNS = (
     ("t", "t_s"),
     ("eta", "eta"),
@@ -102,6 +103,14 @@ class Trajectory:
     mode_vertical : (n, N) every mode's rise, m.
     sphere_rate : (n,) the sphere's rotation rate relative to the tank about
         the pitch axis, ψ̇, rad/s (0 without a sphere).
+    sphere_rates : (n, 3) the sphere's angular velocity relative to the tank,
+        rad/s, tank frame, in the columns of ``moment`` (pitch, yaw, roll);
+        column 0 is ``sphere_rate`` (a run in y and pitch has only that one).
+    pose : (n, 6) the tank's six components (x, y, z of the pivot, m; pitch,
+        yaw, roll, rad) in the order of :data:`sloshsim.rigid.AXES`
+        (docs/rigid_motion.md); a run in y and pitch has only ``tank`` and
+        ``pitch`` there.  Saved in NPZ files, rebuilt from ``tank``, ``pitch``
+        and ``sphere_rate`` from CSV.
     model, excitation : what the run came from (excitation: an Excitation or
         a :class:`~sloshsim.TankMotion`).
     engine : ``"reference"`` or ``"mujoco"`` (or a comparison model's engine).
@@ -117,7 +126,7 @@ class Trajectory:
     energy: FloatArray
     tank: FloatArray
     model: TrajectoryModel | None = None
-    excitation: Excitation | TankMotion | None = None
+    excitation: Excitation | TankMotion | RigidMotion | None = None
     engine: str = "reference"
     meta: dict[str, Any] = field(default_factory=dict)
     if TYPE_CHECKING:
@@ -130,6 +139,8 @@ class Trajectory:
         modes: FloatArray = field(init=False)
         mode_vertical: FloatArray = field(init=False)
         sphere_rate: FloatArray = field(init=False)
+        sphere_rates: FloatArray = field(init=False)
+        pose: FloatArray = field(init=False)
 
         def __init__(
             self,
@@ -143,7 +154,7 @@ class Trajectory:
             energy: ArrayLike,
             tank: ArrayLike,
             model: TrajectoryModel | None = None,
-            excitation: Excitation | TankMotion | None = None,
+            excitation: Excitation | TankMotion | RigidMotion | None = None,
             engine: str = "reference",
             meta: dict[str, Any] = ...,
             moment: ArrayLike | None = None,
@@ -151,6 +162,8 @@ class Trajectory:
             modes: ArrayLike | None = None,
             mode_vertical: ArrayLike | None = None,
             sphere_rate: ArrayLike | None = None,
+            sphere_rates: ArrayLike | None = None,
+            pose: ArrayLike | None = None,
         ) -> None: ...
 
     else:  # the fields of the run-time dataclass
@@ -159,6 +172,8 @@ class Trajectory:
         modes: FloatArray | None = None
         mode_vertical: FloatArray | None = None
         sphere_rate: FloatArray | None = None
+        sphere_rates: FloatArray | None = None
+        pose: FloatArray | None = None
 
     def __post_init__(self) -> None:
         n = np.shape(self.t)[0] if np.ndim(self.t) == 1 else -1
@@ -180,6 +195,14 @@ class Trajectory:
             set_(self, "pitch", np.zeros(n))
         if self.sphere_rate is None:
             set_(self, "sphere_rate", np.zeros(n))
+        if self.sphere_rates is None:
+            rate = np.asarray(self.sphere_rate, dtype=float)
+            set_(self, "sphere_rates", np.column_stack([rate, np.zeros_like(rate), np.zeros_like(rate)]))
+        if self.pose is None:
+            pose = np.zeros((n, 6))
+            pose[:, 1] = self.tank
+            pose[:, 3] = np.asarray(self.pitch, dtype=float)
+            set_(self, "pose", pose)
         if self.moment is None:
             height = float(getattr(self.model, "height", 0.0) or 0.0)
             rho = np.column_stack(
@@ -193,9 +216,13 @@ class Trajectory:
         n_modes = np.shape(self.modes)[1] if np.ndim(self.modes) == 3 else -1
         for name in _EXTRA:
             arr = np.asarray(getattr(self, name), dtype=float)
-            want = {"moment": (n, 3), "modes": (n, max(n_modes, 1), 4), "mode_vertical": (n, max(n_modes, 1))}.get(
-                name, (n,)
-            )
+            want = {
+                "moment": (n, 3),
+                "modes": (n, max(n_modes, 1), 4),
+                "mode_vertical": (n, max(n_modes, 1)),
+                "sphere_rates": (n, 3),
+                "pose": (n, 6),
+            }.get(name, (n,))
             if arr.shape != want:
                 raise ValueError(f"{name} must have shape {want} (got {arr.shape})")
             arr.setflags(write=False)
@@ -576,9 +603,13 @@ def model_from_dict(d: Mapping[str, Any] | None) -> TrajectoryModel | None:
     return cast("TrajectoryModel", cls(**{k: v for k, v in d.items() if k != "type"}))
 
 
-def _excitation_from_dict(d: Mapping[str, Any] | None) -> Excitation | TankMotion | None:
+def _excitation_from_dict(d: Mapping[str, Any] | None) -> Excitation | TankMotion | RigidMotion | None:
     if d and d.get("type") == "TankMotion":
         from .motion import TankMotion
 
         return TankMotion.from_dict(d)
+    if d and d.get("type") == "RigidMotion":
+        from .rigid import RigidMotion
+
+        return RigidMotion.from_dict(d)
     return excitation_from_dict(d)

@@ -311,3 +311,15 @@ def test_bauer_model_under_a_rigid_motion_runs_its_one_mode_total_system():
     assert lateral.model is m  # y alone: the one mass's own equations
     vertical = reference.simulate(m, RigidMotion(z=Harmonic(0.001, 10.0)), 1.0)
     assert vertical.model.kind == "liquid" and vertical.model.general_motion
+
+
+def test_a_rigid_runs_trajectory_keeps_its_pose_and_sphere_rates_in_npz(tmp_path):
+    liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=1, sphere_damping=0.05)
+    motion = RigidMotion(z=Harmonic(0.001, 18.0), roll=Harmonic(0.3, 4.0), yaw=Harmonic(0.01, 9.0))
+    run = reference.simulate(liquid, motion, 0.5)
+    np.testing.assert_array_equal(run.pose, motion.sample(run.t)[:, 0::3])
+    assert np.max(np.abs(run.sphere_rates[:, 2])) > 0.1  # the sphere lags the roll
+    back = sloshsim.Trajectory.load(run.save(tmp_path / "run.npz"))
+    assert isinstance(back.excitation, RigidMotion) and back.excitation == motion
+    np.testing.assert_array_equal(back.pose, run.pose)
+    np.testing.assert_array_equal(back.sphere_rates, run.sphere_rates)

@@ -131,6 +131,23 @@ def test_a_y_and_pitch_run_through_the_general_path_is_todays():
     np.testing.assert_array_equal(fast.modes, old.modes)
 
 
+def test_x_and_yaw_are_the_mirror_image_of_y_and_pitch():
+    """The mirror X ↔ Y takes pitch φ (R_X(−φ)) to yaw χ = φ (R_Y(φ)): η ↔ ζ, the force's first two
+    columns swap, and the moment (a pseudovector) swaps pitch and yaw and turns roll over."""
+    liquid = _liquid(gamma=0.01, sphere_damping=0.05).replace(general_motion=True)
+    w = liquid.omega
+    lat, tilt = Harmonic(0.002, 0.9 * w), Harmonic(0.03, 0.9 * w)
+    T = 6 * liquid.natural_period
+    opts = {"rtol": 1e-12, "atol": 1e-14, "initial": "rest"}
+    a = reference.simulate(liquid, RigidMotion(y=lat, pitch=tilt, pivot=0.08), T, **opts)
+    b = reference.simulate(liquid, RigidMotion(x=lat, yaw=tilt, pivot=0.08), T, t_eval=a.t, **opts)
+    assert _rel(b.modes[:, :, [1, 0, 3, 2]], a.modes) <= 1e-12
+    assert _rel(b.force[:, [1, 0, 2]], a.force) <= 1e-12
+    mirrored = np.column_stack([b.moment[:, 1], b.moment[:, 0], -b.moment[:, 2]])
+    assert _rel(mirrored, a.moment) <= 1e-12
+    assert _rel(b.sphere_rates[:, 1], a.sphere_rates[:, 0]) <= 1e-12
+
+
 def test_roll_about_the_tank_axis_leaves_the_liquid_at_rest():
     liquid = _liquid(gamma=0.01)  # inviscid sphere: c_s = 0
     roll = RigidMotion(roll=Harmonic(0.8, 6.0))

@@ -309,6 +309,32 @@ def test_undamped_mass_in_a_rolling_tank_moves_in_space_as_in_a_still_one():
     np.testing.assert_allclose(spun.force[:, 2], still.force[:, 2], rtol=1e-9)
 
 
+def test_an_undamped_sphere_is_a_free_rigid_body_whatever_the_tank_does():
+    """c_s = 0: the sphere's angular momentum in the world, R Q J_s w, and its energy ½ wᵀ J_s w
+    stay constant while the tank pitches, yaws and rolls (Q̇ = Q[ω_r]×, ω̇_r in full 3-D)."""
+    shallow = sloshsim.CylindricalTank(radius=0.15, fill_height=0.1)  # J_z = 2 I_s (the cap)
+    liquid = sloshsim.LiquidModel.from_tank(shallow, n_modes=2)  # c_s = 0
+    J = np.array([liquid.sphere_inertia, liquid.sphere_inertia, _total_rigid.sphere_axial_inertia(liquid)])
+    assert abs(J[2] / J[0] - 1) > 0.1  # an asymmetric top
+    motion = RigidMotion(pitch=Harmonic(0.1, 3.0), yaw=Harmonic(0.15, 2.2), roll=Harmonic(0.6, 1.7), pivot=0.05)
+    s0 = liquid.replace(general_motion=True).initial_state("rest")
+    s0[-3:] = (1.0, -2.0, 3.0)  # the sphere's rate relative to the tank at t = 0
+    t = np.linspace(0.0, 4.0, 81)
+    sol = solve_ivp(
+        _total_rigid.make_rhs(liquid, motion), (0.0, 4.0), s0, t_eval=t, rtol=1e-12, atol=1e-14, method="DOP853"
+    )
+    quat, wr = sol.y[-7:-3].T, sol.y[-3:].T
+    Q = np.array([_total_rigid._quat_matrix(q) for q in quat])
+    W = motion.body_kinematics(t)["omega"]
+    w = np.einsum("nji,nj->ni", Q, W) + wr  # Qᵀ Ω + ω_r
+    L = np.einsum("nij,njk,nk->ni", motion.rotation(t), Q, J * w)
+    E = 0.5 * np.sum(J * w * w, axis=1)
+    assert np.max(np.abs(np.einsum("nij,nj->ni", Q, wr))) > 1.0
+    assert np.max(np.abs(L - L[0])) <= 1e-12 * np.max(np.abs(L[0]))
+    assert np.max(np.abs(E - E[0])) <= 1e-12 * E[0]
+    assert np.max(np.abs(np.sum(quat**2, axis=1) - 1)) <= 1e-12
+
+
 # -- bad input ------------------------------------------------------------------------------------
 def test_a_rigid_motion_where_it_cannot_go_is_refused_in_one_line():
     liquid = _liquid()

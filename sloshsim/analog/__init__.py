@@ -48,6 +48,7 @@ from .._typing import ArrayLike
 from ..excitation import Excitation
 from ..model import BauerModel, LiquidModel
 from ..motion import TankMotion
+from ..rigid import RigidMotion
 from ..system import System
 from ..trajectory import Trajectory
 from . import _native
@@ -180,7 +181,7 @@ def register_engine(kind: str, *, builder: Builder | None = None, simulator: Sim
 @overload
 def build(
     model: BauerModel | LiquidModel,
-    excitation: Excitation | TankMotion | None = None,
+    excitation: Excitation | TankMotion | RigidMotion | None = None,
     *,
     timestep: float | None = None,
     integrator: Integrator = "RK4",
@@ -191,7 +192,7 @@ def build(
 @overload
 def build(
     model: System,
-    excitation: Excitation | TankMotion | None = None,
+    excitation: Excitation | TankMotion | RigidMotion | None = None,
     *,
     timestep: float | None = None,
     integrator: Integrator = "RK4",
@@ -201,7 +202,7 @@ def build(
 ) -> Any: ...
 def build(
     model: BauerModel | LiquidModel | System,
-    excitation: Excitation | TankMotion | None = None,
+    excitation: Excitation | TankMotion | RigidMotion | None = None,
     *,
     timestep: float | None = None,
     integrator: Integrator = "RK4",
@@ -216,9 +217,12 @@ def build(
     model : BauerModel or LiquidModel
         One slosh mass or the total liquid system.  (A comparison model with a
         registered builder is handed to it; see :func:`register_engine`.)
-    excitation : Excitation, TankMotion or None
+    excitation : Excitation, TankMotion, RigidMotion or None
         Prescribed tank motion: lateral y(t) along MuJoCo Y and, for a
-        TankMotion, pitch φ(t) about its pivot (None: standing still).
+        TankMotion, pitch φ(t) about its pivot (None: standing still); a
+        RigidMotion moves the pivot along X, Y, Z and turns the tank by its
+        gimbal, each moving component on a joint of its own, driven exactly
+        (docs/analog.md §9).
     timestep : float, optional
         Longest step, s; default :func:`default_timestep`, 2π / (400 ω_max).
         Over 1/20 of the shortest natural period: ValueError.
@@ -295,7 +299,7 @@ def build_many(
 
 def _simulate_slosh(
     model: BauerModel | LiquidModel,
-    excitation: Excitation | TankMotion | None = None,
+    excitation: Excitation | TankMotion | RigidMotion | None = None,
     duration: float | None = None,
     *,
     t_eval: ArrayLike | None = None,
@@ -327,7 +331,7 @@ class AnalogOptions(TypedDict, total=False):
 
 def simulate(
     model: System,
-    excitation: Excitation | TankMotion | None = None,
+    excitation: Excitation | TankMotion | RigidMotion | None = None,
     duration: float | None = None,
     **options: Unpack[AnalogOptions],
 ) -> Trajectory:

@@ -10,6 +10,7 @@ the mount's model (rule 8 of :class:`~sloshsim.system.System`).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,10 +18,11 @@ import numpy as np
 
 from .._typing import FloatArray
 from ..liquid import LiquidModel
-from ..motion import TankMotion
+from ..motion import PitchWarning, TankMotion
+from ..rigid import RigidMotion
 from ..system import System
 from ..trajectory import Trajectory
-from . import _spec
+from . import _rigid, _spec
 
 __all__ = ["RunRecord", "derive", "trajectory_of"]
 
@@ -111,7 +113,7 @@ def trajectory_of(
     mount: _spec.Mount,
     ix: _spec.TankIndex,
     liq: LiquidModel,
-    motion: TankMotion,
+    motion: TankMotion | RigidMotion,
     t: FloatArray,
     qpos: FloatArray,
     qvel: FloatArray,
@@ -119,8 +121,21 @@ def trajectory_of(
     lam: FloatArray,
     meta: dict[str, Any],
 ) -> tuple[Trajectory, RunRecord]:
-    """(Trajectory, RunRecord) of one tank from raw samples (see :func:`derive`)."""
+    """(Trajectory, RunRecord) of one tank from raw samples (see :func:`derive`).
+
+    Under a RigidMotion every reported quantity comes from MuJoCo (the states, the
+    rises, the sensors' force and moment); the model's fields are asked of the
+    motion's Y and pitch only for the ``tank`` and ``pitch`` columns, the energy's
+    sphere term is its whole relative kinetic energy ½ ω_relᵀ J ω_rel, and the
+    Trajectory's excitation is the RigidMotion.
+    """
     b = derive(ix, liq, qpos, qvel, sens, lam)
+    rigid = motion if isinstance(motion, RigidMotion) else None
+    if rigid is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PitchWarning)
+            motion = TankMotion(rigid.y, rigid.pitch, rigid.pivot)
+    assert isinstance(motion, TankMotion)
     # What the sensors report, in the fields of the mount's own model (rule 8 of System).
     system: System
     run_motion: Any
@@ -131,6 +146,15 @@ def trajectory_of(
         system, run_motion, states = liq, motion, b["state"]
         reported = {"force": b["force"], "moment": b["moment"], "mode_vertical": b["rise"]}
     got = system.fields(run_motion, np.asarray(t, dtype=float), states, **reported)
+    if rigid is not None:
+        run_motion = rigid
+        if mount.model.kind != "bauer" and ix.sphere is not None:
+            qa, da = ix.sphere.qposadr, ix.sphere.dofadr
+            _tank, own = _rigid.sphere_relative(qpos[:, qa : qa + 4], qvel[:, da : da + 3])
+            inertia = np.array([liq.sphere_inertia, liq.sphere_inertia, _spec.sphere_polar(liq)])
+            rate = states[:, -1]
+            kinetic = 0.5 * np.sum(inertia * own * own, axis=1)
+            got["energy"] = np.asarray(got["energy"]) - 0.5 * liq.sphere_inertia * rate * rate + kinetic
     tr = Trajectory(**got, model=system, excitation=run_motion, engine="mujoco", meta=meta)
     record = RunRecord(
         t=np.array(t, dtype=float),

@@ -9,7 +9,7 @@ from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias, cast, get_args
 
 import mujoco
 import numpy as np
@@ -24,10 +24,11 @@ from ..errors import SloshDivergence
 from ..excitation import Excitation
 from ..liquid import LiquidModel
 from ..model import BauerModel
-from ..motion import TankMotion, as_motion
+from ..motion import TankMotion
+from ..rigid import RigidMotion
 from ..system import check_model
 from ..trajectory import Trajectory
-from . import _native, _spec
+from . import _native, _rigid, _spec
 from ._config import DriveConfig, MassConfig, MotionConfig, PassiveConfig, UserdataView
 from ._handler import Handler, block_pattern, single_tank_handler
 from ._samples import RunRecord, trajectory_of
@@ -92,7 +93,9 @@ def _as_liquid(model: BauerModel | LiquidModel) -> LiquidModel:
     return check_model(model).as_liquid()
 
 
-def fastest_frequency(model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | None = None) -> float:
+def fastest_frequency(
+    model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | RigidMotion | None = None
+) -> float:
     """ω_max of the timestep rule, rad/s (see :func:`default_timestep`)."""
     liquid = _as_liquid(model)
     # The hardening spring raises the frequency of large motions: at r = a the rotary
@@ -103,10 +106,12 @@ def fastest_frequency(model: BauerModel | LiquidModel, excitation: Excitation | 
         w = max(w, liquid.sphere_damping / liquid.sphere_inertia)
         if liquid.polar_inertia > 0.0:
             w = max(w, liquid.sphere_damping / liquid.polar_inertia)
-    return max(w, float(as_motion(excitation).max_frequency))
+    return max(w, float(_rigid.normalized(excitation).max_frequency))
 
 
-def default_timestep(model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | None = None) -> float:
+def default_timestep(
+    model: BauerModel | LiquidModel, excitation: Excitation | TankMotion | RigidMotion | None = None
+) -> float:
     """Default RK4 step, s: 2π / (STEPS_PER_PERIOD · ω_max).
 
     ω_max is the largest of ω_n √(1 + α_n) over the modes (the natural frequency
@@ -184,7 +189,7 @@ class MultiSimulation:
             empty = [n for n, mt in enumerate(mounts) if not mt.prefix]
             if empty:
                 raise ValueError(f"prefix must be non-empty for a tank in a combined model (mount {empty[0]} has '')")
-        pitches = [(not mt.free) and mo.pitches for mt, mo in zip(mounts, self.motions)]
+        pitches = [(not mt.free) and isinstance(mo, TankMotion) and mo.pitches for mt, mo in zip(mounts, self.motions)]
         specs = [_spec.tank_spec(mt, liq, pitch=p) for mt, liq, p in zip(mounts, self.liquids, pitches)]
         parent = specs[0] if single else _spec.vehicle_spec(vehicle)
         if vehicle is None:
@@ -237,7 +242,7 @@ class MultiSimulation:
             f"{mt.prefix or 'the tank'}: {name} {type(ex).__name__}"
             for mt, mo in zip(self.mounts, self.motions)
             if not mt.free
-            for name, ex in (("lateral", mo.lateral), ("pitch", mo.pitch))
+            for name, ex in self._parts(mo)
             if MotionConfig.of(ex) is None
         ]
         if unsupported:
@@ -255,6 +260,13 @@ class MultiSimulation:
         _native.warn_once()
         return "python"
 
+    @staticmethod
+    def _parts(motion: _rigid.Motion) -> tuple[tuple[str, Excitation], ...]:
+        """(name, excitation) of every part of a prescribed motion (as the error messages name them)."""
+        if isinstance(motion, RigidMotion):
+            return tuple((name, motion.component(name)) for name in motion.moving)
+        return (("lateral", motion.lateral), ("pitch", motion.pitch))
+
     # -- set-up ---------------------------------------------------------------------------------
     def _plan(self, pitches: Sequence[bool]) -> PassiveConfig:
         """The constraint rows of the compiled model, and self.index (both by element name)."""
@@ -268,13 +280,14 @@ class MultiSimulation:
         for mt, liq, mo, pitch in zip(self.mounts, self.liquids, self.motions, pitches):
             rows = list(range(row, row + liq.n_modes))
             row += liq.n_modes
-            slide_row: int | None = None
-            pitch_row: int | None = None
-            if not mt.free:
-                slide_row, drive_row = drive_row, drive_row + 1
-                if pitch:
-                    pitch_row, drive_row = drive_row, drive_row + 1
-            ix = _spec.index(mjm, mt, liq, rows, slide_row, pitch_row)
+            # One drive row per driven joint (the slide, the hinge where it pitches; under a
+            # RigidMotion a joint per moving component: analog/_rigid.py), in that order.
+            joints = () if mt.free else _rigid.drive_joints(mo, pitch)
+            drive_rows = [(name, drive_row + j) for j, (name, _ex) in enumerate(joints)]
+            drive_row += len(joints)
+            by_name = dict(drive_rows)
+            slide_row, pitch_row = by_name.get("tank_slide"), by_name.get("tank_pitch")
+            ix = _spec.index(mjm, mt, liq, rows, slide_row, pitch_row, drive_rows)
             index.append(ix)
             for mode, r, bm in zip(ix.modes, rows, liq.modes):
                 masses.append(
@@ -290,9 +303,8 @@ class MultiSimulation:
                         drag=bm.mass * bm.drag / bm.radius,
                     )
                 )
-            for joint, drive, ex in ((ix.slide, slide_row, mo.lateral), (ix.pitch, pitch_row, mo.pitch)):
-                if joint is not None and drive is not None:
-                    drives.append(DriveConfig(qposadr=joint.qposadr, dofadr=joint.dofadr, row=drive, excitation=ex))
+            for (_name, joint, drive), (_n, ex) in zip(ix.drives, joints):
+                drives.append(DriveConfig(qposadr=joint.qposadr, dofadr=joint.dofadr, row=drive, excitation=ex))
         self.index = tuple(index)
         beta = BAUMGARTE * max(fastest_frequency(mt.model, mt.excitation) for mt in self.mounts)
         # Constraint rows grouped by kinematic tree: rows in different trees are
@@ -375,7 +387,8 @@ class MultiSimulation:
         ``initial`` takes the presets and 4-vectors of
         :func:`sloshsim.reference.initial_state` (the first mode; the others at
         rest) or an (N, 4) array for every mode.  A prescribed tank starts at
-        y(0), ẏ(0), φ(0), φ̇(0) (0 where the motion does not give them); the
+        y(0), ẏ(0), φ(0), φ̇(0) (under a RigidMotion every driven joint at its
+        component's value and rate; 0 where the motion does not give them); the
         sphere at rest relative to the tank.
         """
         m, d = self.model, self.data
@@ -397,11 +410,10 @@ class MultiSimulation:
                 eta, zeta, de, dz = (float(x) for x in s[4 * n : 4 * n + 4])
                 d.qpos[qx : qx + 3] = (a * zeta, a * eta, 0.5 * bm.C * a * (eta * eta + zeta * zeta))
                 d.qvel[dx : dx + 3] = (a * dz, a * de, bm.C * a * (eta * de + zeta * dz))
-            for joint, ex in ((ix.slide, mo.lateral), (ix.pitch, mo.pitch)):
-                if joint is not None:
-                    x0, v0, _ = scalar_motion(ex)(0.0)
-                    d.qpos[joint.qposadr] = x0 if math.isfinite(x0) else 0.0
-                    d.qvel[joint.dofadr] = v0 if math.isfinite(v0) else 0.0
+            for (_name, joint, _row), (_n, ex) in zip(ix.drives, _rigid.drive_joints(mo, ix.pitch is not None)):
+                x0, v0, _ = scalar_motion(ex)(0.0)
+                d.qpos[joint.qposadr] = x0 if math.isfinite(x0) else 0.0
+                d.qvel[joint.dofadr] = v0 if math.isfinite(v0) else 0.0
         self._start = {ix.prefix: self._pose(ix) for ix in self.index}
 
     def _pose(self, ix: _spec.TankIndex) -> tuple[float, float]:
@@ -584,7 +596,8 @@ class MultiSimulation:
                 key=lambda n: fastest_frequency(self.mounts[n].model, self.mounts[n].excitation),
             )
             top = max(self.liquids[fastest].modes, key=lambda m: m.omega)
-            t_eval = default_t_eval(top, self.motions[fastest], duration)
+            # default_t_eval reads the motion's max_frequency only, which a RigidMotion has too.
+            t_eval = default_t_eval(top, cast("TankMotion", self.motions[fastest]), duration)
         else:
             t_eval = check_t_eval(t_eval, 0.0, duration)
         self.reset(initial)
@@ -660,7 +673,7 @@ class Simulation(MultiSimulation):
     data : mujoco.MjData
     bauer : BauerModel or LiquidModel
         The model simulated (the name is historical).
-    excitation : Excitation or TankMotion
+    excitation : Excitation, TankMotion or RigidMotion
     timestep : float
         Longest RK4 step, s.
     record : RunRecord or None
@@ -678,7 +691,7 @@ class Simulation(MultiSimulation):
     def __init__(
         self,
         model: BauerModel | LiquidModel,
-        excitation: Excitation | TankMotion | None = None,
+        excitation: Excitation | TankMotion | RigidMotion | None = None,
         *,
         timestep: float | None = None,
         integrator: Integrator = "RK4",
@@ -690,7 +703,8 @@ class Simulation(MultiSimulation):
         mount = _spec.Mount(model, "", excitation=excitation, tank=tank, tank_mass=tank_mass)
         super().__init__([mount], timestep=timestep, integrator=integrator, callback=callback)
         self.bauer = model
-        self.excitation = excitation if excitation is not None else mount.motion.lateral
+        motion = mount.motion
+        self.excitation = excitation if excitation is not None or isinstance(motion, RigidMotion) else motion.lateral
 
     @property
     def record(self) -> RunRecord | None:

@@ -27,8 +27,10 @@ from ..assets import load_spec
 from ..excitation import Excitation
 from ..liquid import LiquidModel
 from ..model import BauerModel, check_tank
-from ..motion import TankMotion, as_motion
+from ..motion import TankMotion
+from ..rigid import RigidMotion
 from ..tank import bessel_roots
+from . import _rigid
 
 if TYPE_CHECKING:
     from .._typing import Tank
@@ -48,6 +50,7 @@ __all__ = [
     "TankIndex",
     "index",
     "container_mass",
+    "sphere_polar",
 ]
 
 #: Token mass and inertia of bodies that MuJoCo needs to have some (the
@@ -74,9 +77,11 @@ class Mount:
         a LiquidModel it is the whole liquid's.
     prefix : str
         Prefix of every element name of this tank; unique in the model.
-    excitation : Excitation, TankMotion or None
+    excitation : Excitation, TankMotion, RigidMotion or None
         Prescribed motion of this tank (its own slide, and pitch hinge if the
-        motion pitches, on the world).  Must be None when ``target`` is given.
+        motion pitches, on the world; a RigidMotion that moves more: a joint
+        per moving component, :mod:`sloshsim.analog._rigid`).  Must be None
+        when ``target`` is given.
     target : str or None
         Name of a body or site of the vehicle the tank rides on (free mode:
         the tank is welded to it).  None: prescribed mode.
@@ -99,7 +104,7 @@ class Mount:
 
     model: BauerModel | LiquidModel
     prefix: str
-    excitation: Excitation | TankMotion | None = None
+    excitation: Excitation | TankMotion | RigidMotion | None = None
     target: str | None = None
     pos: Sequence[float] | FloatArray = (0.0, 0.0, 0.0)
     tank: Tank | None = None
@@ -112,7 +117,7 @@ class Mount:
         if not isinstance(self.prefix, str):
             raise ValueError(f"prefix must be a string (got {self.prefix!r})")
         if self.excitation is not None:
-            as_motion(self.excitation)
+            _rigid.normalized(self.excitation)
         if self.target is not None:
             if not isinstance(self.target, str) or not self.target:
                 raise ValueError(f"target must be a body or site name (got {self.target!r})")
@@ -142,9 +147,9 @@ class Mount:
         return self.target is not None
 
     @property
-    def motion(self) -> TankMotion:
-        """The prescribed motion (still for a free tank)."""
-        return as_motion(self.excitation)
+    def motion(self) -> _rigid.Motion:
+        """The prescribed motion (still for a free tank): a TankMotion, or a RigidMotion that is not one."""
+        return _rigid.normalized(self.excitation)
 
     @property
     def moment_point(self) -> float:
@@ -224,7 +229,7 @@ def _add_mode(rigid: mujoco.MjsBody, template: mujoco.MjSpec, n: int, model: Bau
     )
 
 
-def _sphere_polar(liquid: LiquidModel) -> float:
+def sphere_polar(liquid: LiquidModel) -> float:
     """The sphere body's inertia about the tank's axis, kg m².
 
     The liquid's polar inertia (inviscid liquid does not follow a turn about the axis;
@@ -243,8 +248,10 @@ def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpe
     ``pitch``: keep the pitch hinge (prescribed tanks whose motion pitches).
     """
     rigid_inertia = liquid.rigid_inertia
+    motion = mount.motion
+    rigid_motion = motion if isinstance(motion, RigidMotion) and not mount.free else None
     if rigid_inertia < 0.0:
-        if pitch or mount.free:
+        if pitch or mount.free or (rigid_motion is not None and rigid_motion.rotates):
             raise ValueError(
                 f"rigid_inertia must be >= 0 for a MuJoCo body that turns (got {rigid_inertia:.6g} kg m², "
                 f"which linear theory gives a sphere and some other tanks with several modes); a tank that "
@@ -310,7 +317,7 @@ def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpe
             sphere,
             token,
             [0, 0, 0],
-            [liquid.sphere_inertia, liquid.sphere_inertia, _sphere_polar(liquid)],
+            [liquid.sphere_inertia, liquid.sphere_inertia, sphere_polar(liquid)],
         )
         spec.joint("sphere").damping = [liquid.sphere_damping, 0.0, 0.0]  # linear (MuJoCo 4: a, b, c)
         spec.geom("sphere").size = [0.1 * a, 0.0, 0.0]
@@ -319,6 +326,8 @@ def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpe
     if mount.free:
         spec.delete(spec.joint("tank_slide"))
         spec.delete(spec.joint("tank_pitch"))
+    elif rigid_motion is not None:
+        _rigid.add_joints(spec, rigid_motion, z_cg + zp)
     else:
         if pitch:
             spec.joint("tank_pitch").pos = [0.0, 0.0, z_cg + zp]
@@ -441,7 +450,8 @@ class TankIndex:
     joints or None; ``sphere``: the ball joint or None; ``liquid_force``/
     ``liquid_torque``: sensordata addresses of the liquid's force and torque at
     the pivot; ``body_tank``/``body_rigid``: body ids; ``rows``: the paraboloid
-    constraint row of each mode; ``slide_row``/``pitch_row``: drive rows or None.
+    constraint row of each mode; ``slide_row``/``pitch_row``: drive rows or None;
+    ``drives``: (joint name, joint, drive row) of every driven joint, in row order.
     """
 
     prefix: str
@@ -456,6 +466,7 @@ class TankIndex:
     rows: tuple[int, ...]
     slide_row: int | None
     pitch_row: int | None
+    drives: tuple[tuple[str, JointIndex, int], ...] = ()
 
 
 def index(
@@ -465,8 +476,9 @@ def index(
     rows: Sequence[int],
     slide_row: int | None,
     pitch_row: int | None,
+    drive_rows: Sequence[tuple[str, int]] = (),
 ) -> TankIndex:
-    """Where the tank of ``mount`` sits in ``mjm``."""
+    """Where the tank of ``mount`` sits in ``mjm`` (``drive_rows``: (joint name, row) of each driven joint)."""
     p = mount.prefix
 
     def joint(name: str) -> JointIndex:
@@ -502,8 +514,9 @@ def index(
         rows=tuple(rows),
         slide_row=slide_row,
         pitch_row=pitch_row,
+        drives=tuple((name, joint(name), r) for name, r in drive_rows),
     )
 
 
 def excitation_name(ex: object) -> str:
-    return type(ex).__name__ if isinstance(ex, (Excitation, TankMotion)) else repr(ex)
+    return type(ex).__name__ if isinstance(ex, (Excitation, TankMotion, RigidMotion)) else repr(ex)

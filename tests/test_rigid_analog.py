@@ -355,3 +355,24 @@ def test_a_python_function_component_runs_on_the_python_callback_only():
     b = analog.simulate(liquid, hm, 1.0, tank=TANK, callback="compiled")
     assert _rel(a.force, b.force) <= 1e-12
     assert _rel(a.moment, b.moment) <= 1e-12
+
+
+def test_a_rigid_tank_beside_a_tank_motion_in_one_model_runs_as_alone():
+    liquid = LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01, sphere_damping=0.05)
+    w = liquid.first.omega
+    mo = _six(w)
+    tm = TankMotion(Harmonic(0.001, 0.9 * w), Harmonic(0.01, 0.9 * w), pivot=0.02)
+    t = np.linspace(0.0, 2.0, 101)
+    mounts = [
+        analog.Mount(liquid, "a_", excitation=mo, tank=TANK),
+        analog.Mount(liquid, "b_", excitation=tm, tank=TANK, pos=(1.0, 0.0, 0.0)),
+    ]
+    out = analog.build_many(mounts).run_all(2.0, t_eval=t)
+    alone = analog.simulate(liquid, mo, 2.0, t_eval=t, tank=TANK)
+    assert out["a_"].excitation is mo
+    # Measured: equal to the bit (the trees decouple), the TankMotion's moment to 1.3e-14.
+    assert _rel(out["a_"].force, alone.force) <= 1e-14
+    assert _rel(out["a_"].moment, alone.moment) <= 1e-14
+    other = analog.simulate(liquid, tm, 2.0, t_eval=t, tank=TANK)
+    assert _rel(out["b_"].force, other.force) <= 1e-14
+    assert _rel(out["b_"].moment, other.moment) <= 1e-13

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sloshsim import CylindricalTank, Harmonic, LiquidModel, TankMotion, analog
+from sloshsim import CylindricalTank, Harmonic, LiquidModel, TankMotion, analog, dynamics
 from sloshsim.analog import _spec
 from sloshsim.excitation import Chirp, Still
 from sloshsim.rigid import RigidMotion, rotation_matrix
@@ -271,6 +271,10 @@ class _TankFrameODE:
         rate = np.array([o[2] for o in out])
         N = self.liquid.n_modes
         a = self.liquid.radius
+        # The sphere's kinetic energy relative to the tank, ½ ω_relᵀ J ω_rel.
+        self.sphere_kinetic = (
+            0.5 * np.sum(self.J * S[:, 4 * N + 4 : 4 * N + 7] ** 2, axis=1) if self.sphere else np.zeros(len(S))
+        )
         modes = np.stack([S[:, 4 * n : 4 * n + 4][:, [1, 0, 3, 2]] / a for n in range(N)], axis=1)
         return modes, force, moment, rate
 
@@ -311,8 +315,13 @@ def test_three_modes_m0_and_sphere_under_six_components_match_a_tank_frame_ode()
     mo = _six(w, pivot=0.03, scale=2.0)
     duration = 20 * 2 * math.pi / w
     t = np.linspace(0.0, duration, 401)
-    modes, force, moment, rate = _TankFrameODE(liquid, mo).run(t)
+    ode = _TankFrameODE(liquid, mo)
+    modes, force, moment, rate = ode.run(t)
     assert np.max(np.abs(modes[:, 0, :2])) > 0.1
+    energy = ode.sphere_kinetic + sum(
+        bm.mass * bm.radius**2 * dynamics.energy(bm, modes[:, n]) for n, bm in enumerate(liquid.modes)
+    )
+    assert np.max(ode.sphere_kinetic) > 1e-3 * np.max(energy)
     # The compiled plugin (the Python callback equals it to 1e-12: the test above).
     mj = analog.simulate(liquid, mo, duration, t_eval=t, tank=TANK, callback="compiled")
     # Measured: modes 1.7e-9; force 2.4e-11 of the weight (each column 3.3e-10 of its own
@@ -323,6 +332,9 @@ def test_three_modes_m0_and_sphere_under_six_components_match_a_tank_frame_ode()
         assert _rel(mj.force[:, k], force[:, k]) <= 3e-9
         assert _rel(mj.moment[:, k], moment[:, k]) <= 1e-8
     assert _rel(mj.sphere_rate, rate) <= 2e-9
+    # The energy, the sphere's whole relative kinetic energy in it (93 % of the largest here, the
+    # tank rolling under the sphere): measured 6.3e-10.
+    assert _rel(mj.energy, energy) <= 5e-9
 
 
 def test_a_still_rigid_motion_component_and_bad_input():

@@ -221,6 +221,9 @@ def _one_line_error(code, err, *needles):
         (["teleport"], ["teleport"]),
         (["simulate", "--pivot", "nan"], ["--pivot", "must be a finite number (in m) (got 'nan')"]),
         (["params", "--modes", "100000"], ["--modes", "integer in [1, 1000]", "100000"]),
+        (["response", "--simulate", "5000"], ["--simulate", "integer in [0, 1000]", "5000"]),
+        (["params", "--sweep-fill", "--levels", "100000"], ["--levels", "integer in [2, 10000]", "100000"]),
+        (["regimes", "--forcing", *["0.01"] * 101], ["--forcing", "at most 100 amplitudes", "(got 101)"]),
     ],
 )
 def test_bad_flags_exit_2_with_one_line(argv, needles, capsys, tmp_path, monkeypatch):
@@ -891,3 +894,89 @@ def test_a_flag_over_a_config_files_value_is_what_is_checked(capsys, tmp_path):
     (tmp_path / "big.toml").write_text("[model]\nmodes = 100000\n")
     r = run_json(capsys, "params", "--config", str(tmp_path / "big.toml"), "--modes", "1")
     assert len(r["modes"]) == 1
+
+
+def test_bode_takes_modes_sphere_damping_and_pivot_from_a_config_file_and_flags_override(tmp_path, capsys):
+    cfg_file = tmp_path / "run.toml"
+    cfg_file.write_text("[model]\nmodes = 2\nsphere_damping = 0.05\n\n[excitation]\npivot = 0.1\n")
+    common = ["bode", "--config", str(cfg_file), "--points", "20", "--motion", "pitch"]
+    r = run_json(capsys, *common, "--out", str(tmp_path / "a.png"))
+    assert len(r["modes_hz"]) == 2
+    assert r["settings"]["modes"] == 2 and r["settings"]["sphere_damping"] == 0.05 and r["settings"]["pivot"] == 0.1
+    # The file's values reach the model: the moment differs from the defaults' (3 modes, no c_s, pivot 0).
+    d = run_json(capsys, "bode", "--points", "20", "--motion", "pitch", "--out", str(tmp_path / "d.png"))
+    assert len(d["modes_hz"]) == 3 and d["moment"]["magnitude"] != r["moment"]["magnitude"]
+    # Flags override the file.
+    f = run_json(
+        capsys, *common, "--modes", "3", "--sphere-damping", "0", "--pivot", "0", "--out", str(tmp_path / "f.png")
+    )
+    assert f["settings"]["modes"] == 3 and f["settings"]["sphere_damping"] == 0.0 and f["settings"]["pivot"] == 0.0
+    assert f["moment"]["magnitude"] == d["moment"]["magnitude"]
+
+
+def test_plan_tilts_about_the_pivot_of_its_flag_or_config_file(tmp_path, capsys):
+    move = ["plan", "--distance", "0.2", "--duration", "1.5", "--tilt", "--rate", "100"]
+    at_cg = run_json(capsys, *move, "--out", str(tmp_path / "a.csv"))
+    above = run_json(capsys, *move, "--pivot", "0.1", "--out", str(tmp_path / "b.csv"))
+    assert at_cg["settings"]["pivot"] == 0.0 and above["settings"]["pivot"] == 0.1
+    # The pivot reaches the planner: another axis, another move (its peak wave differs).
+    assert above["predicted"]["peak_wave_m"] != at_cg["predicted"]["peak_wave_m"]
+    cfg_file = tmp_path / "plan.toml"
+    cfg_file.write_text("[excitation]\npivot = 0.1\n")
+    from_file = run_json(capsys, *move, "--config", str(cfg_file), "--out", str(tmp_path / "c.csv"))
+    assert from_file["predicted"] == above["predicted"]
+    # Without --tilt the pivot is refused on the command line (a file's is not used).
+    code, _, err = run(capsys, "plan", "--distance", "0.2", "--duration", "1.5", "--pivot", "0.1", "--out", "x.csv")
+    _one_line_error(code, err, "--pivot", "--tilt", "0.1")
+
+
+def test_plan_takes_the_modes_of_a_config_file(tmp_path, capsys):
+    cfg_file = tmp_path / "plan.toml"
+    cfg_file.write_text("[model]\nmodes = 2\n")
+    move = ["plan", "--distance", "0.2", "--duration", "1.5", "--rate", "100", "--config", str(cfg_file)]
+    assert run_json(capsys, *move, "--out", str(tmp_path / "a.csv"))["modes"] == 2
+    assert run_json(capsys, *move, "--modes", "1", "--out", str(tmp_path / "b.csv"))["modes"] == 1
+
+
+def test_demo_replaces_its_folder_as_one_set(tmp_path, capsys, monkeypatch):
+    from sloshsim import figures, render
+
+    monkeypatch.setattr(render, "unavailable_reason", lambda: "no OpenGL/EGL rendering available (test)")
+    monkeypatch.setattr(
+        figures._regimes, "regime_figure", lambda *a, **k: (_ for _ in ()).throw(config.Unavailable("x"))
+    )
+    folder = tmp_path / "demo"
+    folder.mkdir()
+    (folder / "slosh.mp4").write_bytes(b"an earlier demo's movie")
+    (folder / "notes.txt").write_text("the user's own file")
+    code, _, err = run(capsys, "demo", "--duration", "3", "--out", str(folder))
+    assert code == 0, err
+    first = {f.name: f.read_bytes() for f in folder.iterdir()}
+    # The earlier demo's movie, which this one did not make, is gone; the user's file stays.
+    assert "slosh.mp4" not in first and first["notes.txt"] == b"the user's own file"
+    assert {"summary.json", "time_history.png", "response.png", "trajectory_reference.npz"} <= set(first)
+    summary = json.loads(first["summary.json"])
+    assert all(Path(p).parent == folder for p in summary["files"].values())
+
+    def fail(*a, **k):
+        raise RuntimeError("the response failed (test)")
+
+    monkeypatch.setattr(figures._response, "response_figure", fail)
+    with pytest.raises(RuntimeError, match="the response failed"):
+        cli.main(["demo", "--duration", "4", "--out", str(folder)])
+    # Nothing of the failed run: the folder is the first run's, byte for byte, and no temporaries.
+    assert {f.name: f.read_bytes() for f in folder.iterdir()} == first
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+
+
+def test_plan_without_plot_removes_the_plot_of_the_previous_move(tmp_path, capsys):
+    out = tmp_path / "move.csv"
+    argv = ["plan", "--distance", "0.2", "--duration", "1.5", "--shaper", "zv", "--rate", "100", "--out", str(out)]
+    assert cli.main([*argv, "--plot"]) == 0
+    assert (tmp_path / "move.png").is_file()
+    assert cli.main(argv) == 0  # another move, no plot: the old plot would show the wrong move
+    assert sorted(_files(tmp_path)) == ["move.csv", "move.json"]
+    # A PNG of that name that no plan wrote (its JSON does not name it) stays.
+    (tmp_path / "move.png").write_bytes(b"the user's own picture")
+    assert cli.main(argv) == 0
+    assert (tmp_path / "move.png").read_bytes() == b"the user's own picture"

@@ -421,3 +421,23 @@ def test_three_modes_under_six_components_match_the_reference_engine():
     for k in range(3):
         assert _rel(mj.force[:, k], ref.force[:, k]) <= 1e-8
         assert _rel(mj.moment[:, k], ref.moment[:, k]) <= 1e-8
+
+
+def test_a_pose_spline_in_all_six_components_runs_in_the_plugin_as_in_the_python_callback():
+    from sloshsim.analog._config import MotionConfig, MotionKind
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01, sphere_damping=0.05)
+    w = liquid.first.omega
+    truth = _six(w)
+    ts = np.arange(0.0, 3.0 + 1e-9, 0.005)
+    k = truth.body_kinematics(ts)
+    mo = RigidMotion.from_poses(ts, k["position"], k["R"], max_frequency=2 * w)
+    assert mo.moving == ("x", "y", "z", "pitch", "yaw", "roll")
+    assert all(MotionConfig.of(mo.component(c)).kind == MotionKind.PIECEWISE for c in mo.moving)
+    t = np.linspace(0.0, 2.0, 201)
+    c = analog.simulate(liquid, mo, 2.0, t_eval=t, tank=TANK, callback="compiled")
+    p = analog.simulate(liquid, mo, 2.0, t_eval=t, tank=TANK, callback="python")
+    # Measured 8e-16 (modes), 5e-16 (force), 6e-16 (moment): six drives on the plugin's tables.
+    assert _rel(c.modes, p.modes) <= 1e-12
+    assert _rel(c.force, p.force) <= 1e-12
+    assert _rel(c.moment, p.moment) <= 1e-12

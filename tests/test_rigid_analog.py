@@ -415,12 +415,26 @@ def test_three_modes_under_six_components_match_the_reference_engine():
     duration = 20 * 2 * math.pi / w
     ref = reference.simulate(liquid, mo, duration, rtol=1e-12, atol=1e-14)
     mj = analog.simulate(liquid, mo, duration, t_eval=ref.t, tank=TANK, callback="compiled")
-    # Against the tank-frame ODE above the analog is within 1.7e-9 (modes), 3.3e-10 (force
-    # columns) and 9.6e-10 (moment columns); the brief asks 1e-8.
+    # MuJoCo's bodies carry token inertias the reference has not (_spec.TOKEN): 1e-9 m_n a² on
+    # every slosh body and a 1e-9 m mass at the sphere.  Under roll the liquid's moment about the
+    # axis is small, and they are 1.5e-8 of it here; added to the reference's, exactly as the
+    # tank-frame ODE above has them (which, without them, is the reference's to 2e-11).
+    k = mo.body_kinematics(ref.t, gravity=liquid.gravity)
+    f, W, Wd = k["specific_force"], k["omega"], k["omega_dot"]
+    tok = _spec.TOKEN
+    rho = np.array([0.0, 0.0, -mo.pivot])
+    Fs = -tok * liquid.mass * (f + np.cross(Wd, rho) + np.cross(W, np.cross(W, rho)))
+    M = np.cross(rho, Fs) - tok * liquid.radius**2 * sum(bm.mass for bm in liquid.modes) * Wd
+    force = ref.force + Fs[:, [1, 0, 2]]
+    moment = ref.moment + np.column_stack([-M[:, 0], M[:, 1], M[:, 2]])
+    # Measured (at the reference's own samples, branch rigid-reference at 3243655): modes 1.4e-9,
+    # sphere rate 8.5e-11; force columns 1.9e-10, 2.7e-10, 1.9e-11; moment columns (pitch, yaw,
+    # roll) 3.7e-10, 7.6e-10, 3.0e-10 (the roll 1.5e-8 without the tokens).
     assert _rel(mj.modes, ref.modes) <= 1e-8
-    for k in range(3):
-        assert _rel(mj.force[:, k], ref.force[:, k]) <= 1e-8
-        assert _rel(mj.moment[:, k], ref.moment[:, k]) <= 1e-8
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1e-9
+    for col in range(3):
+        assert _rel(mj.force[:, col], force[:, col]) <= 1e-8
+        assert _rel(mj.moment[:, col], moment[:, col]) <= 1e-8
 
 
 def test_a_pose_spline_in_all_six_components_runs_in_the_plugin_as_in_the_python_callback():

@@ -10,6 +10,7 @@ the mount's model (rule 8 of :class:`~sloshsim.system.System`).
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -148,13 +149,18 @@ def trajectory_of(
     got = system.fields(run_motion, np.asarray(t, dtype=float), states, **reported)
     if rigid is not None:
         run_motion = rigid
+        known = {f.name for f in dataclasses.fields(Trajectory)}
+        if "pose" in known:  # a Trajectory with the six components (the RigidMotion reference's)
+            got["pose"] = rigid.sample(np.asarray(t, dtype=float))[:, [0, 3, 6, 9, 12, 15]]
         if mount.model.kind != "bauer" and ix.sphere is not None:
             qa, da = ix.sphere.qposadr, ix.sphere.dofadr
-            _tank, own = _rigid.sphere_relative(qpos[:, qa : qa + 4], qvel[:, da : da + 3])
+            in_tank, own = _rigid.sphere_relative(qpos[:, qa : qa + 4], qvel[:, da : da + 3])
             inertia = np.array([liq.sphere_inertia, liq.sphere_inertia, _spec.sphere_polar(liq)])
             rate = states[:, -1]
             kinetic = 0.5 * np.sum(inertia * own * own, axis=1)
             got["energy"] = np.asarray(got["energy"]) - 0.5 * liq.sphere_inertia * rate * rate + kinetic
+            if "sphere_rates" in known:  # tank frame, in the moment's columns (pitch, yaw, roll)
+                got["sphere_rates"] = np.column_stack([-in_tank[:, 0], in_tank[:, 1], in_tank[:, 2]])
     tr = Trajectory(**got, model=system, excitation=run_motion, engine="mujoco", meta=meta)
     record = RunRecord(
         t=np.array(t, dtype=float),

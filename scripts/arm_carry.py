@@ -34,6 +34,7 @@ import json
 import math
 import sys
 import time
+import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,11 +47,19 @@ import sloshsim  # noqa: E402
 from sloshsim import analog, assets  # noqa: E402
 from sloshsim._io import atomic_path  # noqa: E402
 
-# Geometry of mjcf/arm.xml (its comment), m.
-SHOULDER = np.array([0.0, 0.55])  # (Y, Z) of the shoulder hinge
+# Geometry of mjcf/arm.xml (its comment), m.  The three pitch hinges move the hand in the turret's
+# vertical plane; a point of that plane is (R, Z): R along the turret's Y (the world's Y with the
+# base at 0), Z up.
+JOINTS = ("base", "shoulder", "elbow", "wrist")
+SHOULDER = np.array([0.0, 0.55])  # (R, Z) of the shoulder hinge, on the base axis
 L1, L2 = 0.40, 0.35  # upper arm, forearm
 MOUNT = np.array([0.07, 0.016])  # the tank mount from the wrist hinge, hand upright
-START = np.array([0.22, 0.45])  # the glass's bottom centre at the start, (Y, Z)
+START = np.array([0.22, 0.45])  # the glass's bottom centre at the start, (R, Z); the base at 0
+
+# The columns of the observed rows (``observe`` in ``run``).
+OBS_FORCE, OBS_TORQUE, OBS_POS = slice(0, 3), slice(3, 6), slice(6, 9)  # payload on the hand, world axes
+OBS_FORCE_TOOL, OBS_TORQUE_TOOL = slice(9, 12), slice(12, 15)  # the same in the tool's (glass's) axes
+OBS_AXIS, OBS_Q, OBS_MOMENTUM = slice(15, 18), slice(18, 22), slice(22, 25)  # tank axis, joints, p of payload
 
 
 def min_jerk(t, T, D):
@@ -63,8 +72,12 @@ def min_jerk(t, T, D):
     return s, ds, dds
 
 
-def ik(p):
-    """Joint angles (shoulder, elbow, wrist) that put the mount at p = (Y, Z) with the hand upright."""
+def ik(p, turn=0.0):
+    """Joint angles (base, shoulder, elbow, wrist) that put the mount at p = (R, Z), hand upright.
+
+    ``turn``: the base angle, rad (about +Z, counter-clockwise seen from above); the turret's plane
+    then points along (−sin turn, cos turn, 0), and the glass is turned by it about its axis.
+    """
     w = np.asarray(p, float) - MOUNT - SHOULDER
     d2 = w @ w
     c2 = (d2 - L1 * L1 - L2 * L2) / (2 * L1 * L2)
@@ -75,26 +88,48 @@ def ik(p):
         )
     q2 = -math.acos(c2)  # elbow up
     q1 = math.atan2(w[1], w[0]) - math.atan2(L2 * math.sin(q2), L1 + L2 * math.cos(q2))
-    return np.array([q1, q2, -(q1 + q2)])
+    return np.array([float(turn), q1, q2, -(q1 + q2)])
 
 
 def profile(args, t):
-    """(s, ṡ, s̈) of the glass's move t s after its start: the planned path (--plan) or minimum jerk."""
+    """(s, ṡ, s̈) of the glass's move along R, t s after its start: the planned path (--plan) or minimum jerk."""
     path = getattr(args, "path", None)
     if path is None:
         return min_jerk(t, args.move_time, args.distance)
     return path.displacement(t), path.velocity(t), path.acceleration(t)
 
 
-def joint_plan(t, T, D, start_time, h=1e-5, path=None):
-    """Planned joint angles, rates and accelerations at time t (the path's IK, differentiated).
+def glass_path(args, t):
+    """The glass's planned (turn, R, Z) t s after the move's start, with rates and accelerations.
 
-    ``path``: a sloshsim.plan.Path to follow instead of the minimum-jerk move over D in T.
+    Each is a minimum-jerk move over --move-time (R the planned path with --plan): the base turns
+    by --turn degrees, R grows by --distance, Z by --lift.  Returns three (3, ...) arrays.
     """
+    r, dr, ddr = profile(args, t)
+    s, ds, dds = min_jerk(t, args.move_time, 1.0)
+    turn, lift = math.radians(getattr(args, "turn", 0.0)), getattr(args, "lift", 0.0)
+    x = np.array([turn * s, START[0] + r, START[1] + lift * s])
+    v = np.array([turn * ds, dr, lift * ds])
+    a = np.array([turn * dds, ddr, lift * dds])
+    return x, v, a
+
+
+def glass_acceleration(args, t):
+    """The mount's planned acceleration (n, 3) in the glass's own axes (its X, Y, Z; gravity excluded).
+
+    The glass turns with the base (θ) about its vertical axis; with the radius R along its Y,
+    a = (R̈ − R θ̇²) ŷ − (2 Ṙ θ̇ + R θ̈) x̂ + Z̈ ẑ (x̂ = R_Z(θ) X is −∂ŷ/∂θ).
+    """
+    (th, r, _), (dth, dr, _), (ddth, ddr, ddz) = glass_path(args, np.asarray(t, float))
+    return np.column_stack([-(2 * dr * dth + r * ddth), ddr - r * dth**2, ddz])
+
+
+def joint_plan(t, args, start_time, h=1e-5):
+    """Planned joint angles, rates and accelerations at time t (the path's IK, differentiated)."""
 
     def q_at(tt):
-        s = path.y(tt - start_time) if path is not None else min_jerk(tt - start_time, T, D)[0]
-        return ik(START + np.array([s, 0.0]))
+        (th, r, z), _, _ = glass_path(args, tt - start_time)
+        return ik((float(r), float(z)), float(th))
 
     q0, qp, qm = q_at(t), q_at(t + h), q_at(t - h)
     return q0, (qp - qm) / (2 * h), (qp - 2 * q0 + qm) / (h * h)
@@ -112,8 +147,9 @@ def build(args):
 
 def controller_for(sim, args):
     m = sim.model
-    dofs = [int(m.joint(n).dofadr[0]) for n in ("shoulder", "elbow", "wrist")]
-    qadr = [int(m.joint(n).qposadr[0]) for n in ("shoulder", "elbow", "wrist")]
+    dofs = [int(m.joint(n).dofadr[0]) for n in JOINTS]
+    qadr = [int(m.joint(n).qposadr[0]) for n in JOINTS]
+    acts = [int(m.actuator(n).id) for n in JOINTS]
     wc = args.bandwidth
     kp, kd = wc * wc, 2.0 * wc
     M = np.zeros((m.nv, m.nv))
@@ -123,12 +159,12 @@ def controller_for(sim, args):
         # which carry the liquid's weight but know nothing of its sloshing: that stays a
         # disturbance, as on a real arm).
         mujoco.mj_forward(model, data)
-        qd, vd, ad = joint_plan(data.time, args.move_time, args.distance, args.wait, path=getattr(args, "path", None))
+        qd, vd, ad = joint_plan(data.time, args, args.wait)
         e = qd - data.qpos[qadr]
         de = vd - data.qvel[dofs]
         mujoco.mj_fullM(model, data, M)
         Maa = M[np.ix_(dofs, dofs)]
-        data.ctrl[:3] = Maa @ (ad + kp * e + kd * de) + data.qfrc_bias[dofs]
+        data.ctrl[acts] = Maa @ (ad + kp * e + kd * de) + data.qfrc_bias[dofs]
 
     def start_state(model, data):
         data.qpos[qadr] = ik(START)
@@ -145,16 +181,28 @@ def run(args):
     fs = m.sensor("wrist_force").adr[0]
     ts = m.sensor("wrist_torque").adr[0]
     tool = m.body("tool").id
+    tank_body = m.body("glass_tank").id
+    qadr = [int(m.joint(n).qposadr[0]) for n in JOINTS]
+    carried = float(m.body_subtreemass[tool])
 
     def observe(model, data):
         # The wrist sensor reads what the hand exerts on the tool (tool frame): negate for
-        # the payload's force and moment on the hand, in world axes.
+        # the payload's force and moment on the hand, in world axes and in the tool's.  Also
+        # the tank's axis (its tilt), the joint log, and the linear momentum of everything the
+        # sensor carries (the flange, the glass, the liquid: the tool's subtree).
         R = data.xmat[tool].reshape(3, 3)
+        f, tq = -data.sensordata[fs : fs + 3], -data.sensordata[ts : ts + 3]
+        mujoco.mj_subtreeVel(model, data)
         return np.concatenate(
             [
-                -(R @ data.sensordata[fs : fs + 3]),
-                -(R @ data.sensordata[ts : ts + 3]),
-                data.xpos[m.body("glass_tank").id],
+                R @ f,
+                R @ tq,
+                data.xpos[tank_body],
+                f,
+                tq,
+                data.xmat[tank_body].reshape(3, 3)[:, 2],
+                data.qpos[qadr],
+                carried * data.subtree_linvel[tool],
             ]
         )
 
@@ -175,9 +223,16 @@ def summarize(args, tank, liquid, traj, observed, wall):
     moving = (t >= args.wait) & (t <= args.wait + args.move_time)
     after = t > args.wait + args.move_time + 0.2
     wave = np.array([float(tank.displacement_to_wave(tank.radius * r)) for r in traj.r])
-    pos = observed[:, 6:9]
+    pos = observed[:, OBS_POS]
+    q = observed[:, OBS_Q]
     rigid = liquid.mass + args.glass_mass
-    _, _, acc = profile(args, t - args.wait)
+    acc = glass_acceleration(args, t - args.wait)
+    horizontal = np.hypot(acc[:, 0], acc[:, 1])
+    wrist = observed[:, OBS_FORCE]
+    wrist_h = np.hypot(wrist[:, 0], wrist[:, 1])
+    tilt = np.arccos(np.clip(observed[:, OBS_AXIS][:, 2], -1.0, 1.0))
+    # the liquid's force without its weight (up), its moment, in the glass's axes (y, x, up)
+    dynamic = traj.force + np.array([0.0, 0.0, liquid.mass * 9.81])
     summary = {
         "glass": {
             "radius_m": tank.radius,
@@ -188,21 +243,31 @@ def summarize(args, tank, liquid, traj, observed, wall):
         },
         "move": {
             "distance_m": args.distance,
+            "turn_deg": args.turn,
+            "lift_m": args.lift,
             "time_s": args.move_time,
-            "peak_acceleration_m_s2": float(np.max(np.abs(acc))),
-            "travelled_m": float(pos[-1, 1] - pos[0, 1]),
+            "peak_acceleration_m_s2": float(np.max(np.linalg.norm(acc, axis=1))),
+            "travelled_m": float(np.hypot(*pos[-1, :2]) - np.hypot(*pos[0, :2])),
+            "turned_deg": float(math.degrees(q[-1, 0] - q[0, 0])),
+            "lifted_m": float(pos[-1, 2] - pos[0, 2]),
+            "straight_line_m": float(np.linalg.norm(pos[-1] - pos[0])),
+            "max_tilt_mrad": float(np.max(tilt) * 1000.0),
         },
         "during_move": {
             "peak_liquid_force_N": float(np.max(np.abs(traj.force[moving, 0]))),
+            "peak_liquid_force_yxup_N": [float(np.max(np.abs(dynamic[moving, k]))) for k in range(3)],
             "peak_liquid_pitch_moment_Nm": float(np.max(np.abs(traj.moment[moving, 0]))),
-            "peak_wrist_force_lateral_N": float(np.max(np.abs(observed[moving, 1]))),
-            "peak_rigid_payload_force_N": float(np.max(np.abs(rigid * acc[moving]))),
+            "peak_liquid_moment_pitch_yaw_roll_Nm": [float(np.max(np.abs(traj.moment[moving, k]))) for k in range(3)],
+            "peak_wrist_force_lateral_N": float(np.max(np.abs(wrist[moving, 1]))),
+            "peak_wrist_force_horizontal_N": float(np.max(wrist_h[moving])),
+            "peak_rigid_payload_force_N": float(np.max(rigid * horizontal[moving])),
             "peak_wave_height_m": float(np.max(np.abs(wave[moving]))),
         },
         "after_move": {
             "residual_wave_height_m": float(np.max(np.abs(wave[after]))) if after.any() else None,
             "residual_liquid_force_N": float(np.max(np.abs(traj.force[after, 0]))) if after.any() else None,
-            "residual_wrist_force_lateral_N": float(np.max(np.abs(observed[after, 1]))) if after.any() else None,
+            "residual_wrist_force_lateral_N": float(np.max(np.abs(wrist[after, 1]))) if after.any() else None,
+            "residual_wrist_force_horizontal_N": float(np.max(wrist_h[after])) if after.any() else None,
         },
         "simulation": {"engine": traj.engine, "samples": len(t), "wall_time_s": wall},
     }
@@ -216,33 +281,123 @@ def plot(args, tank, liquid, traj, observed, path):
     import matplotlib.pyplot as plt
 
     t = traj.t
-    fig, ax = plt.subplots(4, 1, sharex=True, figsize=(8.5, 9), constrained_layout=True)
-    _, _, acc = profile(args, t - args.wait)
+    fig, ax = plt.subplots(5, 1, sharex=True, figsize=(8.5, 11), constrained_layout=True)
+    acc = glass_acceleration(args, t - args.wait)
+    rigid = liquid.mass + args.glass_mass
     for a in ax:
         a.axvspan(args.wait, args.wait + args.move_time, color="0.92", zorder=0)
-    ax[0].plot(t, observed[:, 7] - observed[0, 7], color="k", lw=1.2)
-    ax[0].set_ylabel("glass position y, m")
+    pos = observed[:, OBS_POS] - observed[0, OBS_POS]
+    for k, name in enumerate("xyz"):
+        ax[0].plot(t, pos[:, k], lw=1.2, label=f"glass {name}")
+    ax[0].set_ylabel("glass position\n(from the start), m")
+    ax[0].legend(fontsize=8, loc="upper left")
+    if args.turn:
+        turn = ax[0].twinx()
+        turn.plot(t, np.degrees(observed[:, OBS_Q][:, 0]), color="k", lw=0.9, ls=":")
+        turn.set_ylabel("base turn, ° (dotted)")
+    moved = f"{args.distance} m out"
+    if args.turn:
+        moved += f", {args.turn:g}° round"
+    if args.lift:
+        moved += f", {args.lift} m up"
     ax[0].set_title(
         f"a {tank.radius * 100:.0f} cm glass, {tank.fill_height * 100:.0f} cm of water, carried "
-        f"{args.distance} m in {args.move_time} s ({liquid.n_modes} slosh modes)"
+        f"{moved} in {args.move_time} s ({liquid.n_modes} slosh modes)"
     )
-    ax[1].plot(t, observed[:, 1], lw=1.2, label="wrist sensor (flange, glass, liquid)")
-    ax[1].plot(t, traj.force[:, 0], lw=1.2, label="liquid on the glass")
-    ax[1].plot(t, -(liquid.mass + args.glass_mass) * acc, "k--", lw=0.9, label="rigid payload (no slosh)")
-    ax[1].set_ylabel("lateral force, N")
-    ax[1].legend(fontsize=8, loc="upper right")
-    ax[2].plot(t, -observed[:, 3], lw=1.2, label="wrist sensor, at the flange")
-    ax[2].plot(t, traj.moment[:, 0], lw=1.2, label="liquid, pitch about its c.g.")
-    ax[2].set_ylabel("pitch moment, N m\n(tilting the top toward +y)")
-    ax[2].legend(fontsize=8, loc="upper right")
+    # Forces in the glass's own axes (it turns with the base): its y (the reach), x, up.
+    wrist = observed[:, OBS_FORCE_TOOL]
+    for k, (col, name, color) in enumerate(((1, "y", "C0"), (0, "x", "C1"))):
+        ax[1].plot(t, wrist[:, col], color=color, lw=1.2, label=f"wrist sensor {name} (flange, glass, liquid)")
+        ax[1].plot(t, traj.force[:, k], color=color, lw=0.9, alpha=0.6, label=f"liquid on the glass {name}")
+        ax[1].plot(t, -rigid * acc[:, col], color=color, ls="--", lw=0.8, label=f"rigid payload {name} (no slosh)")
+    ax[1].set_ylabel("horizontal force, N\n(glass axes)")
+    ax[1].legend(fontsize=7, loc="upper right", ncol=2)
+    carried = wrist[0, 2]
+    ax[2].plot(t, wrist[:, 2] - carried, lw=1.2, label="wrist sensor, less its reading at rest")
+    ax[2].plot(t, traj.force[:, 2] + liquid.mass * 9.81, lw=1.2, label="liquid on the glass, less its weight")
+    ax[2].plot(t, -rigid * acc[:, 2], "k--", lw=0.8, label="rigid payload (no slosh)")
+    ax[2].set_ylabel("vertical force, N")
+    ax[2].legend(fontsize=7, loc="upper right")
+    ax[3].plot(t, -observed[:, OBS_TORQUE_TOOL][:, 0], lw=1.2, label="wrist sensor pitch, at the flange")
+    for k, name in enumerate(("pitch", "yaw", "roll")):
+        ax[3].plot(t, traj.moment[:, k], lw=1.0, label=f"liquid {name}, about the pivot")
+    ax[3].set_ylabel("moment, N m\n(pitch tilts the top toward +y)")
+    ax[3].legend(fontsize=7, loc="upper right", ncol=2)
     for n in range(liquid.n_modes):
-        ax[3].plot(t, traj.modes[:, n, 0], lw=1.0, label=f"mode {n + 1}")
-    ax[3].set_ylabel("slosh η_n = y_n / a")
-    ax[3].set_xlabel("time, s (grey: the move)")
-    ax[3].legend(fontsize=8, loc="upper right")
+        ax[4].plot(t, traj.modes[:, n, 0], lw=1.0, label=f"mode {n + 1} η")
+    if args.turn:
+        ax[4].plot(t, traj.modes[:, 0, 1], lw=1.0, ls="--", label="mode 1 ζ")
+    ax[4].set_ylabel("slosh η_n = y_n / a")
+    ax[4].set_xlabel("time, s (grey: the move)")
+    ax[4].legend(fontsize=8, loc="upper right")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
+
+
+def save_arm_log(path, sim, traj, observed):
+    """The arm's record of the run: its joint log and wrist sensor, the payload's momentum, the glass's pose."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(
+                fh,
+                t=traj.t,
+                joints=np.array(JOINTS),
+                q=observed[:, OBS_Q],
+                wrist_force=observed[:, OBS_FORCE],
+                wrist_torque=observed[:, OBS_TORQUE],
+                payload_momentum=observed[:, OBS_MOMENTUM],
+                payload_mass=float(sim.model.body_subtreemass[sim.model.body("tool").id]),
+                glass_position=observed[:, OBS_POS],
+                glass_axis=observed[:, OBS_AXIS],
+            )
+
+
+def reference_check(args, liquid, tank, traj, observed):
+    """The same liquid in the reference engine under the arm's logged motion (its joint log).
+
+    The joint log goes through ``RigidMotion.from_joint_log`` (MuJoCo's kinematics of
+    mjcf/arm.xml, smoothing splines) to the tank's motion at the mount, the tank's bottom
+    centre, ``fill_height / 2`` below the liquid's c.g.  The MuJoCo ride is the truth of what
+    the arm did (the controller's tracking errors included); what limits the agreement is the
+    spline of the log (sampled at the run's output rate) and the two engines' own errors.
+    Returns (summary, None) or (None, the reason there is no comparison).
+    """
+    t = traj.t
+    q = observed[:, OBS_Q]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sloshsim.PitchWarning)
+        motion = sloshsim.RigidMotion.from_joint_log(assets.mjcf_path("arm.xml"), t, q, "mount", pivot=-tank.cg_height)
+    if not _reference_takes_rigid(liquid, motion):
+        return None, "the reference engine does not take RigidMotion yet"
+    t0 = time.perf_counter()
+    ref = sloshsim.reference.simulate(liquid, motion, float(t[-1]), t_eval=t, initial="rest")
+    wall = time.perf_counter() - t0
+    modes = traj.modes[:, :, :2]
+    scale = float(np.max(np.abs(modes)))
+    diff = float(np.max(np.abs(ref.modes[:, :, :2] - modes)))
+    wave = np.array([float(tank.displacement_to_wave(tank.radius * r)) for r in traj.r])
+    wave_ref = np.array([float(tank.displacement_to_wave(tank.radius * r)) for r in ref.r])
+    return {
+        "peak_slosh": scale,
+        "max_slosh_difference": diff,
+        "relative": diff / scale if scale else 0.0,
+        "peak_wave_m": float(np.max(np.abs(wave))),
+        "max_wave_difference_m": float(np.max(np.abs(wave - wave_ref))),
+        "reference_wall_time_s": wall,
+        "motion": repr(motion),
+    }, None
+
+
+def _reference_takes_rigid(liquid, motion):
+    """Whether this sloshsim's reference engine runs a LiquidModel under a RigidMotion."""
+    try:
+        liquid.prepare(motion)
+    except ValueError as exc:
+        if "RigidMotion" in str(exc):
+            return False
+        raise
+    return True
 
 
 def plan_for(args, tank, liquid):
@@ -367,6 +522,13 @@ def main(argv=None) -> int:
     ap.add_argument("--sphere-damping", type=float, default=0.0, help="c_s, N m s (default 0)")
     ap.add_argument("--glass-mass", type=float, default=0.15, help="the empty glass, kg (default 0.15)")
     ap.add_argument("--distance", type=float, default=0.5, help="length of the move, m (default 0.5)")
+    ap.add_argument(
+        "--turn",
+        type=float,
+        default=0.0,
+        help="base rotation during the move, degrees (+: counter-clockwise from above)",
+    )
+    ap.add_argument("--lift", type=float, default=0.0, help="rise of the glass during the move, m (default 0)")
     ap.add_argument("--move-time", type=float, default=0.8, help="duration of the move, s (default 0.8)")
     ap.add_argument("--wait", type=float, default=0.2, help="still time before the move, s (default 0.2)")
     ap.add_argument("--settle", type=float, default=2.0, help="time after the move, s (default 2.0)")
@@ -383,8 +545,12 @@ def main(argv=None) -> int:
         for name in ("radius", "fill_height", "distance", "move_time", "settle", "bandwidth", "glass_mass", "speed"):
             sloshsim._validate.positive(name.replace("_", "-"), getattr(args, name))
         sloshsim._validate.nonnegative("wait", args.wait)
-        ik(START)
-        ik(START + np.array([args.distance, 0.0]))
+        sloshsim._validate.finite("turn", args.turn)
+        sloshsim._validate.finite("lift", args.lift)
+        if args.plan and (args.turn or args.lift):
+            raise ValueError("--plan plans the move along the reach only: it takes no --turn or --lift")
+        for s in np.linspace(0.0, 1.0, 21):  # the reach along the path (R and Z are linear in s)
+            ik(START + s * np.array([args.distance, args.lift]))
         tank, liquid, sim, traj, observed, wall = run(args)
         if args.plan:
             planned = plan_for(args, tank, liquid)
@@ -397,27 +563,52 @@ def main(argv=None) -> int:
     if args.plan:
         return compare(args, tank, liquid, planned, (traj, observed, wall), (traj_p, observed_p, wall_p))
     summary = summarize(args, tank, liquid, traj, observed, wall)
+    check, why_not = reference_check(args, liquid, tank, traj, observed)
+    summary["reference_under_the_joint_log"] = check if check is not None else {"not_run": why_not}
     args.out.mkdir(parents=True, exist_ok=True)
     with atomic_path(args.out / "arm_carry.json") as tmp:
         Path(tmp).write_text(json.dumps(summary, indent=2), encoding="utf-8")
     traj.save(args.out / "glass.npz")
+    save_arm_log(args.out / "arm_log.npz", sim, traj, observed)
     plot(args, tank, liquid, traj, observed, args.out / "arm_carry.png")
     dm, am = summary["during_move"], summary["after_move"]
+    mv = summary["move"]
     print(
         f"glass: {tank.liquid_mass:.3f} kg of water, first mode {summary['glass']['first_mode_Hz']:.2f} Hz; "
-        f"move {args.distance} m in {args.move_time} s (peak {summary['move']['peak_acceleration_m_s2']:.2f} m/s²)"
+        f"move {args.distance} m out, {args.turn:g}° round, {args.lift} m up in {args.move_time} s "
+        f"(peak {mv['peak_acceleration_m_s2']:.2f} m/s²)"
     )
+    if args.turn or args.lift:
+        print(
+            f"the arm: out {mv['travelled_m']:.4f} m, base turned {mv['turned_deg']:.3f}°, lifted "
+            f"{mv['lifted_m']:.4f} m ({mv['straight_line_m']:.3f} m in a straight line); the glass tilted "
+            f"at most {mv['max_tilt_mrad']:.2f} mrad"
+        )
+    fy, fx, fu = dm["peak_liquid_force_yxup_N"]
+    mp, my, mr = dm["peak_liquid_moment_pitch_yaw_roll_Nm"]
     print(
-        f"during the move: liquid force up to {dm['peak_liquid_force_N']:.3f} N (a rigid payload: "
-        f"{dm['peak_rigid_payload_force_N']:.3f} N with the glass), wrist sensor {dm['peak_wrist_force_lateral_N']:.3f} N, "
-        f"pitch moment {dm['peak_liquid_pitch_moment_Nm']:.4f} N m, waves up to {dm['peak_wave_height_m'] * 1000:.1f} mm"
+        f"during the move: liquid force up to {fy:.3f} N along the glass's y, {fx:.3f} N along its x, "
+        f"{fu:.3f} N up beyond its weight (a rigid payload: {dm['peak_rigid_payload_force_N']:.3f} N with the "
+        f"glass); wrist sensor {dm['peak_wrist_force_horizontal_N']:.3f} N horizontal; liquid moment "
+        f"pitch {mp:.4f}, yaw {my:.4f}, roll {mr:.2e} N m; waves up to {dm['peak_wave_height_m'] * 1000:.1f} mm"
     )
     if am["residual_wave_height_m"] is not None:
         print(
             f"after the move: waves of {am['residual_wave_height_m'] * 1000:.1f} mm, the liquid still pushes "
-            f"{am['residual_liquid_force_N']:.3f} N (wrist {am['residual_wrist_force_lateral_N']:.3f} N)"
+            f"{am['residual_liquid_force_N']:.3f} N (wrist {am['residual_wrist_force_horizontal_N']:.3f} N)"
         )
-    print(f"{len(traj.t)} samples in {wall:.1f} s; wrote {args.out}/arm_carry.png, arm_carry.json, glass.npz")
+    if check is None:
+        print(f"reference engine under the arm's joint log: not run, {why_not}")
+    else:
+        print(
+            f"reference engine under the arm's joint log (RigidMotion.from_joint_log): the slosh η, ζ of every "
+            f"mode agree to {check['max_slosh_difference']:.2e} of a peak {check['peak_slosh']:.3f} "
+            f"({check['relative']:.1e}); the wall wave to {check['max_wave_difference_m'] * 1000:.3f} mm of "
+            f"{check['peak_wave_m'] * 1000:.1f} mm ({check['reference_wall_time_s']:.1f} s)"
+        )
+    print(
+        f"{len(traj.t)} samples in {wall:.1f} s; wrote {args.out}/arm_carry.png, arm_carry.json, glass.npz, arm_log.npz"
+    )
     if args.render:
         path = movie(args, tank, liquid, sim, traj, args.out / "arm_carry.mp4")
         if path:

@@ -190,12 +190,16 @@ def test_the_gimbal_singularity_is_refused_by_name():
 ARM = mjcf_path("arm.xml")
 
 
+#: The arm's joint log: (base, shoulder, elbow, wrist) = MEAN + AMP sin(W t), rad; the base turns the
+#: whole arm about the vertical by up to ±0.5 rad, the three pitch hinges move and tilt the hand.
+MEAN = np.array([0.2, 0.6, -1.4, 0.8])
+AMP = np.array([0.5, 0.3, 0.4, 0.25])
+W = np.array([1.1, 1.3, 2.1, 1.7])
+
+
 def arm_log(t: np.ndarray) -> np.ndarray:
-    """Smooth joint trajectories of the arm (shoulder, elbow, wrist), rad."""
-    base = np.array([0.6, -1.4, 0.8])
-    amp = np.array([0.3, 0.4, 0.25])
-    w = np.array([1.3, 2.1, 1.7])
-    return base + amp * np.sin(np.outer(t, w))
+    """Smooth joint trajectories of the arm (base, shoulder, elbow, wrist), rad."""
+    return MEAN + AMP * np.sin(np.outer(t, W))
 
 
 def fk(model: mujoco.MjModel, q: np.ndarray, site: str) -> tuple[np.ndarray, np.ndarray]:
@@ -209,24 +213,37 @@ def fk(model: mujoco.MjModel, q: np.ndarray, site: str) -> tuple[np.ndarray, np.
     return pos, rot
 
 
-def arm_rates(t: np.ndarray) -> np.ndarray:
-    amp = np.array([0.3, 0.4, 0.25])
-    w = np.array([1.3, 2.1, 1.7])
-    return amp * w * np.cos(np.outer(t, w))
-
-
-def test_a_joint_log_of_the_arm_follows_mujocos_kinematics_at_and_between_the_samples():
+@pytest.mark.parametrize("turning", [True, False], ids=["base turning", "base still"])
+def test_a_joint_log_of_the_arm_follows_mujocos_kinematics_at_and_between_the_samples(turning):
     # 100 Hz of joint trajectories at up to 2.1 rad/s: at the samples and between them the
     # spline of the mount's pose is within 2e-7 m and 2e-7 (rotation matrix entries) of
-    # MuJoCo's FK of the exact joint angles (measured 2.5e-8 m and 3.3e-8, the ends included),
-    # and its angular velocity within 1e-5 rad/s of MuJoCo's (mj_objectVelocity).
+    # MuJoCo's FK of the exact joint angles (measured, the ends included: 3.2e-8 m and 3.3e-8
+    # with the base turning, 2.5e-8 m and 3.3e-8 with it still), and its angular velocity within
+    # 1e-5 rad/s of MuJoCo's (mj_objectVelocity).  The roll is the base angle and the pitch the
+    # hand's tilt to 2e-7 rad (measured 2.6e-9 and 3.7e-8).
     t = np.arange(0.0, 5.0 + 1e-9, 0.01)
+    mean = MEAN if turning else MEAN * [0, 1, 1, 1]
+    amp = AMP if turning else AMP * [0, 1, 1, 1]
+
+    def log(tt):
+        return mean + amp * np.sin(np.outer(tt, W))
+
     with pytest.warns(PitchWarning):  # the hand tilts by up to 0.55 rad in the log
-        fit = RigidMotion.from_joint_log(ARM, t, arm_log(t), "mount", pivot=-0.03)
-    assert fit.moving == ("y", "z", "pitch") and fit.pivot == -0.03
+        fit = RigidMotion.from_joint_log(ARM, t, log(t), "mount", pivot=-0.03)
+    if turning:
+        # the base turns the arm about the vertical: the pivot moves in 3-D, the tank rolls about
+        # its axis by the base angle and pitches by the hand's tilt; it never yaws
+        assert fit.moving == ("x", "y", "z", "pitch", "roll") and isinstance(fit.yaw, Still)
+        tt = np.linspace(0.5, 4.5, 401)
+        q = log(tt)
+        np.testing.assert_allclose(fit.roll.displacement(tt), q[:, 0], atol=2e-7)
+        np.testing.assert_allclose(fit.pitch.displacement(tt), -q[:, 1:].sum(axis=1), atol=2e-7)
+    else:
+        assert fit.moving == ("y", "z", "pitch")
+    assert fit.pivot == -0.03
     model = mujoco.MjModel.from_xml_path(str(ARM))
     for tt in (t, np.linspace(0.5, 4.5, 1601), np.linspace(0.0, 5.0, 2001)):
-        pos, rot = fk(model, arm_log(tt), "mount")
+        pos, rot = fk(model, log(tt), "mount")
         k = fit.body_kinematics(tt)
         assert np.abs(k["position"] - pos).max() < 2e-7
         assert np.abs(k["R"] - rot).max() < 2e-7
@@ -234,7 +251,7 @@ def test_a_joint_log_of_the_arm_follows_mujocos_kinematics_at_and_between_the_sa
     data = mujoco.MjData(model)
     mount = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "mount")
     omega = fit.body_kinematics(tt)["omega"]
-    for i, (q, dq) in enumerate(zip(arm_log(tt), arm_rates(tt))):
+    for i, (q, dq) in enumerate(zip(log(tt), amp * W * np.cos(np.outer(tt, W)))):
         data.qpos[:], data.qvel[:] = q, dq
         mujoco.mj_forward(model, data)
         vel = np.zeros(6)
@@ -388,13 +405,13 @@ def _bad_logs(tmp_path):
     garbage = tmp_path / "robot.urdf"
     garbage.write_text("this is not xml")
     return [
-        ((ARM, t, q[:, :2], "mount"), {}, r"q must be a joint log \(n, nq\) = \(20, 3\): .*\(got shape \(20, 2\)\)"),
-        ((ARM, t, q[:-1], "mount"), {}, r"q must be a joint log \(n, nq\) = \(20, 3\).*\(got shape \(19, 3\)\)"),
+        ((ARM, t, q[:, :2], "mount"), {}, r"q must be a joint log \(n, nq\) = \(20, 4\): .*\(got shape \(20, 2\)\)"),
+        ((ARM, t, q[:-1], "mount"), {}, r"q must be a joint log \(n, nq\) = \(20, 4\).*\(got shape \(19, 4\)\)"),
         (
             (ARM, t, q, "cup"),
             {},
-            r"body_or_site must name a body or a site of the robot \(got 'cup'; bodies: world, upper_arm, forearm, "
-            r"hand, tool; sites: ft, mount\)$",
+            r"body_or_site must name a body or a site of the robot \(got 'cup'; bodies: world, turret, upper_arm, "
+            r"forearm, hand, tool; sites: ft, mount\)$",
         ),
         (
             (text, t, q, "mount"),
@@ -441,7 +458,7 @@ def test_a_robot_may_be_an_mjmodel_or_a_spec():
     # the arm held straight out: the mount stands at (0, 0.40 + 0.35 + 0.04 + 0.03, 0.55 + 0.016),
     # upright; a component that stays at 0 is Still, one that stays elsewhere holds its value
     t = np.linspace(0.0, 1.0, 40)
-    q = np.zeros((40, 3))
+    q = np.zeros((40, 4))
     for robot in (mujoco.MjModel.from_xml_path(str(ARM)), mujoco.MjSpec.from_file(str(ARM))):
         fit = RigidMotion.from_joint_log(robot, t, q, "mount")
         assert fit.moving == ("y", "z") and isinstance(fit.x, Still) and isinstance(fit.roll, Still)

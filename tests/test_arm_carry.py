@@ -1,0 +1,131 @@
+"""scripts/arm_carry.py carrying the glass along a 3-D path: out, round the vertical and up.
+
+One short run of the script's main path (``--turn 60 --lift 0.1``, two modes, 0.3 s of
+settling) and its outputs: the JSON summary and the arm's log (``arm_log.npz``).  Measured
+on it: the glass tilts by at most 2.0 mrad, the base ends 0.008° short of 60°, the glass
+0.1 mm above the asked lift; the wrist sensor equals the payload's weight plus the rate of
+its linear momentum (flange, glass and liquid: the sensor's subtree, its momentum
+differenced at the run's 206 Hz with a fourth-order stencil) to 0.012 N of a peak 7.5 N
+away from the minimum-jerk move's two jerk corners (0.025 N at them, where the momentum's
+derivative has a kink that the stencil straddles).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "arm_carry.py"
+TURN, LIFT, DISTANCE, WAIT, MOVE = 60.0, 0.1, 0.5, 0.2, 0.8
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("arm_carry", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    arm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(arm)
+    return arm
+
+
+@pytest.fixture(scope="module")
+def carried(tmp_path_factory):
+    out = tmp_path_factory.mktemp("arm_carry")
+    arm = _script()
+    argv = ["--turn", str(TURN), "--lift", str(LIFT), "--settle", "0.3", "--modes", "2", "--out", str(out)]
+    assert arm.main(argv) == 0
+    summary = json.loads((out / "arm_carry.json").read_text())
+    log = dict(np.load(out / "arm_log.npz"))
+    return arm, out, summary, log
+
+
+def test_the_glass_is_carried_out_round_and_up_and_stays_upright(carried):
+    _, out, summary, log = carried
+    move = summary["move"]
+    # the base turned by the asked angle, the glass rose by the lift and went out by the distance
+    assert move["turned_deg"] == pytest.approx(TURN, abs=0.05)
+    assert move["lifted_m"] == pytest.approx(LIFT, abs=1e-3)
+    assert move["travelled_m"] == pytest.approx(DISTANCE, abs=2e-3)
+    # the glass turned with the base: it ends on the turret's line at the asked heading
+    x, y, _ = log["glass_position"][-1]
+    assert math.degrees(math.atan2(-x, y)) == pytest.approx(TURN, abs=0.05)
+    assert log["q"][-1, 0] == pytest.approx(math.radians(TURN), abs=1e-3)
+    # upright throughout: the tank axis within 5 mrad of the vertical (measured 2.0)
+    tilt = np.arccos(np.clip(log["glass_axis"][:, 2], -1.0, 1.0))
+    assert tilt.max() < 5e-3
+    assert move["max_tilt_mrad"] == pytest.approx(tilt.max() * 1000.0, rel=1e-12)
+    # the liquid sloshes in both horizontal axes of the glass: the turn drives its x too
+    fy, fx, _ = summary["during_move"]["peak_liquid_force_yxup_N"]
+    assert fy > 1.0 and fx > 1.0
+    for name in ("arm_carry.png", "glass.npz", "arm_log.npz"):
+        assert (out / name).stat().st_size > 0
+
+
+def test_the_wrist_sensor_reads_the_weight_plus_m_a_of_what_it_carries(carried):
+    _, _, _, log = carried
+    t, p, mass = log["t"], log["payload_momentum"], float(log["payload_mass"])
+    h = t[1] - t[0]
+    assert np.allclose(np.diff(t), h, rtol=1e-9)
+    dp = (-p[4:] + 8 * p[3:-1] - 8 * p[1:-3] + p[:-4]) / (12 * h)  # fourth order
+    tt = t[2:-2]
+    # the payload pushes on the hand with its weight and −m a (world axes, Z up)
+    want = -(dp + np.array([0.0, 0.0, mass * 9.81]))
+    err = np.abs(log["wrist_force"][2:-2] - want)
+    peak = np.abs(dp).max()
+    assert peak > 5.0  # a real move: the payload's m a peaks at 7.5 N
+    corners = (np.abs(tt - WAIT) < 3.5 * h) | (np.abs(tt - WAIT - MOVE) < 3.5 * h)
+    assert err[~corners].max() < 0.03, err[~corners].max(axis=0)  # measured 0.012 N
+    assert err.max() < 0.06, err.max(axis=0)  # measured 0.025 N, at the corners
+    # at rest before the move it is the weight alone
+    still = tt < WAIT - 3.5 * h
+    np.testing.assert_allclose(
+        log["wrist_force"][2:-2][still], np.tile([0.0, 0.0, -mass * 9.81], (still.sum(), 1)), atol=1e-6
+    )
+
+
+def test_the_reference_engine_under_the_joint_log_is_compared_or_says_why_not(carried):
+    import sloshsim
+
+    _, _, summary, _ = carried
+    check = summary["reference_under_the_joint_log"]
+    liquid = sloshsim.LiquidModel.from_tank(sloshsim.CylindricalTank(radius=0.05, fill_height=0.1), n_modes=2)
+    try:
+        liquid.prepare(sloshsim.RigidMotion(roll=sloshsim.Harmonic(0.1, 1.0)))
+    except ValueError as exc:
+        assert "RigidMotion" in str(exc)
+        assert check == {"not_run": "the reference engine does not take RigidMotion yet"}
+        return
+    # The ride is the truth of what the arm did; the reference follows it through the spline of
+    # the logged joints, so the slosh of both engines agrees to the spline's and engines' errors.
+    assert "not_run" not in check, check
+    assert check["relative"] < 1e-2, check
+
+
+def test_plan_refuses_a_turn_or_a_lift_and_the_reach_is_checked_along_the_path(tmp_path, capsys):
+    arm = _script()
+    assert arm.main(["--plan", "--turn", "30", "--out", str(tmp_path)]) == 2
+    assert "--plan plans the move along the reach only" in capsys.readouterr().err
+    # 0.5 m out and 0.55 m up: the end lies 0.78 m from the shoulder, beyond its 0.75 m
+    assert arm.main(["--lift", "0.55", "--out", str(tmp_path)]) == 2
+    assert "within the arm's reach" in capsys.readouterr().err
+
+
+def test_the_inverse_kinematics_puts_the_mount_where_asked_turned_and_level():
+    import mujoco
+
+    from sloshsim.assets import mjcf_path
+
+    arm = _script()
+    model = mujoco.MjModel.from_xml_path(str(mjcf_path("arm.xml")))
+    data = mujoco.MjData(model)
+    mount = model.site("mount").id
+    for turn, (r, z) in ((0.0, (0.22, 0.45)), (1.0, (0.72, 0.55)), (-2.5, (0.4, 0.3))):
+        data.qpos[:] = arm.ik((r, z), turn)
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(data.site_xpos[mount], [-r * math.sin(turn), r * math.cos(turn), z], atol=1e-12)
+        c, s = math.cos(turn), math.sin(turn)
+        np.testing.assert_allclose(data.site_xmat[mount].reshape(3, 3), [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-12)

@@ -357,33 +357,53 @@ def reference_check(args, liquid, tank, traj, observed):
     """The same liquid in the reference engine under the arm's logged motion (its joint log).
 
     The joint log goes through ``RigidMotion.from_joint_log`` (MuJoCo's kinematics of
-    mjcf/arm.xml, smoothing splines) to the tank's motion at the mount, the tank's bottom
-    centre, ``fill_height / 2`` below the liquid's c.g.  The MuJoCo ride is the truth of what
-    the arm did (the controller's tracking errors included); what limits the agreement is the
-    spline of the log (sampled at the run's output rate) and the two engines' own errors.
+    mjcf/arm.xml, smoothing splines) to the tank's motion, pivoting at the quiescent liquid's
+    c.g. (``cg_height`` above the mount, the tank's bottom centre), where the MuJoCo mount's
+    liquid sensors are, so that both engines give the moment about the same point.  The MuJoCo
+    ride is the truth of what the arm did, the controller's tracking errors included: what
+    limits the agreement is the spline of the log, sampled at the run's output rate (at twice
+    the rate the slosh difference falls 16-fold and the force's 2.5-fold; the force and moment
+    follow the spline's acceleration at once, the slosh integrates it), and the engines' own
+    errors.  The reference is also run along the planned path (its poses sampled and splined
+    alike): that difference is the controller's tracking.
     Returns (summary, None) or (None, the reason there is no comparison).
     """
     t = traj.t
     q = observed[:, OBS_Q]
+    cg = (0.0, 0.0, tank.cg_height)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", sloshsim.PitchWarning)
-        motion = sloshsim.RigidMotion.from_joint_log(assets.mjcf_path("arm.xml"), t, q, "mount", pivot=-tank.cg_height)
+        motion = sloshsim.RigidMotion.from_joint_log(assets.mjcf_path("arm.xml"), t, q, "mount", offset_pos=cg)
+        (th, r, z), _, _ = glass_path(args, t - args.wait)
+        position = np.column_stack([-r * np.sin(th), r * np.cos(th), z + tank.cg_height])
+        quat = np.column_stack([np.cos(th / 2), 0 * th, 0 * th, np.sin(th / 2)])  # R_Z(θ): upright, turned
+        planned = sloshsim.RigidMotion.from_poses(t, position, quat)
     if not _reference_takes_rigid(liquid, motion):
         return None, "the reference engine does not take RigidMotion yet"
     t0 = time.perf_counter()
     ref = sloshsim.reference.simulate(liquid, motion, float(t[-1]), t_eval=t, initial="rest")
     wall = time.perf_counter() - t0
+    asked = sloshsim.reference.simulate(liquid, planned, float(t[-1]), t_eval=t, initial="rest")
     modes = traj.modes[:, :, :2]
     scale = float(np.max(np.abs(modes)))
-    diff = float(np.max(np.abs(ref.modes[:, :, :2] - modes)))
-    wave = np.array([float(tank.displacement_to_wave(tank.radius * r)) for r in traj.r])
-    wave_ref = np.array([float(tank.displacement_to_wave(tank.radius * r)) for r in ref.r])
+
+    def wave_of(run):
+        return np.array([float(tank.displacement_to_wave(tank.radius * r)) for r in run.r])
+
+    wave = wave_of(traj)
+    dynamic = traj.force + np.array([0.0, 0.0, liquid.mass * 9.81])
     return {
         "peak_slosh": scale,
-        "max_slosh_difference": diff,
-        "relative": diff / scale if scale else 0.0,
+        "max_slosh_difference": float(np.max(np.abs(ref.modes[:, :, :2] - modes))),
+        "relative": float(np.max(np.abs(ref.modes[:, :, :2] - modes))) / scale if scale else 0.0,
         "peak_wave_m": float(np.max(np.abs(wave))),
-        "max_wave_difference_m": float(np.max(np.abs(wave - wave_ref))),
+        "max_wave_difference_m": float(np.max(np.abs(wave - wave_of(ref)))),
+        "peak_liquid_force_N": float(np.max(np.abs(dynamic))),
+        "max_force_difference_N": float(np.max(np.abs(ref.force - traj.force))),
+        "peak_liquid_moment_Nm": float(np.max(np.abs(traj.moment))),
+        "max_moment_difference_Nm": float(np.max(np.abs(ref.moment - traj.moment))),
+        "planned_path_relative": float(np.max(np.abs(asked.modes[:, :, :2] - modes))) / scale if scale else 0.0,
+        "planned_path_wave_difference_m": float(np.max(np.abs(wave - wave_of(asked)))),
         "reference_wall_time_s": wall,
         "motion": repr(motion),
     }, None
@@ -603,8 +623,16 @@ def main(argv=None) -> int:
         print(
             f"reference engine under the arm's joint log (RigidMotion.from_joint_log): the slosh η, ζ of every "
             f"mode agree to {check['max_slosh_difference']:.2e} of a peak {check['peak_slosh']:.3f} "
-            f"({check['relative']:.1e}); the wall wave to {check['max_wave_difference_m'] * 1000:.3f} mm of "
-            f"{check['peak_wave_m'] * 1000:.1f} mm ({check['reference_wall_time_s']:.1f} s)"
+            f"({check['relative']:.1e}), the wall wave to {check['max_wave_difference_m'] * 1e6:.2f} µm of "
+            f"{check['peak_wave_m'] * 1000:.1f} mm, the liquid's force to {check['max_force_difference_N']:.1e} N "
+            f"of {check['peak_liquid_force_N']:.2f} and its moment about the c.g. to "
+            f"{check['max_moment_difference_Nm']:.1e} N m of {check['peak_liquid_moment_Nm']:.3f} "
+            f"({check['reference_wall_time_s']:.1f} s); "
+            "what limits it is the spline of the log"
+        )
+        print(
+            f"  along the planned path instead of the log: {check['planned_path_relative']:.1e} of the peak slosh, "
+            f"{check['planned_path_wave_difference_m'] * 1000:.2f} mm of wave: the controller's tracking"
         )
     print(
         f"{len(traj.t)} samples in {wall:.1f} s; wrote {args.out}/arm_carry.png, arm_carry.json, glass.npz, arm_log.npz"

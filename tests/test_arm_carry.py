@@ -7,7 +7,8 @@ on it: the glass tilts by at most 2.0 mrad, the base ends 0.008° short of 60°,
 its linear momentum (flange, glass and liquid: the sensor's subtree, its momentum
 differenced at the run's 206 Hz with a fourth-order stencil) to 0.012 N of a peak 7.5 N
 away from the minimum-jerk move's two jerk corners (0.025 N at them, where the momentum's
-derivative has a kink that the stencil straddles).
+derivative has a kink that the stencil straddles).  The reference engine, under the arm's
+joint log (``RigidMotion.from_joint_log``), agrees with the ride to the spline of the log.
 """
 
 from __future__ import annotations
@@ -87,7 +88,13 @@ def test_the_wrist_sensor_reads_the_weight_plus_m_a_of_what_it_carries(carried):
     )
 
 
-def test_the_reference_engine_under_the_joint_log_is_compared_or_says_why_not(carried):
+def test_the_reference_engine_under_the_joint_log_agrees_with_the_ride(carried):
+    # The ride is the truth of what the arm did; the reference follows it through the spline of
+    # the logged joints (206 Hz), so the slosh of both engines agrees to that spline's error:
+    # measured 1.2e-5 of the peak slosh (0.43 µm of a 45 mm wave), the liquid's force to 0.024 N
+    # of 5.7 N and its moment about the c.g. to 3.3e-5 N m of 0.055 (the force and moment follow
+    # the spline's acceleration at once).  Along the planned path instead of the log the slosh
+    # is 4.0e-2 off (1.5 mm of wave): the controller's tracking, which the log carries.
     import sloshsim
 
     _, _, summary, _ = carried
@@ -95,14 +102,16 @@ def test_the_reference_engine_under_the_joint_log_is_compared_or_says_why_not(ca
     liquid = sloshsim.LiquidModel.from_tank(sloshsim.CylindricalTank(radius=0.05, fill_height=0.1), n_modes=2)
     try:
         liquid.prepare(sloshsim.RigidMotion(roll=sloshsim.Harmonic(0.1, 1.0)))
-    except ValueError as exc:
+    except ValueError as exc:  # a sloshsim whose reference engine predates RigidMotion: said so
         assert "RigidMotion" in str(exc)
         assert check == {"not_run": "the reference engine does not take RigidMotion yet"}
-        return
-    # The ride is the truth of what the arm did; the reference follows it through the spline of
-    # the logged joints, so the slosh of both engines agrees to the spline's and engines' errors.
+        pytest.fail("the reference engine does not take RigidMotion: no comparison of the ride")
     assert "not_run" not in check, check
-    assert check["relative"] < 1e-2, check
+    assert check["relative"] < 6e-5, check
+    assert check["max_wave_difference_m"] < 2e-6, check
+    assert check["max_force_difference_N"] < 0.1, check
+    assert check["max_moment_difference_Nm"] < 1.5e-4, check
+    assert check["planned_path_relative"] > 1e-2 > 100 * check["relative"], check
 
 
 def test_plan_refuses_a_turn_or_a_lift_and_the_reach_is_checked_along_the_path(tmp_path, capsys):

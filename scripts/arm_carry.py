@@ -4,20 +4,32 @@
     python scripts/arm_carry.py --render            # and a movie, arm-carry/arm_carry.mp4
     python scripts/arm_carry.py --distance 0.4 --move-time 0.6 --modes 2
     python scripts/arm_carry.py --plan              # also along the planned path: with and without
+    python scripts/arm_carry.py --turn 60 --lift 0.1  # out, 60° round the vertical and 0.1 m up
 
-The arm of ``mjcf/arm.xml`` (three hinges in the vertical plane of the move)
-carries a cylindrical glass (radius 5 cm, 10 cm of water by default) on its
-tool flange, behind a wrist force/torque sensor.  The glass is sloshsim's total
-liquid system (``LiquidModel``: the slosh modes, the nonsloshing mass with its
-inertia, the sphere) riding on the arm (``analog.build_many``, free mode).  A
-computed-torque controller makes the glass follow a minimum-jerk rest-to-rest
-move of ``--distance`` m along the excitation axis in ``--move-time`` s,
-upright, then holds it still while the liquid sloshes on.
+The arm of ``mjcf/arm.xml`` (a base hinge about the vertical, then three hinges in
+the vertical plane of the reach) carries a cylindrical glass (radius 5 cm, 10 cm
+of water by default) on its tool flange, behind a wrist force/torque sensor.  The
+glass is sloshsim's total liquid system (``LiquidModel``: the slosh modes, the
+nonsloshing mass with its inertia, the sphere) riding on the arm
+(``analog.build_many``, free mode).  A computed-torque controller on the four
+joints makes the glass follow a minimum-jerk rest-to-rest move of ``--distance``
+m outward along the arm's reach in ``--move-time`` s, upright, while the base
+turns by ``--turn`` degrees (the glass turns with it about its own axis) and the
+glass rises by ``--lift`` m, each on the same minimum-jerk timing; then it holds
+the glass still while the liquid sloshes on.
 
-Printed and plotted: the wrist sensor's force and moment (the flange, glass and
-liquid), the liquid's own force and moment on the glass (sloshsim's sensors at
-the liquid's c.g.), the slosh of each mode, and the residual sloshing after the
-move as a wall wave height.  What a naive "rigid payload" model would predict
+The arm's joint log is recorded (``arm_log.npz``, with the wrist sensor, the
+payload's momentum and the glass's pose) and the same liquid is run in the
+reference engine under it (``RigidMotion.from_joint_log``) and along the planned
+path: the ride against the reference, agreeing to the spline of the log (60°, 0.1 m:
+1.4e-6 of the peak slosh), and the planned path's difference, the arm's tracking.
+A sloshsim whose reference engine does not take a RigidMotion says so instead.
+
+Printed and plotted: the glass's path, the wrist sensor's force and moment (the
+flange, glass and liquid), the liquid's own force (the glass's y, x and up) and
+moment (pitch, yaw, roll) on the glass (sloshsim's sensors at the liquid's c.g.),
+the slosh of each mode, and the residual sloshing after the move as a wall wave
+height.  What a naive "rigid payload" model would predict
 (the liquid frozen: m a and no slosh) is shown beside it: the difference is the
 sloshing.
 

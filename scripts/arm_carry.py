@@ -505,6 +505,11 @@ def movie(args, tank, liquid, sim, traj, path):
     cam = mujoco.MjvCamera()
     cam.azimuth, cam.elevation, cam.distance = 150.0, -20.0, 0.95
     cam.lookat[:] = [0.0, 0.45, 0.5]
+    if args.turn or args.lift:  # the whole path in view: its two ends' midpoint, from farther away
+        (th, r, z), _, _ = glass_path(args, np.array([0.0, args.move_time]))
+        ends = np.column_stack([-r * np.sin(th), r * np.cos(th), z])
+        cam.lookat[:] = 0.5 * (ends[0] + ends[1])
+        cam.distance = 0.95 + float(np.linalg.norm(ends[1] - ends[0]))
     fps = 30
     frames = render.frame_times(0.0, float(traj.t[-1]), fps, args.speed)
     # Replay the recorded run: the arm's joints from the observed glass pose would lose the

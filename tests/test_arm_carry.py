@@ -7,7 +7,11 @@ on it: the glass tilts by at most 2.0 mrad, the base ends 0.008° short of 60°,
 its linear momentum (flange, glass and liquid: the sensor's subtree, its momentum
 differenced at the run's 206 Hz with a fourth-order stencil) to 0.012 N of a peak 7.5 N
 away from the minimum-jerk move's two jerk corners (0.025 N at them, where the momentum's
-derivative has a kink that the stencil straddles).  The reference engine, under the arm's
+derivative has a kink that the stencil straddles).  That residual is MuJoCo's, not the
+stencil's: at a sample the sensor equals the sum of m (a − g) of MuJoCo's own forward pass to
+1e-14, but holding the glass still with the liquid sloshing the sensor and the momentum's rate
+differ by 1 % of the dynamic force at the analog's 0.5 ms step and by 2 % at 1 ms (first order
+in the step: something the free-mode analog holds over a step).  The reference engine, under the arm's
 joint log (``RigidMotion.from_joint_log``), agrees with the ride to the spline of the log.
 """
 

@@ -204,14 +204,47 @@ def test_a_centre_of_mass_record_fit_draws_its_stream():
     np.testing.assert_allclose(measured.get_ydata(), 1e3 * rec["cg_m"], rtol=1e-12)
 
 
-@pytest.mark.slow
-def test_backbone_fit_on_the_rig_recovers_the_truth_from_the_default_start():
+@pytest.fixture(scope="module")
+def decay():
     # A 6 mm shake near resonance and 28 s of free decay; the truth's α_s 1.5 times the
     # tank's, ω_s 1 % above it.  C_s is the tank's (the backbone sees ¾α_s − ½C_s²).
     truth = BASE.replace(gamma=0.004, drag=0.1, alpha=1.5 * BASE.alpha, omega=1.01 * BASE.omega)
     move = calibrate.ResonantMove(0.006, 0.97 * truth.omega, cycles=6, start=0.5)
+    return truth, move
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signal", ["wave", "force"])
+def test_backbone_fit_on_the_rig_recovers_the_truth_from_the_default_start(decay, signal):
+    truth, move = decay
     rec = calibrate.synthetic_record(truth, move, 30.0, tank=TANK, seed=1, **calibrate.RIG)
-    res = calibrate.fit_backbone(rec, TANK, signal="wave")
+    res = calibrate.fit_backbone(rec, TANK, signal=signal)
     assert inside(res, "omega", truth.omega) and inside(res, "alpha", truth.alpha), (res.params, res.intervals)
-    # Measured (seeds 1, 2): α_s 0.974 [0.941, 1.006] and 0.980 [0.944, 1.016] for 1.
+    # Measured (seeds 1, 2, 3), truth 1.0: from the wave α_s 0.984 [0.958, 1.010], 0.998
+    # [0.969, 1.027], 0.977 [0.944, 1.009]; from the force 0.992 [0.984, 1.000], 0.994 [0.986,
+    # 1.001], 0.999 [0.992, 1.006] (before the segments followed the drag's curved envelope
+    # and the force's phase drift: 0.968 [0.950, 0.986] and 0.962 [0.947, 0.977], outside).
     assert res.half_width("alpha") < 0.05 * truth.alpha
+
+
+def test_backbone_under_drag_is_unbiased_from_the_wave_and_the_force(decay):
+    # Noise-free: what is left is the reading's bias.  Under drag σ falls with the amplitude
+    # (the envelope curves, the frequency chirps within a segment, the force's phase lead
+    # 2σ/ω drifts) and the decay runs at ω_d = √(ω² − σ²), not on the undamped backbone.
+    truth, move = decay
+    quiet = {**QUIET, "engine": "reference"}
+    rec = calibrate.synthetic_record(truth, move, 30.0, tank=TANK, **quiet)
+    for signal in ("wave", "force"):
+        res = calibrate.fit_backbone(rec, TANK, signal=signal, fit=("omega", "alpha", "drag"))
+        # Measured α_s/truth 1.0006 (wave) and 0.9977 (force); 0.979 and 0.962 before;
+        # without the drag 0.9996 and 0.9994.
+        assert res.params["alpha"] == pytest.approx(truth.alpha, rel=0.005), (signal, res.params)
+        assert res.params["omega"] == pytest.approx(truth.omega, rel=2e-5), (signal, res.params)
+        # The decay rates read γ_s and δ_s apart: measured δ_s 0.1006, 0.1010 and γ_s 0.00399 both.
+        assert res.params["drag"] == pytest.approx(truth.drag, rel=0.02), (signal, res.params)
+        assert res.params["gamma"] == pytest.approx(truth.gamma, rel=0.02), (signal, res.params)
+        assert res.model.drag == res.params["drag"] and res.model.gamma == res.params["gamma"]
+        assert res.constant_damping  # once the drag is in, what is left of γ_k is constant
+    # δ_s needs a frequency parameter beside it
+    with pytest.raises(ValueError, match="fit 'drag' needs one of omega, alpha, C"):
+        calibrate.fit_backbone(rec, TANK, fit=("drag",))

@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 #: One of :data:`FIT_BACKBONE`.
-BackboneParameter: TypeAlias = Literal["omega", "alpha", "C"]
+BackboneParameter: TypeAlias = Literal["omega", "alpha", "C", "drag"]
 #: Parameters :func:`fit_backbone` may free.
 FIT_BACKBONE: tuple[BackboneParameter, ...] = get_args(BackboneParameter)
 
@@ -88,45 +88,57 @@ def _segment_fit(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Damped-sine fit of one segment with its odd harmonics; (params, standard errors, covariance) or None.
 
-    Model: c + Σ_k e^(−kστ)(a_k cos kωτ + b_k sin kωτ), k = 1, 3, 5, τ = t − t_c.
-    The harmonics (∝ A^k, so decaying k times as fast) are the motion's own: left
+    Model: c + Σ_k e^(−k(στ + ½κτ²)) (a_k cos k(ωτ + ½χτ²) + b_k sin k(ωτ + ½χτ²)), k = 1, 3, 5,
+    τ = t − t_c.  The harmonics (∝ A^k, so decaying k times as fast) are the motion's own: left
     out, they leak into the first harmonic of a segment that is not a whole number
     of periods, and a force, ∝ η̈, carries the k-th k² times stronger than η.
-    Params (ω, σ, a1, b1, a3, b3, a5, b5, c).
+    χ = ω̇ and κ = σ̇ are the segment's chirp and the change of its decay rate: under drag σ
+    falls with the amplitude, and a fixed σ and ω left the curved envelope and the chirp to
+    bias ω by up to 5e-4 of itself, by how the segment met the period.
+    Params (ω, σ, χ, κ, a1, b1, a3, b3, a5, b5, c).
     """
     from scipy.optimize import least_squares
 
     tt = t - tc
     ks = np.array(_HARMONICS, dtype=float)
+    ku = np.outer(tt, ks)
+    ku2 = 0.5 * np.outer(tt * tt, ks)
 
-    def parts(w: float, s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        e = np.exp(-np.outer(tt, ks) * s)
-        c = np.cos(np.outer(tt, ks) * w)
-        sn = np.sin(np.outer(tt, ks) * w)
-        return e, c, sn
+    def parts(p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        w, s, chi, kap = p[0], p[1], p[2], p[3]
+        e = np.exp(-(ku * s + ku2 * kap))
+        ph = ku * w + ku2 * chi
+        return e, np.cos(ph), np.sin(ph)
 
-    def basis(w: float, s: float) -> FloatArray:
-        e, c, sn = parts(w, s)
+    def basis(p: FloatArray) -> FloatArray:
+        e, c, sn = parts(p)
         cols = []
         for j in range(len(ks)):
             cols += [e[:, j] * c[:, j], e[:, j] * sn[:, j]]
         return np.column_stack(cols + [np.ones_like(tt)])
 
-    coef, *_ = np.linalg.lstsq(basis(w0, s0), y, rcond=None)
+    nl0 = np.array([w0, s0, 0.0, 0.0])
+    coef, *_ = np.linalg.lstsq(basis(nl0), y, rcond=None)
 
     def fun(p: FloatArray) -> FloatArray:
-        return basis(p[0], p[1]) @ p[2:] - y
+        return basis(p) @ p[4:] - y
 
     def jac(p: FloatArray) -> FloatArray:
-        w, s = p[0], p[1]
-        e, c, sn = parts(w, s)
-        a, b = p[2:-1:2], p[3:-1:2]
+        e, c, sn = parts(p)
+        a, b = p[4:-1:2], p[5:-1:2]
         osc = e * (a * c + b * sn)
-        dw = np.sum(e * (tt[:, None] * ks) * (-a * sn + b * c), axis=1)
-        ds = -np.sum((tt[:, None] * ks) * osc, axis=1)
-        return np.column_stack([dw, ds, basis(w, s)])
+        quad = e * (-a * sn + b * c)
+        return np.column_stack(
+            [
+                np.sum(ku * quad, axis=1),
+                -np.sum(ku * osc, axis=1),
+                np.sum(ku2 * quad, axis=1),
+                -np.sum(ku2 * osc, axis=1),
+                basis(p),
+            ]
+        )
 
-    res = least_squares(fun, np.concatenate([[w0, s0], coef]), jac=jac, method="lm", xtol=1e-12, ftol=1e-12)
+    res = least_squares(fun, np.concatenate([nl0, coef]), jac=jac, method="lm", xtol=1e-12, ftol=1e-12)
     if not res.success:
         return None
     r = res.fun
@@ -217,11 +229,11 @@ def measure_backbone(
         if fit is None:
             continue
         p, se, cov = fit
-        wk, sk, a, b = p[0], p[1], p[2], p[3]
+        wk, sk, a, b = p[0], p[1], p[4], p[5]
         R = math.hypot(a, b)
         # Standard error of R = |(a, b)| from the (a, b) block of the covariance.
         g = np.array([a, b]) / R if R > 0 else np.zeros(2)
-        R_se = math.sqrt(max(float(g @ cov[2:4, 2:4] @ g), 0.0))
+        R_se = math.sqrt(max(float(g @ cov[4:6, 4:6] @ g), 0.0))
         if not (R > min_snr * R_se and wk > 0.5 * omega and wk < 2.0 * omega):
             continue
         if kind == "wave":
@@ -242,6 +254,8 @@ def measure_backbone(
             out[key].append(val)
         w, s = wk, sk
     arr = {k: np.array(val, dtype=float) for k, val in out.items()}
+    if kind == "force":
+        arr["w"] = arr["w"] + _force_phase_drift(arr["A"], arr["w"], arr["s"], arr["s_se"])
     return MeasuredBackbone(
         time=arr["time"],
         amplitude=arr["A"],
@@ -262,7 +276,9 @@ class BackboneFit(FitResult):
     ``params`` and ``intervals`` hold the backbone's freed parameters, fitted to
     the exact free orbits (``method="exact"``, default) or to harmonic balance,
     and ``gamma``, the constant damping ratio that explains the measured decay
-    rates (estimated separately, so uncorrelated with the others).
+    rates (estimated separately, so uncorrelated with the others) beside the drag
+    δ_s, itself in them when freed (``fit=(..., "drag")``; correlated with ``gamma``),
+    else held at the start's.
     ``residuals`` are (model − measured frequency) / its standard error, which
     includes the amplitude's error through the backbone's slope.
     ``relative_rms`` is RMS(model − measured ω) over the RMS of the measured shift ω − ω_s.
@@ -426,9 +442,11 @@ def fit_backbone(
         The free decay, s; default from half a natural period after the tank's
         last motion (|ÿ_T| above 5 % of its peak, from the smoothing spline) to the end.
     fit : sequence of str
-        Of "omega", "alpha", "C"; default ω_s and α_s, with C_s from the start (the
+        Of "omega", "alpha", "C", "drag"; default ω_s and α_s, with C_s from the start (the
         planar backbone sees essentially ¾α_s − ½C_s²: free both and their
-        correlation shows it).
+        correlation shows it).  "drag" (with at least one of the others) frees δ_s beside
+        γ_s in the decay rates, γ_k = γ_s + (4/3π) ν_k A_k δ_s; without it δ_s is held at
+        the start's (default 0) and γ_s explains the rest.
     start : dict, optional
         Starting values of model fields.
     tank : tank, optional
@@ -465,6 +483,10 @@ def fit_backbone(
     """
     t_start = time.perf_counter()
     names = check_fit(fit, FIT_BACKBONE, "fit_backbone")
+    free_drag = "drag" in names
+    names = tuple(n for n in names if n != "drag")
+    if not names:
+        raise ValueError("fit_backbone: fit 'drag' needs one of omega, alpha, C beside it (the backbone's frequencies)")
     v.choice("signal", signal, ("auto", "wave", "force"))
     v.choice("method", method, ("exact", "harmonic-balance"))
     min_snr = v.positive("min_snr", min_snr)
@@ -518,18 +540,24 @@ def fit_backbone(
             f"{periods:g} periods; the backbone fit of {', '.join(names)} needs at least "
             f"{len(names) + 2} (a longer decay, a larger amplitude or shorter segments)"
         )
-    A, w, w_se = meas.amplitude, meas.omega, meas.omega_se
+    A = meas.amplitude
     if float(np.max(A)) >= 0.8:
         raise ValueError(
             f"the measured amplitude reaches {np.max(A):.3g} a; free orbits beyond 0.8 a are outside "
             f"what the backbone fit handles"
         )
+    families = _Families(float(np.max(A)))
+    # The segments read a damped motion and the free orbits are undamped: decaying at σ_A, an
+    # oscillator runs at ω_d = √(ω² − σ_A²) (exactly so when linear), so ω = √(ω_k² + σ_A,k²) is
+    # compared with them.  Under drag σ_A/ω_s reaches 0.013 (a shift of 9e-5 ω_s, 4 % of the
+    # backbone's); σ_A of the force's σ_R through the start model's slope (a correction's correction).
+    sigma_eta = meas.decay if kind == "wave" else meas.decay / (1 + 2 * families(model0).log_slope(A))
+    w = np.sqrt(meas.omega**2 + sigma_eta**2)
+    w_se = meas.omega_se * meas.omega / w
 
     def hb_fun(x: FloatArray) -> FloatArray:
         model = model_with(model0, dict(zip(names, x)))
         return (model.omega * response.backbone(model, A) - w) / w_se
-
-    families = _Families(float(np.max(A)))
 
     def exact_fun(x: FloatArray) -> FloatArray:
         model = model_with(model0, dict(zip(names, x)))
@@ -569,20 +597,36 @@ def fit_backbone(
         decay, decay_se = decay / (1 + 2 * s_log), decay_se / np.abs(1 + 2 * s_log)
     D = fam.damping_factor(A)
     g, g_se = decay / (w_s * D), decay_se / (w_s * D)
-    gamma, gamma_var, slope, slope_half = _damping_trend(A, g, g_se)
-    fitted = fitted.replace(gamma=max(gamma, 0.0))
+    # The drag's equivalent damping ratio at amplitude A_k and ν_k = ω_k/ω_s: (4/3π) ν_k A_k δ_s
+    # (the first harmonic of |η̇|η̇; the orbits' shape, D for γ_s, taken as harmonic for it).
+    drag_ratio = 4 / (3 * math.pi) * (w / w_s) * A
     from scipy.stats import t as student
 
-    all_names = tuple(names) + ("gamma",)
-    p = len(all_names)
-    cov = np.zeros((p, p))
-    cov[:-1, :-1] = sol.covariance
-    cov[-1, -1] = gamma_var
-    x_all = np.concatenate([sol.x, [gamma]])
-    undetermined = np.concatenate([~np.isfinite(np.diag(sol.covariance)), [False]])
-    intervals, corr = interval_stats(all_names, x_all, np.where(np.isfinite(cov), cov, 0.0), sol.dof, undetermined)
     q1 = float(student.ppf(0.975, max(len(g) - 1, 1)))
-    intervals["gamma"] = (gamma - q1 * math.sqrt(gamma_var), gamma + q1 * math.sqrt(gamma_var))
+    if free_drag:
+        gamma, drag, gd_cov = _damping_with_drag(g, g_se, drag_ratio)
+        slope, slope_half = _damping_trend(A, g - drag * drag_ratio, g_se)[2:]
+        extra_names: tuple[str, ...] = ("gamma", "drag")
+        extra_x = [gamma, drag]
+        q_extra = float(student.ppf(0.975, max(len(g) - 2, 1)))
+    else:
+        drag = model0.drag
+        gamma, gamma_var, slope, slope_half = _damping_trend(A, g - drag * drag_ratio, g_se)
+        extra_names, extra_x, gd_cov, q_extra = ("gamma",), [gamma], np.array([[gamma_var]]), q1
+    fitted = fitted.replace(gamma=max(gamma, 0.0), drag=max(drag, 0.0))
+
+    all_names = tuple(names) + extra_names
+    p = len(all_names)
+    n_f = len(names)
+    cov = np.zeros((p, p))
+    cov[:n_f, :n_f] = sol.covariance
+    cov[n_f:, n_f:] = gd_cov
+    x_all = np.concatenate([sol.x, extra_x])
+    undetermined = np.concatenate([~np.isfinite(np.diag(sol.covariance)), np.zeros(len(extra_x), dtype=bool)])
+    intervals, corr = interval_stats(all_names, x_all, np.where(np.isfinite(cov), cov, 0.0), sol.dof, undetermined)
+    for j, name in enumerate(extra_names):
+        half = q_extra * math.sqrt(max(gd_cov[j, j], 0.0))
+        intervals[name] = (extra_x[j] - half, extra_x[j] + half)
     # A is 1-D, so is its backbone (backbone's overloads give a float for a 0-d array, hence the union).
     w_hb = w_s * np.asarray(response.backbone(fitted, A))
     w_exact = w_s * fam.ratio(A)
@@ -620,6 +664,26 @@ def fit_backbone(
         start_model=model0,
         alternatives=alternatives(names, hb.x, hb.residuals, hb.dof, local, np.sqrt(np.diag(hb.covariance))),
     )
+
+
+def _force_phase_drift(A: FloatArray, w: FloatArray, s: FloatArray, s_se: FloatArray) -> FloatArray:
+    """What the force's frequency lacks of η's where the decay rate changes along the decay, rad/s.
+
+    η = A cos φ decaying at σ = −Ȧ/A gives F ∝ −η̈ = A√(…) cos(φ + ψ), the phase lead
+    ψ = atan2(2σω, ω² − σ²) ≈ 2σ/ω.  Constant σ (linear damping) keeps ψ constant, but
+    under drag σ falls with the amplitude, so the force's instantaneous frequency is
+    φ̇ + ψ̇, ψ̇ = ψ′(A) Ȧ = −ψ′(A) σ A, below η's.  ψ(A) is a weighted polynomial (degree
+    up to 2) through the segments' ψ_k; the return is −ψ̇ at each segment.
+    """
+    k = len(A)
+    deg = min(2, k - 2)
+    if deg < 1:
+        return np.zeros(k)
+    psi = np.arctan2(2 * s * w, w * w - s * s)
+    psi_se = np.maximum(2 * s_se / w, 1e-300)
+    coef = np.polynomial.polynomial.polyfit(A, psi, deg, w=1.0 / psi_se)
+    dpsi_dA = np.polynomial.polynomial.polyval(A, np.polynomial.polynomial.polyder(coef))
+    return np.asarray(dpsi_dA * s * A, dtype=float)
 
 
 def _dominant_frequency(t: FloatArray, y: FloatArray, near: float) -> float:
@@ -665,6 +729,17 @@ def _damping_trend(A: FloatArray, g: FloatArray, g_se: FloatArray) -> tuple[floa
     cov = max(red, 1.0) * np.linalg.inv(G.T @ G)
     q = float(student.ppf(0.975, max(k - 2, 1)))
     return gamma, gamma_var, float(coef[1]), q * math.sqrt(cov[1, 1])
+
+
+def _damping_with_drag(g: FloatArray, g_se: FloatArray, drag_ratio: FloatArray) -> tuple[float, float, FloatArray]:
+    """Weighted fit γ_k = γ_s + r_k δ_s: (γ_s, δ_s, their 2×2 covariance, scaled by the reduced χ² when above 1)."""
+    k = len(g)
+    sw = 1.0 / g_se
+    G = np.column_stack([np.ones(k), drag_ratio]) * sw[:, None]
+    coef, *_ = np.linalg.lstsq(G, g * sw, rcond=None)
+    red = float(np.sum((G @ coef - g * sw) ** 2)) / max(k - 2, 1)
+    cov = max(red, 1.0) * np.linalg.inv(G.T @ G)
+    return float(coef[0]), float(coef[1]), cov
 
 
 def _rms(x: ArrayLike) -> float:

@@ -106,6 +106,47 @@ def response_coverage(n: int):
     )
 
 
+#: The rig's response points (tests/test_calibrate_rig_response.py): a truth with drag, two levels,
+#: the lower one without a fold, the upper one bistable over 0.952-0.961, dense there.
+RIG_TRUTH = {"alpha": 0.55, "C": 2.0, "gamma": 0.004, "drag": 0.1}
+RIG_FORCING = [0.003, 0.008]
+RIG_NU = [0.88, 0.92, 0.94, 0.95, 0.954, 0.958, 0.962, 0.966, 0.97, 0.98, 1.0, 1.04, 1.1]
+RIG_NOISE, RIG_JITTER = 0.03, 5e-4
+
+
+def rig_points(clean, rng):
+    """One lab's measurement of the exact orbits ``clean``: 3 % amplitude noise, 5e-4 frequency jitter, planar only."""
+    keep = np.asarray(clean["regime"]) == "planar"
+    p = {k: np.asarray(v)[keep] for k, v in clean.items() if k not in ("regime", "wave_cross_m")}
+    k = len(p["y0_m"])
+    p["wave_m"] = p["wave_m"] * (1 + RIG_NOISE * rng.standard_normal(k))
+    p["frequency_hz"] = p["frequency_hz"] * (1 + RIG_JITTER * rng.standard_normal(k))
+    return p
+
+
+def response_rig_coverage(n: int, first: int = 0):
+    """Response fits (α, C, γ, δ) from the tank's default start to n lab measurements of a drag truth."""
+    truth = sloshsim.BauerModel.from_tank(TANK, **RIG_TRUTH)
+    t0 = time.perf_counter()
+    clean = calibrate.synthetic_points(truth, RIG_FORCING, RIG_NU, tank=TANK, noise=0.0, branches="all")
+    print(f"\nresponse rig coverage over {n} sets ({time.perf_counter() - t0:.0f} s for the exact orbits)")
+    names = ("alpha", "C", "gamma", "drag")
+    z = []
+    t0 = time.perf_counter()
+    for seed in range(first, first + n):
+        p = rig_points(clean, np.random.default_rng(2000 + seed))
+        res = calibrate.fit_response(p, TANK, fit=names, check=False)
+        z.append([(res.params[k] - getattr(truth, k)) / res.half_width(k) for k in names])
+        print(f"  seed {seed}: z {np.round(z[-1], 2)}", flush=True)
+    z = np.array(z)
+    print(
+        f"  rig response points ({len(p['y0_m'])} planar points, {time.perf_counter() - t0:.0f} s): rms z "
+        f"{np.sqrt(np.mean(z**2, 0)).round(2)} (0.51 expected), outside {np.sum(np.abs(z) > 1, 0)} of {n} "
+        f"for alpha, C, gamma, drag; the truth inside {int(np.sum(np.abs(z) <= 1))} of {z.size} intervals "
+        f"({100 * np.mean(np.abs(z) <= 1):.1f} %)"
+    )
+
+
 def backbone_coverage(n: int):
     """Backbones of n MuJoCo decays with fresh noise, from the wave and from the force."""
     bb = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.004)
@@ -324,7 +365,18 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--response-coverage", type=int, default=0, metavar="N", help="only the response fits' coverage over N sets"
     )
+    ap.add_argument(
+        "--response-rig-coverage",
+        type=int,
+        default=0,
+        metavar="N",
+        help="only the response fits' coverage over N lab measurements of a drag truth",
+    )
+    ap.add_argument("--first-seed", type=int, default=0, help="of --response-rig-coverage (to split a run)")
     args = ap.parse_args(argv)
+    if args.response_rig_coverage:
+        response_rig_coverage(args.response_rig_coverage, args.first_seed)
+        return 0
     if args.response_coverage:
         response_coverage(args.response_coverage)
         return 0

@@ -92,6 +92,8 @@ def synthetic_points(
     noise: float = 0.03,
     seed: int = 0,
     wave: bool = True,
+    frequency_jitter: float = 0.0,
+    branches: Literal["rest", "all"] = "rest",
 ) -> dict[str, np.ndarray]:
     """Steady responses a test rig would measure, as the columns of a points file.
 
@@ -100,8 +102,10 @@ def synthetic_points(
     judged by their exact Floquet multipliers.  The observed motion is the
     stable planar orbit of smallest amplitude (what a run from rest settles
     on), else the stable rotary one ("rotary", with its out-of-plane
-    amplitude), else none ("erratic", no amplitude).  Amplitudes are
-    first-harmonic amplitudes, multiplied by 1 + ``noise`` × N(0, 1).
+    amplitude), else none ("erratic", no amplitude); with ``branches="all"``
+    every stable planar orbit is a point (both branches where the response is
+    bistable past a fold, as sweeps up and down in frequency find them).
+    Amplitudes are first-harmonic amplitudes, multiplied by 1 + ``noise`` × N(0, 1).
 
     Parameters
     ----------
@@ -120,6 +124,12 @@ def synthetic_points(
     wave : bool
         Wall wave heights ``wave_m``/``wave_cross_m`` (True) or slosh-mass
         displacements ``mass_m``/``mass_cross_m``.
+    frequency_jitter : float
+        Relative standard deviation of the recorded frequency (>= 0): the orbit is
+        the one at ν, ``frequency_hz`` is ν ω_s/2π × (1 + jitter × N(0, 1)) — a rig
+        whose drive frequency is known only so well.
+    branches : {"rest", "all"}
+        Which stable planar orbits are points: the smallest (default) or every one.
 
     Returns
     -------
@@ -130,6 +140,8 @@ def synthetic_points(
     forcing = v.positive_array("forcing", forcing)
     nu = v.positive_array("nu", nu)
     noise = v.nonnegative("noise", noise)
+    jitter = v.nonnegative("frequency_jitter", frequency_jitter)
+    v.choice("branches", branches, ("rest", "all"))
     rng = np.random.default_rng(v.integer_at_least("seed", seed, 0))
     from .. import linear
 
@@ -143,23 +155,29 @@ def synthetic_points(
                 (math.hypot(o.amplitudes["A"], o.amplitudes["B"]), o) for k, o, s in cands if s and k == "planar"
             )
             rotary = [o for k, o, s in cands if s and k == "rotary"]
+            found: list[tuple[str, dict[str, float] | None, float]]
             if planar:
-                am = planar[0][1].amplitudes
-                regime, amp, cross = "planar", math.hypot(am["A"], am["B"]), 0.0
+                # orbits shot from different harmonic-balance seeds may be one orbit: counted once
+                distinct = [p for i, p in enumerate(planar) if i == 0 or p[0] > planar[i - 1][0] * (1 + 1e-6)]
+                found = [("planar", o.amplitudes, 0.0) for _, o in (distinct if branches == "all" else distinct[:1])]
             elif rotary:
-                am = rotary[0].amplitudes
-                regime, amp, cross = "rotary", math.hypot(am["A"], am["B"]), math.hypot(am["D"], am["E"])
+                ra = rotary[0].amplitudes
+                found = [("rotary", ra, math.hypot(ra["D"], ra["E"]))]
             else:
-                regime, amp, cross = "erratic", math.nan, math.nan
-            cols["y0_m"].append(f * a)
-            cols["frequency_hz"].append(n * model.omega / (2 * math.pi))
-            cols["amp"].append(scale * amp * (1 + noise * rng.standard_normal()))
-            cols["cross"].append(
-                scale * cross * (1 + noise * rng.standard_normal())
-                if regime == "rotary"
-                else (0.0 if regime == "planar" else math.nan)
-            )
-            cols["regime"].append(regime)
+                found = [("erratic", None, math.nan)]
+            for regime, got, cross in found:
+                amp = math.nan if got is None else math.hypot(got["A"], got["B"])
+                cols["y0_m"].append(f * a)
+                # (no draw without jitter: the noise of earlier point sets stays as it was)
+                shake = 1 + jitter * rng.standard_normal() if jitter > 0 else 1.0
+                cols["frequency_hz"].append(n * model.omega / (2 * math.pi) * shake)
+                cols["amp"].append(scale * amp * (1 + noise * rng.standard_normal()))
+                cols["cross"].append(
+                    scale * cross * (1 + noise * rng.standard_normal())
+                    if regime == "rotary"
+                    else (0.0 if regime == "planar" else math.nan)
+                )
+                cols["regime"].append(regime)
     kind = "wave" if wave else "mass"
     return {
         "y0_m": np.array(cols["y0_m"]),

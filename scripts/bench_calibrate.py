@@ -5,6 +5,7 @@
     python scripts/bench_calibrate.py --coverage 12   # plus interval coverage over fresh noise (minutes)
     python scripts/bench_calibrate.py --global        # plus the global stage against one local fit, bad starts
     python scripts/bench_calibrate.py --record-coverage 40  # plus record intervals under correlated noise
+    python scripts/bench_calibrate.py --response-rig-coverage 40  # only lab response points of a drag truth
 
 Prints, for each fit of examples/points.csv and examples/record.csv (synthetic, truth in
 their headers): every parameter against the truth with its 95 % interval and the

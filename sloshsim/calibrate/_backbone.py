@@ -50,7 +50,8 @@ class MeasuredBackbone:
     ----------
     time : segment centres, s (record time).
     amplitude, amplitude_se : first-harmonic amplitude of η = y_s/a at the centre, and its standard error.
-    omega, omega_se : instantaneous circular frequency, rad/s.
+    omega, omega_se : instantaneous circular frequency of η, rad/s (from a force, with the drift
+        of its phase lead under drag added back); that of a damped motion, ω_d.
     decay, decay_se : envelope decay rate σ (amplitude ∝ e^(−σt)), 1/s.
     signal : "wave" or "force", what was read.
     method : str, how (for reports).
@@ -72,8 +73,8 @@ class MeasuredBackbone:
 
 _METHOD = (
     "sliding damped-sine fits: in consecutive, non-overlapping segments of {periods:g} natural periods "
-    "the signal is fitted by c + sum over k = 1, 3, 5 of exp(-k s u) (a_k cos kwu + b_k sin kwu), "
-    "u = t - t_c (Levenberg-Marquardt, started from the previous segment); w is the instantaneous "
+    "the signal is fitted by c + sum over k = 1, 3, 5 of exp(-k (s u + s' u^2/2)) (a_k cos k phi + b_k sin k phi), "
+    "phi = w u + w' u^2/2, u = t - t_c (Levenberg-Marquardt, started from the previous segment); w is the instantaneous "
     "frequency, sqrt(a_1^2 + b_1^2) the first-harmonic amplitude at the centre t_c and s the local decay rate, "
     "each with its standard error from the local fit"
 )

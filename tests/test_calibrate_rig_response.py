@@ -3,8 +3,9 @@
 ``synthetic_points`` with a lab's imperfections: 3 % amplitude noise, the drive's
 frequency known to 5e-4 (``frequency_jitter``), a drag δ_s in the truth, and both
 branches where the response is bistable (``branches="all"``), dense around the fold
-of the upper level.  The truth's rotary and erratic points are left out: a drag fit
-takes planar points only (harmonic balance carries the drag for planar motion only).
+of the upper level.  The truth's rotary and erratic points are left out: the fit here
+is of the planar points a rig measures (harmonic balance now carries the drag for rotary
+points too, docs/harmonic_balance.md §4a, which this test does not use yet).
 The fit starts from the tank's default model.
 """
 
@@ -69,6 +70,6 @@ def test_response_fit_on_lab_points_recovers_the_truth_from_the_default_start(la
     # Measured (seed 1, 21 planar points): α_s 3.27 [−2.54, 9.09], C_s 2.95 [1.35, 4.56],
     # γ_s 0.0056 [0.0011, 0.0100], δ_s 0.085 [0.011, 0.160]; relative RMS 0.018.  Planar
     # points see α_s and C_s mostly through β = κα_s − ½C_s² (their intervals are wide);
-    # rotary points would separate them, but not with the drag yet.
+    # rotary points would separate them (not measured with the drag yet).
     assert res.intervals["drag"][0] > 0.0  # the drag is seen
     assert res.relative_rms < 0.05  # 3 % noise

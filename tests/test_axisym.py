@@ -181,7 +181,13 @@ SHAPES = [
 ]
 
 
-@pytest.mark.parametrize("tank", SHAPES, ids=lambda t: repr(t.profile)[:40])
+def _shape_id(tank: AxisymmetricTank) -> str:
+    # A function's repr holds its address, which differs between processes (pytest-xdist's
+    # workers must collect the same ids).
+    return "profile-function" if callable(tank.profile) else repr(tank.profile)[:40]
+
+
+@pytest.mark.parametrize("tank", SHAPES, ids=_shape_id)
 def test_masses_and_moments_add_up(tank):
     rho = tank.density
     for k in (1, 3, MAX_MODES):

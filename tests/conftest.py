@@ -25,3 +25,27 @@ def callback_mode(request, monkeypatch):
 
     monkeypatch.setattr(_sim, "DEFAULT_CALLBACK", request.param)
     return request.param
+
+
+def _rank(item: pytest.Item) -> int:
+    """0 for the documented blocks that take minutes (tests/test_docs_blocks.py's LONG),
+    1 for its other slow blocks, 2 for every other test."""
+    if item.path.name != "test_docs_blocks.py" or item.get_closest_marker("slow") is None:
+        return 2
+    block = item.callspec.params.get("block") if hasattr(item, "callspec") else None
+    long = getattr(item.module, "LONG", {})
+    if block is not None and any(page == block.page and text in block.body for page, text in long):
+        return 0
+    return 1
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The longest tests first, the rest in pytest's order.
+
+    The suite runs on several worker processes (pyproject.toml: ``-n auto``, each test
+    handed to whichever worker is free, in this order).  A block of several minutes
+    handed out last would leave the other workers idle while it runs; handed out first,
+    the short tests fill in around it.  Only the documented blocks move: each runs in
+    a subprocess of its own, so no module fixture is set up twice for it.
+    """
+    items.sort(key=_rank)  # stable: the order within each rank is kept

@@ -20,8 +20,10 @@ cannot go stale.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -148,7 +150,25 @@ def _run(block: Block, folder: Path, timeout: float = 900) -> subprocess.Complet
         script = folder / "block.sh"
         script.write_text("set -e -o pipefail\n" + block.body)
         command = ["bash", str(script)]
-    return subprocess.run(command, cwd=folder, env=_env(), capture_output=True, text=True, timeout=timeout)
+    # A session of its own: on a timeout (or an interrupt) every process the block started is
+    # stopped with it, not left running, as an orphan, beside the rest of the suite.
+    proc = subprocess.Popen(
+        command,
+        cwd=folder,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except BaseException:
+        with contextlib.suppress(ProcessLookupError):  # (all of them may have ended already)
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    return subprocess.CompletedProcess(command, proc.returncode, out, err)
 
 
 RUNNABLE = [b for b in BLOCKS if b.skip is None]
@@ -156,7 +176,10 @@ RUNNABLE = [b for b in BLOCKS if b.skip is None]
 
 @pytest.mark.parametrize("block", [pytest.param(b, id=b.id, marks=_marks(b)) for b in RUNNABLE])
 def test_block_runs_as_a_plain_script(block, tmp_path):
-    done = _run(block, tmp_path)
+    # The blocks of many minutes run two at a time on two cores (the suite's workers, and the
+    # pools some of them start), so they are given longer before they count as hung.
+    long = any(page == block.page and text in block.body for page, text in LONG)
+    done = _run(block, tmp_path, timeout=1800 if long else 900)
     assert done.returncode == 0, (
         f"{block.id} ({block.lang}) exited with {done.returncode}\n--- stdout\n{done.stdout[-2000:]}"
         f"\n--- stderr\n{done.stderr[-4000:]}"

@@ -390,51 +390,65 @@ def test_a_rigid_tank_beside_a_tank_motion_in_one_model_runs_as_alone():
     assert _rel(out["b_"].moment, other.moment) <= 1e-13
 
 
-def _reference_takes_rigid_motion() -> str | None:
-    """Why the reference engine cannot run a RigidMotion here (None: it can)."""
-    from sloshsim import reference
+def _with_tokens(ref, mo: RigidMotion, liquid: LiquidModel):
+    """The reference's force and moment with the token inertias MuJoCo's bodies carry (_spec.TOKEN).
 
-    liquid = LiquidModel.from_tank(TANK, n_modes=1)
-    try:
-        reference.simulate(liquid, RigidMotion(x=Harmonic(1e-4, 1.0)), 0.01)
-    except (ValueError, TypeError, AttributeError, NotImplementedError) as err:
-        return f"the reference engine does not run a RigidMotion yet ({err})"
-    return None
-
-
-@pytest.mark.slow
-def test_three_modes_under_six_components_match_the_reference_engine():
-    why = _reference_takes_rigid_motion()
-    if why is not None:
-        pytest.skip(why)
-    from sloshsim import reference
-
-    liquid = LiquidModel.from_tank(TANK, n_modes=3, gamma=0.01, C=[1.8, None, None], sphere_damping=0.05)
-    w = liquid.first.omega
-    mo = _six(w, pivot=0.03, scale=2.0)
-    duration = 20 * 2 * math.pi / w
-    ref = reference.simulate(liquid, mo, duration, rtol=1e-12, atol=1e-14)
-    mj = analog.simulate(liquid, mo, duration, t_eval=ref.t, tank=TANK, callback="compiled")
-    # MuJoCo's bodies carry token inertias the reference has not (_spec.TOKEN): 1e-9 m_n a² on
-    # every slosh body and a 1e-9 m mass at the sphere.  Under roll the liquid's moment about the
-    # axis is small, and they are 1.5e-8 of it here; added to the reference's, exactly as the
-    # tank-frame ODE above has them (which, without them, is the reference's to 2e-11).
+    1e-9 m_n a² on every slosh body and a 1e-9 m mass at the sphere: under roll the liquid's
+    moment about the axis is small, and they are 1.5e-8 of it; added to the reference's,
+    exactly as the tank-frame ODE above has them (which, without them, is the reference's
+    to 2e-11).
+    """
     k = mo.body_kinematics(ref.t, gravity=liquid.gravity)
     f, W, Wd = k["specific_force"], k["omega"], k["omega_dot"]
     tok = _spec.TOKEN
     rho = np.array([0.0, 0.0, -mo.pivot])
     Fs = -tok * liquid.mass * (f + np.cross(Wd, rho) + np.cross(W, np.cross(W, rho)))
     M = np.cross(rho, Fs) - tok * liquid.radius**2 * sum(bm.mass for bm in liquid.modes) * Wd
-    force = ref.force + Fs[:, [1, 0, 2]]
-    moment = ref.moment + np.column_stack([-M[:, 0], M[:, 1], M[:, 2]])
-    # Measured (at the reference's own samples, branch rigid-reference at 3243655): modes 1.4e-9,
-    # sphere rate 8.5e-11; force columns 1.9e-10, 2.7e-10, 1.9e-11; moment columns (pitch, yaw,
-    # roll) 3.7e-10, 7.6e-10, 3.0e-10 (the roll 1.5e-8 without the tokens).
+    return ref.force + Fs[:, [1, 0, 2]], ref.moment + np.column_stack([-M[:, 0], M[:, 1], M[:, 2]])
+
+
+def _engines_agree(liquid: LiquidModel, mo: RigidMotion, duration: float) -> None:
+    from sloshsim import reference
+
+    ref = reference.simulate(liquid, mo, duration, rtol=1e-12, atol=1e-14)
+    mj = analog.simulate(liquid, mo, duration, t_eval=ref.t, tank=TANK, callback="compiled")
+    force, moment = _with_tokens(ref, mo, liquid)
     assert _rel(mj.modes, ref.modes) <= 1e-8
     assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1e-9
     for col in range(3):
         assert _rel(mj.force[:, col], force[:, col]) <= 1e-8
         assert _rel(mj.moment[:, col], moment[:, col]) <= 1e-8
+
+
+@pytest.mark.slow
+def test_three_modes_under_six_components_match_the_reference_engine():
+    liquid = LiquidModel.from_tank(TANK, n_modes=3, gamma=0.01, C=[1.8, None, None], sphere_damping=0.05)
+    w = liquid.first.omega
+    # Measured (at the reference's own samples, branch rigid-reference at 3243655): modes 1.4e-9,
+    # sphere rate 8.5e-11; force columns 1.9e-10, 2.7e-10, 1.9e-11; moment columns (pitch, yaw,
+    # roll) 3.7e-10, 7.6e-10, 3.0e-10 (the roll 1.5e-8 without the tokens).
+    _engines_agree(liquid, _six(w, pivot=0.03, scale=2.0), 20 * 2 * math.pi / w)
+
+
+@pytest.mark.slow
+def test_a_robot_joint_log_through_the_mjcf_arm_matches_the_reference_engine():
+    # The example arm (mjcf/arm.xml: a base hinge about the vertical, three pitch hinges) moves
+    # its four joints; MuJoCo's forward kinematics of the log at 50 Hz, smoothed, is the glass's
+    # motion (x, y, z, pitch and roll move), prescribed alike to both engines.
+    from sloshsim.assets import mjcf_path
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=3, gamma=0.01, C=[1.8, None, None], sphere_damping=0.05)
+    w = liquid.first.omega
+    duration = 20 * 2 * math.pi / w
+    t = np.arange(0.0, duration + 0.5, 0.02)
+    q = np.array([0.2, 0.6, -1.4, 0.8]) + np.array([0.25, 0.03, 0.04, 0.03]) * np.sin(
+        np.outer(t, w * np.array([0.31, 0.47, 0.53, 0.61]))
+    )
+    mo = RigidMotion.from_joint_log(mjcf_path("arm.xml"), t, q, "mount", pivot=-0.05, offset_pos=(0, 0, 0.15))
+    assert mo.moving == ("x", "y", "z", "pitch", "roll")
+    # Measured: modes 8.4e-10 (of a peak 0.20), sphere rate 9.5e-11; force columns 9.8e-11,
+    # 2.0e-10, 2.0e-11; moment columns 1.1e-10, 2.2e-10, 3.2e-11.
+    _engines_agree(liquid, mo, duration)
 
 
 def test_a_pose_spline_in_all_six_components_runs_in_the_plugin_as_in_the_python_callback():

@@ -63,10 +63,25 @@ def _params(mode: BauerModel, pivot: float) -> _Params:
 
 
 def sphere_axial_inertia(liquid: LiquidModel) -> float:
-    """The sphere's inertia about the tank axis, kg m²: min(polar_inertia, 2 I_s) (one body's
-    inertias must satisfy A + B ≥ C), at least :data:`SPHERE_TOKEN` m a² — as MuJoCo's body."""
+    """The sphere's inertia about the tank axis, kg m², as MuJoCo's body has it.
+
+    min(polar_inertia, 2 I_s) (one body's inertias must satisfy A + B ≥ C), but at least
+    c_s / ω_max, ω_max the fastest of the modes (ω_n √(1 + α_n)) and of c_s / I_s: the
+    damper then turns the sphere about the axis no faster than the model's fastest rate,
+    and an explicit step that resolves the modes resolves it (a ``polar_inertia`` of 0,
+    the default of a model built by hand, would leave the token 1e-9 m a² and c_s / J
+    some 1e8 /s: MuJoCo blows up, the reference engine crawls).  Lateral motion and pitch
+    never turn the sphere about the axis, so the floor shows only under roll or yaw, where
+    the sphere's axial moment is then c_s times its relative rate, below c_s / ω_max · Ω̇.
+    At least :data:`SPHERE_TOKEN` m a² when c_s = 0.
+    """
     token = SPHERE_TOKEN * liquid.mass * liquid.radius**2
-    return max(min(liquid.polar_inertia, 2.0 * liquid.sphere_inertia), token)
+    floor = 0.0
+    if liquid.sphere_damping > 0.0 and liquid.sphere_inertia > 0.0:
+        w = max(m.omega * math.sqrt(1.0 + max(m.alpha, 0.0)) for m in liquid.modes)
+        w = max(w, liquid.sphere_damping / liquid.sphere_inertia)
+        floor = liquid.sphere_damping / w
+    return max(min(liquid.polar_inertia, 2.0 * liquid.sphere_inertia), floor, token)
 
 
 def state_size(liquid: LiquidModel) -> int:

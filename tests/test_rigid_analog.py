@@ -469,3 +469,50 @@ def test_a_pose_spline_in_all_six_components_runs_in_the_plugin_as_in_the_python
     assert _rel(c.modes, p.modes) <= 1e-12
     assert _rel(c.force, p.force) <= 1e-12
     assert _rel(c.moment, p.moment) <= 1e-12
+
+
+@pytest.mark.parametrize(
+    "motion",
+    [
+        TankMotion(Harmonic(1e-3, 4.0), Harmonic(0.02, 4.0)),
+        RigidMotion(roll=Harmonic(0.3, 4.0), pitch=Harmonic(0.02, 4.0), x=Harmonic(1e-3, 5.0)),
+    ],
+    ids=["pitch", "roll"],
+)
+def test_a_damped_sphere_without_polar_inertia_runs_alike_in_both_engines(motion):
+    # polar_inertia 0 (a hand-built model's default) left the sphere the token axial inertia
+    # 1e-9 m a², its damper c_s/J ≈ 1e8 /s: MuJoCo blew up and reset (and the run went on from
+    # the reset), the reference crawled.  The axial inertia's floor c_s/ω_max keeps both in step.
+    from sloshsim import reference
+    from sloshsim._total_rigid import sphere_axial_inertia
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=1, sphere_damping=0.05).replace(polar_inertia=0.0)
+    J = sphere_axial_inertia(liquid)
+    assert J == pytest.approx(0.05 / (liquid.first.omega * math.sqrt(1 + liquid.first.alpha)), rel=1e-12)
+    assert _spec.sphere_polar(liquid) == J
+    duration = 2.0
+    ref = reference.simulate(liquid, motion, duration, rtol=1e-12, atol=1e-14)
+    mj = analog.simulate(liquid, motion, duration, t_eval=ref.t, tank=TANK)
+    # Measured: modes 2.3e-9 and 2.4e-9, sphere rate 7e-11 and 9e-11, the axial moment under
+    # roll 3.2e-8 without the bodies' token inertias (the 1.5e-8 of them measured above).
+    assert _rel(mj.modes, ref.modes) <= 1e-8
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1e-9
+    if isinstance(motion, RigidMotion):
+        force, moment = _with_tokens(ref, motion, liquid)
+        assert _rel(mj.moment[:, 2], moment[:, 2]) <= 1e-7  # about the axis: the sphere's damper
+
+
+@pytest.mark.parametrize("callback", ["compiled", "python"])
+def test_a_state_mujoco_resets_ends_the_run_as_a_divergence(callback):
+    # MuJoCo replaces a huge velocity by the model's rest state (mj_checkVel) and warns: a run
+    # that went on from there would return a trajectory of the reset, not of the physics.
+    from sloshsim import SloshDivergence
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=1)
+    sim = analog.build(liquid, Harmonic(1e-3, 4.0), tank=TANK, callback=callback)
+
+    def spin(m, d):
+        d.qvel[:] = 1e11
+
+    with pytest.raises(SloshDivergence, match="huge position, velocity or acceleration"):
+        sim.run_all(0.5, prepare=spin)

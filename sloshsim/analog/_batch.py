@@ -230,7 +230,7 @@ def _run(
     walls = [(mode.qposadr, liq.radius**2) for mode in ix.modes]
     dt_max = sim.timestep
     reasons = {
-        1: "MuJoCo reported a non-finite acceleration (it resets the state then)",
+        1: sim._BADQACC,
         2: "non-finite state",
         3: "a slosh mass passed the tank wall (|r| > a)",
     }

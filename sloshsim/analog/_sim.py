@@ -104,8 +104,8 @@ def fastest_frequency(
     if liquid.sphere_inertia > 0.0:
         # The sphere's relative rotation decays at c_s/I_s (and c_s/J about the axis).
         w = max(w, liquid.sphere_damping / liquid.sphere_inertia)
-        if liquid.polar_inertia > 0.0:
-            w = max(w, liquid.sphere_damping / liquid.polar_inertia)
+        # About the axis at c_s / J, within the above by J's floor (_spec.sphere_polar).
+        w = max(w, liquid.sphere_damping / _spec.sphere_polar(liquid))
     return max(w, float(_rigid.normalized(excitation).max_frequency))
 
 
@@ -493,12 +493,18 @@ class MultiSimulation:
         which = "slosh mass" if liq.n_modes == 1 else f"slosh mass of mode {k + 1}"
         return f"the {which} of tank {mt.prefix!r} passed the tank wall (|r| > a)"
 
-    _BADQACC = "MuJoCo reported a non-finite acceleration (it resets the state then)"
+    _BADQACC = "MuJoCo reported a non-finite or huge position, velocity or acceleration (it resets the state then)"
+
+    @staticmethod
+    def _bad_states(d: mujoco.MjData) -> int:
+        """MuJoCo's count of the resets it made for a bad position, velocity or acceleration."""
+        w = mujoco.mjtWarning
+        return int(sum(d.warning[k].number for k in (w.mjWARN_BADQACC, w.mjWARN_BADQVEL, w.mjWARN_BADQPOS)))
 
     def _divergence(self, i: int) -> str | None:
         """Reason the state at sample i is outside the model's domain, or None."""
         d = self.data
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._badqacc:
+        if self._bad_states(d) > self._badqacc:
             return self._BADQACC
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return "non-finite state"
@@ -609,7 +615,7 @@ class MultiSimulation:
             self._start = {ix.prefix: self._pose(ix) for ix in self.index}
         n = len(t_eval)
         buf = self._raw_buffers(n)
-        self._badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        self._badqacc = self._bad_states(d)
         if controller is not None and not callable(controller):
             raise ValueError(f"controller must be callable(model, data) (got {controller!r})")
         if observe is not None and not callable(observe):

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from .. import _validate as v
+from .._total_rigid import sphere_axial_inertia
 from .._typing import FloatArray
 from ..assets import load_spec
 from ..excitation import Excitation
@@ -230,16 +231,16 @@ def _add_mode(rigid: mujoco.MjsBody, template: mujoco.MjSpec, n: int, model: Bau
 
 
 def sphere_polar(liquid: LiquidModel) -> float:
-    """The sphere body's inertia about the tank's axis, kg m².
+    """The sphere body's inertia about the tank's axis, kg m²: the reference engine's
+    (:func:`sloshsim._total_rigid.sphere_axial_inertia`).
 
     The liquid's polar inertia (inviscid liquid does not follow a turn about the axis;
     the sphere's damper would spin it up), but at most 2 I_s: one MuJoCo body's
     inertia must satisfy A + B >= C, and in shallow tanks and spheres the polar
-    inertia exceeds twice I_s.  Pitch and lateral motion never turn the sphere about
-    the axis, so only a yawing vehicle with a damped sphere feels the cap.
+    inertia exceeds twice I_s; and at least c_s / ω_max, so that the damper's axial
+    rate stays within the timestep's.
     """
-    token = TOKEN * liquid.mass * liquid.radius**2
-    return max(min(liquid.polar_inertia, 2.0 * liquid.sphere_inertia), token)
+    return sphere_axial_inertia(liquid)
 
 
 def tank_spec(mount: Mount, liquid: LiquidModel, *, pitch: bool) -> mujoco.MjSpec:

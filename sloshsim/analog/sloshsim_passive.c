@@ -543,7 +543,10 @@ int sloshsim_run(mjModel* m, mjData* d, int n, const double* t_eval, double dt_m
     }
     t_prev = ti;
     mj_forward(m, d);
-    if (d->warning[mjWARN_BADQACC].number > badqacc) { *reason = 1; break; }
+    // MuJoCo resets the state on a non-finite or huge position, velocity or acceleration
+    // (mj_checkPos, mj_checkVel, mj_checkAcc): any of them ends the run.
+    if (d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADQVEL].number +
+            d->warning[mjWARN_BADQPOS].number > badqacc) { *reason = 1; break; }
     int finite = 1;
     for (int j = 0; j < nq && finite; j++) finite = isfinite(d->qpos[j]);
     for (int j = 0; j < nv && finite; j++) finite = isfinite(d->qvel[j]);

@@ -23,23 +23,11 @@ from .excitation import PiecewiseTable, Prescribed
 if TYPE_CHECKING:
     from scipy.interpolate import PPoly, UnivariateSpline
 
-__all__ = ["MeasuredMotion", "tank_acceleration", "MOVES", "SLACK"]
+__all__ = ["MeasuredMotion", "tank_acceleration", "MOVES"]
 
 #: A record whose smoothed displacement spans less than this many noise σ does not move the
 #: tank (a spline through pure noise spans ~0.4 σ; a 3 mm move read to 20 µm, ~260 σ).
 MOVES = 5.0
-
-#: With σ estimated, the spline's s = σ̂² (n + max(n_rest, SLACK √n)) for n samples of the
-#: record and n_rest of the rest before it.  s = n σ̂² lets FITPACK's spline follow the noise
-#: when s falls below the record's noise Σe² (sd √(2n) σ²) because σ̂ is low (σ̂² scatters by
-#: 3.2 √n σ²): without rest, at 500 Hz × 12 s with 20 µm, 1 seed in 20 gave 535 knots and 23 %
-#: acceleration error (1.6 % median) and the backbone fit's free decay began at 11.7 s of 12.
-#: SLACK √n, about 1.4 of those scatters (σ × (1 + 2.5/√n)), keeps the worst of 20 seeds to
-#: 5.9 % and 143 knots there (4.0 % median).  Rest samples are noiseless and already give s
-#: that slack: a record fit's three natural periods of rest (n_rest >= 5 √n for 100 Hz
-#: records up to ~11 s, 500 Hz ones up to ~55 s) leave its spline as it was, where a larger
-#: margin only smooths away acceleration (tests/test_measured_motion.py).
-SLACK = 5.0
 
 
 class _Piecewise:
@@ -178,9 +166,8 @@ def tank_acceleration(
     t, y : arrays (n,)
         Strictly increasing times, s, and displacements, m.
     noise : float, optional
-        Standard deviation of the displacement noise, m (>= 0): s = (n + n_rest) σ².
-        Default: estimated from the 4th differences of ``y`` (:func:`_noise_estimate`),
-        with s = σ̂² (n + max(n_rest, :data:`SLACK` √n)) for the estimate's scatter.
+        Standard deviation of the displacement noise, m (>= 0).  Default: estimated
+        from the 4th differences of ``y`` (:func:`_noise_estimate`).
     rest_before : float
         s (>= 0): the tank stood still at its first position for this long before
         the record; the spline is fitted to the record preceded by that rest (the
@@ -201,19 +188,6 @@ def tank_acceleration(
     piecewise linear with a kink at every sample, which slows DOP853 tenfold).
     σ is floored at 1e-9 of the displacement's range so that noiseless data still
     get a spline of finite size.
-
-    An estimated σ̂ scatters by about 1.6/√n of itself, and a spline whose s falls below
-    the record's own noise follows it (hundreds of knots, an acceleration error of tens
-    of per cent).  With σ estimated, s therefore carries at least SLACK √n σ̂² beyond n σ̂²:
-    the n_rest noiseless samples of ``rest_before`` already give that much for the record
-    fit's rest, and then nothing is added.  Measured over 20–40 seeds (relative RMS
-    acceleration error over a 3 mm resonant move, median / worst): without rest, 500 Hz ×
-    12 s with 20 µm of noise 1.6 / 23 % with s = n σ̂² (535 knots), 1.6 / 4.2 % with the
-    true σ, 4.0 / 5.9 % with the slack (143 knots); σ̂ (1 + 6.5/√n) 5.0 / 6.4 %.  With the
-    record fit's rest (unchanged by the slack): 100 Hz × 9 s, 20 µm, 4.3 / 6.6 % against
-    4.1 / 5.8 % with the true σ; 500 Hz × 9 s, 1 µm encoder steps and 2 µm, 0.72 / 0.88 %
-    against 0.71 / 0.76 %; σ̂ (1 + 6.5/√n) would give 6.2 / 9.7 % and 0.88 / 1.10 %.
-    A σ that is given is used as it is (the record fit's bootstrap re-smooths with it).
     """
     from scipy.interpolate import UnivariateSpline
 
@@ -226,6 +200,5 @@ def tank_acceleration(
     n_pad = int(math.ceil(rest_before / dt)) if rest_before > 0 else 0
     tt = np.concatenate([t[0] - dt * np.arange(n_pad, 0, -1), t])
     yy = np.concatenate([np.full(n_pad, float(np.median(y[: min(20, len(y))]))), y])
-    slack = float(n_pad) if noise is not None else max(float(n_pad), SLACK * math.sqrt(len(t)))
-    spl = UnivariateSpline(tt - t[0], yy, k=5, s=(len(t) + slack) * sigma**2)
+    spl = UnivariateSpline(tt - t[0], yy, k=5, s=len(tt) * sigma**2)
     return MeasuredMotion(t0=float(t[0]), spline=spl, noise=sigma, knots=len(spl.get_knots()))

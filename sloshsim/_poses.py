@@ -45,6 +45,7 @@ __all__ = [
     "MAX_POSE_PITCH",
     "MIN_SAMPLES",
     "MAX_STEP",
+    "MARGIN",
     "STILL",
 ]
 
@@ -65,6 +66,13 @@ MIN_SAMPLES = 6
 #: (roll and yaw are read in (−π, π]) is unambiguous below π; a quarter turn per sample
 #: is a log sampled far too slowly to smooth.
 MAX_STEP = 0.5 * math.pi
+
+#: The default σ is the 4th-difference estimate σ̂ times 1 + MARGIN/√n.  σ̂ scatters by
+#: 1.6/√n of itself (measured: 16 % at n = 100, 6.5 % at 600, 2.6 % at 3000), and FITPACK's
+#: s = n σ² below the true noise makes the spline follow it (at n = 600, σ̂ 7 % low put 103
+#: knots where 15 do and raised the acceleration's error from 0.3 % to 140 %); 6.5/√n is four
+#: of those scatters, while smoothing 1.26 times the noise (n = 600) costs the path little.
+MARGIN = 6.5
 
 #: A component whose every sample is within this of 0 (m or rad) does not move: it is
 #: :class:`~sloshsim.Still` (a planar arm's x, yaw and roll, zero to rounding).
@@ -273,11 +281,11 @@ def _tables(spline: UnivariateSpline, t0: float) -> tuple[PoseTable, PoseTable, 
 def _component(t: FloatArray, y: FloatArray, sigma: float | None, name: str, max_frequency: float) -> Prescribed:
     """One component's smoothing spline as a piecewise-polynomial Prescribed (times as given)."""
     # The record fit's spline (sloshsim/_measured.py): FITPACK's quintic smoothing spline,
-    # s = n σ² for a given σ; estimated from the 4th differences, σ̂ scatters by 1.6/√n
-    # (16 % at n = 100, 6.5 % at 600, 2.6 % at 3000) and s carries the slack for it
-    # (SLACK there: at n = 600, σ̂ 7 % low put 103 knots where 15 do without it).
-    from ._measured import tank_acceleration
+    # s = n σ², σ estimated from the 4th differences unless given.
+    from ._measured import _noise_estimate, tank_acceleration
 
+    if sigma is None:
+        sigma = _noise_estimate(y) * (1.0 + MARGIN / math.sqrt(y.size))
     fit = tank_acceleration(t, y, noise=sigma)
     disp, vel, acc = _tables(fit.spline, fit.t0)
     return Prescribed(

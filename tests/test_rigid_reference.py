@@ -356,13 +356,29 @@ def test_bauer_model_under_a_rigid_motion_runs_its_one_mode_total_system():
     assert vertical.model.kind == "liquid" and vertical.model.general_motion
 
 
-def test_a_rigid_runs_trajectory_keeps_its_pose_and_sphere_rates_in_npz(tmp_path):
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_a_rigid_runs_trajectory_keeps_its_pose_and_sphere_rates(tmp_path, suffix):
     liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=1, sphere_damping=0.05)
     motion = RigidMotion(z=Harmonic(0.001, 18.0), roll=Harmonic(0.3, 4.0), yaw=Harmonic(0.01, 9.0))
     run = reference.simulate(liquid, motion, 0.5)
     np.testing.assert_array_equal(run.pose, motion.sample(run.t)[:, 0::3])
     assert np.max(np.abs(run.sphere_rates[:, 2])) > 0.1  # the sphere lags the roll
-    back = sloshsim.Trajectory.load(run.save(tmp_path / "run.npz"))
+    back = sloshsim.Trajectory.load(run.save(tmp_path / f"run{suffix}"))
     assert isinstance(back.excitation, RigidMotion) and back.excitation == motion
+    # A CSV has the pose and the sphere's rates as columns (rebuilt from the y, pitch and
+    # pitch-rate columns they would be wrong: the roll lost, the sphere's lag with it).
+    np.testing.assert_array_equal(back.pose, run.pose)
+    np.testing.assert_array_equal(back.sphere_rates, run.sphere_rates)
+    if suffix == ".csv":
+        header = (tmp_path / "run.csv").read_text().splitlines()[0].split(",")
+        assert "pose_roll_rad" in header and "sphere_rate_roll_per_s" in header
+
+
+def test_a_run_in_y_and_pitch_writes_no_pose_columns(tmp_path):
+    liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=1, sphere_damping=0.05)
+    run = reference.simulate(liquid, sloshsim.TankMotion(Harmonic(0.001, 10.0), Harmonic(0.01, 10.0)), 0.3)
+    path = run.save(tmp_path / "run.csv")
+    assert not any(c.startswith("pose_") for c in path.read_text().splitlines()[0].split(","))
+    back = sloshsim.Trajectory.load(path)
     np.testing.assert_array_equal(back.pose, run.pose)
     np.testing.assert_array_equal(back.sphere_rates, run.sphere_rates)

@@ -137,6 +137,17 @@ def test_shaping_samples_and_a_tank_motion_gives_the_exact_shape():
     shaped = zvd.apply(motion)
     assert isinstance(shaped, sloshsim.TankMotion) and shaped.pivot == 0.05
     assert shaped.pitch.duration == pytest.approx(T + zvd.delay)
+    # A RigidMotion: each moving component shaped (the shaper is linear), the still ones still.
+    rigid = sloshsim.RigidMotion(
+        x=plan.min_jerk_move(0.1, T), z=plan.min_jerk_move(0.05, T), roll=plan.min_jerk_move(0.5, T), pivot=0.05
+    )
+    shaped3 = zvd.apply(rigid)
+    assert isinstance(shaped3, sloshsim.RigidMotion) and shaped3.pivot == 0.05
+    assert shaped3.moving == ("x", "z", "roll")
+    for c in shaped3.moving:
+        alone = zvd.apply(rigid.component(c))
+        np.testing.assert_array_equal(shaped3.component(c).displacement(tt), alone.displacement(tt))
+        np.testing.assert_array_equal(shaped3.component(c).acceleration(tt), alone.acceleration(tt))
     with pytest.raises(ValueError, match="displacement"):
         zvd.apply(sloshsim.Prescribed(lambda t: 0.0), duration=1.0)
     # A motion that is not rest to rest is refused, not bent into one.

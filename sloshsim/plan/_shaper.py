@@ -17,6 +17,7 @@ of frequencies where V ≤ V_tol.  Several modes: one shaper per mode, convolved
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal, TypeAlias, get_args, overload
@@ -28,7 +29,8 @@ from scipy.optimize import fsolve
 from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ..excitation import ArrayTimes
-from ..motion import TankMotion
+from ..motion import PitchWarning, TankMotion
+from ..rigid import RigidMotion
 from ._path import Path, as_path
 from ._wave import Model, modes_of
 
@@ -244,26 +246,39 @@ class Shaper:
     @overload
     def apply(self, command: TankMotion, *, duration: float | None = None) -> TankMotion: ...
     @overload
+    def apply(self, command: RigidMotion, *, duration: float | None = None) -> RigidMotion: ...
+    @overload
     def apply(self, command: PathSource, *, duration: float | None = None) -> Move: ...
-    def apply(self, command: PathSource | TankMotion, *, duration: float | None = None) -> Move | TankMotion:
+    def apply(
+        self, command: PathSource | TankMotion | RigidMotion, *, duration: float | None = None
+    ) -> Move | TankMotion | RigidMotion:
         """The shaped command, as an excitation.
 
         Parameters
         ----------
-        command : Excitation, TankMotion, planned move, Path or samples
+        command : Excitation, TankMotion, RigidMotion, planned move, Path or samples
             A path from rest to rest: a planned move or :class:`~sloshsim.plan.Path`
             (exact), an excitation with its displacement (a ``Prescribed`` with ``disp``,
             sampled over ``duration`` and interpolated by a quintic spline), samples
             ``(t, y)`` (two arrays or an (n, 2) array, likewise), or a
-            :class:`~sloshsim.TankMotion` (its lateral motion and pitch each shaped).
+            :class:`~sloshsim.TankMotion` (its lateral motion and pitch each shaped), or a
+            :class:`~sloshsim.RigidMotion` (each moving component shaped: the shaper is
+            linear, so a path in 3-D is shaped as its three coordinates are; its angles
+            likewise, as a TankMotion's pitch).
 
         Returns
         -------
         Move (a ``Prescribed`` with displacement, rate and acceleration) or, for a
-        TankMotion, a TankMotion of two shaped Prescribed motions.
+        TankMotion, a TankMotion of two shaped Prescribed motions; for a RigidMotion, a
+        RigidMotion of shaped components (the still ones kept still).
         """
         from ._result import Move
 
+        if isinstance(command, RigidMotion):
+            shaped = {c: self.apply(command.component(c), duration=duration) for c in command.moving}
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PitchWarning)  # the command's tilt, already warned of
+                return RigidMotion(**shaped, pivot=command.pivot)
         if isinstance(command, TankMotion):
             lateral = self.apply(command.lateral, duration=duration)
             pitch = self.apply(command.pitch, duration=duration) if command.pitches else command.pitch

@@ -54,7 +54,7 @@ _CSV_COLUMNS = (
     ("moment", ("moment_pitch_Nm", "moment_yaw_Nm", "moment_roll_Nm")),
     ("pitch", "pitch_rad"),
     ("sphere_rate", "sphere_rate_per_s"),
-    # Written only for a run that moves beyond y and pitch (:func:`_moves_in_3d`).
+    # Written only for a run that moves beyond y and pitch (:attr:`Trajectory.moves_in_3d`).
     ("pose", ("pose_x_m", "pose_y_m", "pose_z_m", "pose_pitch_rad", "pose_yaw_rad", "pose_roll_rad")),
     ("sphere_rates", ("sphere_rate_pitch_per_s", "sphere_rate_yaw_per_s", "sphere_rate_roll_per_s")),
 )
@@ -396,7 +396,7 @@ class Trajectory:
                 cols: list[FloatArray] = []
                 header: list[str] = []
                 for attr, label in _CSV_COLUMNS:
-                    if attr in _CSV_3D and not self._moves_in_3d():
+                    if attr in _CSV_3D and not self.moves_in_3d:
                         continue  # y and pitch: tank_y_m, pitch_rad and sphere_rate_per_s say it all
                     arr = getattr(self, attr)
                     if isinstance(label, tuple):  # a (n, k) array: one column per name
@@ -421,7 +421,8 @@ class Trajectory:
                 )
         return path
 
-    def _moves_in_3d(self) -> bool:
+    @property
+    def moves_in_3d(self) -> bool:
         """True if the pose or the sphere's rates have a component beyond y, pitch and the pitch rate."""
         return bool(np.any(self.pose[:, [0, 2, 4, 5]]) or np.any(self.sphere_rates[:, 1:]))
 

@@ -407,3 +407,34 @@ def test_a_pitching_run_of_three_modes_renders(egl, tmp_path):
     assert img.shape == (72, 96, 3) and img.std() > 5
     info = render.write_movie(run, tmp_path / "pitch.gif", width=64, height=48, fps=10, start=1.0)
     assert info.frames >= 5 and info.path.stat().st_size > 0
+
+
+def test_a_rigid_run_is_drawn_in_its_whole_pose(egl):
+    # A tank that translates in 3-D and turns about every axis is drawn as its pose says: the
+    # scene's tank body is at the pivot's place with the gimbal's rotation, the slosh masses in
+    # it (a tank drawn from y and pitch alone would stand still here).
+    from sloshsim import LiquidModel, RigidMotion
+    from sloshsim.rigid import rotation_matrix
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=1)
+    mo = RigidMotion(
+        x=Harmonic(0.02, 5.0), z=Harmonic(0.01, 3.0), roll=Harmonic(0.5, 2.0), yaw=Harmonic(0.05, 4.0), pivot=0.1
+    )
+    run = reference.simulate(liquid, mo, 1.0)
+    assert run.moves_in_3d
+    state = render.state_at(run, 0.3)
+    np.testing.assert_allclose(state.pose, [np.interp(0.3, run.t, run.pose[:, k]) for k in range(6)], rtol=1e-15)
+    with TankScene(TANK, width=96, height=72, pivot=mo.pivot) as sc:
+        rest = sc.render(FrameState(0.0, 0.0))
+        img = sc.render(state)
+        body = sc._tank_body
+        np.testing.assert_allclose(sc.data.xmat[body].reshape(3, 3), rotation_matrix(*state.pose[3:]), atol=1e-15)
+        # The pivot (the hinges' anchor) moved by (x, y, z).
+        anchor = sc.model.jnt_pos[sc.model.joint("tank_roll").id]
+        pivot = sc.data.xpos[body] + sc.data.xmat[body].reshape(3, 3) @ anchor
+        sc.render(FrameState(0.0, 0.0))
+        pivot0 = sc.data.xpos[body] + sc.data.xmat[body].reshape(3, 3) @ anchor
+        np.testing.assert_allclose(pivot - pivot0, state.pose[:3], atol=1e-15)
+    assert img.shape == rest.shape and np.any(img != rest)
+    # A run along y that pitches keeps today's fields (no pose).
+    assert render.state_at(reference.simulate(liquid, Harmonic(0.001, 5.0), 0.5), 0.2).pose == ()

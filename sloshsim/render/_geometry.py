@@ -32,7 +32,10 @@ class FrameState:
 
     ``eta``, ``zeta``: slosh-mass displacement / a (Y and X, tank frame);
     ``rise``: its rise on the paraboloid, m; ``tank``: tank displacement y_T
-    along Y, m; ``time``: s (for the overlay).
+    along Y, m; ``time``: s (for the overlay); ``pitch``: rad; ``pose``: the six
+    components of a :class:`~sloshsim.RigidMotion` (x, y, z of the pivot, m;
+    pitch, yaw, roll, rad), or empty for a tank that only moves along Y and
+    pitches (``tank`` and ``pitch`` say it all).
     """
 
     eta: float
@@ -42,6 +45,7 @@ class FrameState:
     time: float = 0.0
     pitch: float = 0.0
     higher: tuple[tuple[float, float, float], ...] = ()
+    pose: tuple[float, ...] = ()
 
     @property
     def modes(self) -> FloatArray:
@@ -67,8 +71,18 @@ def state_at(traj: Trajectory, t: float) -> FrameState:
     higher = tuple(
         (f(traj.modes[:, n, 0]), f(traj.modes[:, n, 1]), f(traj.mode_vertical[:, n])) for n in range(1, traj.n_modes)
     )
+    # A run beyond y and pitch is drawn in its whole pose (the gimbal's angles interpolate
+    # as the other fields: the frames are far closer than the motion changes).
+    pose = tuple(f(traj.pose[:, k]) for k in range(6)) if traj.moves_in_3d else ()
     return FrameState(
-        eta=f(traj.eta), zeta=f(traj.zeta), rise=f(traj.vertical), tank=tank, time=t, pitch=f(traj.pitch), higher=higher
+        eta=f(traj.eta),
+        zeta=f(traj.zeta),
+        rise=f(traj.vertical),
+        tank=tank,
+        time=t,
+        pitch=f(traj.pitch),
+        higher=higher,
+        pose=pose,
     )
 
 

@@ -103,8 +103,12 @@ def _mjcf(
            castshadow="false"/>
     <geom name="floor" type="plane" size="{floor} {floor} 0.01" material="floor" contype="0" conaffinity="0"/>
     <body name="tank">
+      <joint name="tank_x" type="slide" axis="1 0 0"/>
       <joint name="tank_y" type="slide" axis="0 1 0"/>
+      <joint name="tank_z" type="slide" axis="0 0 1"/>
+      <joint name="tank_roll" type="hinge" axis="0 0 1" pos="0 0 {pivot_height}"/>
       <joint name="tank_pitch" type="hinge" axis="-1 0 0" pos="0 0 {pivot_height}"/>
+      <joint name="tank_yaw" type="hinge" axis="0 1 0" pos="0 0 {pivot_height}"/>
       <geom name="wall" type="cylinder" size="{a} {wall_height / 2}" pos="0 0 {wall_height / 2}"
             rgba="0.75 0.82 0.9 0.16" contype="0" conaffinity="0" mass="1"/>
       <geom name="base" type="cylinder" size="{1.04 * a} {0.02 * a}" pos="0 0 {-0.025 * a}"
@@ -255,6 +259,12 @@ class TankScene:
         self.data = mujoco.MjData(self.model)
         self._qadr = self.model.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, "tank_y")]
         self._padr = self.model.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, "tank_pitch")]
+        # The pose's six components in the order of RigidMotion's AXES (the joints compose as
+        # its gimbal: slides, then roll, pitch, yaw about the pivot, each about its turned axis).
+        self._pose_adr = [
+            self.model.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, j)]
+            for j in ("tank_x", "tank_y", "tank_z", "tank_pitch", "tank_yaw", "tank_roll")
+        ]
         self._tank_body = name(mujoco.mjtObj.mjOBJ_BODY, "tank")
         with _egl_context_patch():
             self.renderer = mujoco.Renderer(self.model, self.height, self.width, max_geom=2000)
@@ -416,8 +426,12 @@ class TankScene:
         mj = self._mj
         if {"surface", "liquid"} & self.parts:
             self._update_liquid(state)
-        self.data.qpos[self._qadr] = state.tank
-        self.data.qpos[self._padr] = state.pitch
+        if state.pose:
+            self.data.qpos[self._pose_adr] = state.pose
+        else:
+            self.data.qpos[self._pose_adr] = 0.0
+            self.data.qpos[self._qadr] = state.tank
+            self.data.qpos[self._padr] = state.pitch
         mj.mj_forward(self.model, self.data)
         # The camera looks at the tank's mean position, not its shaking: the
         # tank's motion stays visible against the floor.

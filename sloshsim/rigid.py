@@ -24,8 +24,9 @@ A :class:`RigidMotion` moves the tank frame by six excitations, each any
 The angles are a representation with exact derivatives (each excitation's rate
 and acceleration are analytic), so the body's angular velocity Ω and angular
 acceleration Ω̇ follow from them without differencing (:meth:`body_kinematics`).
-The representation is singular only where the middle angle reaches ±90°, far
-beyond a tank's tilt.
+Any angles are valid here (the forward kinematics have no singularity); reading
+the angles back from a rotation (:meth:`RigidMotion.from_poses`) is singular where
+the middle angle, pitch, reaches ±90°, far beyond a tank's tilt, and refused near it.
 
 :class:`~sloshsim.TankMotion` ``(lateral, pitch, pivot)`` is the special case
 ``RigidMotion(y=lateral, pitch=pitch, pivot=pivot)`` (:func:`as_rigid`), and a
@@ -330,7 +331,7 @@ class RigidMotion:
         s = self.sample(t)
         return rotation_matrix(s[:, 9], s[:, 12], s[:, 15])
 
-    def body_kinematics(self, t: ArrayLike, gravity: float = 9.80665) -> dict[str, FloatArray]:
+    def body_kinematics(self, t: ArrayLike, gravity: float = 9.81) -> dict[str, FloatArray]:
         """The motion as the tank feels it at ``t`` (n,), all in the tank frame.
 
         Returns ``R`` (n, 3, 3) tank → world; ``position`` (n, 3), ``velocity``,
@@ -370,6 +371,13 @@ class RigidMotion:
     def from_dict(cls, d: Mapping[str, Any]) -> RigidMotion | None:
         """The motion :meth:`to_dict` saved; None if a component cannot be rebuilt (a Prescribed
         of a user's own functions)."""
+        if d.get("type", "RigidMotion") != "RigidMotion":
+            raise ValueError(f"a RigidMotion's dict must have type 'RigidMotion' (got {d.get('type')!r})")
+        unknown = sorted(set(d) - {"type", "pivot", *AXES})
+        if unknown:
+            raise ValueError(
+                f"a RigidMotion's dict has the keys type, pivot, {', '.join(AXES)} (got also {', '.join(unknown)})"
+            )
         parts = {name: excitation_from_dict(d.get(name, {"type": "Still"})) for name in AXES}
         if any(p is None for p in parts.values()):
             return None

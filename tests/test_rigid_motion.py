@@ -514,3 +514,12 @@ def test_the_compiled_plugin_runs_a_pose_spline_as_the_python_callback_and_the_r
     scale = np.abs(ref.state).max()
     assert np.abs(compiled.state - python.state).max() < 1e-10 * scale
     assert np.abs(compiled.state - ref.state).max() < 1e-6 * scale
+
+
+def test_from_dict_refuses_another_type_and_unknown_keys():
+    m = RigidMotion(x=Harmonic(0.01, 2.0), roll=Harmonic(0.1, 1.0))
+    assert RigidMotion.from_dict(m.to_dict()) == m
+    with pytest.raises(ValueError, match="must have type 'RigidMotion' \\(got 'TankMotion'\\)"):
+        RigidMotion.from_dict({"type": "TankMotion", "lateral": {"type": "Still"}})
+    with pytest.raises(ValueError, match="got also lateral"):
+        RigidMotion.from_dict({**m.to_dict(), "lateral": {"type": "Still"}})

@@ -305,8 +305,9 @@ def test_undamped_mass_in_a_rolling_tank_moves_in_space_as_in_a_still_one():
     X = c * spun.zeta - s * spun.eta  # the tank-frame (ζ, η) turned by ρ(t) − ρ(0) about Z
     Y = s * spun.zeta + c * spun.eta
     assert np.max(np.abs(spun.eta - still.eta)) > 0.1  # seen from the tank it moves differently
-    assert max(_rel(X, still.zeta), _rel(Y, still.eta)) <= 1e-9
-    np.testing.assert_allclose(spun.force[:, 2], still.force[:, 2], rtol=1e-9)
+    # Measured 2.8e-12.
+    assert max(_rel(X, still.zeta), _rel(Y, still.eta)) <= 1e-10
+    np.testing.assert_allclose(spun.force[:, 2], still.force[:, 2], rtol=1e-10)
 
 
 def test_an_undamped_sphere_is_a_free_rigid_body_whatever_the_tank_does():

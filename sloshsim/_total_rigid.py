@@ -249,6 +249,38 @@ def _split(states: FloatArray, n: int) -> tuple[FloatArray, ...]:
     return tuple(states[:, 4 * n + k] for k in range(4))
 
 
+def mode_qdd(
+    mode: BauerModel, eta: FloatArray, zeta: FloatArray, de: FloatArray, dz: FloatArray, g1: FloatArray, g2: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """One mode's q̈ = M⁻¹ G − δ W q̇ from its G (vectorized; either drive's equations give G).
+
+    M = I + C² q qᵀ inverted by Sherman–Morrison; W = √(|q̇|² + C² (q·q̇)²) its speed
+    relative to the paraboloid, the drag skipped for δ = 0.
+    """
+    c2 = mode.C * mode.C
+    proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * (eta * eta + zeta * zeta))
+    q1, q2 = g1 - proj * eta, g2 - proj * zeta
+    if mode.drag:
+        qv = eta * de + zeta * dz
+        dw = mode.drag * np.sqrt(de * de + dz * dz + c2 * qv * qv)
+        q1, q2 = q1 - dw * de, q2 - dw * dz
+    return q1, q2
+
+
+def mode_fields(
+    liquid: LiquidModel, states: FloatArray, mode_vertical: FloatArray | None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Every mode's (n, N, 4) states, their (n, N) rises (unless given) and the modes' energy (n,)."""
+    N = liquid.n_modes
+    modes = states[:, : 4 * N].reshape(len(states), N, 4)
+    if mode_vertical is None:
+        mode_vertical = np.column_stack(
+            [0.5 * m.C * m.radius * np.sum(modes[:, n, :2] ** 2, axis=1) for n, m in enumerate(liquid.modes)]
+        )
+    e = sum(m.mass * m.radius**2 * mode_energy(m, modes[:, n]) for n, m in enumerate(liquid.modes))
+    return modes, mode_vertical, np.asarray(e, dtype=float)
+
+
 def mode_accelerations(liquid: LiquidModel, motion: RigidMotion, t: ArrayLike, states: ArrayLike) -> FloatArray:
     """(n, N, 2) q̈ of every mode at the samples ``t`` (n,) for ``states`` (n, :func:`state_size`)."""
     states = np.asarray(states, dtype=float)
@@ -257,15 +289,7 @@ def mode_accelerations(liquid: LiquidModel, motion: RigidMotion, t: ArrayLike, s
     for n, m in enumerate(liquid.modes):
         eta, zeta, de, dz = _split(states, n)
         g1, g2 = eqs.slosh_rhs(*_params(m, motion.pivot), eta, zeta, de, dz, *d)
-        c2 = m.C * m.C
-        proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * (eta * eta + zeta * zeta))
-        out[:, n, 0] = g1 - proj * eta
-        out[:, n, 1] = g2 - proj * zeta
-        if m.drag:
-            qv = eta * de + zeta * dz
-            dw = m.drag * np.sqrt(de * de + dz * dz + c2 * qv * qv)
-            out[:, n, 0] -= dw * de
-            out[:, n, 1] -= dw * dz
+        out[:, n, 0], out[:, n, 1] = mode_qdd(m, eta, zeta, de, dz, g1, g2)
     return out
 
 
@@ -319,16 +343,11 @@ def fields(
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), state_size(liquid))
     N = liquid.n_modes
-    modes = states[:, : 4 * N].reshape(len(t), N, 4)
     if force is None or moment is None:
         fo, mo = reactions(liquid, motion, t, states)
         force = fo if force is None else force
         moment = mo if moment is None else moment
-    if mode_vertical is None:
-        mode_vertical = np.column_stack(
-            [0.5 * m.C * m.radius * np.sum(modes[:, n, :2] ** 2, axis=1) for n, m in enumerate(liquid.modes)]
-        )
-    e = sum(m.mass * m.radius**2 * mode_energy(m, modes[:, n]) for n, m in enumerate(liquid.modes))
+    modes, mode_vertical, e = mode_fields(liquid, states, mode_vertical)
     if liquid.sphere_inertia > 0.0:
         wr = states[:, 4 * N + 4 : 4 * N + 7]
         J = np.array([liquid.sphere_inertia, liquid.sphere_inertia, sphere_axial_inertia(liquid)])

@@ -32,7 +32,6 @@ from . import _total_eqs as eqs
 from . import _total_rigid as general
 from ._motionfn import scalar_motion
 from ._typing import ArrayLike, FloatArray
-from .dynamics import energy as mode_energy
 from .excitation import Excitation
 from .motion import TankMotion, as_motion
 from .rigid import RigidMotion
@@ -176,15 +175,7 @@ def mode_accelerations(liquid: LiquidModel, motion: _Motion, t: ArrayLike, state
     for n, m in enumerate(liquid.modes):
         eta, zeta, de, dz = (states[:, 4 * n + k] for k in range(4))
         g1, g2 = eqs.slosh_rhs(*_params(m, motion.pivot), eta, zeta, de, dz, ydd, c, sn, phd, phdd)
-        c2 = m.C * m.C
-        proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * (eta * eta + zeta * zeta))
-        out[:, n, 0] = g1 - proj * eta
-        out[:, n, 1] = g2 - proj * zeta
-        if m.drag:
-            qv = eta * de + zeta * dz
-            dw = m.drag * np.sqrt(de * de + dz * dz + c2 * qv * qv)
-            out[:, n, 0] -= dw * de
-            out[:, n, 1] -= dw * dz
+        out[:, n, 0], out[:, n, 1] = general.mode_qdd(m, eta, zeta, de, dz, g1, g2)
     return out
 
 
@@ -243,17 +234,11 @@ def fields(
         return general.fields(liquid, motion, t, states, force=force, moment=moment, mode_vertical=mode_vertical)
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float).reshape(len(t), state_size(liquid))
-    N = liquid.n_modes
-    modes = states[:, : 4 * N].reshape(len(t), N, 4)
     if force is None or moment is None:
         f, mo = reactions(liquid, motion, t, states)
         force = f if force is None else force
         moment = mo if moment is None else moment
-    if mode_vertical is None:
-        mode_vertical = np.column_stack(
-            [0.5 * m.C * m.radius * np.sum(modes[:, n, :2] ** 2, axis=1) for n, m in enumerate(liquid.modes)]
-        )
-    e = sum(m.mass * m.radius**2 * mode_energy(m, modes[:, n]) for n, m in enumerate(liquid.modes))
+    modes, mode_vertical, e = general.mode_fields(liquid, states, mode_vertical)
     rate = states[:, -1] if _has_sphere(liquid) else np.zeros(len(t))
     e = e + 0.5 * liquid.sphere_inertia * rate**2
     ones = np.ones_like(t)

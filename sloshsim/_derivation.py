@@ -34,7 +34,7 @@ moment (a test compares them).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import sympy as sp
 
@@ -165,6 +165,30 @@ def _to_symbols(expr: sp.Expr, t: sp.Symbol, fn: dict[str, sp.Expr], sym: dict[s
     return _reduce_trig(expr, sym["c"], sym["s"])
 
 
+def _slosh_equations(
+    L: sp.Expr,
+    D: sp.Expr,
+    t: sp.Symbol,
+    fn: dict[str, sp.Expr],
+    sym: dict[str, sp.Symbol],
+    a: sp.Symbol,
+    to_symbols: Callable[[sp.Expr], sp.Expr],
+) -> tuple[sp.Matrix, list[sp.Expr]]:
+    """Lagrange's equations of η, ζ (with Rayleigh's D) per unit m a², as M q̈ = G in plain symbols.
+
+    ``to_symbols`` turns an expression in functions of time into the derivation's plain symbols
+    (``etadd``, ``zetadd`` among them).
+    """
+    el = []
+    for q in (fn["eta"], fn["zeta"]):
+        e = sp.diff(sp.diff(L, q.diff(t)), t) - sp.diff(L, q) + sp.diff(D, q.diff(t))
+        el.append(_expand(to_symbols(e) / a**2))
+    qdd = (sym["etadd"], sym["zetadd"])
+    M = sp.Matrix([[_expand(sp.diff(e, x)) for x in qdd] for e in el])
+    G = [_expand(-e.subs({qdd[0]: 0, qdd[1]: 0})) for e in el]
+    return M, G
+
+
 def equations() -> tuple[dict[str, sp.Matrix | list[sp.Expr]], dict[str, sp.Symbol], dict[str, sp.Symbol]]:
     """The per-mode expressions, in plain symbols (``_derivative_symbols``).
 
@@ -179,13 +203,7 @@ def equations() -> tuple[dict[str, sp.Matrix | list[sp.Expr]], dict[str, sp.Symb
     T, V, D = energies(t, par, fn)
     L = T - V
     a = par["a"]
-    el = []
-    for q in (fn["eta"], fn["zeta"]):
-        e = sp.diff(sp.diff(L, q.diff(t)), t) - sp.diff(L, q) + sp.diff(D, q.diff(t))
-        el.append(_expand(_to_symbols(e, t, fn, sym) / a**2))
-    qdd = (sym["etadd"], sym["zetadd"])
-    M = sp.Matrix([[_expand(sp.diff(e, x)) for x in qdd] for e in el])
-    G = [_expand(-e.subs({qdd[0]: 0, qdd[1]: 0})) for e in el]
+    M, G = _slosh_equations(L, D, t, fn, sym, a, lambda e: _to_symbols(e, t, fn, sym))
     r, rho_t, R = kinematics(t, par, fn)
     acc = r.diff(t, 2)
     grav = sp.Matrix([0, 0, -par["g"]])

@@ -38,7 +38,7 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from ._derivation import _expand, _function
+from ._derivation import _expand, _function, _slosh_equations
 
 __all__ = ["symbols", "energies", "equations", "generate_source"]
 
@@ -126,13 +126,7 @@ def equations() -> tuple[dict[str, sp.Matrix | list[sp.Expr]], dict[str, sp.Symb
     T, V, D = energies(t, par, fn, sym)
     L = T - V
     a = par["a"]
-    el = []
-    for q in (fn["eta"], fn["zeta"]):
-        e = sp.diff(sp.diff(L, q.diff(t)), t) - sp.diff(L, q) + sp.diff(D, q.diff(t))
-        el.append(_expand(_to_symbols(e, t, fn, sym) / a**2))
-    qdd = (sym["etadd"], sym["zetadd"])
-    M = sp.Matrix([[_expand(sp.diff(e, x)) for x in qdd] for e in el])
-    G = [_expand(-e.subs({qdd[0]: 0, qdd[1]: 0})) for e in el]
+    M, G = _slosh_equations(L, D, t, fn, sym, a, lambda e: _to_symbols(e, t, fn, sym))
     rho = _offset(par, fn)
     W = sp.Matrix([fn["Wx"], fn["Wy"], fn["Wz"]])
     f = sp.Matrix([sym["fx"], sym["fy"], sym["fz"]])

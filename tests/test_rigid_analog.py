@@ -407,17 +407,20 @@ def _with_tokens(ref, mo: RigidMotion, liquid: LiquidModel):
     return ref.force + Fs[:, [1, 0, 2]], ref.moment + np.column_stack([-M[:, 0], M[:, 1], M[:, 2]])
 
 
-def _engines_agree(liquid: LiquidModel, mo: RigidMotion, duration: float) -> None:
+def _engines_agree(
+    liquid: LiquidModel, mo: RigidMotion, duration: float, *, modes: float, sphere: float, force: float, moment: float
+) -> None:
+    """MuJoCo's compiled run against the reference's (token inertias added) within the bounds given."""
     from sloshsim import reference
 
     ref = reference.simulate(liquid, mo, duration, rtol=1e-12, atol=1e-14)
     mj = analog.simulate(liquid, mo, duration, t_eval=ref.t, tank=TANK, callback="compiled")
-    force, moment = _with_tokens(ref, mo, liquid)
-    assert _rel(mj.modes, ref.modes) <= 1e-8
-    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1e-9
+    f_ref, m_ref = _with_tokens(ref, mo, liquid)
+    assert _rel(mj.modes, ref.modes) <= modes
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= sphere
     for col in range(3):
-        assert _rel(mj.force[:, col], force[:, col]) <= 1e-8
-        assert _rel(mj.moment[:, col], moment[:, col]) <= 1e-8
+        assert _rel(mj.force[:, col], f_ref[:, col]) <= force
+        assert _rel(mj.moment[:, col], m_ref[:, col]) <= moment
 
 
 @pytest.mark.slow
@@ -427,7 +430,9 @@ def test_three_modes_under_six_components_match_the_reference_engine():
     # Measured (at the reference's own samples, branch rigid-reference at 3243655): modes 1.4e-9,
     # sphere rate 8.5e-11; force columns 1.9e-10, 2.7e-10, 1.9e-11; moment columns (pitch, yaw,
     # roll) 3.7e-10, 7.6e-10, 3.0e-10 (the roll 1.5e-8 without the tokens).
-    _engines_agree(liquid, _six(w, pivot=0.03, scale=2.0), 20 * 2 * math.pi / w)
+    _engines_agree(
+        liquid, _six(w, pivot=0.03, scale=2.0), 20 * 2 * math.pi / w, modes=1e-8, sphere=5e-10, force=2e-9, moment=5e-9
+    )
 
 
 @pytest.mark.slow
@@ -448,7 +453,7 @@ def test_a_robot_joint_log_through_the_mjcf_arm_matches_the_reference_engine():
     assert mo.moving == ("x", "y", "z", "pitch", "roll")
     # Measured: modes 8.4e-10 (of a peak 0.20), sphere rate 9.5e-11; force columns 9.8e-11,
     # 2.0e-10, 2.0e-11; moment columns 1.1e-10, 2.2e-10, 3.2e-11.
-    _engines_agree(liquid, mo, duration)
+    _engines_agree(liquid, mo, duration, modes=5e-9, sphere=5e-10, force=2e-9, moment=2e-9)
 
 
 def test_a_pose_spline_in_all_six_components_runs_in_the_plugin_as_in_the_python_callback():
@@ -494,12 +499,12 @@ def test_a_damped_sphere_without_polar_inertia_runs_alike_in_both_engines(motion
     ref = reference.simulate(liquid, motion, duration, rtol=1e-12, atol=1e-14)
     mj = analog.simulate(liquid, motion, duration, t_eval=ref.t, tank=TANK)
     # Measured: modes 2.3e-9 and 2.4e-9, sphere rate 7e-11 and 9e-11, the axial moment under
-    # roll 3.2e-8 without the bodies' token inertias (the 1.5e-8 of them measured above).
+    # roll 5.1e-10 with the bodies' token inertias added to the reference (3.2e-8 without).
     assert _rel(mj.modes, ref.modes) <= 1e-8
-    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 1e-9
+    assert _rel(mj.sphere_rate, ref.sphere_rate) <= 5e-10
     if isinstance(motion, RigidMotion):
         force, moment = _with_tokens(ref, motion, liquid)
-        assert _rel(mj.moment[:, 2], moment[:, 2]) <= 1e-7  # about the axis: the sphere's damper
+        assert _rel(mj.moment[:, 2], moment[:, 2]) <= 5e-9  # about the axis: the sphere's damper (5.1e-10)
 
 
 @pytest.mark.parametrize("callback", ["compiled", "python"])

@@ -521,3 +521,81 @@ def test_a_state_mujoco_resets_ends_the_run_as_a_divergence(callback):
 
     with pytest.raises(SloshDivergence, match="huge position, velocity or acceleration"):
         sim.run_all(0.5, prepare=spin)
+
+
+# -- a batch of rigid motions -----------------------------------------------------------------------
+
+
+def test_a_batch_of_rigid_and_tank_motions_is_its_members_run_one_by_one():
+    liquid = LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01, sphere_damping=0.05)
+    w = liquid.first.omega
+    a = TANK.radius
+    ts = np.arange(0.0, 1.5 + 1e-9, 0.005)
+    k = _six(1.1 * w, scale=0.5).body_kinematics(ts)
+    members = [
+        _six(w),
+        RigidMotion(x=Harmonic(0.005 * a, 0.95 * w), roll=Harmonic(0.3, 0.5 * w), pivot=0.04),
+        RigidMotion.from_poses(ts, k["position"], k["R"], pivot=0.04, max_frequency=2 * w),  # six tables
+        TankMotion(Harmonic(0.004 * a, 0.9 * w), Harmonic(0.01, 0.9 * w), pivot=0.04),
+        TankMotion(pivot=0.04),  # still
+    ]
+    starts = ["perturbed", "rest", "swirl+", "perturbed", [0.05, 0.0, 0.0, 0.0]]
+    batch = analog.simulate_batch(liquid, members, 1.5, initial=starts, tank=TANK, threads=2)
+    assert [tr.moves_in_3d for tr in batch] == [True, True, True, False, False]
+    ones = [
+        analog.simulate(liquid, mo, 1.5, t_eval=tr.t, tank=TANK, timestep=tr.meta["timestep"], initial=start)
+        for mo, start, tr in zip(members, starts, batch)
+    ]
+    names = ("modes", "force", "moment", "sphere_rate", "energy")
+    for tr, one in zip(batch, ones):
+        assert type(tr.excitation) is type(one.excitation)
+        assert np.array_equal(tr.t, one.t)
+        if tr.moves_in_3d:
+            assert np.array_equal(tr.pose, one.pose)
+    # The members that move all six components run on their own model: to the bit.
+    for j in (0, 2):
+        for name in (*names, "sphere_rates"):
+            assert np.array_equal(getattr(batch[j], name), getattr(ones[j], name)), (j, name)
+    # The others run with still joints in the mass matrix that their own model has not: round-off,
+    # measured at most 1.5e-15 of each quantity's largest value in the batch (the pitching
+    # TankMotion's moment).
+    for name in names:
+        scale = max(float(np.max(np.abs(getattr(one, name)))) for one in ones)
+        worst = max(float(np.max(np.abs(getattr(tr, name) - getattr(one, name)))) for tr, one in zip(batch, ones))
+        assert worst <= 1e-14 * scale, name
+    assert float(np.max(np.abs(batch[1].sphere_rates - ones[1].sphere_rates))) <= 1e-14
+    assert np.max(np.abs(batch[0].eta)) > 1e-3 and np.max(np.abs(batch[2].eta)) > 1e-3
+
+
+def test_a_batch_refuses_a_rigid_member_it_cannot_run_naming_it():
+    from sloshsim.excitation import Prescribed
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=1)
+    w = liquid.first.omega
+    own = Prescribed(accel=lambda t: 0.0 * t, disp=lambda t: 0.0 * t, vel=lambda t: 0.0 * t)
+    good = RigidMotion(x=Harmonic(1e-3, w), pivot=0.02)
+    with pytest.raises(ValueError, match=r"excitations\[1\] must be Harmonic, Chirp or Still .* \(its yaw motion"):
+        analog.simulate_batch(liquid, [good, RigidMotion(yaw=own, pivot=0.02)], 1.0, tank=TANK)
+    with pytest.raises(ValueError, match=r"share one pivot .*\[0\.0, 0\.02\]"):
+        analog.simulate_batch(liquid, [good, RigidMotion(roll=Harmonic(0.1, w))], 1.0, tank=TANK)
+    with pytest.raises(ValueError, match=r"excitations\[0\] must be an Excitation, a TankMotion, a RigidMotion"):
+        analog.simulate_batch(liquid, ["x"], 1.0, tank=TANK)
+
+
+def test_a_rigid_batch_split_over_an_executor_is_the_same_batch():
+    from concurrent.futures import ThreadPoolExecutor
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=1, sphere_damping=0.05)
+    w = liquid.first.omega
+    members = [
+        TankMotion(Harmonic(0.001, 0.9 * w), pivot=0.02),
+        RigidMotion(z=Harmonic(0.001, 1.3 * w), yaw=Harmonic(0.01, 0.8 * w), pivot=0.02),
+        TankMotion(Harmonic(0.001, 1.1 * w), Harmonic(0.01, w), pivot=0.02),
+    ]
+    here = analog.simulate_batch(liquid, members, 1.0, tank=TANK, initial="perturbed")
+    with ThreadPoolExecutor(2) as pool:
+        there = analog.simulate_batch(liquid, members, 1.0, tank=TANK, initial="perturbed", executor=pool, chunks=2)
+    # The last chunk holds a TankMotion alone; it runs on the whole batch's model all the same.
+    for a, b in zip(here, there):
+        assert np.array_equal(a.modes, b.modes)
+        assert np.array_equal(a.moment, b.moment)

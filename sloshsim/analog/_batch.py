@@ -15,8 +15,10 @@ split into chunks run by the executor's workers (processes, or a Dask cluster).
 from __future__ import annotations
 
 import copy
+import math
 import os
 import threading
+import warnings
 from collections.abc import Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any, TypeAlias, TypeGuard, cast
@@ -26,13 +28,15 @@ import numpy as np
 
 from .. import _validate as v
 from .._integrate import Initial, check_t_eval, default_t_eval
+from .._motionfn import scalar_motion
 from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation, Harmonic
 from ..liquid import LiquidModel
 from ..model import BauerModel
-from ..motion import TankMotion, as_motion
+from ..motion import PitchWarning, TankMotion
+from ..rigid import RigidMotion, as_rigid
 from ..trajectory import Trajectory
-from . import _native
+from . import _native, _rigid, _spec
 from ._config import MotionConfig, piecewise_tables
 from ._samples import trajectory_of
 from ._sim import Simulation, default_timestep, fastest_frequency
@@ -42,8 +46,10 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate_batch"]
 
-#: One member's motion: an excitation (lateral only), a TankMotion, or None (still).
-_Member: TypeAlias = Excitation | TankMotion | None
+#: One member's motion: an excitation (lateral only), a TankMotion, a RigidMotion, or None (still).
+_Member: TypeAlias = Excitation | TankMotion | RigidMotion | None
+#: The joint each drive of the shared model moves → the component of :data:`sloshsim.rigid.AXES` it follows.
+_COMPONENT = {name: c for c, name, _kind, _axis in _rigid.RIGID_JOINTS}
 
 
 def _is_member_list(x: object) -> TypeGuard[list[Initial] | tuple[Initial, ...]]:
@@ -55,7 +61,7 @@ def _is_member_list(x: object) -> TypeGuard[list[Initial] | tuple[Initial, ...]]
 
 def _members(
     excitations: _Member | Sequence[_Member], initial: Initial | Sequence[Initial]
-) -> tuple[list[TankMotion], list[Initial]]:
+) -> tuple[list[_rigid.Motion], list[Initial]]:
     exs: list[object] = list(excitations) if isinstance(excitations, (list, tuple)) else [excitations]
     # Told apart by content (a 4-sequence of numbers is one start), which the types cannot express.
     inits: list[Initial] = list(initial) if _is_member_list(initial) else [cast("Initial", initial)]
@@ -67,12 +73,19 @@ def _members(
         )
     exs = exs * n if len(exs) == 1 else exs
     inits = inits * n if len(inits) == 1 else inits
-    motions = []
+    motions: list[_rigid.Motion] = []
     for i, ex in enumerate(exs):
-        if ex is not None and not isinstance(ex, (Excitation, TankMotion)):
-            raise ValueError(f"excitations[{i}] must be an Excitation, a TankMotion or None (got {type(ex).__name__})")
-        mo = as_motion(ex)
-        for part, e in (("lateral", mo.lateral), ("pitch", mo.pitch)):
+        if ex is not None and not isinstance(ex, (Excitation, TankMotion, RigidMotion)):
+            raise ValueError(
+                f"excitations[{i}] must be an Excitation, a TankMotion, a RigidMotion or None (got {type(ex).__name__})"
+            )
+        mo = _rigid.normalized(ex)
+        parts = (
+            [(c, mo.component(c)) for c in mo.moving]
+            if isinstance(mo, RigidMotion)
+            else [("lateral", mo.lateral), ("pitch", mo.pitch)]
+        )
+        for part, e in parts:
             if MotionConfig.of(e) is None:
                 raise ValueError(
                     f"excitations[{i}] must be Harmonic, Chirp or Still to run in a batch, or a Prescribed "
@@ -84,6 +97,35 @@ def _members(
     if len(pivots) > 1:
         raise ValueError(f"excitations must share one pivot in a batch (got pivots {sorted(pivots)} m)")
     return motions, inits
+
+
+def _template(motions: Sequence[_rigid.Motion]) -> _rigid.Motion:
+    """The motion the shared model is built for: it has the drive joints of every member.
+
+    TankMotion members only: the first, with a pitch hinge if any member pitches.  With a
+    RigidMotion member: a RigidMotion moving every component that some member moves (each
+    the first such member's excitation; TankMotion members as :func:`~sloshsim.rigid.as_rigid`).
+    """
+    first = motions[0]
+    if not any(isinstance(mo, RigidMotion) for mo in motions):
+        assert isinstance(first, TankMotion)
+        if any(isinstance(mo, TankMotion) and mo.pitches for mo in motions) and not first.pitches:
+            return TankMotion(lateral=first.lateral, pitch=Harmonic(0.0, 1.0), pivot=first.pivot)
+        return first
+    parts: dict[str, Excitation] = {}
+    for mo in motions:
+        rm = as_rigid(mo)
+        for c in rm.moving:
+            parts.setdefault(c, rm.component(c))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PitchWarning)  # each member warned of its own when it was made
+        return RigidMotion(**parts, pivot=first.pivot)
+
+
+def _own_drives(ix: _spec.TankIndex, motion: _rigid.Motion) -> dict[int, Excitation]:
+    """Drive row → the excitation ``motion`` gives that row's joint (Still for a joint it does not move)."""
+    rm = as_rigid(motion)
+    return {row: rm.component(_COMPONENT[name]) for name, _joint, row in ix.drives}
 
 
 def simulate_batch(
@@ -104,10 +146,13 @@ def simulate_batch(
     Parameters
     ----------
     model : BauerModel or LiquidModel
-    excitations : Excitation, TankMotion, None, or a sequence of them
+    excitations : Excitation, TankMotion, RigidMotion, None, or a sequence of them
         One per member (Harmonic, Chirp, Still, or Prescribed of piecewise
-        polynomials such as planned moves: the compiled physics runs them), or
-        one for every member.
+        polynomials such as planned moves and :meth:`RigidMotion.from_poses
+        <sloshsim.RigidMotion.from_poses>`' splines, in every moving component:
+        the compiled physics runs them), or one for every member.  Members of
+        different kinds mix (one model with every member's joints); they share
+        one pivot.
     duration : float
         s (> 0), the same for every member.
     initial : preset, 4 numbers, (N, 4) array, or a sequence of them
@@ -156,43 +201,59 @@ def simulate_batch(
         raise ValueError(
             f"simulate_batch needs the compiled passive physics, which is not available here: {_native.reason()}"
         )
+    return _local(model, motions, inits, duration, threads, t_eval, tank, timestep, _template(motions))
+
+
+def _local(
+    model: BauerModel | LiquidModel,
+    motions: Sequence[_rigid.Motion],
+    inits: Sequence[Initial],
+    duration: float,
+    threads: int | None,
+    t_eval: ArrayLike | None,
+    tank: Tank | None,
+    timestep: float | None,
+    template: _rigid.Motion,
+) -> list[Trajectory]:
+    """The batch on this machine's threads, on one model built for ``template`` (:func:`_template`)."""
     if timestep is None:
         timestep = min(default_timestep(model, mo) for mo in motions)
-    # One model for every member: with the pitch hinge if any member pitches.
-    pitches = any(mo.pitches for mo in motions)
-    template = motions[0]
-    if pitches and not template.pitches:
-        template = TankMotion(lateral=template.lateral, pitch=Harmonic(0.0, 1.0), pivot=template.pivot)
     sim = Simulation(model, template, timestep=timestep, tank=tank, callback="compiled")
-    if any(piecewise_tables(e) is not None for mo in motions for e in (mo.lateral, mo.pitch)):
+    ix = sim.index[0]
+    own = [_own_drives(ix, mo) for mo in motions]
+    if any(piecewise_tables(e) is not None for rows in own for e in rows.values()):
         # Every member's piecewise tables in the one instance; each member's state picks its own.
-        sim._carry([e for mo in motions for e in (mo.lateral, mo.pitch)])
+        sim._carry([e for rows in own for e in rows.values()])
     if t_eval is None:
         fastest = max(range(len(motions)), key=lambda i: fastest_frequency(model, motions[i]))
         top = max(sim.liquids[0].modes, key=lambda m: m.omega)
-        t_eval = default_t_eval(top, motions[fastest], duration)
+        # default_t_eval reads the motion's max_frequency only, which a RigidMotion has too.
+        t_eval = default_t_eval(top, cast("TankMotion", motions[fastest]), duration)
     else:
         t_eval = check_t_eval(t_eval, 0.0, duration)
     return _run(sim, motions, inits, t_eval, threads)
 
 
 def _start_rows(
-    sim: Simulation, motions: Sequence[TankMotion], inits: Sequence[Initial]
+    sim: Simulation, motions: Sequence[_rigid.Motion], inits: Sequence[Initial]
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """qpos, qvel and plugin-state rows of every member at t = 0."""
+    """qpos, qvel and plugin-state rows of every member at t = 0.
+
+    The slosh masses start as :meth:`Simulation.reset` puts them; every drive joint at its
+    member's value and rate at t = 0 (0 where the member does not give them), as a
+    member's own run starts.
+    """
     d = sim.data
     ix = sim.index[0]
     qpos, qvel, pstate = [], [], []
-    built = sim.motions
     try:
         for mo, init in zip(motions, inits):
-            sim.motions = (mo,)
             sim.reset(init)
-            own: dict[int, Excitation] = {}
-            if ix.slide_row is not None:
-                own[ix.slide_row] = mo.lateral
-            if ix.pitch_row is not None:
-                own[ix.pitch_row] = mo.pitch
+            own = _own_drives(ix, mo)
+            for _name, joint, row in ix.drives:
+                x0, v0, _ = scalar_motion(own[row])(0.0)
+                d.qpos[joint.qposadr] = x0 if math.isfinite(x0) else 0.0
+                d.qvel[joint.dofadr] = v0 if math.isfinite(v0) else 0.0
             rows = sim._config.state(own)
             state = d.plugin_state.copy()
             state[: len(rows)] = rows
@@ -200,14 +261,13 @@ def _start_rows(
             qvel.append(d.qvel.copy())
             pstate.append(state)
     finally:
-        sim.motions = built
         sim.reset(None)
     return np.array(qpos), np.array(qvel), np.array(pstate)
 
 
 def _run(
     sim: Simulation,
-    motions: Sequence[TankMotion],
+    motions: Sequence[_rigid.Motion],
     inits: Sequence[Initial],
     t_eval: FloatArray,
     threads: int | None,
@@ -288,22 +348,25 @@ def _run(
 
 def _chunk_run(
     model: BauerModel | LiquidModel,
-    motions: Sequence[TankMotion],
+    motions: Sequence[_rigid.Motion],
     inits: Sequence[Initial],
     duration: float,
     threads: int | None,
     t_eval: ArrayLike | None,
     tank: Tank | None,
     timestep: float | None,
+    template: _rigid.Motion,
 ) -> list[Trajectory]:
-    return simulate_batch(
-        model, motions, duration, initial=inits, threads=threads, t_eval=t_eval, tank=tank, timestep=timestep
-    )
+    if not _native.available():
+        raise ValueError(
+            f"simulate_batch needs the compiled passive physics, which is not available here: {_native.reason()}"
+        )
+    return _local(model, motions, inits, duration, threads, t_eval, tank, timestep, template)
 
 
 def _on_executor(
     model: BauerModel | LiquidModel,
-    motions: Sequence[TankMotion],
+    motions: Sequence[_rigid.Motion],
     inits: Sequence[Initial],
     duration: float,
     *,
@@ -322,10 +385,14 @@ def _on_executor(
         timestep = min(default_timestep(model, mo) for mo in motions)
     if t_eval is None:
         fastest = max(range(n), key=lambda i: fastest_frequency(model, motions[i]))
-        t_eval = default_t_eval(model, motions[fastest], duration)
+        t_eval = default_t_eval(model, cast("TankMotion", motions[fastest]), duration)
     bounds = np.linspace(0, n, chunks + 1).round().astype(int)
+    # Every chunk on the model of the whole batch, so that a member's run does not depend on its chunk.
+    template = _template(motions)
     futures = [
-        executor.submit(_chunk_run, model, motions[lo:hi], inits[lo:hi], duration, threads, t_eval, tank, timestep)
+        executor.submit(
+            _chunk_run, model, motions[lo:hi], inits[lo:hi], duration, threads, t_eval, tank, timestep, template
+        )
         for lo, hi in zip(bounds[:-1], bounds[1:])
         if hi > lo
     ]

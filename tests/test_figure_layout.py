@@ -380,3 +380,48 @@ def test_check_layout_catches_a_legend_over_the_data_and_an_unnamed_curve():
     fig.axes[0].legend(handles=fig.axes[0].lines[1:])
     with pytest.raises(AssertionError, match="not in a legend"):
         check_layout(fig)
+
+
+def test_a_rigid_run_is_drawn_in_the_tank_axes_with_its_pose_force_and_moment():
+    from sloshsim import RigidMotion, TankMotion
+
+    liquid = LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01, sphere_damping=0.05)
+    w = liquid.first.omega
+    mo = RigidMotion(
+        x=Harmonic(0.002, 0.9 * w), z=Harmonic(0.001, 1.8 * w), yaw=Harmonic(0.02, 0.9 * w), roll=Harmonic(0.3, 0.4 * w)
+    )
+    run = reference.simulate(liquid, mo, 3.0)
+    fig = figures.plot_trajectory(run)
+    entries = check_layout(fig, outside=True)
+    rows = [ax for ax in fig.axes if ax.get_ylabel()]
+    labels = [ax.get_ylabel() for ax in rows]
+    assert len(rows) == 7 and len(fig.axes) == 7  # no twin: the pose has rows of its own
+    assert "tank Y′" in labels[0] and "tank X′" in labels[1] and not any("excitation" in lab for lab in labels)
+    assert not any("y_T" in e for e in entries)
+    assert "rigid motion of x, z, yaw, roll" in fig.texts[0].get_text()
+
+    def drawn(ax):
+        return {line.get_label(): np.asarray(line.get_ydata()) for line in ax.lines}
+
+    # Only the moving components of the pose, translations in mm.
+    position, angles, force, moment = (drawn(ax) for ax in rows[3:])
+    assert list(position) == ["x (reference)", "z (reference)"]
+    assert np.array_equal(position["x (reference)"], 1000 * run.pose[:, 0])
+    assert np.array_equal(position["z (reference)"], 1000 * run.pose[:, 2])
+    assert list(angles) == ["yaw (reference)", "roll (reference)"]
+    assert np.array_equal(angles["roll (reference)"], run.pose[:, 5])
+    # All three force columns, the vertical without the liquid's weight; the moment's three.
+    weight = liquid.mass * liquid.gravity
+    assert np.array_equal(force["F_Y′ (reference)"], run.force[:, 0])
+    assert np.array_equal(force["F_X′ (reference)"], run.force[:, 1])
+    assert np.array_equal(force["F_Z′ + m g (reference)"], run.force[:, 2] + weight)
+    assert np.max(np.abs(force["F_Z′ + m g (reference)"])) < 0.1 * weight  # the weight is gone
+    for j, name in enumerate(("M_pitch", "M_yaw", "M_roll")):
+        assert np.array_equal(moment[f"{name} (reference)"], run.moment[:, j])
+    with pytest.raises(ValueError, match="ax must hold 7 axes"):
+        figures.plot_trajectory(run, ax=fig.axes[:4])
+    # A run of y and pitch only keeps the planar plot: along the excitation, y_T, one force row.
+    planar = reference.simulate(liquid, TankMotion(Harmonic(0.002, 0.9 * w), Harmonic(0.01, 0.9 * w)), 1.0)
+    flat = figures.plot_trajectory(planar)
+    assert "along excitation" in flat.axes[0].get_ylabel() and "tank y_T, mm (right axis)" in check_layout(flat)
+    assert len([ax for ax in flat.axes if ax.get_ylabel()]) == 5  # η, ζ, |q|, liquid, and the y_T twin

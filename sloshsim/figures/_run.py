@@ -218,6 +218,42 @@ def _envelope(t: FloatArray, y: FloatArray, period: float) -> tuple[FloatArray, 
     return mid, lo, hi
 
 
+#: The rows of a rigid run's plot after |q|: (name, y-axis label); the pose's rows only where it moves.
+_RIGID_ROWS = {
+    "position": "pivot from rest, mm\n(world X, Y, Z)",
+    "angles": "tank angles, rad",
+    "force": "liquid force on\ntank, N (tank axes)",
+    "moment": "liquid moment\nabout pivot, N m",
+}
+#: The pose's columns (sloshsim.rigid.AXES) by row.
+_POSE_COLUMNS = {"position": ((0, "x"), (1, "y"), (2, "z")), "angles": ((3, "pitch"), (4, "yaw"), (5, "roll"))}
+
+
+def _rows(traj: Trajectory) -> list[str]:
+    """The rows of ``traj``'s plot by name: η, ζ, |q|, then what the run has besides.
+
+    A planar run (a TankMotion: :attr:`~sloshsim.Trajectory.moves_in_3d` is False) of
+    the total liquid system adds one row, "liquid" (F_y and the pitch moment).  A rigid
+    run adds the pivot's moving translations ("position"), the moving angles ("angles"),
+    and, with a moment (every rigid run has one), the force and the moment in all three
+    axes.
+    """
+    rows = ["eta", "zeta", "r"]
+    if not traj.moves_in_3d:
+        return rows + (["liquid"] if traj.moment is not None else [])
+    for name, cols in _POSE_COLUMNS.items():
+        if any(np.any(traj.pose[:, c] != 0.0) for c, _ in cols):
+            rows.append(name)
+    return rows + (["force", "moment"] if traj.moment is not None else [])
+
+
+def _weight(traj: Trajectory) -> float | None:
+    """m g of the run's liquid (its vertical force on a tank at rest is −m g), or None without a model."""
+    m = traj.model
+    mass, g = getattr(m, "mass", None), getattr(m, "gravity", None)
+    return float(mass) * float(g) if isinstance(mass, float) and isinstance(g, float) else None
+
+
 #: A run longer than this many periods gets a zoom on its last ones (``zoom=None``).
 _ZOOM_AFTER = 12
 #: How many of the last periods the zoom shows by default.
@@ -259,7 +295,14 @@ def plot_trajectory(
     """Time history of η, ζ and |q| (and the tank's motion); ``others`` are overlaid runs.
 
     A run of the total liquid system (several modes, pitch) also gets the liquid's
-    lateral force and pitch moment on the tank.  A long run (more than 12 forcing
+    lateral force and pitch moment on the tank.  A run of a
+    :class:`~sloshsim.RigidMotion` that moves beyond y and pitch
+    (:attr:`~sloshsim.Trajectory.moves_in_3d`) is drawn in the tank's axes: η along
+    the tank's Y′ (the paper's y), ζ along its X′ (the paper's z); then the pivot's
+    translations and the tank's angles that move (the pose, in place of y_T), and
+    the liquid's force (F_Y′, F_X′ and F_Z′ + m g: the vertical without the weight
+    of the tank at rest) and moment about the pivot (pitch, yaw, roll) in all three
+    axes.  A long run (more than 12 forcing
     periods) is drawn twice: the whole run as its envelope (max and min over each
     period) and, on the right, its last periods as they are.  The legends stand
     right of the axes, outside the data.  :meth:`sloshsim.Trajectory.plot` draws this.
@@ -276,8 +319,8 @@ def plot_trajectory(
     title : str, optional
         Default: the model's parameters and the excitation.
     ax : sequence of Axes, optional
-        Draw into these (3, or 4 for a run with a moment: a LiquidModel's) instead of a new figure
-        (no zoom then).
+        Draw into these (3, or 4 for a run with a moment: a LiquidModel's; a rigid run: 3, one per
+        moving part of the pose, and 2 for force and moment) instead of a new figure (no zoom then).
     zoom : float, optional
         How many of the last forcing periods (natural periods if unforced) the zoom shows;
         0: no zoom, the whole run as it is.  Default: 4 for a run longer than 12 periods, else none.
@@ -288,8 +331,10 @@ def plot_trajectory(
         The figure holding the axes (a SubFigure if ``ax`` lie in one).
     """
     m = traj.model
-    liquid = traj.moment is not None  # a run of the total liquid system: its force and moment too
-    rows = 4 if liquid else 3
+    names = _rows(traj)
+    rigid = traj.moves_in_3d
+    rows = len(names)
+    weight = _weight(traj) if rigid else None
     period = _period(traj)
     span = float(traj.t[-1] - traj.t[0])
     if zoom is None:
@@ -299,7 +344,7 @@ def plot_trajectory(
     zoomed = bool(zoom) and period is not None and ax is None and zoom * period < span and span > 2 * period
     fig: Figure | SubFigure
     if ax is None:
-        fig = _figure(12.0 if zoomed else 10.0, 8.0 if liquid else 6.5)
+        fig = _figure(12.0 if zoomed else 10.0, {3: 6.5, 4: 8.0}.get(rows, 1.6 * rows + 1.6))
         if zoomed:
             grid = fig.subplots(rows, 2, sharex="col", width_ratios=[2.6, 1.4])
             for r in range(rows):
@@ -317,8 +362,18 @@ def plot_trajectory(
 
     def series(tr: Trajectory) -> list[list[tuple[FloatArray, str]]]:
         out = [[(tr.eta, "η")], [(tr.zeta, "ζ")], [(tr.r, "|q|")]]
-        if liquid:
-            out.append([(tr.force[:, 0], "F_y, N"), (tr.moment[:, 0], "M_z, N m")])
+        for name in names[3:]:
+            if name == "liquid":
+                out.append([(tr.force[:, 0], "F_y, N"), (tr.moment[:, 0], "M_z, N m")])
+            elif name in _POSE_COLUMNS:
+                moving = [(c, n) for c, n in _POSE_COLUMNS[name] if np.any(traj.pose[:, c] != 0.0)]
+                scale = 1000.0 if name == "position" else 1.0
+                out.append([(scale * tr.pose[:, c], n) for c, n in moving])
+            elif name == "force":
+                fz = (tr.force[:, 2] + weight, "F_Z′ + m g") if weight is not None else (tr.force[:, 2], "F_Z′")
+                out.append([(tr.force[:, 0], "F_Y′"), (tr.force[:, 1], "F_X′"), fz])
+            else:
+                out.append([(tr.moment[:, j], n) for j, n in enumerate(("M_pitch", "M_yaw", "M_roll"))])
         return out
 
     for k, tr in enumerate(runs):
@@ -338,7 +393,11 @@ def plot_trajectory(
                     near[row].plot(tr.t[sel], y[sel], ls, color=color, lw=lw, label=label)
                 else:
                     full[row].plot(tr.t, y, ls, color=color, lw=lw, label=label)
-    ylabels = ["η = y_s/a\n(along excitation)", "ζ = z_s/a\n(perpendicular)", "|q| = r_s/a", "liquid on tank"]
+    if rigid:
+        ylabels = ["η = y_s/a\n(along tank Y′)", "ζ = z_s/a\n(along tank X′)", "|q| = r_s/a"]
+        ylabels += [_RIGID_ROWS[name] for name in names[3:]]
+    else:
+        ylabels = ["η = y_s/a\n(along excitation)", "ζ = z_s/a\n(perpendicular)", "|q| = r_s/a", "liquid on tank"]
     for row in range(rows):
         full[row].set_ylabel(ylabels[row])
     full[-1].set_xlabel("time t, s")
@@ -347,7 +406,7 @@ def plot_trajectory(
         full[0].set_title("whole run: max and min over each period", fontsize=9)
         near[0].set_title(f"last {zoom:g} periods", fontsize=9)
     extra: list[Any] = []
-    if np.any(traj.tank != 0):
+    if not rigid and np.any(traj.tank != 0):  # a rigid run's pose has rows of its own
         twins: list[Axes] = []
         for a in dict.fromkeys([full[0], near[0]]):  # once per column
             tw = a.twinx()
@@ -391,6 +450,9 @@ def plot_trajectory(
         pitch = getattr(ex, "pitch", None)
         if isinstance(pitch, _Tone) and pitch.frequency:
             title += f", pitch {pitch.amplitude:.3g} rad"
+        moving = getattr(ex, "moving", None)
+        if rigid and isinstance(moving, tuple):
+            title += f", rigid motion of {', '.join(moving)}"
     _suptitle(fig, title)
     return _written(fig, path)
 

@@ -348,7 +348,14 @@ def plot(args, tank, liquid, traj, observed, path):
 
 
 def save_arm_log(path, sim, traj, observed):
-    """The arm's record of the run: its joint log and wrist sensor, the payload's momentum, the glass's pose."""
+    """The arm's record of the run: its joint log and wrist sensor, the payload's momentum, the glass's pose.
+
+    The wrist sensor at a sample reads the state with the torques of the step just taken (the
+    controller holds them over each step, so the payload's acceleration jumps at every step):
+    the momentum's differenced rate, the mean of both sides of those jumps, differs from it by
+    a term first order in the step (0.55 % of the dynamic force at the default step;
+    tests/test_arm_carry.py).
+    """
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(

@@ -7,12 +7,16 @@ on it: the glass tilts by at most 2.0 mrad, the base ends 0.008° short of 60°,
 its linear momentum (flange, glass and liquid: the sensor's subtree, its momentum
 differenced at the run's 206 Hz with a fourth-order stencil) to 0.012 N of a peak 7.5 N
 away from the minimum-jerk move's two jerk corners (0.025 N at them, where the momentum's
-derivative has a kink that the stencil straddles).  That residual is MuJoCo's, not the
-stencil's: at a sample the sensor equals the sum of m (a − g) of MuJoCo's own forward pass to
-1e-14, but holding the glass still with the liquid sloshing the sensor and the momentum's rate
-differ by 1 % of the dynamic force at the analog's 0.5 ms step and by 2 % at 1 ms (first order
-in the step: something the free-mode analog holds over a step).  The reference engine, under the arm's
-joint log (``RigidMotion.from_joint_log``), agrees with the ride to the spline of the log.
+derivative has a kink that the stencil straddles).  That residual is neither the stencil's nor
+the analog's: at a sample the sensor equals the sum of m (a − g) of MuJoCo's own forward pass to
+1e-14, and the momentum's rate differs from it (holding the glass still with the liquid sloshing:
+0.55 % of the dynamic force at the default 0.38 ms step, 1.43 % at 1 ms, first order in the step)
+because the controller holds the motors' torques over each step: the payload's acceleration
+jumps at every step, the sensor at a sample reads the side of the step just taken, and the
+momentum's differenced rate is the mean of both sides (with the next step's torques the sensor
+is off the other way, and the mean of the two readings is the rate to 2.4e-4 N: the last test).
+The reference engine, under the arm's joint log (``RigidMotion.from_joint_log``), agrees with
+the ride to the spline of the log.
 """
 
 from __future__ import annotations
@@ -83,7 +87,7 @@ def test_the_wrist_sensor_reads_the_weight_plus_m_a_of_what_it_carries(carried):
     peak = np.abs(dp).max()
     assert peak > 5.0  # a real move: the payload's m a peaks at 7.5 N
     corners = (np.abs(tt - WAIT) < 3.5 * h) | (np.abs(tt - WAIT - MOVE) < 3.5 * h)
-    assert err[~corners].max() < 0.03, err[~corners].max(axis=0)  # measured 0.012 N
+    assert err[~corners].max() < 0.03, err[~corners].max(axis=0)  # measured 0.012 N: the torques' hold
     assert err.max() < 0.06, err.max(axis=0)  # measured 0.025 N, at the corners
     # at rest before the move it is the weight alone
     still = tt < WAIT - 3.5 * h
@@ -142,3 +146,71 @@ def test_the_inverse_kinematics_puts_the_mount_where_asked_turned_and_level():
         np.testing.assert_allclose(data.site_xpos[mount], [-r * math.sin(turn), r * math.cos(turn), z], atol=1e-12)
         c, s = math.cos(turn), math.sin(turn)
         np.testing.assert_allclose(data.site_xmat[mount].reshape(3, 3), [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-12)
+
+
+def test_the_wrist_residual_is_the_controllers_hold_over_a_step():
+    # Why the sensor and the payload's momentum rate differ by 1-2 % of the dynamic force (the
+    # residual above): the controller sets the motors' torques once per step, before it, and
+    # holds them over it (as a digital controller does), so the arm's acceleration, and the
+    # payload's with it, jumps at every step by the change of the torques.  The momentum is
+    # continuous; its rate, differenced over many steps, is the mean of the two sides of the
+    # jumps.  The sensor at a sample reads one side: the torques of the step just taken (the
+    # forward pass of the sampled state).  With the torques the next step applies it reads the
+    # other side, off by as much the other way, and the mean of the two is the momentum's rate.
+    # Measured at a 1 ms step while the glass is held and the liquid sloshes: either side
+    # 1.43 % of the dynamic force (0.018 N of 1.26 N; 0.55 % at the default 0.38 ms step, 0.36 %
+    # at 0.25 ms: first order in the step), the mean 2.4e-4 N, there and during the move away
+    # from its two jerk corners (which the stencil straddles).
+    import argparse
+
+    import mujoco
+
+    import sloshsim
+    from sloshsim import analog, assets
+
+    arm = _script()
+    args = argparse.Namespace(
+        radius=0.05, fill_height=0.1, modes=2, gamma=0.01, sphere_damping=0.0, glass_mass=0.15, distance=DISTANCE,
+        turn=TURN, lift=LIFT, move_time=MOVE, wait=WAIT, settle=0.3, bandwidth=60.0, path=None,
+    )  # fmt: skip
+    tank = sloshsim.CylindricalTank(radius=args.radius, fill_height=args.fill_height)
+    liquid = sloshsim.LiquidModel.from_tank(tank, n_modes=args.modes, gamma=args.gamma)
+    mount = analog.Mount(liquid, "glass_", target="mount", tank=tank, tank_mass=args.glass_mass)
+    sim = analog.build_many([mount], vehicle=assets.mjcf_path("arm.xml"), timestep=1e-3)
+    control, start = arm.controller_for(sim, args)
+    fs = sim.model.sensor("wrist_force").adr[0]
+    tool = sim.model.body("tool").id
+    mass = float(sim.model.body_subtreemass[tool])
+
+    def observe(m, d):
+        R = d.xmat[tool].reshape(3, 3)
+        held = R @ -d.sensordata[fs : fs + 3]  # the payload on the hand, world axes
+        mujoco.mj_subtreeVel(m, d)
+        p = mass * d.subtree_linvel[tool]
+        ctrl = d.ctrl.copy()
+        control(m, d)  # the torques of the next step, from this state
+        mujoco.mj_forward(m, d)
+        ahead = R @ -d.sensordata[fs : fs + 3]
+        d.ctrl[:] = ctrl
+        mujoco.mj_forward(m, d)
+        return np.concatenate([held, ahead, p])
+
+    duration = WAIT + MOVE + args.settle
+    t = np.linspace(0.0, duration, int(math.ceil(duration / 0.005)) + 1)
+    sim.run_all(duration, t_eval=t, initial="rest", controller=control, observe=observe, prepare=start)
+    ob = sim.observed
+    held, ahead, p = ob[2:-2, 0:3], ob[2:-2, 3:6], ob[:, 6:9]
+    h = t[1] - t[0]
+    dp = (-p[4:] + 8 * p[3:-1] - 8 * p[1:-3] + p[:-4]) / (12 * h)
+    tt = t[2:-2]
+    want = -(dp + np.array([0.0, 0.0, mass * 9.81]))
+    hold = tt > WAIT + MOVE + 0.05
+    corners = (np.abs(tt - WAIT) < 3.5 * h) | (np.abs(tt - WAIT - MOVE) < 3.5 * h)
+    dynamic = np.abs(dp[hold]).max()
+    assert dynamic > 0.5  # the liquid sloshes: 1.26 N
+    for side in (held, ahead):
+        err = np.abs(side - want)[hold].max()
+        assert 0.007 < err / dynamic < 0.03, err / dynamic  # measured 1.43 % and 1.42 %
+    # ... opposite: their mean is the momentum's rate.
+    mean = np.abs(0.5 * (held + ahead) - want)
+    assert mean[~corners].max() < 1e-3, mean[~corners].max()  # measured 2.4e-4 N

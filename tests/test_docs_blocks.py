@@ -16,6 +16,13 @@ required.  Blocks that take long are listed in :data:`SLOW` (marked ``slow``),
 those that take many minutes in :data:`LONG` with the reason (run only with
 ``SLOSHSIM_DOCS_LONG=1``); each entry must match exactly one block, so the lists
 cannot go stale.
+
+A command line of a sh block that is, word for word, a command line of another
+page's sh block is run once, in the block of the page :data:`REPEATS` names: in
+the repeating block it stands as a comment.  Only a self-contained command may be
+listed (it reads no file, writes only its ``--out``, which no other line of either
+block names, and both blocks run under the same marks), so that where it runs
+proves what it would prove in either block; the rest of the repeating block runs.
 """
 
 from __future__ import annotations
@@ -71,6 +78,20 @@ LONG = {
         "four fits, among them the four-parameter record fit: 7.4 min"
     ),
 }
+#: (page, a command line of one of its sh blocks) -> (the page whose sh block runs the same
+#: line, why the line is worth running once): the line is run there and not again here.
+REPEATS = {
+    ("docs/cli.md", "sloshsim figures --out figures/"): ("README.md", "the paper's five figures"),
+    # (not the other way round: the README's block also renders)
+    ("README.md", "sloshsim calibrate --example points --out calib/"): (
+        "docs/cli.md",
+        "the sample points' fit with its exact check",
+    ),
+    (
+        "docs/cli.md",
+        "sloshsim render --nu 1 --amplitude 0.0015 --initial swirl+ --duration 90 --start 80 --out swirl.mp4",
+    ): ("README.md", "a 90 s run rendered"),
+}
 #: Blocks that draw through OpenGL (EGL): also marked ``render``.
 RENDER = ("sloshsim render", "sloshsim demo", "--render")
 
@@ -114,6 +135,23 @@ def _blocks() -> tuple[list[Block], dict[str, dict[str, str]]]:
 BLOCKS, FILES = _blocks()
 
 
+def _command(line: str) -> str:
+    """A sh line's command, without its comment and the spaces around it."""
+    return re.sub(r"(^|\s)#.*", "", line).strip()
+
+
+def _script(block: Block) -> str:
+    """The block as it runs: a command line :data:`REPEATS` lists for its page as a comment."""
+    if block.lang != "sh":
+        return block.body
+    repeats = {text: page for (here, text), (page, _why) in REPEATS.items() if here == block.page}
+    lines = [
+        f"# (run by {repeats[_command(line)]}'s block) {line}" if _command(line) in repeats else line
+        for line in block.body.split("\n")
+    ]
+    return "\n".join(lines)
+
+
 def _marks(block: Block) -> list[pytest.MarkDecorator]:
     marks = []
     if any(page == block.page and text in block.body for page, text in (*SLOW, *LONG)):
@@ -148,7 +186,7 @@ def _run(block: Block, folder: Path, timeout: float = 900) -> subprocess.Complet
         # From a checkout: `python scripts/...` finds the scripts.
         (folder / "scripts").symlink_to(REPO / "scripts")
         script = folder / "block.sh"
-        script.write_text("set -e -o pipefail\n" + block.body)
+        script.write_text("set -e -o pipefail\n" + _script(block))
         command = ["bash", str(script)]
     # A session of its own: on a timeout (or an interrupt) every process the block started is
     # stopped with it, not left running, as an orphan, beside the rest of the suite.
@@ -203,6 +241,37 @@ def test_every_block_is_found_and_every_left_out_one_says_why():
 def test_every_slow_or_long_entry_names_exactly_one_block(key):
     page, text = key
     assert sum(b.page == page and text in b.body for b in RUNNABLE) == 1, key
+
+
+def _with_line(page: str, command: str) -> list[Block]:
+    return [
+        b
+        for b in RUNNABLE
+        if b.page == page and b.lang == "sh" and any(_command(line) == command for line in b.body.split("\n"))
+    ]
+
+
+@pytest.mark.parametrize("key", sorted(REPEATS), ids=lambda k: f"{k[0]}:{k[1][:30]}")
+def test_every_repeated_line_is_run_once_where_it_stands_as_it_is(key):
+    page, command = key
+    other = REPEATS[key][0]
+    here, there = _with_line(page, command), _with_line(other, command)
+    # The line stands, word for word, in exactly one block of each page.
+    assert len(here) == 1 and len(there) == 1 and other != page, (key, [b.id for b in here + there])
+    # Whenever the repeating block runs, so does the one that runs the line: it has no mark
+    # (slow, render, the long blocks' skip) that the repeating block has not.
+    marks = [{(m.mark.name, m.mark.args) for m in _marks(b)} for b in (here[0], there[0])]
+    assert marks[1] <= marks[0], marks
+    # Self-contained: one command, no file read, its output named by no other line of either block.
+    assert not re.search(r"[|;&<>`$]|--config|--trajectory|--record", command), command
+    out = re.search(r"--out\s+(\S+)", command)
+    assert out, command
+    for b in (here[0], there[0]):
+        others = [_command(line) for line in b.body.split("\n") if _command(line) != command]
+        assert not [line for line in others if out[1] in line], (b.id, out[1])
+    # The repeating block runs it as a comment, the other block as a command.
+    assert command not in [_command(line) for line in _script(here[0]).split("\n")]
+    assert command in [_command(line) for line in _script(there[0]).split("\n")]
 
 
 def test_a_pool_in_an_unguarded_block_is_caught(tmp_path):

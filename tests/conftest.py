@@ -27,16 +27,18 @@ def callback_mode(request, monkeypatch):
     return request.param
 
 
-def _rank(item: pytest.Item) -> int:
-    """0 for the documented blocks that take minutes (tests/test_docs_blocks.py's LONG),
-    1 for its other slow blocks, 2 for every other test."""
+def _rank(item: pytest.Item) -> tuple[int, int]:
+    """(0, i) for the documented blocks that take minutes (tests/test_docs_blocks.py's LONG,
+    i its place there: the longest first), (1, 0) for its other slow blocks, (2, 0) for
+    every other test."""
     if item.path.name != "test_docs_blocks.py" or item.get_closest_marker("slow") is None:
-        return 2
+        return (2, 0)
     block = item.callspec.params.get("block") if hasattr(item, "callspec") else None
     long = getattr(item.module, "LONG", {})
-    if block is not None and any(page == block.page and text in block.body for page, text in long):
-        return 0
-    return 1
+    for i, (page, text) in enumerate(long):
+        if block is not None and page == block.page and text in block.body:
+            return (0, i)
+    return (1, 0)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

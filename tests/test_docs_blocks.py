@@ -64,25 +64,30 @@ SLOW = {
     ("docs/planning.md", "compare_moves"): "five moves in both engines",
     ("docs/total_system.md", "cylinder_response"): "three modes in both engines",
 }
-#: (page, a text of the block) -> why it takes many minutes (as measured on a shared 2-core
-#: machine): run only with SLOSHSIM_DOCS_LONG=1
-#: (what each command or call does is tested on a small case in tests/test_cli.py,
-#: tests/test_figures.py and tests/test_calibrate.py).
+#: (page, a text of the block) -> why it takes minutes (the CPU time of the block's processes,
+#: measured one block at a time on the shared 2-core machine): run only with
+#: SLOSHSIM_DOCS_LONG=1 (what each command or call does is tested on a small case in
+#: tests/test_cli.py, tests/test_figures.py and tests/test_calibrate.py).  The longest first:
+#: tests/conftest.py hands them out to the suite's workers in this order.
 LONG = {
     ("README.md", "sloshsim figures --out figures/"): (
-        "every subcommand, among them the paper's figures, a 90 s swirl movie and two fits: 4.4 min"
+        "every subcommand, among them the paper's figures (2.5 min), a 90 s swirl movie and the"
+        " backbone fit (the points fit runs in docs/cli.md's block): 3.4 min"
     ),
-    ("README.md", "calibrate.fit_response"): "three fits, among them the four-parameter record fit: 7.3 min",
-    ("docs/cli.md", "sloshsim demo"): "the demo, the paper's figures twice and three movies: 6.9 min",
     ("docs/cli.md", "sloshsim calibrate --example points"): (
-        "four fits, among them the four-parameter record fit: 7.4 min"
+        "four fits, among them the sample points' with its exact check (1.7 min): 2.0 min"
+    ),
+    ("README.md", "calibrate.fit_response"): "three fits, among them the sample points' with its exact check: 1.8 min",
+    ("docs/cli.md", "sloshsim demo"): (
+        "the demo, two movies and the quick figures (the paper's figures and the swirl movie run in"
+        " the README's block): 1.7 min"
     ),
 }
 #: (page, a command line of one of its sh blocks) -> (the page whose sh block runs the same
 #: line, why the line is worth running once): the line is run there and not again here.
 REPEATS = {
     ("docs/cli.md", "sloshsim figures --out figures/"): ("README.md", "the paper's five figures"),
-    # (not the other way round: the README's block also renders)
+    # (run in docs/cli.md's block, which has no render mark: a run without rendering fits too)
     ("README.md", "sloshsim calibrate --example points --out calib/"): (
         "docs/cli.md",
         "the sample points' fit with its exact check",

@@ -20,9 +20,10 @@ cannot go stale.
 A command line of a sh block that is, word for word, a command line of another
 page's sh block is run once, in the block of the page :data:`REPEATS` names: in
 the repeating block it stands as a comment.  Only a self-contained command may be
-listed (it reads no file, writes only its ``--out``, which no other line of either
-block names, and both blocks run under the same marks), so that where it runs
-proves what it would prove in either block; the rest of the repeating block runs.
+listed (one line, it reads no file, writes only its ``--out``, which no other line
+of either block names, and the block that runs it carries no mark the repeating one
+lacks, so it runs whenever that one does), so that where it runs proves what it
+would prove in either block; the rest of the repeating block runs.
 """
 
 from __future__ import annotations
@@ -268,7 +269,7 @@ def test_every_repeated_line_is_run_once_where_it_stands_as_it_is(key):
     marks = [{(m.mark.name, m.mark.args) for m in _marks(b)} for b in (here[0], there[0])]
     assert marks[1] <= marks[0], marks
     # Self-contained: one command, no file read, its output named by no other line of either block.
-    assert not re.search(r"[|;&<>`$]|--config|--trajectory|--record", command), command
+    assert not re.search(r"[|;&<>`$\\]|--config|--trajectory|--record", command), command
     out = re.search(r"--out\s+(\S+)", command)
     assert out, command
     for b in (here[0], there[0]):

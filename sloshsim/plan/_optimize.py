@@ -25,6 +25,8 @@ from scipy.interpolate import BSpline
 from scipy.optimize import minimize
 
 from .._typing import ArrayLike, FloatArray
+from ._path import Path
+from ._rigid import N_PATH, drive_jacobian
 from ._shoot import N_INPUTS, Kind, ModeArrays, shoot
 from ._wave import Model, free_amplitude, wave_factors
 
@@ -81,6 +83,11 @@ class Basis:
         # Coefficients of ∫0^τ B_j (degree 4), one column per j: the rate's convex hull.
         self.rate_hull = np.column_stack([self._splines[j].antiderivative().c[: self.nb + 1] for j in range(self.nb)])
 
+    def integrated(self, x: ArrayLike, n: int) -> FloatArray:
+        """(len(x), nb) values of the basis's ``n``-th antiderivative from 0 at ``x`` ∈ [0, 1]."""
+        xc = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        return np.column_stack([s.antiderivative(n)(xc) for s in self._splines])
+
     def design(self, x: ArrayLike, nu: int = 0) -> FloatArray:
         """(len(x), nb) values of the basis (or its ``nu``-th derivative) at ``x``."""
         xc = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
@@ -130,6 +137,8 @@ class Problem:
         residual: float | None = None,
         max_tilt: float | None = None,
         linear: bool = False,
+        turn: float | Path | None = None,
+        lean: bool = False,
     ) -> None:
         self.kind = kind
         self.modes = tuple(modes)
@@ -138,6 +147,17 @@ class Problem:
         self.L = float(np.max(np.abs(self.target)))
         self.unit = self.target / self.L  # s_k(1)
         self.axes = len(self.target)
+        # Translation axes (the hull bounds apply to them); the rigid kind's planned turn is one more
+        # axis of the same family, in units of its angle (scales: each axis's s(1) = 1 distance).
+        self.n_trans = self.axes
+        self.scales = [self.L] * self.axes
+        self.turn_path: Path | None = turn if isinstance(turn, Path) else None
+        self.turn = None if turn is None or isinstance(turn, Path) else float(turn)
+        self.lean = bool(lean)
+        if self.turn is not None:
+            self.axes += 1
+            self.unit = np.append(self.unit, 1.0)
+            self.scales.append(self.turn)
         self.basis = Basis(M)
         self.n = int(n)
         self.tau = np.linspace(0.0, 1.0, 2 * self.n + 1)  # nodes and midpoints
@@ -152,6 +172,10 @@ class Problem:
             self.Kt = len(self.free_tilt)
         else:
             self.Kt = 0
+        if kind == "rigid":
+            # Jerk and snap (the lean's rates), the rate and the position (the turn) at the stages.
+            self.B3, self.B4 = b.design(self.tau, 1), b.design(self.tau, 2)
+            self.I1, self.I2 = b.integrated(self.tau, 1), b.integrated(self.tau, 2)
         self.Kn = wave_factors(model, tank)[: len(self.modes)]
         self.wave_weight = self.ma.a / self.Kn  # wall wave per unit η of each mode
         self.vmax, self.amax, self.max_wave = max_velocity, max_acceleration, max_wave
@@ -220,6 +244,8 @@ class Problem:
                 dU[:, k, k * self.K : (k + 1) * self.K] = scale * Bf
                 if free_time:
                     dU[:, k, -1] = -2.0 * U[:, k] / T
+        elif self.kind == "rigid":
+            return T, *self._rigid_inputs(cs, T, free_time, P)
         else:
             ydd = (self.L / (T * T)) * (Bf @ cs[0])
             Pf = [M[:, self.free_tilt] for M in (self.P0, self.P1, self.P2)]
@@ -238,6 +264,44 @@ class Problem:
                 dU[:, 3, -1] = -2.0 * U[:, 3] / T
         return T, U, dU
 
+    def path_quantities(self, cs: list[FloatArray], T: float, free_time: bool, P: int) -> tuple[FloatArray, FloatArray]:
+        """The rigid kind's twelve path quantities q (2n+1, 12) at the stages and ∂q/∂p (2n+1, 12, P).
+
+        Axes (along y, across x, up z) are world Y, X, Z; acceleration, jerk and snap scale by
+        L/T², L/T³, L/T⁴; the turn ρ = Θ s(τ), ρ̇ = Θ s'/T, ρ̈ = Θ s''/T².
+        """
+        Q = np.zeros((len(self.tau), N_PATH))
+        dQ = np.zeros((len(self.tau), N_PATH, P))
+        world = (1, 0, 2)
+        for k in range(self.n_trans):
+            sl = slice(k * self.K, (k + 1) * self.K)
+            for j, (Bm, power) in enumerate(((self.B2, 2), (self.B3, 3), (self.B4, 4))):
+                Bs = (self.L / T**power) * Bm[:, self.free]
+                col = 3 * j + world[k]
+                Q[:, col] = Bs @ cs[k]
+                dQ[:, col, sl] = Bs
+                if free_time:
+                    dQ[:, col, -1] = -power * Q[:, col] / T
+        if self.turn is not None:
+            k = self.n_trans
+            sl = slice(k * self.K, (k + 1) * self.K)
+            for col, (Bm, power) in zip((9, 10, 11), ((self.I2, 0), (self.I1, 1), (self.B2, 2))):
+                Bs = (self.turn / T**power) * Bm[:, self.free]
+                Q[:, col] = Bs @ cs[k]
+                dQ[:, col, sl] = Bs
+                if free_time:
+                    dQ[:, col, -1] = -power * Q[:, col] / T
+        elif self.turn_path is not None:
+            t = T * self.tau
+            tp = self.turn_path
+            Q[:, 9], Q[:, 10], Q[:, 11] = tp.displacement(t), tp.velocity(t), tp.acceleration(t)
+        return Q, dQ
+
+    def _rigid_inputs(self, cs: list[FloatArray], T: float, free_time: bool, P: int) -> tuple[FloatArray, FloatArray]:
+        Q, dQ = self.path_quantities(cs, T, free_time, P)
+        U, dUdQ = drive_jacobian(Q, self.ma.g, self.lean)
+        return U, np.einsum("suq,sqp->sup", dUdQ, dQ)
+
     def evaluate(self, x: ArrayLike, T_fixed: float | None) -> tuple[FloatArray, FloatArray]:
         """Shoot at ``x`` (cached): node states (n+1, N, nx) and sensitivities (n+1, N, nx, P)."""
         key = (tuple(np.asarray(x, dtype=float).tolist()), T_fixed)
@@ -252,7 +316,7 @@ class Problem:
     def _wave_rows(self, X: FloatArray, S: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Wall wave components at the nodes (n+1, c) and their gradients (n+1, c, P); c = 1 or 2."""
         w = self.wave_weight
-        comps = 2 if self.kind == "planar" else 1
+        comps = 2 if self.kind in ("planar", "rigid") else 1
         W = np.einsum("knc,n->kc", X[:, :, :comps], w)
         dW = np.einsum("kncp,n->kcp", S[:, :, :comps, :], w)
         return W, dW
@@ -544,7 +608,7 @@ class Problem:
         smooth upper bound of the largest v (by at most log(count)/ρ): one constraint row.
         """
         X, S = self.evaluate(x, T_fixed)
-        comps = 2 if self.kind == "planar" else 1
+        comps = 2 if self.kind in ("planar", "rigid") else 1
         q = X[1:, :, :comps]
         v = np.sum(q * q, axis=2) / WALL**2  # (n, N)
         top = float(np.max(v))
@@ -562,7 +626,7 @@ class Problem:
         # Rate hull coefficients per unit c; the first (s'(0) = 0) and the last (s'(1), an equality)
         # are not inequalities: kept, they make the QP's constraints degenerate.
         Rv = self.basis.rate_hull[1:-1, self.free]
-        for k in range(self.axes):
+        for k in range(self.n_trans):
             sl = slice(k * self.K, (k + 1) * self.K)
             if self.amax is not None:
                 blocks.append(("acc", sl, np.eye(self.K), self.amax))

@@ -34,13 +34,14 @@ from ._optimize import (
 )
 from ._path import Path, spline_path
 from ._result import ENGINES, Engine, Move, PlanarMove, PlannedMove, TiltedMove, predict
+from ._rigid import RigidMove, peak_lean
 from ._shoot import Kind
 from ._wave import Model, modes_of
 
 if TYPE_CHECKING:
     from .._typing import Tank
 
-__all__ = ["rest_to_rest", "bound_limited_time", "family_time", "KNOTS_PER_PERIOD"]
+__all__ = ["rest_to_rest", "bound_limited_time", "family_time", "lean_acceleration", "KNOTS_PER_PERIOD"]
 
 #: Spline intervals per period of the fastest mode (at least MIN_INTERVALS over the move).
 KNOTS_PER_PERIOD = 4.0
@@ -73,6 +74,8 @@ class _Options(TypedDict):
     max_wave: float | None
     residual: float | None
     max_tilt: float | None
+    turn: float | Path | None
+    lean: bool
 
 
 def bound_limited_time(
@@ -150,12 +153,42 @@ def _distance(distance: ArrayLike) -> FloatArray:
     arr = np.asarray(distance, dtype=float) if not isinstance(distance, (str, bytes)) else None
     if arr is not None and arr.ndim == 0:
         return np.array([v.positive("distance", float(arr))])
-    if arr is None or arr.shape != (2,) or not np.all(np.isfinite(arr)) or not np.any(arr != 0):
+    if arr is None or arr.shape not in ((2,), (3,)) or not np.all(np.isfinite(arr)) or not np.any(arr != 0):
         raise ValueError(
-            f"distance must be a finite number > 0 (m) or a 2-vector (along y, across) with a "
-            f"nonzero length (got {distance!r})"
+            f"distance must be a finite number > 0 (m), a 2-vector (along y, across) or a 3-vector "
+            f"(along y, across, up) with a nonzero length (got {distance!r})"
         )
     return arr
+
+
+def _turn(turn: float | Path | None, duration: float | None) -> tuple[float | Path | None, float | None]:
+    """(the turn as the Problem takes it: a nonzero angle, a Path or None; the duration)."""
+    if turn is None:
+        return None, duration
+    if isinstance(turn, Path):
+        if turn.start != 0.0:
+            raise ValueError(f"turn must be a Path that starts at t = 0 (got one starting at {turn.start!r} s)")
+        if duration is not None and abs(duration - turn.end) > 1e-12 * turn.end:
+            raise ValueError(
+                f"duration must be the turn Path's own, {turn.end!r} s, or None (the move then takes it): a "
+                f"given turn fixes the move's time course (got {duration!r} s)"
+            )
+        return turn, turn.end
+    if isinstance(turn, bool) or not isinstance(turn, (int, float, np.floating, np.integer)):
+        raise ValueError(f"turn must be an angle in rad (a finite number) or a plan.Path (got {turn!r})")
+    ang = v.finite("turn", float(turn))
+    return (ang if ang != 0.0 else None), duration
+
+
+def lean_acceleration(max_tilt: float, horizontal_axes: int, vertical: bool, gravity: float) -> float:
+    """The per-axis acceleration bound that keeps a leaning tank within ``max_tilt``, m/s².
+
+    The lean tilts the axis from the vertical by atan(|p̈_h| / (g + z̈)); with |ẍ|, |ÿ|, |z̈| <= A,
+    |p̈_h| <= √k A (k horizontal axes planned) and g + z̈ >= g − A (if z is planned), so
+    A = g tan(max_tilt) / (√k + tan(max_tilt) [z planned]).
+    """
+    tn = math.tan(max_tilt)
+    return gravity * tn / (math.sqrt(horizontal_axes) + (tn if vertical else 0.0))
 
 
 def _resolution(modes: Sequence[BauerModel], T: float) -> tuple[int, int]:
@@ -182,6 +215,8 @@ def rest_to_rest(
     max_tilt: None = None,
     pivot: float = 0.0,
     tank: Tank | None = None,
+    turn: None = None,
+    lean: Literal[False] = False,
 ) -> Move: ...
 @overload
 def rest_to_rest(
@@ -198,6 +233,8 @@ def rest_to_rest(
     max_tilt: float | None = None,
     pivot: float = 0.0,
     tank: Tank | None = None,
+    turn: None = None,
+    lean: Literal[False] = False,
 ) -> TiltedMove: ...
 @overload
 def rest_to_rest(
@@ -214,6 +251,8 @@ def rest_to_rest(
     max_tilt: None = None,
     pivot: float = 0.0,
     tank: Tank | None = None,
+    turn: None = None,
+    lean: Literal[False] = False,
 ) -> PlanarMove: ...
 @overload
 def rest_to_rest(
@@ -230,7 +269,9 @@ def rest_to_rest(
     max_tilt: float | None = None,
     pivot: float = 0.0,
     tank: Tank | None = None,
-) -> Move | TiltedMove | PlanarMove: ...
+    turn: float | Path | None = None,
+    lean: bool = False,
+) -> Move | TiltedMove | PlanarMove | RigidMove: ...
 def rest_to_rest(
     model: Model,
     distance: ArrayLike,
@@ -245,7 +286,9 @@ def rest_to_rest(
     max_tilt: float | None = None,
     pivot: float = 0.0,
     tank: Tank | None = None,
-) -> Move | TiltedMove | PlanarMove:
+    turn: float | Path | None = None,
+    lean: bool = False,
+) -> Move | TiltedMove | PlanarMove | RigidMove:
     """The shortest move over ``distance`` (or the move of ``duration``) that leaves the liquid still.
 
     Solved on the nonlinear model: a cubic-spline acceleration profile and, when
@@ -258,9 +301,10 @@ def rest_to_rest(
     ----------
     model : BauerModel or LiquidModel
         Every slosh mode of it is brought to rest.
-    distance : float or (2,) floats
+    distance : float, (2,) or (3,) floats
         m, > 0 along the excitation axis y; a 2-vector (along y, across) plans a
-        move in the plane (both axes free, the bounds per axis).
+        move in the plane (both axes free, the bounds per axis); a 3-vector (along y,
+        across, up: world Y, X, Z) a move in space (a RigidMove; z planned when nonzero).
     duration : float, optional
         s (> 0).  None: the shortest move; then max_velocity, max_acceleration or
         max_wave must bound it.
@@ -277,16 +321,27 @@ def rest_to_rest(
     engine : ``"reference"`` or ``"mujoco"``
         The engine whose run gives ``predicted``.
     max_tilt : float, optional
-        |φ| bound of a tilted move, rad (default 10°, the PitchWarning threshold).
+        |φ| bound of a tilted move, or the lean's tilt from the vertical, rad (default 10°,
+        the PitchWarning threshold).
     pivot : float
-        Pitch axis height above the quiescent c.g., m (tilt only; default 0).
+        Pitch axis height above the quiescent c.g., m (tilt; of a RigidMove the pivot, the
+        axes of its turn and lean; default 0).
     tank : optional
         The tank of a BauerModel, for the wave-height conversion (default: the
         cylinder's (2.7) with the model's frequency; a LiquidModel's own tank).
+    turn : float or Path, optional
+        Rotation about the tank's own (vertical) axis, RigidMotion's roll, rad: an angle is
+        planned from rest to rest as one more spline of the path's family (no rate bound); a
+        Path is followed as given (its time course fixed: ``duration`` must be None or its
+        own).  The result is a RigidMove.
+    lean : bool
+        Lean the tank into the apparent gravity p̈ + g e_Z (pitch and yaw in closed form from
+        the planned acceleration, inside the shooting); the tilt stays within ``max_tilt``
+        through a per-axis acceleration bound (:func:`lean_acceleration`).  A RigidMove.
 
     Returns
     -------
-    Move, TiltedMove or PlanarMove
+    Move, TiltedMove, PlanarMove or RigidMove
         An excitation (Prescribed, TankMotion) or a move in the plane, with
         ``predicted`` (peak and residual wave, m) and ``info`` (the optimizer's report).
 
@@ -300,8 +355,14 @@ def rest_to_rest(
     t_start = time.perf_counter()
     modes = modes_of(model)
     target = _distance(distance)
-    planar = len(target) == 2
     duration = _optional_positive("duration", duration)
+    if not isinstance(lean, bool):
+        raise ValueError(f"lean must be True or False (got {lean!r})")
+    turn_in, duration = _turn(turn, duration)
+    rigid = len(target) == 3 or turn is not None or lean
+    if rigid and len(target) == 3 and target[2] == 0.0:
+        target = target[:2]  # a move that does not lift plans no vertical axis
+    planar = len(target) == 2 and not rigid
     vmax = _optional_positive("max_velocity", max_velocity)
     amax = _optional_positive("max_acceleration", max_acceleration)
     mwave = _optional_positive("max_wave", max_wave)
@@ -309,36 +370,63 @@ def rest_to_rest(
     engine = v.choice("engine", engine, ENGINES)
     if not isinstance(tilt, bool):
         raise ValueError(f"tilt must be True or False (got {tilt!r})")
+    if tilt and rigid:
+        raise ValueError(
+            f"tilt must be False with a turn, a lean or a 3-vector distance (got turn={turn!r}, lean={lean!r}, "
+            f"distance={distance!r}): a RigidMove's pitch is its lean"
+        )
     if tilt and planar:
         raise ValueError(
             "tilt must be False for a move in the plane (distance a 2-vector): the tank pitches "
             "about one axis, normal to a straight move"
         )
     pivot = v.finite("pivot", pivot)
-    if max_tilt is not None and not tilt:
-        raise ValueError(f"max_tilt bounds a tilted move; give tilt=True with it (got max_tilt={max_tilt!r})")
+    if max_tilt is not None and not (tilt or lean):
+        raise ValueError(
+            f"max_tilt bounds a tilted or leaning move; give tilt=True or lean=True with it (got max_tilt={max_tilt!r})"
+        )
     tmax = (
         (PITCH_WARNING if max_tilt is None else v.in_range("max_tilt", max_tilt, 0.0, math.pi / 2, closed=False))
-        if tilt
+        if tilt or lean
         else None
     )
+    amax_given = amax
+    if lean:
+        assert tmax is not None
+        cap = lean_acceleration(tmax, min(len(target), 2), len(target) == 3, modes[0].gravity)
+        amax = cap if amax is None else min(amax, cap)
+    if rigid:
+        from ..motion import MAX_PIVOT
+
+        pivot = v.in_range("pivot", pivot, -MAX_PIVOT, MAX_PIVOT)
     if mwave is not None and resid is not None and resid > mwave:
         resid = mwave  # the wave after the move is a wave too
     L = float(np.max(np.abs(target)))
     T_bound = max(bound_limited_time(d, vmax, amax) for d in target)
+    lean_note = (
+        f" (max_tilt={tmax!r} rad of the lean caps it at {amax:.6g} m/s²)" if lean and amax != amax_given else ""
+    )
     if duration is not None and duration < T_bound:
         raise ValueError(
             f"duration must be at least {T_bound:.6g} s, the shortest any path takes within "
-            f"max_velocity={vmax} m/s and max_acceleration={amax} m/s² (got {duration!r} s)"
+            f"max_velocity={vmax} m/s and max_acceleration={amax} m/s²{lean_note} (got {duration!r} s)"
         )
     if duration is None and vmax is None and amax is None and mwave is None:
         raise ValueError(
             "duration must be given, or a bound that makes the shortest move finite: max_velocity, "
             "max_acceleration or max_wave (got none of them)"
         )
-    kind: Kind = "planar" if planar else "tilt" if tilt else "lateral"
+    kind: Kind = "rigid" if rigid else "planar" if planar else "tilt" if tilt else "lateral"
     opts = _Options(
-        tank=tank, pivot=pivot, max_velocity=vmax, max_acceleration=amax, max_wave=mwave, residual=resid, max_tilt=tmax
+        tank=tank,
+        pivot=pivot,
+        max_velocity=vmax,
+        max_acceleration=amax,
+        max_wave=mwave,
+        residual=resid,
+        max_tilt=tmax if tilt else None,
+        turn=turn_in,
+        lean=lean,
     )
 
     if duration is not None:
@@ -359,7 +447,7 @@ def rest_to_rest(
     if duration is not None and duration < T_family:
         raise ValueError(
             f"duration must be at least {T_family:.6g} s within max_velocity={vmax} m/s and max_acceleration="
-            f"{amax} m/s²: the shortest path of the planner's family (acceleration continuous, zero at both ends; "
+            f"{amax} m/s²{lean_note}: the shortest path of the planner's family (acceleration continuous, zero at both ends; "
             f"{M} spline intervals) takes that, any path at all {T_bound:.6g} s (got {duration!r} s)"
         )
     T_bound = max(T_bound, T_family)
@@ -469,6 +557,9 @@ def rest_to_rest(
         "residual": resid,
         "max_tilt": tmax,
         "tilt_weight": weight if kind == "tilt" else None,
+        "turn_rad": move.turn if isinstance(move, RigidMove) else None,
+        "lean": lean,
+        "peak_lean_rad": peak_lean(move) if isinstance(move, RigidMove) and lean else None,
         "planning_time_s": time.perf_counter() - t_start,
         "kind": kind,
     }
@@ -486,7 +577,7 @@ def _predicted(model: Model, move: PlannedMove, engine: Engine, tank: Tank | Non
         ) from None
 
 
-def _confirmed(move: Move | TiltedMove | PlanarMove, resid: float | None, mwave: float | None) -> bool:
+def _confirmed(move: Move | TiltedMove | PlanarMove | RigidMove, resid: float | None, mwave: float | None) -> bool:
     p = move.predicted
     ok = True
     if resid is not None:
@@ -542,7 +633,7 @@ def _shortest_min_jerk(
 
 def _make_move(
     prob: Problem, x: FloatArray, T_fixed: float | None, kind: Kind, vmax: float | None, amax: float | None
-) -> Move | TiltedMove | PlanarMove:
+) -> Move | TiltedMove | PlanarMove | RigidMove:
     """The Move (TiltedMove, PlanarMove) of the solution: end state exact, bounds exact."""
     cs, d, T = prob.split(x, T_fixed)
     A_rows = [prob.basis.integral[prob.free], prob.basis.moment[prob.free]]
@@ -552,12 +643,12 @@ def _make_move(
         # Project onto s'(1) = 0, s(1) = D_k/L exactly (SLSQP meets them to its tolerance).
         b = np.array([0.0, prob.unit[k]])
         c = c - A.T @ np.linalg.solve(A @ A.T, A @ c - b)
-        paths.append(spline_path(prob.full(c), T, prob.L, knots=prob.basis.knots))
+        paths.append(spline_path(prob.full(c), T, prob.scales[k], knots=prob.basis.knots))
     # Bounds: the hull keeps them to SLSQP's tolerance; a path over by that (or round-off) is run
     # slower until its exact peaks are within them.
     for _ in range(8):
         stretch = 1.0
-        for p in paths:
+        for p in paths[: prob.n_trans]:
             if amax is not None:
                 stretch = max(stretch, math.sqrt(p.peak_acceleration / amax))
             if vmax is not None:
@@ -568,6 +659,14 @@ def _make_move(
         paths = [_retime(p, stretch) for p in paths]
         T = T * stretch
     method = "optimized"
+    if kind == "rigid":
+        world: list[Path | None] = [None, None, None]
+        for k, p in zip((1, 0, 2), paths[: prob.n_trans]):
+            world[k] = p
+        turn = paths[prob.n_trans] if prob.turn is not None else prob.turn_path
+        return RigidMove.from_paths(
+            world[0], world[1], world[2], turn, lean=prob.lean, pivot=prob.ma.pivot, gravity=prob.ma.g, method=method
+        )
     if kind == "planar":
         return PlanarMove(
             Move.from_path(paths[0], method=method), Move.from_path(paths[1], method=method), method=method

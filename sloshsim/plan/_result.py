@@ -23,6 +23,7 @@ from .. import _validate as v
 from .._typing import ArrayLike, FloatArray
 from ..excitation import Excitation, Prescribed
 from ..motion import TankMotion
+from ..rigid import RigidMotion
 from ._path import Path, _path_of
 from ._planar import simulate_planar
 from ._wave import Model, measure, modes_of, wave_height
@@ -35,6 +36,7 @@ if TYPE_CHECKING:
     from .._typing import Tank
     from ..reference import Initial
     from ..trajectory import Trajectory
+    from ._rigid import RigidMove
     from ._shaper import Shaper
 
 #: The engine a move is simulated in.
@@ -265,7 +267,7 @@ class PlanarMove:
 
 
 #: A planned move (what :func:`predict` fills in).
-PlannedMove = TypeVar("PlannedMove", bound="Move | TiltedMove | PlanarMove")
+PlannedMove = TypeVar("PlannedMove", bound="Move | TiltedMove | PlanarMove | RigidMove")
 
 
 def _t_eval(model: Model, duration: float) -> FloatArray:
@@ -276,7 +278,7 @@ def _t_eval(model: Model, duration: float) -> FloatArray:
 
 def simulate(
     model: Model,
-    move: Excitation | TankMotion | PlanarMove,
+    move: Excitation | TankMotion | PlanarMove | RigidMotion,
     duration: float | None = None,
     *,
     engine: Engine = "reference",
@@ -284,7 +286,7 @@ def simulate(
     initial: Initial = "rest",
     **options: Any,
 ) -> Trajectory:
-    """Run ``move`` (any excitation, or a PlanarMove) from rest in ``engine``; a Trajectory.
+    """Run ``move`` (any excitation, a RigidMotion or RigidMove, or a PlanarMove) from rest in ``engine``; a Trajectory.
 
     ``duration`` defaults to the move plus SETTLE_PERIODS periods of the first mode; the
     samples to 60 per period of the fastest mode.  A PlanarMove runs in
@@ -303,7 +305,8 @@ def simulate(
         return simulate_planar(model, move, duration, engine=engine, t_eval=t_eval, **options)
     from .. import engines
 
-    return engines.simulate(engine, model, move, duration, initial=initial, t_eval=t_eval, **options)
+    # engines.simulate is typed for the motions every engine takes; both engines run a RigidMotion too.
+    return engines.simulate(engine, model, move, duration, initial=initial, t_eval=t_eval, **options)  # type: ignore[arg-type]
 
 
 def predict(model: Model, move: PlannedMove, *, engine: Engine = "reference", tank: Tank | None = None) -> PlannedMove:
@@ -314,7 +317,7 @@ def predict(model: Model, move: PlannedMove, *, engine: Engine = "reference", ta
 
 
 def wave_of(
-    move: Move | TiltedMove | PlanarMove, model: Model, tank: Tank | None = None
+    move: Move | TiltedMove | PlanarMove | RigidMove, model: Model, tank: Tank | None = None
 ) -> tuple[FloatArray, FloatArray] | None:
     """(t, wall wave height) of a predicted move's run."""
     if move.run is None:

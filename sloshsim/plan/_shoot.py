@@ -15,7 +15,11 @@ round-off.  Three sets of equations, all the reference engine's:
   on (η, ζ): the full equations (2.12–2.13) with a second forcing component, and
   their Jacobian, from :func:`sloshsim.dynamics.tangent`;
 * ``"tilt"``: lateral move and pitch, x = (η, η̇), the total system's exact
-  pitch kinematics (sloshsim._total_eqs), derivatives by complex step.
+  pitch kinematics (sloshsim._total_eqs), derivatives by complex step;
+* ``"rigid"``: any rigid motion, x = (η, ζ, η̇, ζ̇) in the tank frame, inputs the
+  drive (f, Ω, Ω̇) of :mod:`sloshsim._rigid_eqs` (the reference engine's equations
+  under a RigidMotion), derivatives by complex step; the map from a path's
+  parameters to the drive is :mod:`sloshsim.plan._rigid`'s.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from typing import TYPE_CHECKING, Literal, TypeAlias, get_args
 
 import numpy as np
 
+from .. import _rigid_eqs as reqs
 from .. import _total_eqs as eqs
 from .._typing import ArrayLike, FloatArray
 from ..dynamics import tangent
@@ -35,8 +40,8 @@ if TYPE_CHECKING:
 
 __all__ = ["ModeArrays", "KINDS", "N_INPUTS", "N_STATES", "rhs", "shoot"]
 
-#: The three sets of equations.
-Kind: TypeAlias = Literal["lateral", "planar", "tilt"]
+#: The four sets of equations.
+Kind: TypeAlias = Literal["lateral", "planar", "tilt", "rigid"]
 #: Every mode's state, as the forward pass holds it: one tuple of nx floats per mode.
 ModeStates: TypeAlias = Sequence[Sequence[float]]
 #: The forward pass's right-hand side: every mode's state rates at the inputs u.
@@ -45,9 +50,10 @@ Forward: TypeAlias = Callable[[ModeStates, Sequence[float]], Sequence[tuple[floa
 Derivatives: TypeAlias = tuple[FloatArray, FloatArray, FloatArray]
 
 KINDS: tuple[Kind, ...] = get_args(Kind)
-N_STATES: dict[Kind, int] = {"lateral": 2, "planar": 4, "tilt": 2}
-#: Inputs u: lateral F = −ÿ/a; planar (F_η, F_ζ); tilt (ÿ m/s², φ, φ̇, φ̈).
-N_INPUTS: dict[Kind, int] = {"lateral": 1, "planar": 2, "tilt": 4}
+N_STATES: dict[Kind, int] = {"lateral": 2, "planar": 4, "tilt": 2, "rigid": 4}
+#: Inputs u: lateral F = −ÿ/a; planar (F_η, F_ζ); tilt (ÿ m/s², φ, φ̇, φ̈); rigid the drive
+#: (f m/s², Ω rad/s, Ω̇ rad/s²), tank frame.
+N_INPUTS: dict[Kind, int] = {"lateral": 1, "planar": 2, "tilt": 4, "rigid": 9}
 
 
 class ModeArrays:
@@ -176,10 +182,44 @@ def _tilt(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
     return f, fx, fu
 
 
+def _rigid(ma: ModeArrays, x: FloatArray, u: FloatArray) -> Derivatives:
+    """Any rigid motion (sloshsim._rigid_eqs), q̈ = M⁻¹G − δ W q̇ as the reference engine forms it,
+    derivatives by complex step; broadcast over leading axes: x (..., N, 4), u (..., 9) = (f, Ω, Ω̇)."""
+    lead = x.shape[:-1]
+    h = 1j * _CS
+    # 14 evaluations at once: real, then +ih along η, ζ, η̇, ζ̇ and the nine inputs.
+    nd = 13
+    dirs = np.zeros((nd + 1, nd), dtype=complex)
+    dirs[np.arange(1, nd + 1), np.arange(nd)] = h
+    shape = (nd + 1,) + (1,) * len(lead)
+    q = [x[..., j][None] + dirs[:, j].reshape(shape) for j in range(4)]
+    us = [u[..., j : j + 1][None] + dirs[:, 4 + j].reshape(shape) for j in range(9)]
+    eta, zeta, de, dz = q
+    g1, g2 = reqs.slosh_rhs(ma.a, ma.C, ma.H, ma.pivot, ma.w, ma.alpha, ma.gamma, ma.p, ma.g, *q, *us)
+    proj = ma.c2 * (eta * g1 + zeta * g2) / (1.0 + ma.c2 * (eta * eta + zeta * zeta))
+    q1, q2 = g1 - proj * eta, g2 - proj * zeta
+    if np.ndim(ma.drag):
+        qv = eta * de + zeta * dz
+        dw = ma.drag * np.sqrt(de * de + dz * dz + ma.c2 * qv * qv)
+        q1, q2 = q1 - dw * de, q2 - dw * dz
+    d1, d2 = q1[1:].imag / _CS, q2[1:].imag / _CS  # (13, ..., N)
+    f = np.stack([x[..., 2], x[..., 3], q1[0].real, q2[0].real], axis=-1)
+    fx = np.zeros(x.shape + (4,))
+    fx[..., 0, 2] = 1.0
+    fx[..., 1, 3] = 1.0
+    fx[..., 2, :] = np.moveaxis(d1[:4], 0, -1)
+    fx[..., 3, :] = np.moveaxis(d2[:4], 0, -1)
+    fu = np.zeros(x.shape + (9,))
+    fu[..., 2, :] = np.moveaxis(d1[4:], 0, -1)
+    fu[..., 3, :] = np.moveaxis(d2[4:], 0, -1)
+    return f, fx, fu
+
+
 _RHS: dict[Kind, Callable[[ModeArrays, FloatArray, FloatArray], Derivatives]] = {
     "lateral": _lateral,
     "planar": _planar,
     "tilt": _tilt,
+    "rigid": _rigid,
 }
 
 
@@ -250,6 +290,25 @@ def _forward_tilt(ma: ModeArrays) -> Forward:
     return f
 
 
+def _forward_rigid(ma: ModeArrays) -> Forward:
+    params = [
+        (ma.a, float(C), float(H), ma.pivot, float(w), float(al), float(ga), int(p), ma.g)
+        for C, H, w, al, ga, p in zip(ma.C, ma.H, ma.w, ma.alpha, ma.gamma, ma.p)
+    ]
+    slosh = reqs.slosh_rhs
+
+    def f(states: ModeStates, u: Sequence[float]) -> Sequence[tuple[float, ...]]:
+        out = []
+        for (eta, zeta, de, dz), pr in zip(states, params):
+            g1, g2 = slosh(*pr, eta, zeta, de, dz, *u)
+            c2 = pr[1] * pr[1]
+            proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * (eta * eta + zeta * zeta))
+            out.append((de, dz, g1 - proj * eta, g2 - proj * zeta))
+        return out
+
+    return f
+
+
 def _with_drag(f: Forward, ma: ModeArrays) -> Forward:
     """``f`` with every mode's quadratic damping −δ W q̇ added to its accelerations (``f`` itself without drag).
 
@@ -280,6 +339,7 @@ _FORWARD: dict[Kind, Callable[[ModeArrays], Forward]] = {
     "lateral": _forward_lateral,
     "planar": _forward_planar,
     "tilt": _forward_tilt,
+    "rigid": _forward_rigid,
 }
 
 

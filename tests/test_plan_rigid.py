@@ -1,0 +1,171 @@
+"""Planning under any rigid motion (sloshsim.plan, kind "rigid"): the drive map against the planar kind
+and the gimbal, sensitivities against finite differences, the 3-D move with a turn in both engines, the lean."""
+
+import math
+
+import numpy as np
+import pytest
+
+import sloshsim
+from sloshsim import plan
+from sloshsim.plan._optimize import Problem
+from sloshsim.plan._rest import AT_REST
+from sloshsim.plan._rigid import drive, drive_jacobian, lean_angles
+from sloshsim.rigid import body_kinematics_from_angles
+
+TANK = sloshsim.CylindricalTank(radius=0.15, fill_height=0.3)
+MODEL = sloshsim.BauerModel.from_tank(TANK, gamma=0.01)
+G = MODEL.gravity
+
+
+def _x(prob, rng, T=0.9, spread=0.3):
+    x = np.concatenate(prob.min_jerk_coefficients())
+    return np.append(x + spread * rng.normal(size=x.size), T)
+
+
+def test_pure_translation_shoots_as_the_planar_kind_to_round_off():
+    # The same parameters through both kinds: the rigid kind's drive f = (ẍ, ÿ, g), Ω = Ω̇ = 0 in the
+    # generated equations against the planar kind's forcing −(ÿ, ẍ)/a: states and sensitivities agree.
+    liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01).with_modes(drag=0.4)
+    target = np.array([0.3, -0.2])
+    planar = Problem(liquid, liquid.modes, "planar", target, M=12, n=100)
+    rigid = Problem(liquid, liquid.modes, "rigid", target, M=12, n=100)
+    x = _x(planar, np.random.default_rng(1))
+    Xp, Sp = planar.evaluate(x, None)
+    Xr, Sr = rigid.evaluate(x, None)
+    assert np.max(np.abs(Xp[..., 0])) > 0.2  # nonlinear range
+    assert np.max(np.abs(Xr - Xp)) < 1e-13 * np.max(np.abs(Xp))  # measured 2e-15
+    assert np.max(np.abs(Sr - Sp)) < 1e-12 * np.max(np.abs(Sp))  # measured 1e-14
+    # The drive itself: f is the acceleration plus gravity, its Jacobian the identity on p̈.
+    T, U, dU = rigid.inputs(x, None)
+    _, Up, dUp = planar.inputs(x, None)
+    a = liquid.radius
+    assert np.array_equal(U[:, 3:], np.zeros_like(U[:, 3:])) and np.all(U[:, 2] == G)
+    assert np.max(np.abs(-U[:, [1, 0]] / a - Up)) < 1e-14 * np.max(np.abs(Up))
+    assert np.max(np.abs(-dU[:, [1, 0]] / a - dUp)) < 1e-14 * np.max(np.abs(dUp))
+
+
+def test_drive_is_the_gimbals_kinematics_and_the_lean_cancels_the_lateral_force():
+    rng = np.random.default_rng(0)
+    q = rng.normal(size=(20, 12))
+    u = drive(q, G, True)
+    phi, chi = lean_angles(q, G)
+    angles = np.column_stack([q[:, 9], q[:, 10], q[:, 11], *phi, *chi])
+    R, W, Wd = body_kinematics_from_angles(angles)
+    assert np.max(np.abs(u[:, 3:6] - W)) < 1e-14 and np.max(np.abs(u[:, 6:] - Wd)) < 1e-13
+    acc = q[:, :3] + [0.0, 0.0, G]
+    assert np.max(np.abs(u[:, :3] - np.einsum("nji,nj->ni", R, acc))) < 1e-13
+    # Leaning, the specific force is along the tank axis: (0, 0, |p̈ + g e_Z|).
+    assert np.max(np.abs(u[:, :2])) < 1e-14 * G
+    assert np.max(np.abs(u[:, 2] - np.linalg.norm(acc, axis=1))) < 1e-14 * G
+    # Complex-step Jacobian against central differences.
+    u0, du = drive_jacobian(q, G, True)
+    h = 1e-6
+    for j in range(12):
+        e = np.zeros(12)
+        e[j] = h
+        fd = (drive(q + e, G, True) - drive(q - e, G, True)) / (2 * h)
+        assert np.max(np.abs(fd - du[..., j])) < 1e-7 * max(1.0, np.max(np.abs(fd)))
+
+
+def test_lean_angle_rates_are_the_time_derivatives_of_the_angles():
+    # A given path leaned: the RigidMove's pitch and yaw rates and accelerations (jets from jerk and
+    # snap) against central differences of its angles.
+    path_y, path_x = plan.min_jerk(0.4, 1.0), plan.min_jerk(-0.2, 1.0)
+    move = plan.lean(x=path_x, y=path_y, turn=plan.min_jerk(1.0, 1.0), pivot=0.05)
+    t = np.linspace(0.05, 0.95, 37)
+    h = 1e-5
+    for name in ("pitch", "yaw"):
+        comp = move.component(name)
+        a0, ap, am = (np.asarray(comp.displacement(s)) for s in (t, t + h, t - h))
+        rate = (ap - am) / (2 * h)
+        acc = (ap - 2 * a0 + am) / h**2
+        assert np.max(np.abs(rate - comp.velocity(t))) < 1e-8 * np.max(np.abs(rate))
+        assert np.max(np.abs(acc - comp.acceleration(t))) < 1e-4 * np.max(np.abs(acc))
+    # The lean puts the axis along the apparent gravity at every sample.
+    k = move.body_kinematics(t, gravity=G)
+    f = k["specific_force"]
+    assert np.max(np.abs(f[:, :2])) < 1e-13 * G
+
+
+@pytest.mark.parametrize(("lean", "drag"), [(False, 0.0), (True, 0.4)])
+def test_rigid_sensitivities_are_the_derivatives_of_its_solution(lean, drag):
+    liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01)
+    if drag:
+        liquid = liquid.with_modes(drag=drag)
+    prob = Problem(
+        liquid, liquid.modes, "rigid", np.array([0.3, -0.2, 0.1]), M=8, n=60, turn=1.2, lean=lean, pivot=0.04
+    )
+    x = _x(prob, np.random.default_rng(2), spread=0.2)
+    X, S = prob.evaluate(x, None)
+    assert np.max(np.abs(X[..., :2])) > 0.05  # measured 0.06 leaning (the lean cancels most forcing), 0.2 not
+    h = 1e-6
+    worst = 0.0
+    for p in range(len(x)):
+        step = np.zeros_like(x)
+        step[p] = h
+        fd = (prob.evaluate(x + step, None)[0] - prob.evaluate(x - step, None)[0]) / (2 * h)
+        worst = max(worst, float(np.max(np.abs(fd - S[..., p])) / np.max(np.abs(fd))))
+    assert worst < 2e-7  # the central difference's own error
+
+
+def test_a_lift_and_no_turn_of_a_move_in_the_plane_is_the_planar_plan():
+    # (dy, dx, 0) with turn 0 plans no vertical axis and no turn: the same problem as the planar kind's
+    # through the rigid equations; SLSQP's iterates differ by round-off, its answers to its tolerance.
+    target = [0.4, 0.3]
+    pl = plan.rest_to_rest(MODEL, target, max_velocity=1.2, max_acceleration=4.0)
+    rg = plan.rest_to_rest(MODEL, [*target, 0.0], max_velocity=1.2, max_acceleration=4.0, turn=0.0)
+    assert isinstance(rg, plan.RigidMove) and rg.paths[2] is None and rg.paths[3] is None
+    assert rg.duration == pytest.approx(pl.duration, rel=1e-12)  # measured 4e-14
+    t = np.linspace(0.0, pl.duration, 101)
+    for a, b in ((pl.lateral.path, rg.paths[1]), (pl.cross.path, rg.paths[0])):
+        assert np.max(np.abs(a.acceleration(t) - b.acceleration(t))) < 1e-9 * 4.0  # measured 1e-11 m/s²
+    assert rg.predicted["residual_wave_m"] == pytest.approx(pl.predicted["residual_wave_m"], rel=1e-6)
+
+
+@pytest.mark.slow
+def test_3d_move_with_a_quarter_turn_and_a_lift_in_both_engines():
+    liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01)
+    target = np.array([0.4, 0.3, 0.2])
+    move = plan.rest_to_rest(liquid, target, max_velocity=1.2, max_acceleration=4.0, turn=math.pi / 2)
+    T = move.duration
+    x, y, z, turn = move.paths
+    for p, d in zip((y, x, z), target):
+        assert p is not None and p.y(T) == pytest.approx(d, abs=1e-15) and p.ydot(T) == 0.0
+        assert p.peak_acceleration <= 4.0 and p.peak_velocity <= 1.2
+    assert turn is not None and turn.y(T) == pytest.approx(math.pi / 2, abs=1e-15)
+    ref = plan.simulate(liquid, move, engine="reference")
+    mj = plan.simulate(liquid, move, engine="mujoco", t_eval=ref.t)
+    scale = np.max(np.abs(ref.modes[:, :, :2]))
+    assert np.max(np.abs(ref.modes[:, :, :2] - mj.modes[:, :, :2])) < 1e-4 * scale
+    assert np.max(np.abs(ref.zeta)) > 0.1  # the turn and the cross axis slosh ζ too
+    for run in (ref, mj):
+        got = plan.measure(run, T, liquid)
+        assert got["residual_wave_m"] < AT_REST * got["peak_wave_m"]
+
+
+def test_bad_input_is_refused_naming_the_parameter():
+    path = plan.min_jerk(1.0, 1.0)
+    cases = [
+        (dict(distance=[0.1, 0.2, 0.3, 0.4]), "distance"),
+        (dict(distance=[0.1, 0.2, 0.3], turn=math.nan), "turn"),
+        (dict(distance=[0.1, 0.2, 0.3], turn="90"), "turn"),
+        (dict(distance=0.3, turn=1.0, tilt=True), "tilt must be False"),
+        (dict(distance=0.3, lean=True, tilt=True), "tilt must be False"),
+        (dict(distance=0.3, lean=True, max_tilt=0.0, duration=1.0), "max_tilt"),
+        (dict(distance=0.3, lean=True, max_tilt=2.0, duration=1.0), "max_tilt"),
+        (dict(distance=0.3, lean=True, max_tilt=1e-3, duration=1.0), "max_tilt"),
+        (dict(distance=0.3, lean="yes", duration=1.0), "lean"),
+        (dict(distance=0.3, turn=path, duration=2.0), "duration must be the turn Path's"),
+        (dict(distance=[0.1, 0.2, 0.3], duration=1.0, pivot=10.0), "pivot"),
+        (dict(distance=0.3, duration=1.0, max_tilt=0.1), "max_tilt"),
+    ]
+    for kw, match in cases:
+        d = kw.pop("distance")
+        with pytest.raises(ValueError, match=match) as err:
+            plan.rest_to_rest(MODEL, d, **kw)
+        assert "\n" not in str(err.value)
+    with pytest.raises(ValueError, match="max_tilt must be at least"):
+        plan.lean(plan.min_jerk(0.4, 0.3), max_tilt=0.01)
+    with pytest.raises(ValueError, match="motion must give a translation"):
+        plan.lean(turn=path)

@@ -18,6 +18,14 @@ MODEL = sloshsim.BauerModel.from_tank(TANK, gamma=0.01)
 G = MODEL.gravity
 
 
+def _septic(D, T):
+    """The rest-to-rest septic D (35u⁴ − 84u⁵ + 70u⁶ − 20u⁷), u = t/T: rate, acceleration and jerk zero at both ends."""
+    from scipy.interpolate import PPoly
+
+    c = np.array([-20.0, 70.0, -84.0, 35.0, 0.0, 0.0, 0.0, 0.0]) * D / T ** np.arange(7, -1, -1)
+    return plan.Path(PPoly(c[:, None], [0.0, T]))
+
+
 def _x(prob, rng, T=0.9, spread=0.3):
     x = np.concatenate(prob.min_jerk_coefficients())
     return np.append(x + spread * rng.normal(size=x.size), T)
@@ -71,7 +79,7 @@ def test_drive_is_the_gimbals_kinematics_and_the_lean_cancels_the_lateral_force(
 def test_lean_angle_rates_are_the_time_derivatives_of_the_angles():
     # A given path leaned: the RigidMove's pitch and yaw rates and accelerations (jets from jerk and
     # snap) against central differences of its angles.
-    path_y, path_x = plan.min_jerk(0.4, 1.0), plan.min_jerk(-0.2, 1.0)
+    path_y, path_x = _septic(0.4, 1.0), _septic(-0.2, 1.0)
     move = plan.lean(x=path_x, y=path_y, turn=plan.min_jerk(1.0, 1.0), pivot=0.05)
     t = np.linspace(0.05, 0.95, 37)
     h = 1e-5
@@ -157,7 +165,8 @@ def test_bad_input_is_refused_naming_the_parameter():
         (dict(distance=0.3, lean=True, max_tilt=1e-3, duration=1.0), "max_tilt"),
         (dict(distance=0.3, lean="yes", duration=1.0), "lean"),
         (dict(distance=0.3, turn=path, duration=2.0), "duration must be the turn Path's"),
-        (dict(distance=[0.1, 0.2, 0.3], duration=1.0, pivot=10.0), "pivot"),
+        (dict(distance=[0.1, 0.2, 0.3], duration=1.0, pivot=math.inf), "pivot"),
+        (dict(distance=[0.1, 0.2, 0.3], duration=1.0, pivot=2e4), "pivot"),
         (dict(distance=0.3, duration=1.0, max_tilt=0.1), "max_tilt"),
     ]
     for kw, match in cases:
@@ -165,7 +174,49 @@ def test_bad_input_is_refused_naming_the_parameter():
         with pytest.raises(ValueError, match=match) as err:
             plan.rest_to_rest(MODEL, d, **kw)
         assert "\n" not in str(err.value)
+    with pytest.raises(ValueError, match="y must have zero jerk at both ends"):
+        plan.lean(plan.min_jerk(0.4, 0.3))
     with pytest.raises(ValueError, match="max_tilt must be at least"):
-        plan.lean(plan.min_jerk(0.4, 0.3), max_tilt=0.01)
+        plan.lean(_septic(0.4, 0.6), max_tilt=0.01)
     with pytest.raises(ValueError, match="motion must give a translation"):
         plan.lean(turn=path)
+
+
+def test_leaning_planned_move_in_both_engines():
+    # A 3-D move with a quarter turn and a lift, leaned into the apparent gravity (pivot at the c.g.),
+    # against the same paths not leaned: the lean is inside the shooting, so the residual stays zero.
+    kw = dict(duration=1.5, max_acceleration=1.0, turn=math.pi / 2)
+    move = plan.rest_to_rest(MODEL, [0.4, 0.3, 0.2], lean=True, **kw)
+    assert move.leaning and move.info["peak_lean_rad"] <= sloshsim.motion.PITCH_WARNING  # measured 0.141
+    assert plan.peak_lean(move) == pytest.approx(move.info["peak_lean_rad"])
+    T = move.duration
+    t = np.linspace(0.0, T, 301)
+    f = move.body_kinematics(t, gravity=G)["specific_force"]
+    assert np.max(np.abs(f[:, :2])) < 1e-12 * G  # the tank feels no lateral force
+    # Starts and ends at rest, leaning upright: the path's jerk vanishes at the ends.
+    for name in ("pitch", "yaw"):
+        comp = move.component(name)
+        assert abs(comp.displacement(0.0)) < 1e-15 and abs(comp.velocity(T)) < 1e-12
+    upright = plan.RigidMove.from_paths(*move.paths).predict(MODEL)
+    ref = move.predicted
+    assert ref["residual_wave_m"] < AT_REST * ref["peak_wave_m"]  # measured 2.3e-9 m of 1.2e-3 m
+    # The lean cuts the peak wave 27-fold (measured 1.19e-3 m against 3.18e-2 m) on the same path.
+    assert ref["peak_wave_m"] < upright.predicted["peak_wave_m"] / 20
+    assert upright.predicted["residual_wave_m"] > 1e-3  # the path was planned for the leaning tank
+    mj = move.predict(MODEL, engine="mujoco")
+    # MuJoCo's fixed step on the lean's angular acceleration (a jump at every knot: the snap's) is first
+    # order there: its η departs by 3.3e-4 at the default step (1.3e-4 at 2e-4 s, 2.2e-5 at 5e-5 s) and its
+    # residual is 1.0e-4 m, against the reference's 2e-9 m and the upright tank's 1.4e-3 m.
+    assert np.max(np.abs(mj.run.modes[:, :, :2] - move.run.modes[:, :, :2])) < 1e-3
+    assert mj.predicted["residual_wave_m"] < 3e-4
+    assert mj.predicted["peak_wave_m"] < upright.predicted["peak_wave_m"] / 20
+
+
+def test_a_given_turn_path_fixes_the_duration():
+    turn = plan.min_jerk(math.pi / 2, 1.5)
+    move = plan.rest_to_rest(MODEL, [0.4, 0.3], turn=turn, max_acceleration=1.0)
+    assert move.duration == 1.5 and move.paths[3] is turn
+    t = np.linspace(0.0, 1.5, 31)
+    assert np.max(np.abs(move.roll.displacement(t) - turn.displacement(t))) < 1e-14  # Horner against PPoly: 2e-15
+    p = move.predicted
+    assert p["residual_wave_m"] < AT_REST * p["peak_wave_m"]  # measured 2.8e-8 m of 2.9e-2 m

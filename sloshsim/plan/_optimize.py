@@ -164,6 +164,10 @@ class Problem:
         b = self.basis
         self.B2 = b.design(self.tau)  # s'' basis at the stages
         self.free = np.arange(1, b.nb - 1)  # s''(0) = s''(1) = 0
+        if kind == "rigid" and lean:
+            # The lean's rate is a function of the jerk: s'''(0) = s'''(1) = 0 too, so that the tank
+            # starts and ends leaning at rest (no step in its angular velocity).
+            self.free = np.arange(2, b.nb - 2)
         self.K = len(self.free)
         if kind == "tilt":
             self.P0, self.P1, self.P2 = (b.design(self.tau, nu) for nu in (0, 1, 2))

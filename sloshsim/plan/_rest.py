@@ -62,6 +62,9 @@ TOLERANCE = 1e-7
 REFINEMENTS = 2
 #: residual=None asks every mode at rest: the engine's run must show below this fraction of the peak wave.
 AT_REST = 1e-5
+#: ... or below this fraction of the tank radius (a move that raises almost no wave: a lean about the
+#: slosh mass's height raises 1e-17 m, whose residual is the engine's round-off).
+AT_REST_FLOOR = 1e-9
 
 
 class _Options(TypedDict):
@@ -514,7 +517,7 @@ def rest_to_rest(
     # Warm refinements: the engine's run must confirm the optimizer's residual and peak.
     move = _predicted(model, _make_move(non, sol.x, T_fixed, kind, vmax, amax), engine, tank)
     refine = 0
-    while refine < REFINEMENTS and not _confirmed(move, resid, mwave):
+    while refine < REFINEMENTS and not _confirmed(move, resid, mwave, modes[0].radius):
         refine += 1
         M2, n2 = M, 2 * non.n
         non = build(False, M=M2, n=n2)
@@ -529,13 +532,13 @@ def rest_to_rest(
             sol = _rescue(non, sol, duration, resid, mwave)
             iters.append(sol.nit)
         move = _predicted(model, _make_move(non, sol.x, T_fixed, kind, vmax, amax), engine, tank)
-    if not _confirmed(move, resid, mwave):
+    if not _confirmed(move, resid, mwave, modes[0].radius):
         p = move.predicted
         if mwave is not None and p["peak_wave_m"] > mwave:
             name, got, asked = "max_wave", p["peak_wave_m"], mwave
         else:
             name, got = "residual", p["residual_wave_m"]
-            asked = resid if resid is not None else AT_REST * p["peak_wave_m"]
+            asked = resid if resid is not None else max(AT_REST * p["peak_wave_m"], AT_REST_FLOOR * modes[0].radius)
         raise ValueError(
             f"{name} must be met in the {engine} engine's run of the planned move: it gives "
             f"{got:.6g} m against {asked:.6g} m after {REFINEMENTS} refinements of the shooting; "
@@ -577,14 +580,16 @@ def _predicted(model: Model, move: PlannedMove, engine: Engine, tank: Tank | Non
         ) from None
 
 
-def _confirmed(move: Move | TiltedMove | PlanarMove | RigidMove, resid: float | None, mwave: float | None) -> bool:
+def _confirmed(
+    move: Move | TiltedMove | PlanarMove | RigidMove, resid: float | None, mwave: float | None, radius: float
+) -> bool:
     p = move.predicted
     ok = True
     if resid is not None:
         ok &= p["residual_wave_m"] <= resid
     else:
         # At rest: to the shooting's accuracy, a small fraction of the wave the move raised.
-        ok &= p["residual_wave_m"] <= AT_REST * p["peak_wave_m"]
+        ok &= p["residual_wave_m"] <= max(AT_REST * p["peak_wave_m"], AT_REST_FLOOR * radius)
     if mwave is not None:
         ok &= p["peak_wave_m"] <= mwave
     return bool(ok)

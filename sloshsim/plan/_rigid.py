@@ -409,7 +409,9 @@ def lean(
 ) -> RigidMove:
     """Any given translation leaned into its apparent gravity: a RigidMove whose pitch and yaw put
     the tank axis along p̈ + g e_Z at every instant (closed form, from the paths' acceleration,
-    jerk and snap).
+    jerk and snap).  Each path's jerk must vanish at its ends (else the lean's rate would step
+    there); a path leaned here is not replanned, so its residual wave is whatever the leaned
+    tank leaves (:meth:`RigidMove.predict` measures it).
 
     Parameters
     ----------
@@ -443,6 +445,18 @@ def lean(
     pt = _as_path("turn", turn) or pt
     if px is None and py is None and pz is None:
         raise ValueError("motion must give a translation to lean: a RigidMove, a Move or Path, or x, y, z (got none)")
+    for name, p in (("x", px), ("y", py), ("z", pz)):
+        if p is not None:
+            jerk = p.ppoly.derivative(3)
+            ends = np.abs(jerk(np.array([p.start, p.end])))
+            peak = float(np.max(np.abs(jerk(np.linspace(p.start, p.end, 2001)))))
+            if float(np.max(ends)) > 1e-9 * peak:
+                raise ValueError(
+                    f"{name} must have zero jerk at both ends to be leaned (the lean's rate is a function of "
+                    f"it: a jerk at an end steps the tank's angular velocity); its jerk there is "
+                    f"{float(np.max(ends)):.4g} m/s³ (plan the path with lean=True, or use a path whose "
+                    f"acceleration starts and ends flat)"
+                )
     out = RigidMove.from_paths(px, py, pz, pt, lean=True, pivot=pivot, gravity=gravity, method="given")
     peak = peak_lean(out)
     if max_tilt is not None and peak > v.in_range("max_tilt", max_tilt, 0.0, math.pi / 2, closed=False):

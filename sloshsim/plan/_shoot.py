@@ -300,7 +300,12 @@ def _forward_rigid(ma: ModeArrays) -> Forward:
     def f(states: ModeStates, u: Sequence[float]) -> Sequence[tuple[float, ...]]:
         out = []
         for (eta, zeta, de, dz), pr in zip(states, params):
-            g1, g2 = slosh(*pr, eta, zeta, de, dz, *u)
+            try:
+                g1, g2 = slosh(*pr, eta, zeta, de, dz, *u)
+            except OverflowError:
+                # A trial point of the optimizer far outside the model's domain (the powers of a float
+                # raise where its products give inf): NaN, as the other kinds' arithmetic gives there.
+                g1 = g2 = math.nan
             c2 = pr[1] * pr[1]
             proj = c2 * (eta * g1 + zeta * g2) / (1.0 + c2 * (eta * eta + zeta * zeta))
             out.append((de, dz, g1 - proj * eta, g2 - proj * zeta))

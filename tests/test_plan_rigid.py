@@ -131,12 +131,14 @@ def test_a_lift_and_no_turn_of_a_move_in_the_plane_is_the_planar_plan():
     assert rg.predicted["residual_wave_m"] == pytest.approx(pl.predicted["residual_wave_m"], rel=1e-6)
 
 
-@pytest.mark.slow
 def test_3d_move_with_a_quarter_turn_and_a_lift_in_both_engines():
+    # Two modes, a lift of 0.2 m (the effective gravity changes) and a 90° turn about the tank axis
+    # (the modes' frame turns under them) in 1 s: the residual at rest in both engines.
     liquid = sloshsim.LiquidModel.from_tank(TANK, n_modes=2, gamma=0.01)
     target = np.array([0.4, 0.3, 0.2])
-    move = plan.rest_to_rest(liquid, target, max_velocity=1.2, max_acceleration=4.0, turn=math.pi / 2)
+    move = plan.rest_to_rest(liquid, target, duration=1.0, max_velocity=1.2, max_acceleration=4.0, turn=math.pi / 2)
     T = move.duration
+    assert T == pytest.approx(1.0, rel=1e-12)
     x, y, z, turn = move.paths
     for p, d in zip((y, x, z), target):
         assert p is not None and p.y(T) == pytest.approx(d, abs=1e-15) and p.ydot(T) == 0.0
@@ -145,10 +147,11 @@ def test_3d_move_with_a_quarter_turn_and_a_lift_in_both_engines():
     ref = plan.simulate(liquid, move, engine="reference")
     mj = plan.simulate(liquid, move, engine="mujoco", t_eval=ref.t)
     scale = np.max(np.abs(ref.modes[:, :, :2]))
-    assert np.max(np.abs(ref.modes[:, :, :2] - mj.modes[:, :, :2])) < 1e-4 * scale
-    assert np.max(np.abs(ref.zeta)) > 0.1  # the turn and the cross axis slosh ζ too
+    assert np.max(np.abs(ref.modes[:, :, :2] - mj.modes[:, :, :2])) < 2e-5 * scale  # measured 2.0e-6
+    assert np.max(np.abs(ref.zeta)) > 0.1  # the turn and the cross axis slosh ζ too (measured 0.24)
     for run in (ref, mj):
         got = plan.measure(run, T, liquid)
+        # measured 1.1e-7 and 1.7e-7 m of a 5.8e-2 m peak
         assert got["residual_wave_m"] < AT_REST * got["peak_wave_m"]
 
 

@@ -73,7 +73,7 @@ def test_drive_is_the_gimbals_kinematics_and_the_lean_cancels_the_lateral_force(
         e = np.zeros(12)
         e[j] = h
         fd = (drive(q + e, G, True) - drive(q - e, G, True)) / (2 * h)
-        assert np.max(np.abs(fd - du[..., j])) < 1e-7 * max(1.0, np.max(np.abs(fd)))
+        assert np.max(np.abs(fd - du[..., j])) < 1.5e-8 * max(1.0, np.max(np.abs(fd)))  # measured 1.5e-9
 
 
 def test_lean_angle_rates_are_the_time_derivatives_of_the_angles():
@@ -88,8 +88,8 @@ def test_lean_angle_rates_are_the_time_derivatives_of_the_angles():
         a0, ap, am = (np.asarray(comp.displacement(s)) for s in (t, t + h, t - h))
         rate = (ap - am) / (2 * h)
         acc = (ap - 2 * a0 + am) / h**2
-        assert np.max(np.abs(rate - comp.velocity(t))) < 1e-8 * np.max(np.abs(rate))
-        assert np.max(np.abs(acc - comp.acceleration(t))) < 1e-4 * np.max(np.abs(acc))
+        assert np.max(np.abs(rate - comp.velocity(t))) < 3e-8 * np.max(np.abs(rate))  # measured 4e-9
+        assert np.max(np.abs(acc - comp.acceleration(t))) < 6e-5 * np.max(np.abs(acc))  # measured 6e-6
     # The lean puts the axis along the apparent gravity at every sample.
     k = move.body_kinematics(t, gravity=G)
     f = k["specific_force"]

@@ -223,3 +223,26 @@ def test_a_given_turn_path_fixes_the_duration():
     assert np.max(np.abs(move.roll.displacement(t) - turn.displacement(t))) < 1e-14  # Horner against PPoly: 2e-15
     p = move.predicted
     assert p["residual_wave_m"] < AT_REST * p["peak_wave_m"]  # measured 2.8e-8 m of 2.9e-2 m
+
+
+def test_cli_plan_with_a_lift_a_turn_and_the_lean(tmp_path, capsys):
+    import json
+
+    from sloshsim import cli
+
+    out = tmp_path / "move.csv"
+    argv = ["plan", "--distance", "0.3", "--lift", "0.1", "--turn", "1.5", "--lean", "--duration", "1.5"]
+    code = cli.main([*argv, "--max-acceleration", "1", "--rate", "200", "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    result = json.loads(captured.out)
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t_s", "x_m", "vx_m_s", "ax_m_s2"] and header[-3] == "roll_rad" and len(header) == 19
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data[-1, 0] == pytest.approx(1.5) and data[-1, 4] == pytest.approx(0.3, abs=1e-15)
+    assert data[-1, 7] == pytest.approx(0.1, abs=1e-15) and data[-1, 16] == pytest.approx(1.5, abs=1e-15)
+    assert np.max(np.abs(data[:, 10])) > 0.01  # it leans
+    assert result["method"] == "optimized+lean" and result["planner"]["kind"] == "rigid"
+    assert result["predicted"]["residual_wave_m"] < AT_REST * result["predicted"]["peak_wave_m"]
+    assert cli.main(["plan", "--distance", "0.3", "--lean", "--shaper", "zvd", "--out", str(out)]) == 2
+    assert "--lean" in capsys.readouterr().err

@@ -66,6 +66,18 @@ def add_plan(sub: Subparsers) -> None:
     )
     g.add_argument("--tilt", action="store_true", help="also plan the tank's pitch (tilting into the acceleration)")
     g.add_argument(
+        "--lift", type=_number("finite", "m"), metavar="M", help="also move up by this much, m (a move in space)"
+    )
+    g.add_argument(
+        "--turn",
+        type=_number("finite", "rad"),
+        metavar="RAD",
+        help="also turn the tank about its own axis by this angle, rad (planned from rest to rest)",
+    )
+    g.add_argument(
+        "--lean", action="store_true", help="lean the tank into the apparent gravity (pitch and yaw in closed form)"
+    )
+    g.add_argument(
         "--pivot",
         type=_number("finite", "m"),
         metavar="M",
@@ -115,13 +127,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     # The model a run of these settings simulates (--modes is s.modes): every model
     # option of the settings, the sphere's damper of a --config too, reaches the planner.
     model = s.system
-    if args.pivot is not None and not args.tilt:
-        raise ValueError(f"--pivot is the axis of the tilt: give it with --tilt (got --pivot {args.pivot:g})")
+    rigid = args.lift is not None or args.turn is not None or args.lean
+    if args.pivot is not None and not (args.tilt or rigid):
+        raise ValueError(
+            f"--pivot is the axis of the tilt, the turn and the lean: give it with --tilt, --lift, --turn or "
+            f"--lean (got --pivot {args.pivot:g})"
+        )
     if args.shaper:
-        if args.tilt or args.max_wave is not None or args.residual is not None:
+        if args.tilt or rigid or args.max_wave is not None or args.residual is not None:
             raise ValueError(
-                "--shaper shapes a minimum-jerk move: --tilt, --max-wave and --residual are the "
-                "optimizer's (leave out --shaper for them)"
+                "--shaper shapes a minimum-jerk move: --tilt, --lift, --turn, --lean, --max-wave and --residual "
+                "are the optimizer's (leave out --shaper for them)"
             )
         base = (
             args.duration
@@ -143,12 +159,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             raise ValueError("--insensitivity is the EI shaper's: give it with --shaper ei")
         move = plan.rest_to_rest(
             model,
-            args.distance,
+            [args.distance, 0.0, args.lift] if args.lift is not None else args.distance,
             duration=args.duration,
             max_wave=args.max_wave,
             residual=args.residual,
             tilt=args.tilt,
-            pivot=s.pivot if args.tilt else 0.0,
+            turn=args.turn,
+            lean=args.lean,
+            pivot=s.pivot if args.tilt or rigid else 0.0,
             engine=args.engine,
             tank=s.tank,
             max_velocity=args.max_velocity,

@@ -323,6 +323,22 @@ class RigidMove(RigidMotion):
         return np.array([0.0 if p is None else p.distance for p in (y, x, z)])
 
     @property
+    def path(self) -> Path | None:
+        """The path along y (a straight move's own; None if y is still)."""
+        return self.paths[1]
+
+    def columns(self, t: ArrayLike) -> tuple[list[str], FloatArray]:
+        """CSV header names and the (len(t), 19) values: t, then each of x, y, z, pitch, yaw, roll
+        with its rate and acceleration (m, m/s, m/s²; rad, rad/s, rad/s²)."""
+        t = np.asarray(t, float)
+        names = ["t_s"]
+        for c in ("x", "y", "z"):
+            names += [f"{c}_m", f"v{c}_m_s", f"a{c}_m_s2"]
+        for c in ("pitch", "yaw", "roll"):
+            names += [f"{c}_rad", f"{c}_rate_rad_s", f"{c}_acc_rad_s2"]
+        return names, np.column_stack([t, self.sample(t)])
+
+    @property
     def turn(self) -> float:
         """The turn, rad."""
         t = self.paths[3]

@@ -246,3 +246,17 @@ def test_cli_plan_with_a_lift_a_turn_and_the_lean(tmp_path, capsys):
     assert result["predicted"]["residual_wave_m"] < AT_REST * result["predicted"]["peak_wave_m"]
     assert cli.main(["plan", "--distance", "0.3", "--lean", "--shaper", "zvd", "--out", str(out)]) == 2
     assert "--lean" in capsys.readouterr().err
+
+
+def test_a_rigid_move_plots_and_writes_its_dict(tmp_path):
+    import json
+
+    move = plan.lean(x=_septic(-0.2, 1.0), y=_septic(0.3, 1.0), turn=plan.min_jerk(1.0, 1.0)).predict(MODEL)
+    assert move.duration == 1.0 and np.allclose(move.distance, [0.3, -0.2, 0.0]) and move.turn == 1.0
+    fig = move.plot(tmp_path / "m.png")
+    assert (tmp_path / "m.png").stat().st_size > 0 and len(fig.axes) == 3
+    d = json.loads(json.dumps(move.to_dict()))
+    assert d["type"] == "RigidMove" and d["lean"] and d["predicted"]["engine"] == "reference"
+    # The translations and the turn are tables; the lean's angles are functions of them.
+    rebuilt = sloshsim.RigidMotion.from_dict({k: d[k] for k in ("x", "y", "z", "roll", "pivot")})
+    assert rebuilt is not None and rebuilt.roll.displacement(1.0) == pytest.approx(1.0, abs=1e-15)

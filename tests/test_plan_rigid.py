@@ -260,3 +260,18 @@ def test_a_rigid_move_plots_and_writes_its_dict(tmp_path):
     # The translations and the turn are tables; the lean's angles are functions of them.
     rebuilt = sloshsim.RigidMotion.from_dict({k: d[k] for k in ("x", "y", "z", "roll", "pivot")})
     assert rebuilt is not None and rebuilt.roll.displacement(1.0) == pytest.approx(1.0, abs=1e-15)
+
+
+def test_leaning_about_the_masss_height_leaves_it_unforced():
+    # With f along the axis, what forces a mode is (H − z_P) Ω̇ and (H − z_P) Ω Ω: a pivot at the
+    # mode's height leaves η ≡ 0 an exact solution.  Its end-state rows are round-off, left out of
+    # SLSQP's problem (kept, they cost 2 × 200 iterations).
+    import time
+
+    t0 = time.perf_counter()
+    move = plan.rest_to_rest(
+        MODEL, [0.4, 0.3, 0.2], duration=1.5, max_acceleration=1.0, turn=math.pi / 2, lean=True, pivot=MODEL.height
+    )
+    assert time.perf_counter() - t0 < 20.0  # measured 0.6 s
+    assert move.predicted["peak_wave_m"] < 1e-12  # measured 3.6e-17 m
+    assert move.pivot == MODEL.height

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, TypedDict
 
 import numpy as np
+import numpy.typing as npt
 from scipy.interpolate import BSpline
 from scipy.optimize import minimize
 
@@ -49,6 +50,9 @@ KS_RHO = 200.0
 #: The peak-wave bound holds at the RK4 nodes with this margin (the wave between nodes rises by about
 #: (ωh)²/8 = 0.3 % at 40 steps per period).
 NODE_MARGIN = 0.005
+#: An end-state row of a leaning move whose value and gradient are below this (units of 1 % of the
+#: radius, per unit coefficient) is not forced by the path (Problem._forced_rows).
+UNFORCED = 1e-9
 #: Weight of the pitch's smoothness, mean (φ'')² per (1°)² · 100, against the lateral path's ∫ s''².
 TILT_WEIGHT = 1e-3
 
@@ -417,13 +421,23 @@ class Problem:
 
         cons: list[Constraint] = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
         if self.residual is None:
-            cons.append(
-                {
-                    "type": "eq",
-                    "fun": lambda x: self.terminal(x, T_fixed)[0],
-                    "jac": lambda x: self.terminal(x, T_fixed)[1],
-                }
-            )
+            rows = self._forced_rows(x0, T_fixed)
+            if rows is None:
+                cons.append(
+                    {
+                        "type": "eq",
+                        "fun": lambda x: self.terminal(x, T_fixed)[0],
+                        "jac": lambda x: self.terminal(x, T_fixed)[1],
+                    }
+                )
+            elif len(rows):
+                cons.append(
+                    {
+                        "type": "eq",
+                        "fun": lambda x: self.terminal(x, T_fixed)[0][rows],
+                        "jac": lambda x: self.terminal(x, T_fixed)[1][rows],
+                    }
+                )
         else:
             R = float(self.residual)
             delta = 1e-3 * R / len(self.modes)
@@ -489,6 +503,21 @@ class Problem:
             T=self.split(x, T_fixed)[2],
             fun=float(res.fun),
         )
+
+    def _forced_rows(self, x0: ArrayLike, T_fixed: float | None) -> npt.NDArray[np.intp] | None:
+        """The rigid kind's end-state rows that the path moves (None: all of them, every other kind).
+
+        A leaning tank whose pivot is at a mode's height does not force that mode at all (η ≡ 0 is
+        an exact solution): its rows are zero to round-off with a round-off gradient, which SLSQP's
+        QP cannot take (it spends every iteration); they hold for any path and are left out.
+        """
+        if self.kind != "rigid" or not self.lean:
+            return None
+        z, dz = self.terminal(np.asarray(x0, dtype=float), T_fixed)
+        cols = dz[:, : self.K * self.axes]
+        # In the rows' units (1 % of the radius per unit coefficient, of order 1 to 100 when forced).
+        keep = (np.max(np.abs(cols), axis=1) > UNFORCED) | (np.abs(z) > UNFORCED)
+        return np.flatnonzero(keep)
 
     def _whitening(
         self,

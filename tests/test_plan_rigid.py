@@ -202,7 +202,7 @@ def test_leaning_planned_move_in_both_engines():
         assert abs(comp.displacement(0.0)) < 1e-15 and abs(comp.velocity(T)) < 1e-12
     upright = plan.RigidMove.from_paths(*move.paths).predict(MODEL)
     ref = move.predicted
-    assert ref["residual_wave_m"] < AT_REST * ref["peak_wave_m"]  # measured 2.3e-9 m of 1.2e-3 m
+    assert ref["residual_wave_m"] < AT_REST * ref["peak_wave_m"]  # measured 1.8e-9 m of 1.2e-3 m
     # The lean cuts the peak wave 27-fold (measured 1.19e-3 m against 3.18e-2 m) on the same path.
     assert ref["peak_wave_m"] < upright.predicted["peak_wave_m"] / 20
     assert upright.predicted["residual_wave_m"] > 1e-3  # the path was planned for the leaning tank

@@ -164,6 +164,10 @@ class Problem:
             self.scales.append(self.turn)
         self.basis = Basis(M)
         self.n = int(n)
+        if kind == "rigid" and lean:
+            # The lean's angular acceleration follows the snap, continuous but with a kink at every
+            # knot: knots on RK4 nodes keep the steps' order (inside a step a kink costs it).
+            self.n = int(M) * math.ceil(self.n / int(M))
         self.tau = np.linspace(0.0, 1.0, 2 * self.n + 1)  # nodes and midpoints
         b = self.basis
         self.B2 = b.design(self.tau)  # s'' basis at the stages

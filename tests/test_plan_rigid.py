@@ -207,8 +207,8 @@ def test_leaning_planned_move_in_both_engines():
     assert ref["peak_wave_m"] < upright.predicted["peak_wave_m"] / 20
     assert upright.predicted["residual_wave_m"] > 1e-3  # the path was planned for the leaning tank
     mj = move.predict(MODEL, engine="mujoco")
-    # MuJoCo's fixed step on the lean's angular acceleration (a jump at every knot: the snap's) is first
-    # order there: its η departs by 3.3e-4 at the default step (1.3e-4 at 2e-4 s, 2.2e-5 at 5e-5 s) and its
+    # MuJoCo's fixed step on the lean's angular acceleration (a jump at both ends, a kink at every knot:
+    # the snap's) is of low order there: its η departs by 3.3e-4 at the default step (1.3e-4 at 2e-4 s, 2.2e-5 at 5e-5 s) and its
     # residual is 1.0e-4 m, against the reference's 2e-9 m and the upright tank's 1.4e-3 m.
     assert np.max(np.abs(mj.run.modes[:, :, :2] - move.run.modes[:, :, :2])) < 1e-3
     assert mj.predicted["residual_wave_m"] < 3e-4

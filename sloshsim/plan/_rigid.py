@@ -14,7 +14,8 @@ f = Rᵀ a and the gimbal's body rates.  The map is complex-safe arithmetic, so
 
 The lean's rates need the path's jerk and its acceleration the snap (the angles are
 functions of p̈); the cubic-spline acceleration makes the snap piecewise linear,
-discontinuous at the knots (the engines restart there).
+continuous with a kink at every knot, and nonzero at the ends (the angular acceleration
+jumps there; the engines restart at the knots).
 """
 
 from __future__ import annotations

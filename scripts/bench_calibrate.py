@@ -245,10 +245,10 @@ def ablations():
             f"harmonic balance {100 * res.hb_error:.2f} % off the exact orbits at A <= "
             f"{res.measured.amplitude.max():.2f}"
         )
-    saved = _backbone._HARMONICS
+    saved = _backbone._FORCE_HARMONICS
     try:
-        for harmonics in ((1, 3), (1, 3, 5)):
-            _backbone._HARMONICS = harmonics
+        for harmonics in ((1, 3), (1, 3, 5), (1, 3, 5, 7, 9)):
+            _backbone._FORCE_HARMONICS = harmonics
             z = []
             for seed in range(6):
                 dec = calibrate.synthetic_record(
@@ -261,7 +261,7 @@ def ablations():
                 f"{' '.join(f'{v:+.2f}' for v in z)} (RMS {np.sqrt(np.mean(np.square(z))):.2f})"
             )
     finally:
-        _backbone._HARMONICS = saved
+        _backbone._FORCE_HARMONICS = saved
 
 
 def global_stage():

@@ -73,88 +73,136 @@ class MeasuredBackbone:
 
 _METHOD = (
     "sliding damped-sine fits: in consecutive, non-overlapping segments of {periods:g} natural periods "
-    "the signal is fitted by c + sum over k = 1, 3, 5 of exp(-k (s u + s' u^2/2)) (a_k cos k phi + b_k sin k phi), "
-    "phi = w u + w' u^2/2, u = t - t_c (Levenberg-Marquardt, started from the previous segment); w is the instantaneous "
+    "the signal is fitted by c + sum over k = 1, 3, 5 (a force: 1, 3, ..., 9) of exp(-k (s u + s' u^2/2) - d_k u) "
+    "(a_k cos k phi + b_k sin k phi), phi = w u + w' u^2/2, u = t - t_c, d_1 = 0 and, for a force, d_k free where "
+    "harmonic k is at least 10 standard errors, else 0 (Levenberg-Marquardt, started from the previous segment); "
+    "w is the instantaneous "
     "frequency, sqrt(a_1^2 + b_1^2) the first-harmonic amplitude at the centre t_c and s the local decay rate, "
     "each with its standard error from the local fit"
 )
 
 
-#: Odd harmonics in the local model of a segment (the motion is odd in η: no even ones).
+#: Odd harmonics in the local model of a segment of a wave (the motion is odd in η: no even ones).
 _HARMONICS = (1, 3, 5)
+#: Those of a force: ∝ η̈, it carries the k-th harmonic k² times stronger than η (docs/calibration.md §4).
+_FORCE_HARMONICS = (1, 3, 5, 7, 9)
+#: A harmonic's decay rate is freed when its amplitude is at least this many standard errors.
+_FREE_RATE_SNR = 10.0
 
 
 def _segment_fit(
-    t: FloatArray, y: FloatArray, tc: float, w0: float, s0: float
+    t: FloatArray,
+    y: FloatArray,
+    tc: float,
+    w0: float,
+    s0: float,
+    harmonics: Sequence[int] = _HARMONICS,
+    free_rates: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Damped-sine fit of one segment with its odd harmonics; (params, standard errors, covariance) or None.
 
-    Model: c + Σ_k e^(−k(στ + ½κτ²)) (a_k cos k(ωτ + ½χτ²) + b_k sin k(ωτ + ½χτ²)), k = 1, 3, 5,
-    τ = t − t_c.  The harmonics (∝ A^k, so decaying k times as fast) are the motion's own: left
+    Model: c + Σ_k e^(−(kσ + Δ_k)τ − ½kκτ²) (a_k cos k(ωτ + ½χτ²) + b_k sin k(ωτ + ½χτ²)),
+    k in ``harmonics``, τ = t − t_c, Δ_1 = 0.  The harmonics are the motion's own: left
     out, they leak into the first harmonic of a segment that is not a whole number
     of periods, and a force, ∝ η̈, carries the k-th k² times stronger than η.
     χ = ω̇ and κ = σ̇ are the segment's chirp and the change of its decay rate: under drag σ
     falls with the amplitude, and a fixed σ and ω left the curved envelope and the chirp to
     bias ω by up to 5e-4 of itself, by how the segment met the period.
-    Params (ω, σ, χ, κ, a1, b1, a3, b3, a5, b5, c).
+
+    Δ_k = 0 (a harmonic ∝ A^k decays k times as fast) unless ``free_rates``: then the model is
+    fitted once so, and again with Δ_k free for each harmonic k > 1 whose amplitude is at least
+    :data:`_FREE_RATE_SNR` standard errors.  The force's harmonics do not decay at k σ_R: the
+    k-th of η̈ is k²ω²A_k, decaying at about (k + 2 d ln ω/d ln A) σ_A where the first decays at
+    σ_R = (1 + 2 d ln ω/d ln A) σ_A, and tied to kσ_R the strong third harmonic (17 % of the
+    first at A = 0.32) pulls σ off the first harmonic's.  Freed, σ is the first harmonic's own.
+    Harmonics at or above 0.9 of the Nyquist frequency (from the sample spacing and ``w0``) are left out.
+    Params (ω, σ, χ, κ, a1, b1, a3, b3, …, c), the Δ_k not among them.
     """
     from scipy.optimize import least_squares
 
     tt = t - tc
-    ks = np.array(_HARMONICS, dtype=float)
+    if len(t) > 1:
+        nyquist = math.pi / float(np.median(np.diff(t)))
+        harmonics = [k for k in harmonics if k == 1 or k * w0 < 0.9 * nyquist]
+    ks = np.array(harmonics, dtype=float)
+    nh = len(ks)
     ku = np.outer(tt, ks)
     ku2 = 0.5 * np.outer(tt * tt, ks)
 
-    def parts(p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        w, s, chi, kap = p[0], p[1], p[2], p[3]
-        e = np.exp(-(ku * s + ku2 * kap))
-        ph = ku * w + ku2 * chi
-        return e, np.cos(ph), np.sin(ph)
+    def run(free: Sequence[int], x0: FloatArray | None) -> tuple[Any, FloatArray, FloatArray] | None:
+        """Fit with Δ_j free for the harmonic indices ``free``; (result, params, covariance) or None."""
+        nd = len(free)
+        o = 4 + nd
 
-    def basis(p: FloatArray) -> FloatArray:
-        e, c, sn = parts(p)
-        cols = []
-        for j in range(len(ks)):
-            cols += [e[:, j] * c[:, j], e[:, j] * sn[:, j]]
-        return np.column_stack(cols + [np.ones_like(tt)])
+        def parts(p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+            w, s, chi, kap = p[0], p[1], p[2], p[3]
+            ex = ku * s + ku2 * kap
+            for i, j in enumerate(free):
+                ex[:, j] += tt * p[4 + i]
+            return np.exp(-ex), np.cos(ku * w + ku2 * chi), np.sin(ku * w + ku2 * chi)
 
-    nl0 = np.array([w0, s0, 0.0, 0.0])
-    coef, *_ = np.linalg.lstsq(basis(nl0), y, rcond=None)
+        def basis(p: FloatArray) -> FloatArray:
+            e, c, sn = parts(p)
+            cols = []
+            for j in range(nh):
+                cols += [e[:, j] * c[:, j], e[:, j] * sn[:, j]]
+            return np.column_stack(cols + [np.ones_like(tt)])
 
-    def fun(p: FloatArray) -> FloatArray:
-        return basis(p) @ p[4:] - y
+        def fun(p: FloatArray) -> FloatArray:
+            return basis(p) @ p[o:] - y
 
-    def jac(p: FloatArray) -> FloatArray:
-        e, c, sn = parts(p)
-        a, b = p[4:-1:2], p[5:-1:2]
-        osc = e * (a * c + b * sn)
-        quad = e * (-a * sn + b * c)
-        return np.column_stack(
-            [
+        def jac(p: FloatArray) -> FloatArray:
+            e, c, sn = parts(p)
+            a, b = p[o:-1:2], p[o + 1 : -1 : 2]
+            osc = e * (a * c + b * sn)
+            quad = e * (-a * sn + b * c)
+            cols = [
                 np.sum(ku * quad, axis=1),
                 -np.sum(ku * osc, axis=1),
                 np.sum(ku2 * quad, axis=1),
                 -np.sum(ku2 * osc, axis=1),
-                basis(p),
             ]
-        )
+            cols += [-tt * osc[:, j] for j in free]
+            return np.column_stack(cols + [basis(p)])
 
-    res = least_squares(fun, np.concatenate([nl0, coef]), jac=jac, method="lm", xtol=1e-12, ftol=1e-12)
-    if not res.success:
-        return None
-    r = res.fun
-    dof = len(t) - len(res.x)
-    if dof <= 0:
-        return None
-    s2 = float(r @ r) / dof
-    J = res.jac
-    if not isinstance(J, np.ndarray):  # "lm" with a Jacobian function returns it as an array
-        raise TypeError(f"least_squares returned a {type(J).__name__} Jacobian, not an array")
-    try:
-        cov = s2 * np.linalg.inv(J.T @ J)
-    except np.linalg.LinAlgError:
-        return None
-    return res.x, np.sqrt(np.maximum(np.diag(cov), 0.0)), cov
+        if x0 is None:
+            nl0 = np.array([w0, s0, 0.0, 0.0])
+            coef, *_ = np.linalg.lstsq(basis(nl0), y, rcond=None)
+            x0 = np.concatenate([nl0, coef])
+        res = least_squares(fun, x0, jac=jac, method="lm", xtol=1e-12, ftol=1e-12)
+        if not res.success:
+            return None
+        dof = len(t) - len(res.x)
+        if dof <= 0:
+            return None
+        J = res.jac
+        if not isinstance(J, np.ndarray):  # "lm" with a Jacobian function returns it as an array
+            raise TypeError(f"least_squares returned a {type(J).__name__} Jacobian, not an array")
+        try:
+            cov = float(res.fun @ res.fun) / dof * np.linalg.inv(J.T @ J)
+        except np.linalg.LinAlgError:
+            return None
+        # Back to the layout without the Δ_k.
+        keep = np.r_[0:4, o : len(res.x)]
+        return res, res.x[keep], cov[np.ix_(keep, keep)]
+
+    tied = run((), None)
+    if tied is None or not free_rates:
+        return None if tied is None else (tied[1], np.sqrt(np.maximum(np.diag(tied[2]), 0.0)), tied[2])
+    x, cov = tied[1], tied[2]
+    free = []
+    for j in range(1, nh):
+        i = 4 + 2 * j
+        amp = math.hypot(x[i], x[i + 1])
+        g = np.array([x[i], x[i + 1]]) / amp if amp > 0 else np.zeros(2)
+        amp_se = math.sqrt(max(float(g @ cov[i : i + 2, i : i + 2] @ g), 0.0))
+        if amp > _FREE_RATE_SNR * amp_se:
+            free.append(j)
+    if free:
+        freed = run(free, np.concatenate([x[:4], np.zeros(len(free)), x[4:]]))
+        if freed is not None:
+            x, cov = freed[1], freed[2]
+    return x, np.sqrt(np.maximum(np.diag(cov), 0.0)), cov
 
 
 def measure_backbone(
@@ -216,6 +264,7 @@ def measure_backbone(
     t = np.asarray(t, dtype=float)
     y = np.asarray(signal, dtype=float)
     L = periods * 2 * math.pi / omega
+    harmonics = _HARMONICS if kind == "wave" else _FORCE_HARMONICS
     out: dict[str, list[float]] = {k: [] for k in ("time", "A", "A_se", "w", "w_se", "s", "s_se")}
     w, s = omega, decay_guess
     t0 = t[0]
@@ -226,7 +275,7 @@ def measure_backbone(
             continue
         ts, ys = t[sel], y[sel]
         tc = 0.5 * (ts[0] + ts[-1])
-        fit = _segment_fit(ts, ys, tc, w, s)
+        fit = _segment_fit(ts, ys, tc, w, s, harmonics, free_rates=kind == "force")
         if fit is None:
             continue
         p, se, cov = fit

@@ -149,24 +149,52 @@ def response_rig_coverage(n: int, first: int = 0):
 
 
 def backbone_coverage(n: int):
-    """Backbones of n MuJoCo decays with fresh noise, from the wave and from the force."""
+    """Backbones of n MuJoCo decays with fresh noise, from the wave and from the force.
+
+    The seeds differ only in their noise, so the decay is simulated once and each seed adds
+    the noise :func:`calibrate.synthetic_record` would (the same generator, sizes and order:
+    the displacement's, the force's, the wave's; bit-identical records).
+    """
     bb = sloshsim.BauerModel.from_tank(TANK, alpha=0.55, C=2.0, gamma=0.004)
     move = calibrate.ResonantMove(0.006, bb.omega * 0.96, cycles=6, start=0.5)
+    clean = calibrate.synthetic_record(
+        bb,
+        move,
+        36.0,
+        tank=TANK,
+        rate=100.0,
+        wave_offset=1e-3,
+        force_offset=0.2,
+        displacement_noise=0.0,
+        force_noise=0.0,
+        wave_noise=0.0,
+    )
+
+    def noisy(seed: int) -> dict:
+        rng = np.random.default_rng(seed)
+        size = clean["t_s"].size
+        rec = dict(clean)
+        for column, sigma in (("y_m", 2e-5), ("force_N", 0.01), ("wave_m", 2e-4)):
+            rec[column] = clean[column] + sigma * rng.standard_normal(size)
+        return rec
+
     for signal in ("wave", "force"):
-        z = []
+        z, zg = [], []
         t0 = time.perf_counter()
         for seed in range(n):
-            dec = calibrate.synthetic_record(
-                bb, move, 36.0, tank=TANK, rate=100.0, wave_offset=1e-3, force_offset=0.2, seed=seed
-            )
-            res = calibrate.fit_backbone(dec, TANK, signal=signal, start={"C": 2.0})
+            res = calibrate.fit_backbone(noisy(seed), TANK, signal=signal, start={"C": 2.0})
             z.append([(res.params[k] - getattr(bb, k)) / res.half_width(k) for k in ("omega", "alpha", "gamma")])
-        z = np.array(z)
+            lo, hi = res.damping_slope_interval
+            zg.append(2 * res.damping_slope / (hi - lo))
+        z, zg = np.array(z), np.array(zg)
         print(
             f"  backbone from the {signal} ({time.perf_counter() - t0:.0f} s): rms z "
             f"{np.sqrt(np.mean(z**2, 0)).round(2)}, mean z {z.mean(0).round(2)}, outside "
             f"{np.sum(np.abs(z) > 1, 0)} of {n} for omega, alpha, gamma; truth inside "
-            f"{int(np.sum(np.abs(z) <= 1))} of {z.size}"
+            f"{int(np.sum(np.abs(z) <= 1))} of {z.size}; damping slope over its half-width: mean "
+            f"{zg.mean():+.2f}, rms {np.sqrt(np.mean(zg**2)):.2f}, amplitude-dependent {int(np.sum(np.abs(zg) > 1))} "
+            f"of {n}",
+            flush=True,
         )
 
 

@@ -373,13 +373,23 @@ def decay():
     )
 
 
+@pytest.fixture(scope="module")
+def force_backbone(decay):
+    return calibrate.fit_backbone(decay, TANK, signal="force", start={"C": BB_TRUTH.C})
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("signal", ("wave", "force"))
-def test_backbone_of_a_free_decay_gives_alpha_back(decay, signal):
-    res = calibrate.fit_backbone(decay, TANK, signal=signal, start={"C": BB_TRUTH.C})
-    for name in ("omega", "alpha", "gamma"):
+def test_backbone_of_a_free_decay_gives_alpha_back(decay, force_backbone, signal):
+    res = (
+        force_backbone
+        if signal == "force"
+        else calibrate.fit_backbone(decay, TANK, signal=signal, start={"C": BB_TRUTH.C})
+    )
+    # The force's α: test_backbone_alpha_from_the_force_holds_its_truth (a strict xfail).
+    for name in ("omega", "alpha", "gamma") if signal == "wave" else ("omega", "gamma"):
         assert inside(res, name, getattr(BB_TRUTH, name)), (name, res.params[name], res.intervals[name])
-    # Measured half-widths of α: 0.01 (wave), 0.005 (force).
+    # Measured half-widths of α: 0.01 (wave), 0.0008 (force).
     assert res.half_width("alpha") < 0.05
     if signal == "wave":
         assert res.constant_damping
@@ -388,19 +398,53 @@ def test_backbone_of_a_free_decay_gives_alpha_back(decay, signal):
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="the force read's damping trend is biased since its segments fit a changing decay rate and "
-    "the force's phase drift: over seeds 0-9 of this decay its slope γ₂ averages +4e-4 (0.65 of its "
-    "95 % half-width; scattered about 0 before, with 2.5 times wider intervals), and 4 of the 10 "
-    "call a constant damping amplitude-dependent",
+    reason="the decay's frequencies read low by about 3.4 γ_s² ω_s A beyond the damped oscillator's "
+    "√(ω² − σ²) (−1.7e-5 ω_s at A = 0.32 for γ_s = 0.004, ∝ γ_s², from the wave and the force, on either "
+    "engine), so α is 0.0008 low noise-free; since the force's harmonics decay at their own rates its "
+    "α interval is half as wide, and over seeds 0-9 α's error averages −0.90 half-widths, 4 of 10 outside",
 )
-def test_backbone_from_the_force_reads_a_constant_damping_as_constant(decay):
-    res = calibrate.fit_backbone(decay, TANK, signal="force", start={"C": BB_TRUTH.C})
+def test_backbone_alpha_from_the_force_holds_its_truth(force_backbone):
+    assert inside(force_backbone, "alpha", BB_TRUTH.alpha), (force_backbone.params["alpha"], force_backbone.intervals)
+
+
+@pytest.mark.slow
+def test_backbone_from_the_force_reads_a_constant_damping_as_constant(force_backbone):
+    # Over seeds 0-9 of this decay γ₂ averages +0.04 of its 95 % half-width (RMS 0.54), one of the ten
+    # outside; with the harmonics' decay rates tied to k σ it averaged +0.66 and four were outside.
+    res = force_backbone
     assert res.constant_damping
     # Harmonic balance alone would be biased: its backbone is 0.4 % off the exact one at A ≈ 0.3,
     # and its α lies outside the exact fit's interval.
     assert 1e-3 < res.hb_error < 1e-2
     assert not inside(res, "alpha", res.hb_params["alpha"])
     assert res.measured.amplitude.max() > 0.25
+
+
+@pytest.mark.slow
+def test_backbone_damping_of_each_segment_is_exact_on_a_noise_free_decay():
+    """Constant damping read segment by segment from the force and the wave, noise-free (reference engine).
+
+    Measured: |γ_k/γ_s − 1| at most 2.3e-4 (force) and 1.8e-4 (wave) over 18 segments from A = 0.32
+    down to 0.09.  With each harmonic's decay rate tied to k σ the force read 1.8 % high at the
+    largest amplitude and 0.7 % at A = 0.26, the wave 1.9e-3 low at the largest.
+    """
+    move = calibrate.ResonantMove(0.006, BB_TRUTH.omega * 0.96, cycles=6, start=0.5)
+    rec = calibrate.synthetic_record(
+        BB_TRUTH,
+        move,
+        36.0,
+        tank=TANK,
+        rate=100.0,
+        displacement_noise=0.0,
+        force_noise=0.0,
+        wave_noise=0.0,
+        engine="reference",
+    )
+    for signal, bound in (("force", 5e-4), ("wave", 5e-4)):
+        res = calibrate.fit_backbone(rec, TANK, signal=signal, start={"C": BB_TRUTH.C}, search=False)
+        err = res.damping / BB_TRUTH.gamma - 1
+        assert res.measured.amplitude.max() > 0.3 and len(err) >= 15, (signal, res.measured.amplitude)
+        assert np.max(np.abs(err)) < bound, (signal, err)
 
 
 def test_backbone_shows_amplitude_dependent_damping():

@@ -74,7 +74,7 @@ class MeasuredBackbone:
 _METHOD = (
     "sliding damped-sine fits: in consecutive, non-overlapping segments of {periods:g} natural periods "
     "the signal is fitted by c + sum over k = 1, 3, 5 (a force: 1, 3, ..., 9) of exp(-k (s u + s' u^2/2) - d_k u) "
-    "(a_k cos k phi + b_k sin k phi), phi = w u + w' u^2/2, u = t - t_c, d_1 = 0 and, for a force, d_k free where "
+    "(a_k cos k phi + b_k sin k phi), phi = w u + w' u^2/2, u = t - t_c, d_1 = 0 and d_k free where "
     "harmonic k is at least 10 standard errors, else 0 (Levenberg-Marquardt, started from the previous segment); "
     "w is the instantaneous "
     "frequency, sqrt(a_1^2 + b_1^2) the first-harmonic amplitude at the centre t_c and s the local decay rate, "
@@ -97,7 +97,7 @@ def _segment_fit(
     w0: float,
     s0: float,
     harmonics: Sequence[int] = _HARMONICS,
-    free_rates: bool = False,
+    free_rates: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Damped-sine fit of one segment with its odd harmonics; (params, standard errors, covariance) or None.
 
@@ -109,12 +109,13 @@ def _segment_fit(
     falls with the amplitude, and a fixed σ and ω left the curved envelope and the chirp to
     bias ω by up to 5e-4 of itself, by how the segment met the period.
 
-    Δ_k = 0 (a harmonic ∝ A^k decays k times as fast) unless ``free_rates``: then the model is
-    fitted once so, and again with Δ_k free for each harmonic k > 1 whose amplitude is at least
-    :data:`_FREE_RATE_SNR` standard errors.  The force's harmonics do not decay at k σ_R: the
-    k-th of η̈ is k²ω²A_k, decaying at about (k + 2 d ln ω/d ln A) σ_A where the first decays at
-    σ_R = (1 + 2 d ln ω/d ln A) σ_A, and tied to kσ_R the strong third harmonic (17 % of the
-    first at A = 0.32) pulls σ off the first harmonic's.  Freed, σ is the first harmonic's own.
+    The model is fitted first with Δ_k = 0 (a harmonic ∝ A^k decays k times as fast), then, with
+    ``free_rates`` (default), again with Δ_k free for each harmonic k > 1 whose amplitude is at
+    least :data:`_FREE_RATE_SNR` standard errors.  The harmonics do not decay at exactly kσ: A_k is
+    not exactly ∝ A^k, and the k-th harmonic of a force, k²ω²A_k, decays at about
+    (k + 2 d ln ω/d ln A) σ_A where its first decays at σ_R = (1 + 2 d ln ω/d ln A) σ_A.  Tied to kσ,
+    a strong third harmonic (17 % of the first in a force at A = 0.32) pulls σ off the first
+    harmonic's; freed, σ is the first harmonic's own.
     Harmonics at or above 0.9 of the Nyquist frequency (from the sample spacing and ``w0``) are left out.
     Params (ω, σ, χ, κ, a1, b1, a3, b3, …, c), the Δ_k not among them.
     """
@@ -275,7 +276,7 @@ def measure_backbone(
             continue
         ts, ys = t[sel], y[sel]
         tc = 0.5 * (ts[0] + ts[-1])
-        fit = _segment_fit(ts, ys, tc, w, s, harmonics, free_rates=kind == "force")
+        fit = _segment_fit(ts, ys, tc, w, s, harmonics)
         if fit is None:
             continue
         p, se, cov = fit

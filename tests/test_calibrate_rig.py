@@ -215,8 +215,8 @@ def decay():
 
 _FORCE_ALPHA_LOW = pytest.mark.xfail(
     strict=True,
-    reason="the force's α_s is 1.04 half-widths low on this seed (0.9917 [0.9838, 0.9997]; 0.99 before the "
-    "harmonics had their own decay rates, issue 21): the frequencies' second-order damping offset "
+    reason="the force's α_s is 1.04 half-widths low on this seed (0.9917 [0.9838, 0.9997]; 0.99 half-widths, "
+    "inside, before the harmonics had their own decay rates, issue 21): the frequencies' second-order damping offset "
     "(docs/calibration.md §4, Known defect), larger under drag",
 )
 

@@ -188,31 +188,33 @@ def test_bad_input_is_refused_naming_the_parameter():
 def test_leaning_planned_move_in_both_engines():
     # A 3-D move with a quarter turn and a lift, leaned into the apparent gravity (pivot at the c.g.),
     # against the same paths not leaned: the lean is inside the shooting, so the residual stays zero.
-    kw = dict(duration=1.5, max_acceleration=1.0, turn=math.pi / 2)
+    kw = dict(duration=1.8, max_acceleration=1.0, turn=math.pi / 2)
     move = plan.rest_to_rest(MODEL, [0.4, 0.3, 0.2], lean=True, **kw)
-    assert move.leaning and move.info["peak_lean_rad"] <= sloshsim.motion.PITCH_WARNING  # measured 0.141
+    assert move.leaning and move.info["peak_lean_rad"] <= sloshsim.motion.PITCH_WARNING  # measured 0.111
     assert plan.peak_lean(move) == pytest.approx(move.info["peak_lean_rad"])
     T = move.duration
     t = np.linspace(0.0, T, 301)
     f = move.body_kinematics(t, gravity=G)["specific_force"]
     assert np.max(np.abs(f[:, :2])) < 1e-12 * G  # the tank feels no lateral force
-    # Starts and ends at rest, leaning upright: the path's jerk vanishes at the ends.
+    # Starts and ends at rest, leaning upright: the path's jerk and snap vanish at the ends, so the
+    # lean's rate and its angular acceleration are zero there.
     for name in ("pitch", "yaw"):
         comp = move.component(name)
         assert abs(comp.displacement(0.0)) < 1e-15 and abs(comp.velocity(T)) < 1e-12
+        assert abs(comp.acceleration(1e-9)) < 1e-6 and abs(comp.acceleration(T - 1e-9)) < 1e-6
     upright = plan.RigidMove.from_paths(*move.paths).predict(MODEL)
     ref = move.predicted
-    assert ref["residual_wave_m"] < AT_REST * ref["peak_wave_m"]  # measured 1.8e-9 m of 1.2e-3 m
-    # The lean cuts the peak wave 27-fold (measured 1.19e-3 m against 3.18e-2 m) on the same path.
-    assert ref["peak_wave_m"] < upright.predicted["peak_wave_m"] / 20
-    assert upright.predicted["residual_wave_m"] > 1e-3  # the path was planned for the leaning tank
+    assert ref["residual_wave_m"] < AT_REST * ref["peak_wave_m"]  # measured 7.7e-10 m of 6.5e-4 m
+    # The lean cuts the peak wave 36-fold (measured 6.48e-4 m against 2.34e-2 m) on the same path.
+    assert ref["peak_wave_m"] < upright.predicted["peak_wave_m"] / 30
+    assert upright.predicted["residual_wave_m"] > 1e-4  # 3.4e-4 m: the path was planned for the leaning tank
     mj = move.predict(MODEL, engine="mujoco")
-    # MuJoCo's fixed step on the lean's angular acceleration (a jump at both ends, a kink at every knot:
-    # the snap's) is of low order there: its η departs by 3.3e-4 at the default step (1.3e-4 at 2e-4 s, 2.2e-5 at 5e-5 s) and its
-    # residual is 1.0e-4 m, against the reference's 2e-9 m and the upright tank's 1.4e-3 m.
-    assert np.max(np.abs(mj.run.modes[:, :, :2] - move.run.modes[:, :, :2])) < 1e-3
-    assert mj.predicted["residual_wave_m"] < 3e-4
-    assert mj.predicted["peak_wave_m"] < upright.predicted["peak_wave_m"] / 20
+    # MuJoCo's fixed step does not land on the knots, where the lean's angular acceleration has a kink
+    # (the snap's): measured η 4.1e-7 from the reference's and a residual of 1.1e-7 m.  (With the snap
+    # free at the ends Ω̇ stepped there — 44 rad/s² — and these were 3.3e-4 and 1.0e-4 m.)
+    assert np.max(np.abs(mj.run.modes[:, :, :2] - move.run.modes[:, :, :2])) < 4e-6
+    assert mj.predicted["residual_wave_m"] < 1e-6
+    assert mj.predicted["peak_wave_m"] < upright.predicted["peak_wave_m"] / 30
 
 
 def test_a_given_turn_path_fixes_the_duration():
@@ -266,12 +268,9 @@ def test_leaning_about_the_masss_height_leaves_it_unforced():
     # With f along the axis, what forces a mode is (H − z_P) Ω̇ and (H − z_P) Ω Ω: a pivot at the
     # mode's height leaves η ≡ 0 an exact solution.  Its end-state rows are round-off, left out of
     # SLSQP's problem (kept, they cost 2 × 200 iterations).
-    import time
-
-    t0 = time.perf_counter()
     move = plan.rest_to_rest(
-        MODEL, [0.4, 0.3, 0.2], duration=1.5, max_acceleration=1.0, turn=math.pi / 2, lean=True, pivot=MODEL.height
+        MODEL, [0.4, 0.3, 0.2], duration=1.8, max_acceleration=1.0, turn=math.pi / 2, lean=True, pivot=MODEL.height
     )
-    assert time.perf_counter() - t0 < 20.0  # measured 0.6 s
+    assert sum(move.info["iterations"]) < 30  # measured 3 (kept, SLSQP spent its 200 iterations twice)
     assert move.predicted["peak_wave_m"] < 1e-12  # measured 3.6e-17 m
     assert move.pivot == MODEL.height

@@ -173,9 +173,13 @@ class Problem:
         self.B2 = b.design(self.tau)  # s'' basis at the stages
         self.free = np.arange(1, b.nb - 1)  # s''(0) = s''(1) = 0
         if kind == "rigid" and lean:
-            # The lean's rate is a function of the jerk: s'''(0) = s'''(1) = 0 too, so that the tank
-            # starts and ends leaning at rest (no step in its angular velocity).
-            self.free = np.arange(2, b.nb - 2)
+            # The lean's rate is a function of the jerk and its angular acceleration of the snap:
+            # s''' and s'''' vanish at both ends too, so that the tank starts and ends leaning at rest
+            # with its angular acceleration continuous, zero at both ends, as the path's acceleration
+            # is.  (With the jerk alone held, Ω̇ stepped at t = 0 and at the end — 44 rad/s² on the
+            # docs' move — and MuJoCo's fixed step left a residual of 1e-4 m against the reference's
+            # 2e-9 m; with the snap held too, 1.1e-7 m, as upright planned moves.)
+            self.free = np.arange(3, b.nb - 3)
         self.K = len(self.free)
         if kind == "tilt":
             self.P0, self.P1, self.P2 = (b.design(self.tau, nu) for nu in (0, 1, 2))

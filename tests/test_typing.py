@@ -21,7 +21,10 @@ import pytest
 
 import sloshsim
 
-pytestmark = pytest.mark.slow
+# One worker runs them all (xdist's loadgroup): the first run fills the module's mypy cache
+# (about 2 min for sloshsim, numpy and scipy) and the others read it; spread over two
+# workers, each filled a cache of its own.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("mypy")]
 
 
 @pytest.fixture(scope="module")

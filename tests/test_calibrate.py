@@ -386,7 +386,7 @@ def test_backbone_of_a_free_decay_gives_alpha_back(decay, force_backbone, signal
         if signal == "force"
         else calibrate.fit_backbone(decay, TANK, signal=signal, start={"C": BB_TRUTH.C})
     )
-    # The force's α: test_backbone_alpha_from_the_force_holds_its_truth (a strict xfail).
+    # The force's α: test_backbone_alpha_from_the_force_holds_its_truth.
     for name in ("omega", "alpha", "gamma") if signal == "wave" else ("omega", "gamma"):
         assert inside(res, name, getattr(BB_TRUTH, name)), (name, res.params[name], res.intervals[name])
     # Measured half-widths of α: 0.01 (wave), 0.0008 (force).
@@ -396,14 +396,10 @@ def test_backbone_of_a_free_decay_gives_alpha_back(decay, force_backbone, signal
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="the decay's frequencies read low by about 3.4 γ_s² ω_s A beyond the damped oscillator's "
-    "√(ω² − σ²) (−1.7e-5 ω_s at A = 0.32 for γ_s = 0.004, ∝ γ_s², from the wave and the force, on either "
-    "engine), so α is 0.0008 low noise-free; since the force's harmonics decay at their own rates its "
-    "α interval is half as wide, and over seeds 0-9 α's error averages −0.90 half-widths, 4 of 10 outside",
-)
 def test_backbone_alpha_from_the_force_holds_its_truth(force_backbone):
+    # Measured 0.54968 [0.54885, 0.55050].  Before the fit took off what the segments read of a
+    # damped decay beyond √(ω² − σ²) (about −1.06 γ_s² ω_s at A = 0.35, docs/calibration.md §4) the
+    # force's α was 0.0008 low noise-free and, its interval narrow, outside here (a strict xfail).
     assert inside(force_backbone, "alpha", BB_TRUTH.alpha), (force_backbone.params["alpha"], force_backbone.intervals)
 
 
@@ -445,6 +441,10 @@ def test_backbone_damping_of_each_segment_is_exact_on_a_noise_free_decay():
         err = res.damping / BB_TRUTH.gamma - 1
         assert res.measured.amplitude.max() > 0.3 and len(err) >= 15, (signal, res.measured.amplitude)
         assert np.max(np.abs(err)) < bound, (signal, err)
+        # The backbone too: measured α_s 0.55000 from either signal (0.5492 before the fit took off
+        # what the segments read of a damped decay beyond √(ω² − σ²), docs/calibration.md §4).
+        assert abs(res.params["alpha"] - BB_TRUTH.alpha) < 1e-4, (signal, res.params)
+        assert abs(res.params["omega"] / BB_TRUTH.omega - 1) < 1e-6, (signal, res.params)
 
 
 def test_backbone_shows_amplitude_dependent_damping():

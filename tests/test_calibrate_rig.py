@@ -213,24 +213,18 @@ def decay():
     return truth, move
 
 
-_FORCE_ALPHA_LOW = pytest.mark.xfail(
-    strict=True,
-    reason="the force's α_s is 1.04 half-widths low on this seed (0.9917 [0.9838, 0.9997]; 0.99 half-widths, "
-    "inside, before the harmonics had their own decay rates, issue 21): the frequencies' second-order damping offset "
-    "(docs/calibration.md §4, Known defect), larger under drag",
-)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("signal", ["wave", pytest.param("force", marks=_FORCE_ALPHA_LOW)])
+@pytest.mark.parametrize("signal", ["wave", "force"])
 def test_backbone_fit_on_the_rig_recovers_the_truth_from_the_default_start(decay, signal):
     truth, move = decay
     rec = calibrate.synthetic_record(truth, move, 30.0, tank=TANK, seed=1, **calibrate.RIG)
     res = calibrate.fit_backbone(rec, TANK, signal=signal)
-    # Measured (seeds 1, 2, 3), truth 1.0: from the wave α_s 0.984 [0.958, 1.010], 0.997
-    # [0.968, 1.026], 0.976 [0.944, 1.008]; from the force 0.9917 [0.9838, 0.9997], 0.9940
-    # [0.9865, 1.0015], 0.9990 [0.9918, 1.0062] (before the segments followed the drag's curved
-    # envelope and the force's phase drift: 0.968 [0.950, 0.986] and 0.962 [0.947, 0.977]).
+    # Measured (seeds 1, 2, 3), truth 1.0: from the wave α_s 0.991 [0.965, 1.016], 1.003
+    # [0.974, 1.032], 0.982 [0.950, 1.014]; from the force 0.9989 [0.9911, 1.0067], 1.0012
+    # [0.9933, 1.0090], 1.0061 [0.9989, 1.0133].  Before the fit took off what the segments read
+    # of a damped decay (docs/calibration.md §4) the force's were 0.9917 [0.9838, 0.9997] (outside,
+    # a strict xfail), 0.9940, 0.9990; before the segments followed the drag's curved envelope and
+    # the force's phase drift: 0.968 [0.950, 0.986] and 0.962 [0.947, 0.977].
     assert res.half_width("alpha") < 0.05 * truth.alpha
     assert inside(res, "omega", truth.omega), (res.params, res.intervals)
     assert inside(res, "alpha", truth.alpha), (res.params, res.intervals)
@@ -245,9 +239,10 @@ def test_backbone_under_drag_is_unbiased_from_the_wave_and_the_force(decay):
     rec = calibrate.synthetic_record(truth, move, 30.0, tank=TANK, **quiet)
     for signal in ("wave", "force"):
         res = calibrate.fit_backbone(rec, TANK, signal=signal, fit=("omega", "alpha", "drag"))
-        # Measured α_s/truth 1.0006 (wave) and 0.9980 (force); 0.979 and 0.962 before;
-        # without the drag 0.9996 and 0.9994.
-        assert res.params["alpha"] == pytest.approx(truth.alpha, rel=0.005), (signal, res.params)
+        # Measured α_s/truth 1.0002 from both, and so without the drag (the reading's bias taken off
+        # the frequencies, docs/calibration.md §4); 1.0006 (wave) and 0.9980 (force) before that,
+        # 0.979 and 0.962 before the segments followed the drag.
+        assert res.params["alpha"] == pytest.approx(truth.alpha, rel=1e-3), (signal, res.params)
         assert res.params["omega"] == pytest.approx(truth.omega, rel=2e-5), (signal, res.params)
         # The decay rates read γ_s and δ_s apart: measured δ_s 0.1006, 0.1009 and γ_s 0.00399 both.
         assert res.params["drag"] == pytest.approx(truth.drag, rel=0.02), (signal, res.params)

@@ -636,6 +636,25 @@ def fit_backbone(
     w_se = se_eff
     hb = solve(hb_fun, names, hb.x, typical=typical, lower=lower)
     sol = hb if method == "harmonic-balance" else solve(exact_fun, names, hb.x, typical=typical, lower=lower)
+    if method == "exact":
+        # What the segments read of a damped decay beyond √(ω² − σ²): the same reading of the fitted
+        # model's own decay (its damping, γ_s and δ_s, from these segments) gives the bias against amplitude,
+        # taken off the measured frequencies, and the exact family is fitted again.
+        first = model_with(model0, dict(zip(names, sol.x)))
+        damped = first.replace(**_damping_estimate(meas, kind, families(first), first))
+        A_b, bias = _reading_bias(
+            damped,
+            kind=kind,
+            top=float(np.max(A)),
+            duration=float(win[1] - win[0]),
+            dt=float(np.median(np.diff(rec.t[mask]))),
+            omega=w_guess,
+            periods=periods,
+            min_snr=min_snr,
+        )
+        if len(A_b) >= 2:
+            w = w - np.interp(A, A_b, bias)
+            sol = solve(exact_fun, names, sol.x, typical=typical, lower=lower)
     fitted = model_with(model0, dict(zip(names, sol.x)))
     w_s = fitted.omega
     fam = families(fitted)
@@ -715,6 +734,92 @@ def fit_backbone(
         start_model=model0,
         alternatives=alternatives(names, hb.x, hb.residuals, hb.dof, local, np.sqrt(np.diag(hb.covariance))),
     )
+
+
+def _reading_bias(
+    model: BauerModel,
+    *,
+    kind: Literal["wave", "force"],
+    top: float,
+    duration: float,
+    dt: float,
+    omega: float,
+    periods: float,
+    min_snr: float,
+) -> tuple[FloatArray, FloatArray]:
+    """What the segments read beyond the undamped backbone on the model's own free decay: (A_j, bias_j), rad/s.
+
+    The model (with its damping) is integrated from a turning point high enough that its first
+    segment's amplitude exceeds ``top``, sampled every ``dt`` for ``duration`` (and the time to
+    decay to ``top``) from a quarter period on
+    (so its segments meet the period elsewhere than a record's), and read by
+    :func:`measure_backbone` as the record is (its η or its force on the still tank); bias_j is
+    √(ω_j² + σ_A,j²) − ω_s ν(A_j), the part of the segments' frequency the undamped backbone does
+    not hold (docs/calibration.md §4, "What the segments read of a damped decay").  Sorted by A.
+    """
+    from scipy.integrate import solve_ivp
+
+    from .. import dynamics
+    from ..excitation import Still
+
+    # Its first segment's centre, a quarter period and half a segment on, above ``top``: the start
+    # higher by the decay over that time (σ at ``top``, the drag's part included).
+    t0 = 0.5 * math.pi / model.omega
+    lead = t0 + 0.5 * periods * 2 * math.pi / omega
+    sigma = model.omega * (model.gamma + 4 / (3 * math.pi) * model.drag * top)
+    start = min(1.03 * top * math.exp(sigma * lead), 0.85)
+    fam = FreeOrbits(model, min(1.1 * start, 0.9))
+    eta0 = float(fam._eta0(np.array([start]))[0])
+    rhs = dynamics.make_rhs(model, Still())
+    t = t0 + np.arange(int((duration + 2 * lead) / dt) + 1) * dt
+    sol = solve_ivp(rhs, (0.0, float(t[-1])), [eta0, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-11, atol=1e-13, t_eval=t)
+    y = sol.y
+    if kind == "wave":
+        sig = y[0]
+    else:
+        acc = np.array([rhs(0.0, y[:, i])[2] for i in range(y.shape[1])])
+        sig = -model.mass * model.radius * acc
+    meas = measure_backbone(
+        sol.t,
+        sig,
+        omega=omega,
+        kind=kind,
+        periods=periods,
+        mass=model.mass,
+        radius=model.radius,
+        min_snr=min_snr,
+        decay_guess=model.gamma * model.omega,
+    )
+    A = meas.amplitude
+    decay = meas.decay if kind == "wave" else meas.decay / (1 + 2 * fam.log_slope(A))
+    bias = np.sqrt(meas.omega**2 + decay**2) - model.omega * fam.ratio(A)
+    order = np.argsort(A)
+    return A[order], bias[order]
+
+
+def _damping_estimate(meas: MeasuredBackbone, kind: str, fam: FreeOrbits, model: BauerModel) -> dict[str, float]:
+    """γ_s and δ_s the segments' decay rates imply for ``model``: the weighted fit γ_k = γ_s + r_k δ_s.
+
+    For :func:`_reading_bias`, whose decay must follow the record's σ(A) whatever the fit frees:
+    a drag the fit holds at 0 still curves the record's envelope.  Both clipped at 0; with fewer
+    than three segments, γ_s alone and the model's δ_s.
+    """
+    A = meas.amplitude
+    decay, decay_se = meas.decay, meas.decay_se
+    if kind == "force":
+        s_log = fam.log_slope(A)
+        decay, decay_se = decay / (1 + 2 * s_log), decay_se / np.abs(1 + 2 * s_log)
+    D = fam.damping_factor(A)
+    g, g_se = decay / (model.omega * D), decay_se / (model.omega * D)
+    drag_ratio = 4 / (3 * math.pi) * (meas.omega / model.omega) * A
+    if len(g) >= 3:
+        gamma, drag, _ = _damping_with_drag(g, g_se, drag_ratio)
+        if drag < 0:
+            gamma, drag = _damping_trend(A, g, g_se)[0], 0.0
+    else:
+        drag = model.drag
+        gamma = _damping_trend(A, g - drag * drag_ratio, g_se)[0]
+    return {"gamma": max(gamma, 0.0), "drag": max(drag, 0.0)}
 
 
 def _force_phase_drift(A: FloatArray, w: FloatArray, s: FloatArray, s_se: FloatArray) -> FloatArray:

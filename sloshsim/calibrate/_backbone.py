@@ -531,6 +531,14 @@ def fit_backbone(
     check ``hb_error``.  Harmonic balance alone is biased where its frequency error
     is not small beside the frequency shift: for the default tank at A = 0.22 its
     0.12 % error (3 % of the shift) moves α_s by 10 % (docs/calibration.md §5).
+
+    The segments read a damped decay: beyond √(ω² − σ²), each segment's frequency is a
+    parabolic-kernel average of the chirping frequency over it, and a damped nonlinear
+    oscillator's frequency differs from the undamped orbit's at second order in γ_s
+    (−1.06 γ_s² ω_s at A = 0.35 for the default tank with C_s = 2).  The exact fit therefore
+    reads the fitted model's own damped decay the same way and takes the bias it finds off the
+    measured frequencies before fitting again (docs/calibration.md §4, "What the segments read
+    of a damped decay"); ``relative_rms`` and ``residuals`` are against those frequencies.
     """
     t_start = time.perf_counter()
     names = check_fit(fit, FIT_BACKBONE, "fit_backbone")

@@ -535,7 +535,7 @@ def fit_backbone(
     The segments read a damped decay: beyond √(ω² − σ²), each segment's frequency is a
     parabolic-kernel average of the chirping frequency over it, and a damped nonlinear
     oscillator's frequency differs from the undamped orbit's at second order in γ_s
-    (−1.06 γ_s² ω_s at A = 0.35 for the default tank with C_s = 2).  The exact fit therefore
+    (−1.06 γ_s² ω_s at A = 0.35 for α_s = 0.55, C_s = 2 in the 0.15 m tank).  The exact fit therefore
     reads the fitted model's own damped decay the same way and takes the bias it finds off the
     measured frequencies before fitting again (docs/calibration.md §4, "What the segments read
     of a damped decay"); ``relative_rms`` and ``residuals`` are against those frequencies.

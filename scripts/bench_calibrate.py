@@ -202,7 +202,7 @@ def ablations():
     """The choices docs/calibration.md defends, each against its alternative."""
     from scipy.interpolate import make_smoothing_spline
 
-    from sloshsim.calibrate import _backbone
+    from sloshsim.calibrate import _segments
     from sloshsim.calibrate._record import tank_acceleration
 
     print("\nablations")
@@ -273,10 +273,10 @@ def ablations():
             f"harmonic balance {100 * res.hb_error:.2f} % off the exact orbits at A <= "
             f"{res.measured.amplitude.max():.2f}"
         )
-    saved = _backbone._FORCE_HARMONICS
+    saved = _segments._FORCE_HARMONICS
     try:
         for harmonics in ((1, 3), (1, 3, 5), (1, 3, 5, 7, 9)):
-            _backbone._FORCE_HARMONICS = harmonics
+            _segments._FORCE_HARMONICS = harmonics
             z = []
             for seed in range(6):
                 dec = calibrate.synthetic_record(
@@ -289,7 +289,7 @@ def ablations():
                 f"{' '.join(f'{v:+.2f}' for v in z)} (RMS {np.sqrt(np.mean(np.square(z))):.2f})"
             )
     finally:
-        _backbone._FORCE_HARMONICS = saved
+        _segments._FORCE_HARMONICS = saved
 
 
 def global_stage():

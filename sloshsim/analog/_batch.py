@@ -197,11 +197,7 @@ def simulate_batch(
             executor=executor,
             chunks=chunks,
         )
-    if not _native.available():
-        raise ValueError(
-            f"simulate_batch needs the compiled passive physics, which is not available here: {_native.reason()}"
-        )
-    return _local(model, motions, inits, duration, threads, t_eval, tank, timestep, _template(motions))
+    return _chunk_run(model, motions, inits, duration, threads, t_eval, tank, timestep, _template(motions))
 
 
 def _local(
@@ -357,6 +353,7 @@ def _chunk_run(
     timestep: float | None,
     template: _rigid.Motion,
 ) -> list[Trajectory]:
+    """The batch here, or one executor chunk in its worker: the compiled physics checked where it runs."""
     if not _native.available():
         raise ValueError(
             f"simulate_batch needs the compiled passive physics, which is not available here: {_native.reason()}"
